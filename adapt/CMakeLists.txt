@@ -1,0 +1,18 @@
+find_package(nlohmann_json 3.10 REQUIRED)
+
+add_library(coadapt_adapt
+  src/convergence_table.cpp
+  src/study.cpp
+  src/svg_plot.cpp)
+add_library(coadapt::adapt ALIAS coadapt_adapt)
+set_target_properties(coadapt_adapt PROPERTIES EXPORT_NAME adapt OUTPUT_NAME coadapt_adapt)
+target_include_directories(coadapt_adapt PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_definitions(coadapt_adapt PRIVATE COADAPT_VERSION="${PROJECT_VERSION}")
+target_link_libraries(coadapt_adapt
+  PUBLIC coadapt::mesh coadapt::solver
+  PRIVATE nlohmann_json::nlohmann_json)
+
+install(TARGETS coadapt_adapt EXPORT coadaptTargets)
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

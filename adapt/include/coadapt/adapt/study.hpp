@@ -1,0 +1,30 @@
+#pragma once
+/// \file study.hpp
+/// Convergence studies driven by a problem file.
+
+#include <functional>
+#include <string>
+
+#include "coadapt/adapt/convergence_table.hpp"
+#include "coadapt/mesh/mesh.hpp"
+#include "coadapt/solver/parameters.hpp"
+
+namespace coadapt {
+
+/// The initial mesh of a problem file: its `Problem/domain` meshed by
+/// `triangulate` with `Mesh/initial size`, or a `.mesh` file read as it is.
+Mesh initial_mesh(const ProblemFile& file);
+
+struct StudyOptions {
+  std::string output_dir = "out";  ///< where the cycle files go
+  bool write_cycle_files = true;   ///< cycle-K.mesh/.sol/.vtu, mesh-K.svg
+  /// Called with a one-line status ("cycle 2/5: solve") as phases start.
+  std::function<void(const std::string&)> progress;
+};
+
+/// Convergence study under uniform refinement: cycle k solves on the initial
+/// mesh refined k times, for k = 0 … Adaptation/cycles − 1. Solver failures
+/// do not stop the study; they are in each cycle's `solver.status`.
+StudyReport run_uniform_study(const ProblemFile& file, const StudyOptions& options);
+
+}  // namespace coadapt

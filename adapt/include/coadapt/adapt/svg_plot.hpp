@@ -1,0 +1,23 @@
+#pragma once
+/// \file svg_plot.hpp
+/// Pictures of a study: convergence plots and mesh drawings as SVG.
+
+#include <string>
+#include <vector>
+
+#include "coadapt/adapt/convergence_table.hpp"
+#include "coadapt/mesh/mesh.hpp"
+
+namespace coadapt {
+
+/// convergence.svg: errors against n_dofs on log–log axes with reference
+/// slopes of the optimal rates for `degree`, and solver iterations per cycle.
+std::string convergence_svg(const StudyReport& report, int degree);
+
+/// The mesh drawn to scale, triangles coloured by `cell_values` (e.g. quality,
+/// from red at 0 to green at 1) when given; at most `max_triangles` are drawn
+/// (a larger mesh is drawn as its outline and a note).
+std::string mesh_svg(const Mesh& mesh, const std::vector<double>& cell_values = {},
+                     int max_triangles = 200000);
+
+}  // namespace coadapt

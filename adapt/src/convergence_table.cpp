@@ -1,0 +1,197 @@
+#include "coadapt/adapt/convergence_table.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "coadapt/mesh/error.hpp"
+#include "coadapt/mesh/io.hpp"
+
+namespace coadapt {
+
+double convergence_rate(const std::vector<double>& n, const std::vector<double>& error) {
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  int m = 0;
+  for (std::size_t i = 0; i < n.size() && i < error.size(); ++i) {
+    if (!(n[i] > 0 && error[i] > 0 && std::isfinite(n[i]) && std::isfinite(error[i]))) continue;
+    const double x = std::log(n[i]), y = std::log(error[i]);
+    sx += x;
+    sy += y;
+    sxx += x * x;
+    sxy += x * y;
+    ++m;
+  }
+  if (m < 2) return NAN;
+  const double den = m * sxx - sx * sx;
+  return den != 0 ? (m * sxy - sx * sy) / den : NAN;
+}
+
+namespace {
+
+std::optional<double> column(const CycleRecord& c, const std::string& name) {
+  if (name == "error_L2") return c.error_L2;
+  if (name == "error_H1") return c.error_H1;
+  COADAPT_VERIFY(false, "unknown column ", name);
+  return std::nullopt;
+}
+
+std::string fmt(const char* f, double v) {
+  if (!std::isfinite(v)) return "-";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+std::string fmt(const char* f, const std::optional<double>& v) { return v ? fmt(f, *v) : "-"; }
+
+/// Rate between consecutive cycles k−1 and k.
+double local_rate(const StudyReport& r, std::size_t k, const std::string& name) {
+  if (k == 0) return NAN;
+  const auto a = column(r.cycles[k - 1], name), b = column(r.cycles[k], name);
+  if (!a || !b) return NAN;
+  return convergence_rate({double(r.cycles[k - 1].n_dofs), double(r.cycles[k].n_dofs)}, {*a, *b});
+}
+
+nlohmann::json opt(const std::optional<double>& v) {
+  if (!v || !std::isfinite(*v)) return nullptr;
+  return *v;
+}
+nlohmann::json num(double v) {
+  if (!std::isfinite(v)) return nullptr;
+  return v;
+}
+
+}  // namespace
+
+double study_rate(const StudyReport& report, const std::string& name, int first) {
+  const int n = static_cast<int>(report.cycles.size());
+  if (first < 0) first = std::max(0, n + first);
+  std::vector<double> x, y;
+  for (int k = first; k < n; ++k) {
+    const auto v = column(report.cycles[k], name);
+    if (!v) continue;
+    x.push_back(report.cycles[k].n_dofs);
+    y.push_back(*v);
+  }
+  return convergence_rate(x, y);
+}
+
+std::string to_markdown(const StudyReport& r) {
+  std::ostringstream out;
+  out << "| cycle | vertices | cells | dofs | L2 error | rate | H1 error | rate | estimate | "
+         "effectivity | solver | its | conv. factor | rel. residual | setup s | solve s | "
+         "total s |\n";
+  out << "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|:---|---:|---:|---:|---:|---:|---:|\n";
+  for (std::size_t k = 0; k < r.cycles.size(); ++k) {
+    const auto& c = r.cycles[k];
+    out << "| " << c.cycle << " | " << c.n_vertices << " | " << c.n_cells << " | " << c.n_dofs
+        << " | " << fmt("%.3e", c.error_L2) << " | " << fmt("%.2f", local_rate(r, k, "error_L2"))
+        << " | " << fmt("%.3e", c.error_H1) << " | " << fmt("%.2f", local_rate(r, k, "error_H1"))
+        << " | " << fmt("%.3e", c.estimate) << " | " << fmt("%.2f", c.effectivity) << " | "
+        << to_string(c.solver.type) << (c.solver.converged() ? "" : " (" + to_string(c.solver.status) + ")")
+        << " | " << c.solver.iterations << " | " << fmt("%.3f", c.solver.convergence_factor)
+        << " | " << fmt("%.1e", c.solver.relative_residual) << " | "
+        << fmt("%.3f", c.solver.setup_s) << " | " << fmt("%.3f", c.solver.solve_s) << " | "
+        << fmt("%.3f", c.times.total_s) << " |\n";
+  }
+  out << "\nrates (least-squares slope vs n_dofs, all cycles): L2 "
+      << fmt("%.3f", study_rate(r, "error_L2")) << ", H1 " << fmt("%.3f", study_rate(r, "error_H1"))
+      << "\n";
+  return out.str();
+}
+
+std::string to_csv(const StudyReport& r) {
+  std::ostringstream out;
+  out.precision(10);
+  out << "cycle,n_vertices,n_cells,n_dofs,error_L2,error_H1,estimate,effectivity,solver,"
+         "iterations,converged,relative_residual,convergence_factor,setup_s,solve_s,"
+         "quality_min,quality_mean,anisotropy_max,max_angle_deg,mesh_s,assemble_s,"
+         "estimate_s,total_s,decision\n";
+  auto o = [](const std::optional<double>& v) {
+    if (!v || !std::isfinite(*v)) return std::string();
+    std::ostringstream s;
+    s.precision(10);
+    s << *v;
+    return s.str();
+  };
+  for (const auto& c : r.cycles) {
+    out << c.cycle << ',' << c.n_vertices << ',' << c.n_cells << ',' << c.n_dofs << ','
+        << o(c.error_L2) << ',' << o(c.error_H1) << ',' << o(c.estimate) << ','
+        << o(c.effectivity) << ',' << to_string(c.solver.type) << ',' << c.solver.iterations
+        << ',' << (c.solver.converged() ? "true" : "false") << ',' << c.solver.relative_residual
+        << ',' << c.solver.convergence_factor << ',' << c.solver.setup_s << ','
+        << c.solver.solve_s << ',' << c.mesh_quality.quality_min << ','
+        << c.mesh_quality.quality_mean << ',' << c.mesh_quality.anisotropy_max << ','
+        << c.mesh_quality.max_angle_deg << ',' << c.times.mesh_s << ',' << c.times.assemble_s
+        << ',' << c.times.estimate_s << ',' << c.times.total_s << ",\"" << c.decision << "\"\n";
+  }
+  return out.str();
+}
+
+std::string to_json(const StudyReport& r, const std::string& version) {
+  using nlohmann::json;
+  json doc;
+  doc["coadapt_version"] = version;
+  doc["command"] = r.command;
+  doc["problem"] = r.problem;
+  json params = json::object();
+  for (const auto& [k, v] : r.parameters) params[k] = v;
+  doc["parameters"] = params;
+  json cycles = json::array();
+  for (const auto& c : r.cycles) {
+    json j;
+    j["cycle"] = c.cycle;
+    j["n_vertices"] = c.n_vertices;
+    j["n_cells"] = c.n_cells;
+    j["n_dofs"] = c.n_dofs;
+    j["error_L2"] = opt(c.error_L2);
+    j["error_H1"] = opt(c.error_H1);
+    j["estimate"] = opt(c.estimate);
+    j["effectivity"] = opt(c.effectivity);
+    json s;
+    s["type"] = to_string(c.solver.type);
+    s["status"] = to_string(c.solver.status);
+    s["iterations"] = c.solver.iterations;
+    s["converged"] = c.solver.converged();
+    s["relative_residual"] = num(c.solver.relative_residual);
+    s["convergence_factor"] = num(c.solver.convergence_factor);
+    s["setup_s"] = c.solver.setup_s;
+    s["solve_s"] = c.solver.solve_s;
+    json sp = json::object();
+    for (const auto& [k, v] : c.solver.parameters) sp[k] = v;
+    s["parameters"] = sp;
+    j["solver"] = s;
+    j["mesh_quality"] = {{"quality_min", num(c.mesh_quality.quality_min)},
+                         {"quality_mean", num(c.mesh_quality.quality_mean)},
+                         {"unit_edge_fraction", opt(c.mesh_quality.unit_edge_fraction)},
+                         {"anisotropy_max", num(c.mesh_quality.anisotropy_max)},
+                         {"max_angle_deg", num(c.mesh_quality.max_angle_deg)}};
+    j["times"] = {{"mesh_s", c.times.mesh_s},         {"assemble_s", c.times.assemble_s},
+                  {"solve_s", c.times.solve_s},       {"estimate_s", c.times.estimate_s},
+                  {"total_s", c.times.total_s}};
+    json co = json::object();
+    co["decision"] = c.decision;
+    for (const auto& [k, v] : c.coadaptation) co[k] = num(v);
+    j["coadaptation"] = co;
+    cycles.push_back(j);
+  }
+  doc["cycles"] = cycles;
+  doc["rates"] = {{"error_L2", num(study_rate(r, "error_L2"))},
+                  {"error_H1", num(study_rate(r, "error_H1"))}};
+  return doc.dump(2) + "\n";
+}
+
+void write_report_files(const StudyReport& report, const std::string& dir,
+                        const std::string& json_copy) {
+  namespace fs = std::filesystem;
+  const std::string md = to_markdown(report), csv = to_csv(report);
+  const std::string json = to_json(report, COADAPT_VERSION);
+  write_file_atomically((fs::path(dir) / "table.md").string(), [&](std::ostream& o) { o << md; });
+  write_file_atomically((fs::path(dir) / "table.csv").string(), [&](std::ostream& o) { o << csv; });
+  write_file_atomically((fs::path(dir) / "report.json").string(), [&](std::ostream& o) { o << json; });
+  if (!json_copy.empty())
+    write_file_atomically(json_copy, [&](std::ostream& o) { o << json; });
+}
+
+}  // namespace coadapt

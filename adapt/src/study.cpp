@@ -1,0 +1,130 @@
+#include "coadapt/adapt/study.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+
+#include "coadapt/adapt/svg_plot.hpp"
+#include "coadapt/mesh/domain.hpp"
+#include "coadapt/mesh/error.hpp"
+#include "coadapt/mesh/io.hpp"
+#include "coadapt/mesh/quality.hpp"
+#include "coadapt/solver/fe_problem.hpp"
+#include "coadapt/solver/mpi.hpp"
+
+namespace coadapt {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+bool ends_with(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+}  // namespace
+
+Mesh initial_mesh(const ProblemFile& file) {
+  namespace fs = std::filesystem;
+  const std::string& spec = file.problem.domain;
+  if (ends_with(spec, ".mesh")) {
+    fs::path p(spec);
+    if (p.is_relative()) p = fs::path(file.base_dir) / p;
+    return read_medit_mesh(p.string());
+  }
+  TriangulateOptions options;
+  options.max_edge = file.mesh.initial_size;
+  return triangulate(parse_domain(spec, file.base_dir), options);
+}
+
+StudyReport run_uniform_study(const ProblemFile& file, const StudyOptions& options) {
+  namespace fs = std::filesystem;
+  const bool writer = mpi_rank() == 0;
+  const Problem problem(file.problem);
+  StudyReport report;
+  report.command = "solve";
+  report.problem = file.path.empty() ? "(embedded)" : file.path;
+  report.parameters = file.entries;
+
+  const int n = file.adaptation.cycles;
+  auto progress = [&](int k, const std::string& phase) {
+    if (options.progress) options.progress(detail::concat("cycle ", k + 1, "/", n, ": ", phase));
+  };
+  auto t = Clock::now();
+  progress(0, "initial mesh");
+  Mesh mesh = initial_mesh(file);
+  double mesh_s = seconds_since(t);
+  problem.check_markers(mesh);
+
+  for (int k = 0; k < n; ++k) {
+    if (k > 0) {
+      progress(k, "refine");
+      t = Clock::now();
+      mesh = refine_uniform(mesh);
+      mesh_s = seconds_since(t);
+    }
+    CycleRecord rec;
+    rec.cycle = k;
+    rec.n_vertices = mesh.n_vertices();
+    rec.n_cells = mesh.n_triangles();
+    rec.times.mesh_s = mesh_s;
+
+    progress(k, detail::concat("assemble (", mesh.n_triangles(), " triangles)"));
+    t = Clock::now();
+    FeProblem fe(mesh, problem, {file.discretization.degree});
+    fe.assemble();
+    rec.times.assemble_s = seconds_since(t);
+    rec.n_dofs = fe.n_dofs();
+
+    progress(k, detail::concat("solve (", fe.n_dofs(), " dofs)"));
+    rec.solver = fe.solve(file.solver);
+    rec.times.solve_s = rec.solver.setup_s + rec.solver.solve_s;
+    rec.times.total_s = rec.times.mesh_s + rec.times.assemble_s + rec.times.solve_s;
+
+    std::vector<double> cell_error;
+    if (problem.has_exact_solution()) {
+      progress(k, "errors");
+      t = Clock::now();
+      const ErrorNorms e = fe.errors();
+      rec.error_L2 = e.L2;
+      rec.error_H1 = e.H1;
+      cell_error.resize(e.cell_H1_squared.size());
+      for (std::size_t i = 0; i < cell_error.size(); ++i) cell_error[i] = std::sqrt(e.cell_H1_squared[i]);
+      rec.coadaptation["error_integration_s"] = seconds_since(t);
+    }
+    const QualityStats q = euclidean_quality(mesh);
+    rec.mesh_quality.quality_min = q.quality_min;
+    rec.mesh_quality.quality_mean = q.quality_mean;
+    rec.mesh_quality.anisotropy_max = q.anisotropy_max;
+    rec.mesh_quality.max_angle_deg = q.max_angle_deg;
+    rec.coadaptation["positive_offdiagonal"] = fe.matrix().count_positive_offdiagonal();
+
+    if (writer && options.write_cycle_files) {
+      progress(k, "write");
+      const fs::path dir(options.output_dir);
+      const std::string stem = "cycle-" + std::to_string(k);
+      write_medit_mesh(mesh, (dir / (stem + ".mesh")).string());
+      write_medit_sol({1, fe.vertex_values()}, (dir / (stem + ".sol")).string());
+      const auto quality = triangle_qualities(mesh);
+      if (file.output.vtu) {
+        std::map<std::string, std::vector<double>> fields{{"quality", quality}};
+        if (!cell_error.empty()) fields["error_H1"] = cell_error;
+        fe.write_vtu((dir / (stem + ".vtu")).string(), fields);
+      }
+      if (file.output.plots) {
+        const std::string svg = mesh_svg(mesh, quality);
+        write_file_atomically((dir / ("mesh-" + std::to_string(k) + ".svg")).string(),
+                              [&](std::ostream& o) { o << svg; });
+      }
+    }
+    report.cycles.push_back(std::move(rec));
+  }
+  if (writer && options.write_cycle_files && file.output.plots) {
+    const std::string svg = convergence_svg(report, file.discretization.degree);
+    write_file_atomically((fs::path(options.output_dir) / "convergence.svg").string(),
+                          [&](std::ostream& o) { o << svg; });
+  }
+  return report;
+}
+
+}  // namespace coadapt

@@ -1,0 +1,13 @@
+find_package(CLI11 CONFIG REQUIRED)
+
+# The demo's problem is the smooth-aniso problem file, embedded at build time.
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/problems/smooth-aniso.prm)
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/problems/smooth-aniso.prm COADAPT_DEMO_TEXT)
+configure_file(demo_problem.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/demo_problem.hpp @ONLY)
+
+add_executable(coadapt coadapt.cpp)
+target_include_directories(coadapt PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
+target_compile_definitions(coadapt PRIVATE COADAPT_VERSION="${PROJECT_VERSION}")
+target_link_libraries(coadapt PRIVATE coadapt::adapt CLI11::CLI11)
+install(TARGETS coadapt)
+install(DIRECTORY problems/ DESTINATION ${CMAKE_INSTALL_DATADIR}/coadapt/problems)

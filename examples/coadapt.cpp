@@ -1,0 +1,181 @@
+// coadapt — the command-line driver.
+//
+// Reads a problem file (or the embedded demo), runs the requested study and
+// writes the outputs of INTERFACE.md. Exit status: 0 success, 1 bad input,
+// 2 numerical failure (results still written), 3 internal error.
+#include <CLI/CLI.hpp>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "coadapt/adapt/convergence_table.hpp"
+#include "coadapt/adapt/study.hpp"
+#include "coadapt/mesh/error.hpp"
+#include "coadapt/mesh/io.hpp"
+#include "coadapt/mesh/quality.hpp"
+#include "coadapt/solver/mpi.hpp"
+#include "coadapt/solver/parameters.hpp"
+#include "demo_problem.hpp"
+
+namespace {
+
+using namespace coadapt;
+
+/// Progress on stderr: one rewritten line with the elapsed time, only when
+/// stderr is a terminal and --quiet is not given.
+class Progress {
+public:
+  explicit Progress(bool enabled) : enabled_(enabled && ::isatty(2) && mpi_rank() == 0) {}
+  ~Progress() { finish(); }
+  void operator()(const std::string& status) {
+    if (!enabled_) return;
+    const double t = std::chrono::duration<double>(Clock::now() - start_).count();
+    std::fprintf(stderr, "\r\033[K[%7.1f s] %s", t, status.c_str());
+    std::fflush(stderr);
+    shown_ = true;
+  }
+  void finish() {
+    if (shown_) std::fprintf(stderr, "\r\033[K");
+    shown_ = false;
+  }
+
+private:
+  using Clock = std::chrono::steady_clock;
+  bool enabled_;
+  bool shown_ = false;
+  Clock::time_point start_ = Clock::now();
+};
+
+struct StudyArgs {
+  std::string problem;
+  std::vector<std::string> sets;
+  std::string output = "out";
+  std::string json;
+  bool quiet = false;
+};
+
+void add_study_options(CLI::App* cmd, StudyArgs& a) {
+  cmd->add_option("--set", a.sets, "override a problem-file entry: \"Subsection/key=value\" (repeatable)");
+  cmd->add_option("--output", a.output, "output directory")->capture_default_str();
+  cmd->add_option("--json", a.json, "also write the report JSON to this file");
+  cmd->add_flag("--quiet", a.quiet, "no progress display");
+}
+
+/// Runs a uniform-refinement study and prints its table. Returns the exit status.
+int run_study(const ProblemFile& file, const StudyArgs& a, const std::string& command) {
+  const bool root = mpi_rank() == 0;
+  if (root && !a.quiet)
+    std::fprintf(stderr, "coadapt %s: %s, P%d, %s, %d cycles, output in %s/\n", command.c_str(),
+                 file.path.empty() ? "embedded smooth-aniso problem" : file.path.c_str(),
+                 file.discretization.degree, to_string(file.solver.type).c_str(),
+                 file.adaptation.cycles, a.output.c_str());
+  Progress progress(!a.quiet);
+  StudyOptions options;
+  options.output_dir = a.output;
+  options.progress = [&](const std::string& s) { progress(s); };
+  StudyReport report = run_uniform_study(file, options);
+  report.command = command;
+  progress.finish();
+  if (root) {
+    write_report_files(report, a.output, a.json);
+    std::cout << to_markdown(report) << std::flush;
+  }
+  for (const auto& c : report.cycles) {
+    if (!c.solver.converged()) {
+      if (root)
+        std::fprintf(stderr,
+                     "coadapt: the linear solver (%s) did not converge in cycle %d: %s after %d "
+                     "iterations, relative residual %.3g; results were written to %s/\n",
+                     to_string(c.solver.type).c_str(), c.cycle, to_string(c.solver.status).c_str(),
+                     c.solver.iterations, c.solver.relative_residual, a.output.c_str());
+      return 2;
+    }
+  }
+  return 0;
+}
+
+int run(int argc, char** argv) {
+  CLI::App app{"coadapt: mesh-solver co-adaptation of elliptic PDEs.\n"
+               "Without a command, runs the demo (same as `coadapt demo`)."};
+  app.set_version_flag("--version", COADAPT_VERSION);
+  bool print_parameters = false;
+  app.add_flag("--print-parameters", print_parameters,
+               "list every problem-file parameter with its default, range and documentation");
+  app.require_subcommand(0, 1);
+
+  StudyArgs demo_args, solve_args;
+  auto* demo = app.add_subcommand(
+      "demo", "run the embedded default: the smooth-aniso problem (BENCHMARKS.md) under uniform refinement");
+  add_study_options(demo, demo_args);
+
+  auto* solve = app.add_subcommand("solve",
+                                   "convergence study under uniform refinement "
+                                   "(cycle k = k uniform refinements; count = Adaptation/cycles)");
+  solve->add_option("problem", solve_args.problem, "problem file (.prm or .json)")->required();
+  add_study_options(solve, solve_args);
+
+  std::string mesh_problem, mesh_out;
+  std::vector<std::string> mesh_sets;
+  auto* mesh = app.add_subcommand("mesh", "write the initial domain mesh of a problem file");
+  mesh->add_option("problem", mesh_problem, "problem file (.prm or .json)")->required();
+  mesh->add_option("--out", mesh_out, "output medit mesh (.mesh)")->required();
+  mesh->add_option("--set", mesh_sets, "override a problem-file entry (repeatable)");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    if (mpi_rank() == 0) std::fprintf(stderr, "coadapt: %s (see coadapt --help)\n", e.what());
+    return 1;
+  }
+
+  if (print_parameters) {
+    if (mpi_rank() == 0) std::cout << parameter_documentation();
+    return 0;
+  }
+  if (*mesh) {
+    const ProblemFile file = read_problem_file(mesh_problem, mesh_sets);
+    const Mesh m = initial_mesh(file);
+    if (mpi_rank() == 0) {
+      write_medit_mesh(m, mesh_out);
+      const auto q = euclidean_quality(m);
+      std::printf("wrote %s: %d vertices, %d triangles, %d boundary edges, quality min %.3f mean %.3f\n",
+                  mesh_out.c_str(), m.n_vertices(), m.n_triangles(), m.n_edges(), q.quality_min,
+                  q.quality_mean);
+    }
+    return 0;
+  }
+  if (*solve) return run_study(read_problem_file(solve_args.problem, solve_args.sets), solve_args, "solve");
+  // The demo, explicitly or by default.
+  return run_study(parse_problem_text(coadapt_demo_problem, "smooth-aniso (embedded)", demo_args.sets),
+                   demo_args, "demo");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  coadapt::MpiSession mpi(argc, argv);
+  try {
+    return run(argc, argv);
+  } catch (const coadapt::InputError& e) {
+    std::fprintf(stderr, "coadapt: %s\n", e.what());
+    return 1;
+  } catch (const coadapt::NumericalError& e) {
+    std::fprintf(stderr, "coadapt: numerical failure: %s\n", e.what());
+    return 2;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "coadapt: out of memory (reduce the problem size)\n");
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "coadapt: internal error: %s\n", e.what());
+    return 3;
+  }
+}

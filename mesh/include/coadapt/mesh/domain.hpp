@@ -1,0 +1,81 @@
+#pragma once
+/// \file domain.hpp
+/// `Domain`: a planar straight-line graph (PSLG) with holes and regions.
+
+#include <string>
+#include <vector>
+
+#include "coadapt/mesh/mesh.hpp"
+
+namespace coadapt {
+
+/// A straight segment between two PSLG vertices, with a boundary marker.
+struct Segment {
+  int a = 0, b = 0;  ///< vertex indices (0-based)
+  int marker = 1;    ///< boundary marker (> 0 for boundaries; interfaces too)
+};
+
+/// A region seed: the connected part of the domain containing `seed` gets
+/// `attribute` as its triangle region.
+struct RegionSeed {
+  Point2 seed{};
+  int attribute = 0;
+  double max_area = -1;  ///< area bound of the region, <= 0: none
+};
+
+/// A planar straight-line graph describing a meshing domain.
+///
+/// The boundary is the union of `segments`; segments with the domain on both
+/// sides are interfaces (they stay edges of the mesh, e.g. coefficient jumps).
+/// `holes` are points inside holes (the connected part containing one is not
+/// meshed).
+struct Domain {
+  std::vector<Point2> vertices;
+  std::vector<Segment> segments;
+  std::vector<Point2> holes;
+  std::vector<RegionSeed> regions;
+
+  /// Checks the graph: index ranges, finite coordinates, duplicate points,
+  /// zero-length or duplicate segments, segments that cross or overlap (exact
+  /// predicates), dangling segments (a vertex on one segment), unclosed
+  /// boundaries (odd segment degree), and holes or region seeds outside the
+  /// domain. Throws `coadapt::InputError` naming the fault; `what` names the
+  /// domain (a file name) in the message.
+  void validate(const std::string& what = "domain") const;
+
+  /// Axis-aligned rectangle [x0,x1]×[y0,y1]. Markers: 1 bottom, 2 right, 3 top, 4 left.
+  static Domain rectangle(double x0, double x1, double y0, double y1);
+  /// (−1,1)² minus [0,1]×[−1,0]. Markers 1..6 counter-clockwise from the
+  /// re-entrant corner at the origin: 1 on y=0 (0<x<1), 2 on x=1, 3 on y=1,
+  /// 4 on x=−1, 5 on y=−1, 6 on x=0 (−1<y<0).
+  static Domain lshape();
+  /// Rectangle (markers 1..4 as `rectangle`) minus the rectangular hole
+  /// [hx0,hx1]×[hy0,hy1] (marker 5).
+  static Domain rectangle_with_hole(double x0, double x1, double y0, double y1, double hx0,
+                                    double hx1, double hy0, double hy1);
+};
+
+/// Reads a Triangle `.poly` file (vertices from the `.node` file beside it when
+/// the vertex count is 0): vertices, segments with markers, holes, regional
+/// attributes. 0- or 1-based numbering. Throws `InputError` naming the file and line.
+Domain read_poly(const std::string& path);
+
+/// Parses a domain specification of the problem file: `square(x0,x1,y0,y1)`,
+/// `lshape`, `square_with_hole(x0,x1,y0,y1,hx0,hx1,hy0,hy1)` or a `.poly` file
+/// (relative paths are taken from `base_dir`). The result is validated.
+Domain parse_domain(const std::string& spec, const std::string& base_dir = ".");
+
+/// Options of the initial quality mesh.
+struct TriangulateOptions {
+  double max_edge = 0.1;       ///< upper bound of the edge length (> 0)
+  double shape_bound = 0.125;  ///< CGAL's B = sin²(min angle)/... bound: 0.125 ⇔ 20.7°
+};
+
+/// Quality mesh of a domain: CGAL constrained Delaunay triangulation and
+/// Delaunay refinement (`refine_Delaunay_mesh_2`). Input vertices become
+/// `Corner`s, vertices added on a segment `Boundary` vertices of its marker;
+/// interface segments stay marked edges; regions come from the seeds.
+/// The result satisfies `check().ok`.
+Mesh triangulate(const Domain& domain, const TriangulateOptions& options = {});
+
+}  // namespace coadapt

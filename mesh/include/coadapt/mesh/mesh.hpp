@@ -1,0 +1,95 @@
+#pragma once
+/// \file mesh.hpp
+/// `Mesh`: the one 2D triangle mesh type shared by every coadapt algorithm.
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace coadapt {
+
+/// A point of the plane, (x, y).
+using Point2 = std::array<double, 2>;
+
+/// Topological role of a vertex. Corners never move; boundary vertices move
+/// only along their boundary segment; interior vertices move freely.
+enum class VertexKind : std::uint8_t { Interior = 0, Boundary = 1, Corner = 2 };
+
+/// Result of `Mesh::check()`: `ok` or the first fault found, located.
+struct MeshCheck {
+  bool ok = true;
+  std::string message;  ///< empty when ok; otherwise names the element/edge/vertex
+};
+
+/// A conforming 2D triangle mesh stored as a structure of arrays.
+///
+/// - `points`: #V by 2 coordinates.
+/// - `triangles`: #T by 3 vertex indices (0-based), counter-clockwise.
+/// - `triangle_regions`: #T region attributes (0 unless the domain has regions).
+/// - `edges`, `edge_markers`: #E marked edges: every boundary edge (one adjacent
+///   triangle) must be listed; interior edges may be listed as interface edges.
+/// - `vertex_kinds`, `vertex_markers`: #V classification; the marker of a
+///   boundary vertex is that of its boundary segment (0 for interior vertices).
+///
+/// Invariant kept by every mesh operation: `check().ok` (see `validate()`).
+struct Mesh {
+  std::vector<Point2> points;
+  std::vector<std::array<int, 3>> triangles;
+  std::vector<int> triangle_regions;
+  std::vector<std::array<int, 2>> edges;
+  std::vector<int> edge_markers;
+  std::vector<VertexKind> vertex_kinds;
+  std::vector<int> vertex_markers;
+
+  int n_vertices() const { return static_cast<int>(points.size()); }
+  int n_triangles() const { return static_cast<int>(triangles.size()); }
+  int n_edges() const { return static_cast<int>(edges.size()); }
+
+  /// Checks array sizes and index ranges; exact orientation (every triangle
+  /// strictly counter-clockwise: no inverted or degenerate element); no
+  /// duplicated triangle; conformity (an edge has one or two triangles, two
+  /// only with opposite orientations: manifold); closed boundary (every
+  /// boundary edge listed in `edges`, every vertex on an even number of
+  /// boundary edges); every vertex used; boundary vertices not `Interior`.
+  MeshCheck check() const;
+
+  /// `check()`, throwing `coadapt::InputError` with its message on failure.
+  /// \param what names the mesh in the message (a file name, "refined mesh").
+  void validate(const std::string& what = "mesh") const;
+
+  /// Derives `vertex_kinds` and `vertex_markers` from the marked edges: a
+  /// vertex on marked edges of one marker that are collinear is `Boundary`;
+  /// one where markers change, the boundary turns, or that is listed in
+  /// `required` is a `Corner`; the rest are `Interior`.
+  void classify_vertices(const std::vector<int>& required = {});
+
+  /// Total area (sum of the triangle areas).
+  double area() const;
+
+  /// Fills `triangle_regions` with zeros where it is empty.
+  void ensure_regions();
+};
+
+/// Signed area of the triangle (a, b, c): positive when counter-clockwise.
+/// Floating point; use `orient2d` for decisions.
+double signed_area(const Point2& a, const Point2& b, const Point2& c);
+
+/// Exact orientation predicate (CGAL): +1 counter-clockwise, -1 clockwise, 0 collinear.
+int orient2d(const Point2& a, const Point2& b, const Point2& c);
+
+/// Exact in-circle predicate (CGAL): +1 when d is strictly inside the circle
+/// through the counter-clockwise triangle (a, b, c), 0 on it, -1 outside.
+int incircle(const Point2& a, const Point2& b, const Point2& c, const Point2& d);
+
+/// Splits every triangle into four by its edge midpoints. Marked edges are
+/// split into two edges of the same marker; midpoints of marked edges become
+/// `Boundary` vertices of that marker; regions are inherited.
+/// The result satisfies `check().ok` when the input does.
+Mesh refine_uniform(const Mesh& mesh);
+
+/// Unique undirected edges of the mesh, each as (min, max) vertex index,
+/// sorted. #edges by 2.
+std::vector<std::array<int, 2>> unique_edges(const Mesh& mesh);
+
+}  // namespace coadapt

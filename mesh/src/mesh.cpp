@@ -1,0 +1,272 @@
+#include "coadapt/mesh/mesh.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+
+#include "coadapt/mesh/error.hpp"
+
+namespace coadapt {
+
+namespace {
+
+inline std::uint64_t edge_key(int a, int b) {
+  const auto lo = static_cast<std::uint64_t>(std::min(a, b));
+  const auto hi = static_cast<std::uint64_t>(std::max(a, b));
+  return (lo << 32) | hi;
+}
+
+/// One half-edge: the directed edge (from, to) of triangle `tri`.
+struct HalfEdge {
+  std::uint64_t key;
+  int from, to, tri;
+};
+
+/// All half-edges sorted by undirected key (then by triangle: deterministic).
+std::vector<HalfEdge> sorted_half_edges(const Mesh& mesh) {
+  std::vector<HalfEdge> half;
+  half.reserve(3 * mesh.triangles.size());
+  for (int t = 0; t < mesh.n_triangles(); ++t) {
+    const auto& tri = mesh.triangles[t];
+    for (int i = 0; i < 3; ++i) {
+      const int a = tri[i], b = tri[(i + 1) % 3];
+      half.push_back({edge_key(a, b), a, b, t});
+    }
+  }
+  std::sort(half.begin(), half.end(), [](const HalfEdge& x, const HalfEdge& y) {
+    return x.key != y.key ? x.key < y.key : x.tri < y.tri;
+  });
+  return half;
+}
+
+std::string point_str(const Point2& p) { return detail::concat("(", p[0], ", ", p[1], ")"); }
+
+}  // namespace
+
+double signed_area(const Point2& a, const Point2& b, const Point2& c) {
+  return 0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]));
+}
+
+MeshCheck Mesh::check() const {
+  auto fail = [](std::string m) { return MeshCheck{false, std::move(m)}; };
+  const int nv = n_vertices();
+  if (!triangle_regions.empty() && triangle_regions.size() != triangles.size())
+    return fail(detail::concat("triangle_regions has ", triangle_regions.size(),
+                               " entries for ", triangles.size(), " triangles"));
+  if (edge_markers.size() != edges.size())
+    return fail(detail::concat("edge_markers has ", edge_markers.size(), " entries for ",
+                               edges.size(), " edges"));
+  if (vertex_kinds.size() != points.size() || vertex_markers.size() != points.size())
+    return fail(detail::concat("vertex classification has ", vertex_kinds.size(), "/",
+                               vertex_markers.size(), " entries for ", nv, " vertices"));
+  if (triangles.empty()) return fail("the mesh has no triangles");
+  for (int v = 0; v < nv; ++v)
+    if (!std::isfinite(points[v][0]) || !std::isfinite(points[v][1]))
+      return fail(detail::concat("vertex ", v, " has a non-finite coordinate ",
+                                 point_str(points[v])));
+
+  std::vector<char> used(nv, 0);
+  for (int t = 0; t < n_triangles(); ++t) {
+    const auto& tri = triangles[t];
+    for (int i = 0; i < 3; ++i) {
+      if (tri[i] < 0 || tri[i] >= nv)
+        return fail(detail::concat("triangle ", t, " references vertex ", tri[i],
+                                   " outside [0, ", nv, ")"));
+      used[tri[i]] = 1;
+    }
+    if (tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2])
+      return fail(detail::concat("triangle ", t, " repeats a vertex (", tri[0], ", ", tri[1],
+                                 ", ", tri[2], ")"));
+    const int o = orient2d(points[tri[0]], points[tri[1]], points[tri[2]]);
+    if (o == 0)
+      return fail(detail::concat("triangle ", t, " is degenerate (collinear vertices ",
+                                 tri[0], ", ", tri[1], ", ", tri[2], " at ",
+                                 point_str(points[tri[0]]), ")"));
+    if (o < 0)
+      return fail(detail::concat("triangle ", t, " is inverted (clockwise vertices ", tri[0],
+                                 ", ", tri[1], ", ", tri[2], " at ",
+                                 point_str(points[tri[0]]), ")"));
+  }
+  for (int v = 0; v < nv; ++v)
+    if (!used[v]) return fail(detail::concat("vertex ", v, " is not used by any triangle"));
+
+  // Duplicated triangles: same vertex set.
+  {
+    std::vector<std::pair<std::array<int, 3>, int>> sorted(triangles.size());
+    for (int t = 0; t < n_triangles(); ++t) {
+      auto s = triangles[t];
+      std::sort(s.begin(), s.end());
+      sorted[t] = {s, t};
+    }
+    std::sort(sorted.begin(), sorted.end());
+    for (std::size_t i = 1; i < sorted.size(); ++i)
+      if (sorted[i].first == sorted[i - 1].first)
+        return fail(detail::concat("triangles ", sorted[i - 1].second, " and ",
+                                   sorted[i].second, " are duplicates"));
+  }
+
+  // Conformity and boundary edges.
+  const auto half = sorted_half_edges(*this);
+  std::vector<std::uint64_t> boundary_keys;
+  for (std::size_t i = 0; i < half.size();) {
+    std::size_t j = i;
+    while (j < half.size() && half[j].key == half[i].key) ++j;
+    const std::size_t count = j - i;
+    if (count > 2)
+      return fail(detail::concat("edge (", half[i].from, ", ", half[i].to, ") is shared by ",
+                                 count, " triangles (non-manifold)"));
+    if (count == 2 && half[i].from == half[i + 1].from)
+      return fail(detail::concat("triangles ", half[i].tri, " and ", half[i + 1].tri,
+                                 " traverse edge (", half[i].from, ", ", half[i].to,
+                                 ") in the same direction (inconsistent orientation)"));
+    if (count == 1) boundary_keys.push_back(half[i].key);
+    i = j;
+  }
+
+  std::vector<std::uint64_t> marked(edges.size());
+  for (int e = 0; e < n_edges(); ++e) {
+    const auto& ed = edges[e];
+    if (ed[0] < 0 || ed[0] >= nv || ed[1] < 0 || ed[1] >= nv || ed[0] == ed[1])
+      return fail(detail::concat("marked edge ", e, " (", ed[0], ", ", ed[1],
+                                 ") has an invalid vertex"));
+    marked[e] = edge_key(ed[0], ed[1]);
+    const auto it = std::lower_bound(half.begin(), half.end(), marked[e],
+                                     [](const HalfEdge& h, std::uint64_t k) { return h.key < k; });
+    if (it == half.end() || it->key != marked[e])
+      return fail(detail::concat("marked edge ", e, " (", ed[0], ", ", ed[1],
+                                 ") is not an edge of any triangle"));
+  }
+  std::vector<std::uint64_t> marked_sorted = marked;
+  std::sort(marked_sorted.begin(), marked_sorted.end());
+  for (std::size_t i = 1; i < marked_sorted.size(); ++i)
+    if (marked_sorted[i] == marked_sorted[i - 1])
+      return fail(detail::concat("marked edge (", marked_sorted[i] >> 32, ", ",
+                                 marked_sorted[i] & 0xffffffffu, ") is listed twice"));
+  std::vector<int> boundary_degree(nv, 0);
+  for (const auto k : boundary_keys) {
+    const int a = static_cast<int>(k >> 32), b = static_cast<int>(k & 0xffffffffu);
+    if (!std::binary_search(marked_sorted.begin(), marked_sorted.end(), k))
+      return fail(detail::concat("boundary edge (", a, ", ", b, ") at ", point_str(points[a]),
+                                 " has no marker (not listed in edges)"));
+    ++boundary_degree[a];
+    ++boundary_degree[b];
+  }
+  for (int v = 0; v < nv; ++v) {
+    if (boundary_degree[v] % 2 != 0)
+      return fail(detail::concat("the boundary is not closed at vertex ", v, " ",
+                                 point_str(points[v])));
+    if (boundary_degree[v] > 0 && vertex_kinds[v] == VertexKind::Interior)
+      return fail(detail::concat("vertex ", v, " ", point_str(points[v]),
+                                 " lies on the boundary but is classified interior"));
+  }
+  return {};
+}
+
+void Mesh::validate(const std::string& what) const {
+  const auto c = check();
+  COADAPT_CHECK(c.ok, what, ": invalid mesh: ", c.message);
+}
+
+void Mesh::classify_vertices(const std::vector<int>& required) {
+  const int nv = n_vertices();
+  vertex_kinds.assign(nv, VertexKind::Interior);
+  vertex_markers.assign(nv, 0);
+  // For each vertex: the marked edges at it.
+  std::vector<std::vector<int>> at(nv);
+  for (int e = 0; e < n_edges(); ++e) {
+    at[edges[e][0]].push_back(e);
+    at[edges[e][1]].push_back(e);
+  }
+  for (int v = 0; v < nv; ++v) {
+    const auto& es = at[v];
+    if (es.empty()) continue;
+    vertex_markers[v] = edge_markers[es[0]];
+    bool corner = es.size() != 2 || edge_markers[es[0]] != edge_markers[es[1]];
+    if (!corner) {
+      const int a = edges[es[0]][0] == v ? edges[es[0]][1] : edges[es[0]][0];
+      const int b = edges[es[1]][0] == v ? edges[es[1]][1] : edges[es[1]][0];
+      corner = orient2d(points[a], points[v], points[b]) != 0;
+    }
+    vertex_kinds[v] = corner ? VertexKind::Corner : VertexKind::Boundary;
+  }
+  for (const int v : required) {
+    COADAPT_CHECK(v >= 0 && v < nv, "required vertex ", v, " outside [0, ", nv, ")");
+    vertex_kinds[v] = VertexKind::Corner;
+  }
+}
+
+double Mesh::area() const {
+  double a = 0;
+  for (const auto& t : triangles) a += signed_area(points[t[0]], points[t[1]], points[t[2]]);
+  return a;
+}
+
+void Mesh::ensure_regions() {
+  if (triangle_regions.size() != triangles.size()) triangle_regions.assign(triangles.size(), 0);
+}
+
+std::vector<std::array<int, 2>> unique_edges(const Mesh& mesh) {
+  std::vector<std::uint64_t> keys;
+  keys.reserve(3 * mesh.triangles.size());
+  for (const auto& t : mesh.triangles)
+    for (int i = 0; i < 3; ++i) keys.push_back(edge_key(t[i], t[(i + 1) % 3]));
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  std::vector<std::array<int, 2>> out(keys.size());
+  for (std::size_t i = 0; i < keys.size(); ++i)
+    out[i] = {static_cast<int>(keys[i] >> 32), static_cast<int>(keys[i] & 0xffffffffu)};
+  return out;
+}
+
+Mesh refine_uniform(const Mesh& mesh) {
+  const auto uedges = unique_edges(mesh);
+  std::vector<std::uint64_t> keys(uedges.size());
+  for (std::size_t i = 0; i < uedges.size(); ++i) keys[i] = edge_key(uedges[i][0], uedges[i][1]);
+  const int nv = mesh.n_vertices();
+  auto midpoint_index = [&](int a, int b) {
+    const auto k = edge_key(a, b);
+    const auto it = std::lower_bound(keys.begin(), keys.end(), k);
+    return nv + static_cast<int>(it - keys.begin());
+  };
+
+  Mesh out;
+  out.points = mesh.points;
+  out.points.reserve(nv + uedges.size());
+  for (const auto& e : uedges) {
+    const auto& p = mesh.points[e[0]];
+    const auto& q = mesh.points[e[1]];
+    out.points.push_back({0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1])});
+  }
+  out.vertex_kinds = mesh.vertex_kinds;
+  out.vertex_markers = mesh.vertex_markers;
+  out.vertex_kinds.resize(out.points.size(), VertexKind::Interior);
+  out.vertex_markers.resize(out.points.size(), 0);
+
+  out.triangles.reserve(4 * mesh.triangles.size());
+  const bool has_regions = mesh.triangle_regions.size() == mesh.triangles.size();
+  for (int t = 0; t < mesh.n_triangles(); ++t) {
+    const auto [a, b, c] = mesh.triangles[t];
+    const int ab = midpoint_index(a, b), bc = midpoint_index(b, c), ca = midpoint_index(c, a);
+    out.triangles.push_back({a, ab, ca});
+    out.triangles.push_back({ab, b, bc});
+    out.triangles.push_back({ca, bc, c});
+    out.triangles.push_back({ab, bc, ca});
+    const int r = has_regions ? mesh.triangle_regions[t] : 0;
+    for (int i = 0; i < 4; ++i) out.triangle_regions.push_back(r);
+  }
+  out.edges.reserve(2 * mesh.edges.size());
+  for (int e = 0; e < mesh.n_edges(); ++e) {
+    const auto [a, b] = mesh.edges[e];
+    const int m = midpoint_index(a, b);
+    out.edges.push_back({a, m});
+    out.edges.push_back({m, b});
+    out.edge_markers.push_back(mesh.edge_markers[e]);
+    out.edge_markers.push_back(mesh.edge_markers[e]);
+    out.vertex_kinds[m] = VertexKind::Boundary;
+    out.vertex_markers[m] = mesh.edge_markers[e];
+  }
+  return out;
+}
+
+}  // namespace coadapt

@@ -1,0 +1,38 @@
+find_package(deal.II 9.4 REQUIRED HINTS ${DEAL_II_DIR} /usr/share/cmake/deal.II)
+include(${DEAL_II_TARGET_CONFIG})  # the deal.ii targets (without it: "DSO missing libtbb")
+find_package(MPI REQUIRED COMPONENTS C CXX)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+# Hypre ships neither a CMake config nor a pkg-config file on Debian.
+find_path(HYPRE_INCLUDE_DIR HYPRE.h PATH_SUFFIXES hypre REQUIRED)
+find_library(HYPRE_LIBRARY HYPRE REQUIRED)
+add_library(coadapt_hypre INTERFACE)
+target_include_directories(coadapt_hypre SYSTEM INTERFACE ${HYPRE_INCLUDE_DIR})
+target_link_libraries(coadapt_hypre INTERFACE ${HYPRE_LIBRARY} MPI::MPI_C MPI::MPI_CXX)
+
+add_library(coadapt_solver
+  src/eigen_solvers.cpp
+  src/fe_problem.cpp
+  src/hypre_solver.cpp
+  src/linear_solver.cpp
+  src/mpi.cpp
+  src/parameters.cpp
+  src/problem.cpp)
+add_library(coadapt::solver ALIAS coadapt_solver)
+set_target_properties(coadapt_solver PROPERTIES EXPORT_NAME solver OUTPUT_NAME coadapt_solver)
+target_include_directories(coadapt_solver PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_include_directories(coadapt_solver SYSTEM PRIVATE ${DEAL_II_INCLUDE_DIRS})
+target_compile_definitions(coadapt_solver PRIVATE ${DEAL_II_USER_DEFINITIONS} NDEBUG)
+target_link_libraries(coadapt_solver
+  PUBLIC coadapt::mesh
+  PRIVATE deal.ii coadapt_hypre Eigen3::Eigen)
+# Keep deal.II's heavy FE headers to fe_problem.cpp; mark them so ccache and the
+# build graph see the cost where it is.
+set_source_files_properties(src/eigen_solvers.cpp PROPERTIES COMPILE_OPTIONS "-Wno-deprecated-copy")
+
+install(TARGETS coadapt_solver EXPORT coadaptTargets)
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# coadapt_hypre is an INTERFACE helper; export it so the package is complete.
+install(TARGETS coadapt_hypre EXPORT coadaptTargets)

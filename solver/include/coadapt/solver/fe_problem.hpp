@@ -1,0 +1,84 @@
+#pragma once
+/// \file fe_problem.hpp
+/// `FeProblem`: the finite-element discretisation of a `Problem` on a `Mesh`
+/// with deal.II's simplex Lagrange elements (FE_SimplexP, degree 1 or 2).
+
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "coadapt/mesh/mesh.hpp"
+#include "coadapt/solver/linear_solver.hpp"
+#include "coadapt/solver/problem.hpp"
+
+namespace coadapt {
+
+struct FeOptions {
+  int degree = 1;  ///< 1 | 2
+};
+
+/// Errors of the discrete solution against the exact one (needs an exact solution).
+struct ErrorNorms {
+  double L2 = 0;  ///< ‖u − u_h‖_{L²(Ω)}
+  double H1 = 0;  ///< |u − u_h|_{H¹(Ω)} (seminorm)
+  /// Per triangle: squared L² and squared H¹-seminorm error contributions.
+  std::vector<double> cell_L2_squared, cell_H1_squared;
+};
+
+/// Discretisation, assembly, solution and error evaluation of one problem on
+/// one mesh. Typical use, as in a deal.II tutorial:
+///
+///     FeProblem fe(mesh, problem, {degree});
+///     fe.assemble();
+///     SolveReport r = fe.solve(solver_options);
+///     ErrorNorms e = fe.errors();
+///
+/// The mesh's boundary markers select the Dirichlet/Neumann data of `problem`.
+/// `mesh` and `problem` must outlive the object.
+class FeProblem {
+public:
+  /// Builds the deal.II triangulation and distributes the degrees of freedom.
+  /// \pre `mesh.check().ok`. \throws InputError for degree ∉ {1, 2}.
+  FeProblem(const Mesh& mesh, const Problem& problem, const FeOptions& options = {});
+  ~FeProblem();
+
+  int n_dofs() const;
+  int degree() const;
+
+  /// Assembles the stiffness matrix (with Dirichlet rows condensed
+  /// symmetrically) and the right-hand side.
+  void assemble();
+  /// \pre `assemble()` was called.
+  const CsrMatrix& matrix() const;
+  const std::vector<double>& rhs() const;
+
+  /// Solves the assembled system; the solution is kept.
+  SolveReport solve(const LinearSolverOptions& options);
+  /// Sets the solution from a vector of `n_dofs()` values (e.g. solved elsewhere);
+  /// the Dirichlet values are imposed.
+  void set_solution(const std::vector<double>& x);
+  const std::vector<double>& solution() const;
+
+  /// Discrete solution at the mesh vertices (#V values).
+  std::vector<double> vertex_values() const;
+
+  /// L² and H¹-seminorm errors by high-order quadrature (Witherden–Vincent,
+  /// exact to degree 2p+4). \pre the problem has an exact solution.
+  ErrorNorms errors() const;
+
+  /// Writes a VTU file: the solution (quadratic cells for P2), the exact
+  /// solution and the error when known, plus the given per-triangle fields.
+  void write_vtu(const std::string& path,
+                 const std::map<std::string, std::vector<double>>& cell_fields = {}) const;
+
+  /// Seconds spent in the constructor (triangulation + DoFs + sparsity) and in `assemble()`.
+  double setup_seconds() const;
+  double assemble_seconds() const;
+
+private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace coadapt

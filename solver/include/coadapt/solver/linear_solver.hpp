@@ -1,0 +1,77 @@
+#pragma once
+/// \file linear_solver.hpp
+/// Sparse linear systems and the solvers coadapt compares: Hypre BoomerAMG-PCG
+/// (the default, MPI-parallel), Eigen CG with Jacobi or incomplete Cholesky,
+/// and a sparse direct solver.
+
+#include <map>
+#include <string>
+#include <vector>
+
+namespace coadapt {
+
+/// A square sparse matrix in compressed sparse row form, column indices sorted
+/// within each row. `row_ptr` has n_rows + 1 entries.
+struct CsrMatrix {
+  int n_rows = 0;
+  std::vector<int> row_ptr;
+  std::vector<int> col_idx;
+  std::vector<double> values;
+  std::size_t n_nonzeros() const { return values.size(); }
+  /// y = A x. \pre x.size() == n_rows.
+  void multiply(const std::vector<double>& x, std::vector<double>& y) const;
+  /// Count of positive off-diagonal entries (M-matrix violations) above
+  /// `tolerance` × the row's diagonal.
+  int count_positive_offdiagonal(double tolerance = 1e-12) const;
+};
+
+enum class SolverType { AmgPcg, CgJacobi, CgIc, Direct };
+
+/// "amg-pcg" | "cg-jacobi" | "cg-ic" | "direct". \throws InputError otherwise.
+SolverType parse_solver_type(const std::string& name);
+std::string to_string(SolverType type);
+
+/// BoomerAMG settings (the solver state co-adaptation may change).
+struct AmgOptions {
+  double strong_threshold = 0.25;          ///< in (0, 1)
+  std::string coarsening = "HMIS";         ///< HMIS | PMIS | Falgout | CLJP
+  std::string interpolation = "ext+i";     ///< ext+i | classical | standard | ext
+  int p_max = 4;                           ///< interpolation truncation (elements per row), 0: none
+  std::string smoother = "hybrid-sym-gs";  ///< hybrid-sym-gs | l1-sym-gs | l1-jacobi | jacobi
+  int aggressive_levels = 0;               ///< levels of aggressive coarsening
+};
+
+struct LinearSolverOptions {
+  SolverType type = SolverType::AmgPcg;
+  double tolerance = 1e-10;  ///< relative residual ‖b − Ax‖₂ / ‖b‖₂
+  int max_iterations = 2000;
+  AmgOptions amg;
+  /// AMG: solve on all MPI ranks (true) or on this rank alone (false).
+  bool distributed = true;
+};
+
+enum class SolveStatus { Converged, NotConverged, Breakdown };
+std::string to_string(SolveStatus status);
+
+/// What a linear solve did.
+struct SolveReport {
+  SolverType type = SolverType::AmgPcg;
+  SolveStatus status = SolveStatus::Converged;
+  int iterations = 0;
+  double relative_residual = 0;   ///< true ‖b − Ax‖₂ / ‖b‖₂ after the solve
+  double convergence_factor = 0;  ///< (r_k / r_0)^(1/k) of the solver's residuals
+  double setup_s = 0;             ///< preconditioner set-up (AMG hierarchy, IC, factorisation)
+  double solve_s = 0;             ///< iterations
+  std::map<std::string, std::string> parameters;  ///< the settings used
+  bool converged() const { return status == SolveStatus::Converged; }
+};
+
+/// Solves A x = b. `x` is the initial guess on entry (resized to zeros when
+/// its size is wrong) and the solution on exit. Never throws for a solver
+/// that fails to converge: the status says so and `x` is the last iterate.
+/// With AMG and `distributed`, every rank passes the same A and b and gets
+/// the whole x (rows are split in contiguous blocks across ranks).
+SolveReport solve_linear(const CsrMatrix& A, const std::vector<double>& b, std::vector<double>& x,
+                         const LinearSolverOptions& options);
+
+}  // namespace coadapt

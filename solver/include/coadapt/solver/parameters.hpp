@@ -1,0 +1,71 @@
+#pragma once
+/// \file parameters.hpp
+/// The problem file (deal.II ParameterHandler `.prm`, or `.json`): every
+/// entry declared once with its default, range and documentation.
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "coadapt/solver/linear_solver.hpp"
+#include "coadapt/solver/problem.hpp"
+
+namespace coadapt {
+
+struct DiscretizationOptions {
+  int degree = 1;
+};
+struct MeshOptions {
+  double initial_size = 0.1;
+};
+struct AdaptationOptions {
+  int cycles = 8;
+  double initial_complexity = 500;
+  double complexity_growth = 2;
+  std::string norm = "L2";
+  std::string hessian_recovery = "least-squares";
+  double h_min = 1e-6;
+  double h_max = 1;
+  double max_anisotropy = 1e4;
+  double gradation = 1.5;
+};
+struct CoadaptationOptions {
+  bool enabled = true;
+  int target_iterations = 15;
+};
+struct OutputOptions {
+  bool vtu = true;
+  bool plots = true;
+};
+
+/// Everything a problem file says, with effective values (file, then `--set`).
+struct ProblemFile {
+  std::string path;      ///< the file read ("" for the embedded demo)
+  std::string base_dir;  ///< directory relative paths are taken from
+  ProblemSpec problem;
+  DiscretizationOptions discretization;
+  MeshOptions mesh;
+  AdaptationOptions adaptation;
+  CoadaptationOptions coadaptation;
+  LinearSolverOptions solver;
+  OutputOptions output;
+  /// Every entry as ("Subsection/key", value), in declaration order.
+  std::vector<std::pair<std::string, std::string>> entries;
+};
+
+/// Reads a problem file (`.prm`, or `.json` in deal.II's JSON layout) and
+/// applies `overrides` ("Subsection/key=value"). Unknown keys, values outside
+/// their range and unparsable expressions throw `InputError` naming the file,
+/// line (when known), key and value.
+ProblemFile read_problem_file(const std::string& path,
+                              const std::vector<std::string>& overrides = {});
+
+/// The same for problem-file text held in memory (`name` appears in messages).
+ProblemFile parse_problem_text(const std::string& text, const std::string& name,
+                               const std::vector<std::string>& overrides = {});
+
+/// Every parameter with its default, range and one line of documentation,
+/// in problem-file syntax.
+std::string parameter_documentation();
+
+}  // namespace coadapt

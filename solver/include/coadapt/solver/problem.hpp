@@ -1,0 +1,73 @@
+#pragma once
+/// \file problem.hpp
+/// `Problem`: −∇·(K∇u) + c u = f in Ω with Dirichlet and Neumann data per
+/// boundary marker, its coefficients given as muParser expressions in x, y.
+
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "coadapt/mesh/mesh.hpp"
+
+namespace coadapt {
+
+/// The textual form of a problem, as in the `Problem` subsection of a problem file.
+struct ProblemSpec {
+  std::string domain = "square(0,1,0,1)";  ///< see `parse_domain`, or a `.mesh` file
+  std::string constants;                   ///< "name=value, name=value"
+  std::string diffusion = "1";             ///< "K" (isotropic) or "K11; K12; K22"
+  std::string reaction = "0";              ///< c ≥ 0
+  std::string rhs = "0";                   ///< f
+  std::string exact_solution;              ///< u, empty when unknown
+  std::string exact_gradient;              ///< "ux; uy", optional
+  std::string dirichlet_markers = "all";   ///< all | none | comma list
+  std::string dirichlet_value;             ///< g; empty: the exact solution
+  std::string neumann_markers;             ///< comma list
+  std::string neumann_value = "0";         ///< K∇u·n
+};
+
+/// Compiled expressions of a `ProblemSpec`. Evaluation is not thread-safe.
+///
+/// Every evaluation checks its value: a NaN or infinite value throws
+/// `InputError` naming the expression and the point.
+class Problem {
+public:
+  /// Parses every expression. \throws InputError naming the key and the fault.
+  explicit Problem(const ProblemSpec& spec);
+  ~Problem();
+  Problem(Problem&&) noexcept;
+  Problem& operator=(Problem&&) noexcept;
+
+  const ProblemSpec& spec() const;
+
+  /// K(x) as (K11, K12, K22).
+  std::array<double, 3> diffusion(const Point2& p) const;
+  /// True when K is a constant multiple of the identity.
+  bool diffusion_isotropic() const;
+  double reaction(const Point2& p) const;
+  double rhs(const Point2& p) const;
+  double dirichlet_value(const Point2& p) const;
+  double neumann_value(const Point2& p) const;
+
+  bool has_exact_solution() const;
+  double exact_solution(const Point2& p) const;
+  /// The exact gradient: from `exact gradient` when given, otherwise by
+  /// fourth-order central differences of the exact solution.
+  std::array<double, 2> exact_gradient(const Point2& p) const;
+
+  /// Whether boundary marker `m` carries Dirichlet (resp. Neumann) data.
+  /// A marker that is neither gets the natural condition K∇u·n = 0.
+  bool is_dirichlet(int marker) const;
+  bool is_neumann(int marker) const;
+
+  /// Checks the marker lists against the mesh's markers (a listed marker
+  /// that the mesh does not have is an error naming it).
+  void check_markers(const Mesh& mesh) const;
+
+private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace coadapt

@@ -1,0 +1,338 @@
+// The finite-element part of coadapt: deal.II simplex Lagrange elements.
+// This is the only translation unit with deal.II's FE headers (they cost ~25 s
+// each to compile); everything crosses the seam as plain coadapt data.
+#include "coadapt/solver/fe_problem.hpp"
+
+#include <deal.II/base/function.h>
+#include <deal.II/base/quadrature_lib.h>
+#include <deal.II/dofs/dof_handler.h>
+#include <deal.II/dofs/dof_tools.h>
+#include <deal.II/fe/fe_simplex_p.h>
+#include <deal.II/fe/fe_values.h>
+#include <deal.II/fe/mapping_fe.h>
+#include <deal.II/grid/tria.h>
+#include <deal.II/lac/affine_constraints.h>
+#include <deal.II/lac/dynamic_sparsity_pattern.h>
+#include <deal.II/lac/full_matrix.h>
+#include <deal.II/lac/sparse_matrix.h>
+#include <deal.II/lac/sparsity_pattern.h>
+#include <deal.II/lac/vector.h>
+#include <deal.II/numerics/data_out.h>
+#include <deal.II/numerics/vector_tools.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <set>
+#include <unordered_map>
+
+#include "coadapt/mesh/error.hpp"
+#include "coadapt/mesh/io.hpp"
+#include "dealii_messages.hpp"
+
+namespace coadapt {
+
+namespace {
+
+using namespace dealii;
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+inline Point2 to_point2(const Point<2>& p) { return {p[0], p[1]}; }
+inline std::uint64_t edge_key(unsigned a, unsigned b) {
+  return (static_cast<std::uint64_t>(std::min(a, b)) << 32) | std::max(a, b);
+}
+
+/// A scalar function of the problem as a deal.II Function.
+class ScalarFunction : public Function<2> {
+public:
+  explicit ScalarFunction(std::function<double(const Point2&)> f) : f_(std::move(f)) {}
+  double value(const Point<2>& p, const unsigned int = 0) const override { return f_(to_point2(p)); }
+
+private:
+  std::function<double(const Point2&)> f_;
+};
+
+}  // namespace
+
+struct FeProblem::Impl {
+  Impl(const Mesh& m, const Problem& p, int degree)
+      : mesh(m), problem(p), fe(degree), mapping(FE_SimplexP<2>(1)), dof(tria) {}
+
+  const Mesh& mesh;
+  const Problem& problem;
+  Triangulation<2> tria;
+  FE_SimplexP<2> fe;
+  MappingFE<2> mapping;
+  DoFHandler<2> dof;
+  AffineConstraints<double> constraints;
+  SparsityPattern sparsity;
+  SparseMatrix<double> matrix;
+  Vector<double> system_rhs, solution_vec;
+  CsrMatrix csr;
+  std::vector<double> rhs, solution;
+  bool assembled = false;
+  double setup_s = 0, assemble_s = 0;
+};
+
+FeProblem::FeProblem(const Mesh& mesh, const Problem& problem, const FeOptions& options) {
+  COADAPT_CHECK(options.degree == 1 || options.degree == 2, "Discretization/degree = ",
+                options.degree, " is not supported (1 or 2)");
+  const auto start = Clock::now();
+  const auto check = mesh.check();
+  COADAPT_CHECK(check.ok, "FE discretisation: invalid mesh: ", check.message);
+  problem.check_markers(mesh);
+  impl_ = std::make_unique<Impl>(mesh, problem, options.degree);
+  auto& d = *impl_;
+
+  std::vector<Point<2>> vertices(mesh.n_vertices());
+  for (int v = 0; v < mesh.n_vertices(); ++v) vertices[v] = Point<2>(mesh.points[v][0], mesh.points[v][1]);
+  std::vector<CellData<2>> cells(mesh.n_triangles(), CellData<2>(3));
+  for (int t = 0; t < mesh.n_triangles(); ++t) {
+    for (int i = 0; i < 3; ++i) cells[t].vertices[i] = static_cast<unsigned>(mesh.triangles[t][i]);
+    const int region = mesh.triangle_regions.empty() ? 0 : mesh.triangle_regions[t];
+    cells[t].material_id = region >= 0 ? static_cast<types::material_id>(region) : 0;
+  }
+  try {
+    d.tria.create_triangulation(vertices, cells, SubCellData());
+  } catch (const ExceptionBase& e) {
+    throw InputError(detail::concat("deal.II rejected the mesh: ", dealii_message(e)));
+  }
+  // Boundary ids from the mesh's markers (deal.II gives every boundary face id 0).
+  std::unordered_map<std::uint64_t, int> marker_of;
+  marker_of.reserve(mesh.edges.size());
+  for (int e = 0; e < mesh.n_edges(); ++e)
+    marker_of[edge_key(mesh.edges[e][0], mesh.edges[e][1])] = mesh.edge_markers[e];
+  for (const auto& cell : d.tria.active_cell_iterators()) {
+    for (const auto f : cell->face_indices()) {
+      if (!cell->face(f)->at_boundary()) continue;
+      const auto it = marker_of.find(edge_key(cell->face(f)->vertex_index(0), cell->face(f)->vertex_index(1)));
+      COADAPT_VERIFY(it != marker_of.end(), "boundary face without a marker");
+      COADAPT_CHECK(it->second >= 0, "boundary marker ", it->second, " must be >= 0");
+      cell->face(f)->set_boundary_id(static_cast<types::boundary_id>(it->second));
+    }
+  }
+  d.dof.distribute_dofs(d.fe);
+
+  ScalarFunction g([&problem](const Point2& p) { return problem.dirichlet_value(p); });
+  std::map<types::boundary_id, const Function<2>*> dirichlet;
+  for (const int m : std::set<int>(mesh.edge_markers.begin(), mesh.edge_markers.end()))
+    if (problem.is_dirichlet(m)) dirichlet[static_cast<types::boundary_id>(m)] = &g;
+  VectorTools::interpolate_boundary_values(d.mapping, d.dof, dirichlet, d.constraints);
+  d.constraints.close();
+
+  DynamicSparsityPattern dsp(d.dof.n_dofs());
+  DoFTools::make_sparsity_pattern(d.dof, dsp, d.constraints, false);
+  d.sparsity.copy_from(dsp);
+  d.setup_s = seconds_since(start);
+}
+
+FeProblem::~FeProblem() = default;
+
+int FeProblem::n_dofs() const { return static_cast<int>(impl_->dof.n_dofs()); }
+int FeProblem::degree() const { return static_cast<int>(impl_->fe.degree); }
+double FeProblem::setup_seconds() const { return impl_->setup_s; }
+double FeProblem::assemble_seconds() const { return impl_->assemble_s; }
+
+void FeProblem::assemble() {
+  auto& d = *impl_;
+  const auto start = Clock::now();
+  d.matrix.reinit(d.sparsity);
+  d.system_rhs.reinit(d.dof.n_dofs());
+  const unsigned p = d.fe.degree;
+  const QGaussSimplex<2> quadrature(p + 1);
+  const QGauss<1> face_quadrature(p + 1);
+  FEValues<2> fv(d.mapping, d.fe, quadrature,
+                 update_values | update_gradients | update_quadrature_points | update_JxW_values);
+  FEFaceValues<2> ffv(d.mapping, d.fe, face_quadrature,
+                      update_values | update_quadrature_points | update_JxW_values);
+  const unsigned n = d.fe.n_dofs_per_cell();
+  FullMatrix<double> cell_matrix(n, n);
+  Vector<double> cell_rhs(n);
+  std::vector<types::global_dof_index> dofs(n);
+  std::vector<Tensor<1, 2>> k_grad(n);
+  const Problem& problem = d.problem;
+
+  for (const auto& cell : d.dof.active_cell_iterators()) {
+    fv.reinit(cell);
+    cell_matrix = 0;
+    cell_rhs = 0;
+    for (unsigned q = 0; q < quadrature.size(); ++q) {
+      const Point2 x = to_point2(fv.quadrature_point(q));
+      const auto K = problem.diffusion(x);
+      const double c = problem.reaction(x);
+      const double f = problem.rhs(x);
+      const double jxw = fv.JxW(q);
+      for (unsigned i = 0; i < n; ++i) {
+        const auto& gi = fv.shape_grad(i, q);
+        k_grad[i][0] = K[0] * gi[0] + K[1] * gi[1];
+        k_grad[i][1] = K[1] * gi[0] + K[2] * gi[1];
+      }
+      for (unsigned i = 0; i < n; ++i) {
+        const double phi_i = fv.shape_value(i, q);
+        for (unsigned j = 0; j <= i; ++j)
+          cell_matrix(i, j) += (k_grad[i] * fv.shape_grad(j, q) + c * phi_i * fv.shape_value(j, q)) * jxw;
+        cell_rhs(i) += f * phi_i * jxw;
+      }
+    }
+    for (unsigned i = 0; i < n; ++i)
+      for (unsigned j = i + 1; j < n; ++j) cell_matrix(i, j) = cell_matrix(j, i);
+    for (const auto face : cell->face_indices()) {
+      if (!cell->face(face)->at_boundary() || !problem.is_neumann(static_cast<int>(cell->face(face)->boundary_id())))
+        continue;
+      ffv.reinit(cell, face);
+      for (unsigned q = 0; q < face_quadrature.size(); ++q) {
+        const double gn = problem.neumann_value(to_point2(ffv.quadrature_point(q)));
+        for (unsigned i = 0; i < n; ++i) cell_rhs(i) += gn * ffv.shape_value(i, q) * ffv.JxW(q);
+      }
+    }
+    cell->get_dof_indices(dofs);
+    d.constraints.distribute_local_to_global(cell_matrix, cell_rhs, dofs, d.matrix, d.system_rhs);
+  }
+
+  // Copy into coadapt's CSR, columns sorted (deal.II stores the diagonal first).
+  const unsigned n_rows = d.dof.n_dofs();
+  auto& A = d.csr;
+  A.n_rows = static_cast<int>(n_rows);
+  A.row_ptr.assign(n_rows + 1, 0);
+  A.col_idx.resize(d.matrix.n_nonzero_elements());
+  A.values.resize(d.matrix.n_nonzero_elements());
+  std::vector<std::pair<int, double>> row;
+  std::size_t k = 0;
+  for (unsigned i = 0; i < n_rows; ++i) {
+    row.clear();
+    for (auto it = d.matrix.begin(i); it != d.matrix.end(i); ++it)
+      row.emplace_back(static_cast<int>(it->column()), it->value());
+    std::sort(row.begin(), row.end());
+    for (const auto& [c, v] : row) {
+      A.col_idx[k] = c;
+      A.values[k] = v;
+      ++k;
+    }
+    A.row_ptr[i + 1] = static_cast<int>(k);
+  }
+  A.col_idx.resize(k);
+  A.values.resize(k);
+  d.rhs.assign(d.system_rhs.begin(), d.system_rhs.end());
+  d.solution.assign(n_rows, 0.0);
+  // Start from the Dirichlet values: the constrained rows are then already solved.
+  for (const auto& line : d.constraints.get_lines())
+    if (line.entries.empty()) d.solution[line.index] = line.inhomogeneity;
+  d.assembled = true;
+  d.assemble_s = seconds_since(start);
+}
+
+const CsrMatrix& FeProblem::matrix() const {
+  COADAPT_VERIFY(impl_->assembled, "assemble() first");
+  return impl_->csr;
+}
+const std::vector<double>& FeProblem::rhs() const {
+  COADAPT_VERIFY(impl_->assembled, "assemble() first");
+  return impl_->rhs;
+}
+
+SolveReport FeProblem::solve(const LinearSolverOptions& options) {
+  COADAPT_VERIFY(impl_->assembled, "assemble() first");
+  auto& d = *impl_;
+  SolveReport report = solve_linear(d.csr, d.rhs, d.solution, options);
+  set_solution(d.solution);
+  return report;
+}
+
+void FeProblem::set_solution(const std::vector<double>& x) {
+  auto& d = *impl_;
+  COADAPT_CHECK(x.size() == d.dof.n_dofs(), "solution has ", x.size(), " values for ",
+                d.dof.n_dofs(), " degrees of freedom");
+  d.solution_vec.reinit(d.dof.n_dofs());
+  std::copy(x.begin(), x.end(), d.solution_vec.begin());
+  d.constraints.distribute(d.solution_vec);
+  d.solution.assign(d.solution_vec.begin(), d.solution_vec.end());
+}
+
+const std::vector<double>& FeProblem::solution() const { return impl_->solution; }
+
+std::vector<double> FeProblem::vertex_values() const {
+  const auto& d = *impl_;
+  COADAPT_VERIFY(d.solution_vec.size() == d.dof.n_dofs(), "solve() first");
+  std::vector<double> out(d.mesh.n_vertices(), 0.0);
+  for (const auto& cell : d.dof.active_cell_iterators())
+    for (const auto v : cell->vertex_indices())
+      out[cell->vertex_index(v)] = d.solution_vec[cell->vertex_dof_index(v, 0)];
+  return out;
+}
+
+ErrorNorms FeProblem::errors() const {
+  const auto& d = *impl_;
+  COADAPT_CHECK(d.problem.has_exact_solution(), "error norms need an exact solution");
+  COADAPT_VERIFY(d.solution_vec.size() == d.dof.n_dofs(), "solve() first");
+  const QWitherdenVincentSimplex<2> quadrature(std::min(d.fe.degree + 3, 7u));
+  FEValues<2> fv(d.mapping, d.fe, quadrature,
+                 update_values | update_gradients | update_quadrature_points | update_JxW_values);
+  std::vector<double> values(quadrature.size());
+  std::vector<Tensor<1, 2>> grads(quadrature.size());
+  ErrorNorms out;
+  out.cell_L2_squared.assign(d.tria.n_active_cells(), 0.0);
+  out.cell_H1_squared.assign(d.tria.n_active_cells(), 0.0);
+  double l2 = 0, h1 = 0;
+  for (const auto& cell : d.dof.active_cell_iterators()) {
+    fv.reinit(cell);
+    fv.get_function_values(d.solution_vec, values);
+    fv.get_function_gradients(d.solution_vec, grads);
+    double cl2 = 0, ch1 = 0;
+    for (unsigned q = 0; q < quadrature.size(); ++q) {
+      const Point2 x = to_point2(fv.quadrature_point(q));
+      const double e = d.problem.exact_solution(x) - values[q];
+      const auto g = d.problem.exact_gradient(x);
+      const double ex = g[0] - grads[q][0], ey = g[1] - grads[q][1];
+      cl2 += e * e * fv.JxW(q);
+      ch1 += (ex * ex + ey * ey) * fv.JxW(q);
+    }
+    out.cell_L2_squared[cell->active_cell_index()] = cl2;
+    out.cell_H1_squared[cell->active_cell_index()] = ch1;
+    l2 += cl2;
+    h1 += ch1;
+  }
+  out.L2 = std::sqrt(l2);
+  out.H1 = std::sqrt(h1);
+  return out;
+}
+
+void FeProblem::write_vtu(const std::string& path,
+                          const std::map<std::string, std::vector<double>>& cell_fields) const {
+  const auto& d = *impl_;
+  COADAPT_VERIFY(d.solution_vec.size() == d.dof.n_dofs(), "solve() first");
+  DataOut<2> out;
+  out.attach_dof_handler(d.dof);
+  out.add_data_vector(d.solution_vec, "u");
+  Vector<double> exact, error;
+  if (d.problem.has_exact_solution()) {
+    exact.reinit(d.dof.n_dofs());
+    ScalarFunction u([&](const Point2& p) { return d.problem.exact_solution(p); });
+    VectorTools::interpolate(d.mapping, d.dof, u, exact);
+    error = d.solution_vec;
+    error -= exact;
+    out.add_data_vector(exact, "u_exact");
+    out.add_data_vector(error, "u_h_minus_u_exact");
+  }
+  std::vector<Vector<double>> fields;
+  fields.reserve(cell_fields.size() + 1);
+  std::vector<std::string> names;
+  for (const auto& [name, values] : cell_fields) {
+    COADAPT_VERIFY(values.size() == d.tria.n_active_cells(), "cell field '", name, "' has ",
+                   values.size(), " values for ", d.tria.n_active_cells(), " cells");
+    fields.emplace_back(values.begin(), values.end());
+    names.push_back(name);
+  }
+  Vector<double> region(d.tria.n_active_cells());
+  for (const auto& cell : d.tria.active_cell_iterators())
+    region[cell->active_cell_index()] = cell->material_id();
+  for (std::size_t i = 0; i < fields.size(); ++i)
+    out.add_data_vector(fields[i], names[i], DataOut<2>::type_cell_data);
+  out.add_data_vector(region, "region", DataOut<2>::type_cell_data);
+  out.build_patches(d.mapping, d.fe.degree);
+  write_file_atomically(path, [&](std::ostream& os) { out.write_vtu(os); });
+}
+
+}  // namespace coadapt

@@ -1,0 +1,110 @@
+#include "coadapt/solver/linear_solver.hpp"
+
+#include <cmath>
+
+#include "coadapt/mesh/error.hpp"
+#include "linear_solver_backends.hpp"
+
+namespace coadapt {
+
+void CsrMatrix::multiply(const std::vector<double>& x, std::vector<double>& y) const {
+  COADAPT_ASSERT(static_cast<int>(x.size()) == n_rows);
+  y.resize(n_rows);
+  for (int i = 0; i < n_rows; ++i) {
+    double s = 0;
+    for (int k = row_ptr[i]; k < row_ptr[i + 1]; ++k) s += values[k] * x[col_idx[k]];
+    y[i] = s;
+  }
+}
+
+int CsrMatrix::count_positive_offdiagonal(double tolerance) const {
+  int count = 0;
+  for (int i = 0; i < n_rows; ++i) {
+    double diag = 0;
+    for (int k = row_ptr[i]; k < row_ptr[i + 1]; ++k)
+      if (col_idx[k] == i) diag = std::abs(values[k]);
+    for (int k = row_ptr[i]; k < row_ptr[i + 1]; ++k)
+      if (col_idx[k] != i && values[k] > tolerance * diag) ++count;
+  }
+  return count;
+}
+
+SolverType parse_solver_type(const std::string& name) {
+  if (name == "amg-pcg") return SolverType::AmgPcg;
+  if (name == "cg-jacobi") return SolverType::CgJacobi;
+  if (name == "cg-ic") return SolverType::CgIc;
+  if (name == "direct") return SolverType::Direct;
+  throw InputError(detail::concat("unknown solver type '", name,
+                                  "' (amg-pcg | cg-jacobi | cg-ic | direct)"));
+}
+
+std::string to_string(SolverType type) {
+  switch (type) {
+    case SolverType::AmgPcg: return "amg-pcg";
+    case SolverType::CgJacobi: return "cg-jacobi";
+    case SolverType::CgIc: return "cg-ic";
+    case SolverType::Direct: return "direct";
+  }
+  return "unknown";
+}
+
+std::string to_string(SolveStatus status) {
+  switch (status) {
+    case SolveStatus::Converged: return "converged";
+    case SolveStatus::NotConverged: return "not converged";
+    case SolveStatus::Breakdown: return "breakdown";
+  }
+  return "unknown";
+}
+
+SolveReport solve_linear(const CsrMatrix& A, const std::vector<double>& b, std::vector<double>& x,
+                         const LinearSolverOptions& options) {
+  COADAPT_CHECK(A.n_rows > 0 && static_cast<int>(A.row_ptr.size()) == A.n_rows + 1,
+                "linear system: malformed CSR matrix");
+  COADAPT_CHECK(static_cast<int>(b.size()) == A.n_rows, "linear system: right-hand side has ",
+                b.size(), " entries for ", A.n_rows, " rows");
+  COADAPT_CHECK(options.tolerance > 0 && options.max_iterations > 0,
+                "linear solver: tolerance and max iterations must be positive");
+  if (static_cast<int>(x.size()) != A.n_rows) x.assign(A.n_rows, 0.0);
+
+  SolveReport report;
+  report.type = options.type;
+  double b_norm = 0;
+  bool finite = true;
+  for (const double v : b) {
+    b_norm += v * v;
+    finite = finite && std::isfinite(v);
+  }
+  for (const double v : A.values) finite = finite && std::isfinite(v);
+  b_norm = std::sqrt(b_norm);
+  if (!finite) {
+    report.status = SolveStatus::Breakdown;
+    report.relative_residual = NAN;
+    return report;
+  }
+  if (b_norm == 0) {
+    // The solution of A x = 0 is 0: nothing to iterate.
+    x.assign(A.n_rows, 0.0);
+    return report;
+  }
+
+  switch (options.type) {
+    case SolverType::AmgPcg: solve_hypre_amg_pcg(A, b, x, options, report); break;
+    case SolverType::CgJacobi:
+    case SolverType::CgIc:
+    case SolverType::Direct: solve_eigen(A, b, x, options, report); break;
+  }
+
+  // The true residual, the same measure for every solver.
+  std::vector<double> r;
+  A.multiply(x, r);
+  double r_norm = 0;
+  for (int i = 0; i < A.n_rows; ++i) r_norm += (b[i] - r[i]) * (b[i] - r[i]);
+  report.relative_residual = std::sqrt(r_norm) / b_norm;
+  if (!std::isfinite(report.relative_residual)) report.status = SolveStatus::Breakdown;
+  report.parameters["tolerance"] = detail::concat(options.tolerance);
+  report.parameters["max_iterations"] = std::to_string(options.max_iterations);
+  return report;
+}
+
+}  // namespace coadapt

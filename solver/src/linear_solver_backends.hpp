@@ -1,0 +1,15 @@
+#pragma once
+// The back ends behind solve_linear. Private to coadapt::solver.
+#include "coadapt/solver/linear_solver.hpp"
+
+namespace coadapt {
+
+/// Hypre BoomerAMG-preconditioned CG through IJ/ParCSR.
+void solve_hypre_amg_pcg(const CsrMatrix& A, const std::vector<double>& b, std::vector<double>& x,
+                         const LinearSolverOptions& options, SolveReport& report);
+
+/// Eigen: CG with Jacobi or IC(0) (natural ordering), or SimplicialLDLT.
+void solve_eigen(const CsrMatrix& A, const std::vector<double>& b, std::vector<double>& x,
+                 const LinearSolverOptions& options, SolveReport& report);
+
+}  // namespace coadapt

@@ -1,0 +1,55 @@
+#include "coadapt/solver/mpi.hpp"
+
+#include <HYPRE_utilities.h>
+#include <mpi.h>
+
+namespace coadapt {
+
+namespace {
+bool we_initialised_mpi = false;
+}
+
+MpiSession::MpiSession(int& argc, char**& argv) {
+  int initialised = 0;
+  MPI_Initialized(&initialised);
+  if (!initialised) {
+    int provided = 0;
+    MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
+    we_initialised_mpi = true;
+  }
+  HYPRE_Init();
+}
+
+MpiSession::~MpiSession() {
+  HYPRE_Finalize();
+  int finalised = 0;
+  MPI_Finalized(&finalised);
+  if (we_initialised_mpi && !finalised) MPI_Finalize();
+}
+
+int mpi_rank() {
+  int initialised = 0;
+  MPI_Initialized(&initialised);
+  if (!initialised) return 0;
+  int r = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &r);
+  return r;
+}
+
+int mpi_size() {
+  int initialised = 0;
+  MPI_Initialized(&initialised);
+  if (!initialised) return 1;
+  int s = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &s);
+  return s;
+}
+
+double mpi_max(double v) {
+  if (mpi_size() == 1) return v;
+  double out = v;
+  MPI_Allreduce(&v, &out, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+  return out;
+}
+
+}  // namespace coadapt

@@ -1,0 +1,322 @@
+// The problem file through deal.II's ParameterHandler: one table declares
+// every entry (default, range, documentation) and maps it onto the Options
+// structs.
+#include "coadapt/solver/parameters.hpp"
+
+#include <deal.II/base/parameter_handler.h>
+
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <sstream>
+#include <type_traits>
+
+#include "coadapt/mesh/error.hpp"
+#include "dealii_messages.hpp"
+
+namespace coadapt {
+
+namespace {
+
+using dealii::ParameterHandler;
+namespace Patterns = dealii::Patterns;
+
+enum class Kind { Text, Double, Integer, Selection, Bool };
+
+struct Entry {
+  const char* section;
+  const char* key;
+  const char* default_value;
+  Kind kind;
+  double lo, hi;          // Double / Integer range
+  const char* selection;  // Selection "a|b|c"
+  const char* doc;
+  std::function<void(ProblemFile&, const ParameterHandler&, const std::string&)> apply;
+};
+
+// Binds an entry to a member of one of ProblemFile's option structs.
+template <typename S, typename T>
+auto bind(S ProblemFile::*outer, T S::*inner) {
+  return [outer, inner](ProblemFile& f, const ParameterHandler& p, const std::string& k) {
+    if constexpr (std::is_same_v<T, std::string>)
+      (f.*outer).*inner = p.get(k);
+    else if constexpr (std::is_same_v<T, double>)
+      (f.*outer).*inner = p.get_double(k);
+    else if constexpr (std::is_same_v<T, int>)
+      (f.*outer).*inner = static_cast<int>(p.get_integer(k));
+    else
+      (f.*outer).*inner = p.get_bool(k);
+  };
+}
+
+constexpr double inf = 1e300;
+
+const std::vector<Entry>& entries() {
+  static const std::vector<Entry> table = [] {
+    using PF = ProblemFile;
+    std::vector<Entry> t;
+    auto add = [&](Entry e) { t.push_back(std::move(e)); };
+    // Problem
+    add({"Problem", "domain", "square(0,1,0,1)", Kind::Text, 0, 0, nullptr,
+         "square(x0,x1,y0,y1) | lshape | square_with_hole(x0,x1,y0,y1,hx0,hx1,hy0,hy1) | FILE.poly | FILE.mesh",
+         bind(&PF::problem, &ProblemSpec::domain)});
+    add({"Problem", "constants", "", Kind::Text, 0, 0, nullptr,
+         "name=value list usable in every expression (values may use earlier constants and pi)",
+         bind(&PF::problem, &ProblemSpec::constants)});
+    add({"Problem", "diffusion", "1", Kind::Text, 0, 0, nullptr,
+         "K: one expression (isotropic) or K11; K12; K22 (SPD tensor), muParser syntax in x, y",
+         bind(&PF::problem, &ProblemSpec::diffusion)});
+    add({"Problem", "reaction", "0", Kind::Text, 0, 0, nullptr, "reaction coefficient c >= 0",
+         bind(&PF::problem, &ProblemSpec::reaction)});
+    add({"Problem", "rhs", "0", Kind::Text, 0, 0, nullptr, "right-hand side f",
+         bind(&PF::problem, &ProblemSpec::rhs)});
+    add({"Problem", "exact solution", "", Kind::Text, 0, 0, nullptr,
+         "exact solution u (empty when unknown): enables error norms and rates",
+         bind(&PF::problem, &ProblemSpec::exact_solution)});
+    add({"Problem", "exact gradient", "", Kind::Text, 0, 0, nullptr,
+         "ux; uy (optional; otherwise differentiated numerically from the exact solution)",
+         bind(&PF::problem, &ProblemSpec::exact_gradient)});
+    add({"Problem", "dirichlet markers", "all", Kind::Text, 0, 0, nullptr,
+         "all | none | comma list of boundary markers with Dirichlet data",
+         bind(&PF::problem, &ProblemSpec::dirichlet_markers)});
+    add({"Problem", "dirichlet value", "", Kind::Text, 0, 0, nullptr,
+         "Dirichlet data g (default: the exact solution)",
+         bind(&PF::problem, &ProblemSpec::dirichlet_value)});
+    add({"Problem", "neumann markers", "", Kind::Text, 0, 0, nullptr,
+         "comma list of boundary markers with Neumann data (others without Dirichlet data get K grad u . n = 0)",
+         bind(&PF::problem, &ProblemSpec::neumann_markers)});
+    add({"Problem", "neumann value", "0", Kind::Text, 0, 0, nullptr, "Neumann data K grad u . n",
+         bind(&PF::problem, &ProblemSpec::neumann_value)});
+    // Discretization
+    add({"Discretization", "degree", "1", Kind::Selection, 0, 0, "1|2",
+         "polynomial degree of the FE_SimplexP Lagrange element",
+         bind(&PF::discretization, &DiscretizationOptions::degree)});
+    // Mesh
+    add({"Mesh", "initial size", "0.1", Kind::Double, 0, inf, nullptr,
+         "longest edge of the initial CGAL quality mesh (> 0)",
+         bind(&PF::mesh, &MeshOptions::initial_size)});
+    // Adaptation
+    add({"Adaptation", "cycles", "8", Kind::Integer, 1, 100, nullptr,
+         "number of cycles (solve: cycle k has k uniform refinements)",
+         bind(&PF::adaptation, &AdaptationOptions::cycles)});
+    add({"Adaptation", "initial complexity", "500", Kind::Double, 0, inf, nullptr,
+         "target vertex count of the first adapted mesh",
+         bind(&PF::adaptation, &AdaptationOptions::initial_complexity)});
+    add({"Adaptation", "complexity growth", "2", Kind::Double, 1, inf, nullptr,
+         "factor of the target vertex count from one cycle to the next",
+         bind(&PF::adaptation, &AdaptationOptions::complexity_growth)});
+    add({"Adaptation", "norm", "L2", Kind::Selection, 0, 0, "L2|H1|Linf",
+         "error norm the metric is optimal for", bind(&PF::adaptation, &AdaptationOptions::norm)});
+    add({"Adaptation", "hessian recovery", "least-squares", Kind::Selection, 0, 0,
+         "least-squares|l2-projection", "Hessian recovery method",
+         bind(&PF::adaptation, &AdaptationOptions::hessian_recovery)});
+    add({"Adaptation", "h min", "1e-6", Kind::Double, 0, inf, nullptr, "smallest edge length",
+         bind(&PF::adaptation, &AdaptationOptions::h_min)});
+    add({"Adaptation", "h max", "1", Kind::Double, 0, inf, nullptr, "largest edge length",
+         bind(&PF::adaptation, &AdaptationOptions::h_max)});
+    add({"Adaptation", "max anisotropy", "1e4", Kind::Double, 1, inf, nullptr,
+         "largest ratio of the metric's principal sizes",
+         bind(&PF::adaptation, &AdaptationOptions::max_anisotropy)});
+    add({"Adaptation", "gradation", "1.5", Kind::Double, 1, inf, nullptr,
+         "largest growth of the size per unit metric length",
+         bind(&PF::adaptation, &AdaptationOptions::gradation)});
+    // Co-adaptation
+    add({"Co-adaptation", "enabled", "true", Kind::Bool, 0, 0, nullptr,
+         "feed solver cost back into the mesh (false: error-driven metric only)",
+         bind(&PF::coadaptation, &CoadaptationOptions::enabled)});
+    add({"Co-adaptation", "target iterations", "15", Kind::Integer, 1, 100000, nullptr,
+         "AMG-PCG iteration count the policy aims at",
+         bind(&PF::coadaptation, &CoadaptationOptions::target_iterations)});
+    // Solver
+    add({"Solver", "type", "amg-pcg", Kind::Selection, 0, 0, "amg-pcg|cg-jacobi|cg-ic|direct",
+         "linear solver: Hypre BoomerAMG-PCG, Eigen CG with Jacobi or incomplete Cholesky, sparse direct",
+         [](PF& f, const ParameterHandler& p, const std::string& k) {
+           f.solver.type = parse_solver_type(p.get(k));
+         }});
+    add({"Solver", "tolerance", "1e-10", Kind::Double, 0, 1, nullptr,
+         "relative residual ||b - Ax|| / ||b|| to reach",
+         bind(&PF::solver, &LinearSolverOptions::tolerance)});
+    add({"Solver", "max iterations", "2000", Kind::Integer, 1, 10000000, nullptr,
+         "iteration limit", bind(&PF::solver, &LinearSolverOptions::max_iterations)});
+    add({"Solver", "amg strong threshold", "0.25", Kind::Double, 0, 1, nullptr,
+         "BoomerAMG strength threshold",
+         [](PF& f, const ParameterHandler& p, const std::string& k) {
+           f.solver.amg.strong_threshold = p.get_double(k);
+         }});
+    add({"Solver", "amg coarsening", "HMIS", Kind::Selection, 0, 0, "HMIS|PMIS|Falgout|CLJP",
+         "BoomerAMG coarsening",
+         [](PF& f, const ParameterHandler& p, const std::string& k) {
+           f.solver.amg.coarsening = p.get(k);
+         }});
+    add({"Solver", "amg interpolation", "ext+i", Kind::Selection, 0, 0,
+         "ext+i|classical|standard|ext", "BoomerAMG interpolation",
+         [](PF& f, const ParameterHandler& p, const std::string& k) {
+           f.solver.amg.interpolation = p.get(k);
+         }});
+    add({"Solver", "amg pmax", "4", Kind::Integer, 0, 100, nullptr,
+         "BoomerAMG interpolation truncation: elements per row (0: none)",
+         [](PF& f, const ParameterHandler& p, const std::string& k) {
+           f.solver.amg.p_max = static_cast<int>(p.get_integer(k));
+         }});
+    add({"Solver", "amg smoother", "hybrid-sym-gs", Kind::Selection, 0, 0,
+         "hybrid-sym-gs|l1-sym-gs|l1-jacobi|jacobi", "BoomerAMG smoother (symmetric, for PCG)",
+         [](PF& f, const ParameterHandler& p, const std::string& k) {
+           f.solver.amg.smoother = p.get(k);
+         }});
+    add({"Solver", "amg aggressive levels", "0", Kind::Integer, 0, 10, nullptr,
+         "BoomerAMG levels of aggressive coarsening",
+         [](PF& f, const ParameterHandler& p, const std::string& k) {
+           f.solver.amg.aggressive_levels = static_cast<int>(p.get_integer(k));
+         }});
+    // Output
+    add({"Output", "vtu", "true", Kind::Bool, 0, 0, nullptr, "write cycle-K.vtu files",
+         bind(&PF::output, &OutputOptions::vtu)});
+    add({"Output", "plots", "true", Kind::Bool, 0, 0, nullptr,
+         "write convergence.svg and mesh-K.svg", bind(&PF::output, &OutputOptions::plots)});
+    return t;
+  }();
+  return table;
+}
+
+void declare(ParameterHandler& prm) {
+  std::string current;
+  for (const auto& e : entries()) {
+    if (current != e.section) {
+      if (!current.empty()) prm.leave_subsection();
+      prm.enter_subsection(e.section);
+      current = e.section;
+    }
+    switch (e.kind) {
+      case Kind::Text:
+        prm.declare_entry(e.key, e.default_value, Patterns::Anything(), e.doc);
+        break;
+      case Kind::Double:
+        prm.declare_entry(e.key, e.default_value,
+                          e.hi >= inf ? Patterns::Double(e.lo) : Patterns::Double(e.lo, e.hi), e.doc);
+        break;
+      case Kind::Integer:
+        prm.declare_entry(e.key, e.default_value,
+                          Patterns::Integer(static_cast<int>(e.lo), static_cast<int>(e.hi)), e.doc);
+        break;
+      case Kind::Selection:
+        prm.declare_entry(e.key, e.default_value, Patterns::Selection(e.selection), e.doc);
+        break;
+      case Kind::Bool:
+        prm.declare_entry(e.key, e.default_value, Patterns::Bool(), e.doc);
+        break;
+    }
+  }
+  if (!current.empty()) prm.leave_subsection();
+}
+
+/// Applies "Subsection/key=value".
+void apply_override(ParameterHandler& prm, const std::string& item) {
+  const auto eq = item.find('=');
+  COADAPT_CHECK(eq != std::string::npos, "--set '", item, "': expected Subsection/key=value");
+  const std::string path = item.substr(0, eq), value = item.substr(eq + 1);
+  const auto slash = path.rfind('/');
+  COADAPT_CHECK(slash != std::string::npos, "--set '", item, "': expected Subsection/key=value");
+  const std::string section = path.substr(0, slash), key = path.substr(slash + 1);
+  bool known = false;
+  for (const auto& e : entries()) known = known || (section == e.section && key == e.key);
+  COADAPT_CHECK(known, "--set '", item, "': unknown parameter '", path,
+                "' (coadapt --print-parameters lists them)");
+  prm.enter_subsection(section);
+  try {
+    prm.set(key, value);
+  } catch (const dealii::ExceptionBase& e) {
+    prm.leave_subsection();
+    throw InputError(detail::concat("--set '", item, "': ", dealii_message(e)));
+  }
+  prm.leave_subsection();
+}
+
+ProblemFile extract(ParameterHandler& prm, const std::string& name) {
+  ProblemFile f;
+  for (const auto& e : entries()) {
+    prm.enter_subsection(e.section);
+    e.apply(f, prm, e.key);
+    f.entries.emplace_back(std::string(e.section) + "/" + e.key, prm.get(e.key));
+    prm.leave_subsection();
+  }
+  auto where = [&](const char* key) { return detail::concat(name, ": ", key); };
+  COADAPT_CHECK(f.mesh.initial_size > 0, where("Mesh/initial size"), " = ", f.mesh.initial_size,
+                " must be > 0");
+  COADAPT_CHECK(f.adaptation.h_min > 0, where("Adaptation/h min"), " = ", f.adaptation.h_min,
+                " must be > 0");
+  COADAPT_CHECK(f.adaptation.h_min < f.adaptation.h_max, where("Adaptation/h min"), " = ",
+                f.adaptation.h_min, " must be smaller than h max = ", f.adaptation.h_max);
+  COADAPT_CHECK(f.adaptation.initial_complexity > 0, where("Adaptation/initial complexity"),
+                " = ", f.adaptation.initial_complexity, " must be > 0");
+  COADAPT_CHECK(f.adaptation.initial_complexity <= 5e7, where("Adaptation/initial complexity"),
+                " = ", f.adaptation.initial_complexity, " exceeds the limit 5e7 vertices");
+  COADAPT_CHECK(f.solver.tolerance > 0, where("Solver/tolerance"), " = ", f.solver.tolerance,
+                " must be > 0");
+  COADAPT_CHECK(f.solver.amg.strong_threshold > 0 && f.solver.amg.strong_threshold < 1,
+                where("Solver/amg strong threshold"), " = ", f.solver.amg.strong_threshold,
+                " must lie in (0, 1)");
+  return f;
+}
+
+ProblemFile parse(const std::function<void(ParameterHandler&)>& read, const std::string& name,
+                  const std::vector<std::string>& overrides) {
+  ParameterHandler prm;
+  declare(prm);
+  try {
+    read(prm);
+  } catch (const dealii::ExceptionBase& e) {
+    throw InputError(detail::concat(name, ": ", dealii_message(e)));
+  }
+  for (const auto& o : overrides) apply_override(prm, o);
+  ProblemFile f = extract(prm, name);
+  // Compile the expressions now so that a bad one is reported before any work.
+  Problem check(f.problem);
+  (void)check;
+  return f;
+}
+
+}  // namespace
+
+ProblemFile read_problem_file(const std::string& path, const std::vector<std::string>& overrides) {
+  namespace fs = std::filesystem;
+  COADAPT_CHECK(fs::exists(path), path, ": no such file");
+  COADAPT_CHECK(fs::is_regular_file(path), path, ": not a regular file");
+  std::ifstream in(path);
+  COADAPT_CHECK(in.good(), path, ": cannot open for reading");
+  const bool json = fs::path(path).extension() == ".json";
+  ProblemFile f = parse(
+      [&](ParameterHandler& prm) {
+        if (json)
+          prm.parse_input_from_json(in, false);
+        else
+          prm.parse_input(in, path, "", false);
+      },
+      path, overrides);
+  f.path = path;
+  f.base_dir = fs::path(path).has_parent_path() ? fs::path(path).parent_path().string() : ".";
+  return f;
+}
+
+ProblemFile parse_problem_text(const std::string& text, const std::string& name,
+                               const std::vector<std::string>& overrides) {
+  ProblemFile f = parse(
+      [&](ParameterHandler& prm) {
+        std::istringstream in(text);
+        prm.parse_input(in, name, "", false);
+      },
+      name, overrides);
+  f.path = "";
+  f.base_dir = ".";
+  return f;
+}
+
+std::string parameter_documentation() {
+  ParameterHandler prm;
+  declare(prm);
+  std::ostringstream out;
+  prm.print_parameters(out, ParameterHandler::OutputStyle::PRM |
+                                ParameterHandler::OutputStyle::KeepDeclarationOrder);
+  return out.str();
+}
+
+}  // namespace coadapt
