@@ -28,11 +28,6 @@ target_compile_definitions(coadapt_solver PRIVATE ${DEAL_II_USER_DEFINITIONS} ND
 target_link_libraries(coadapt_solver
   PUBLIC coadapt::mesh
   PRIVATE deal.ii coadapt_hypre Eigen3::Eigen)
-# Keep deal.II's heavy FE headers to fe_problem.cpp; mark them so ccache and the
-# build graph see the cost where it is.
-set_source_files_properties(src/eigen_solvers.cpp PROPERTIES COMPILE_OPTIONS "-Wno-deprecated-copy")
 
 install(TARGETS coadapt_solver EXPORT coadaptTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-# coadapt_hypre is an INTERFACE helper; export it so the package is complete.
-install(TARGETS coadapt_hypre EXPORT coadaptTargets)

@@ -1,1 +1,54 @@
+find_package(GTest REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(MPI REQUIRED COMPONENTS CXX)
 
+# Every test may start MPI (Hypre needs it); as root OpenMPI needs both flags.
+set(COADAPT_TEST_ENV
+  OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+  OMPI_MCA_rmaps_base_oversubscribe=1 OMPI_MCA_btl_vader_single_copy_mechanism=none)
+
+add_library(coadapt_test_main OBJECT test_main.cpp)
+target_link_libraries(coadapt_test_main PUBLIC coadapt::solver GTest::gtest)
+
+# coadapt_test(NAME SOURCES... [LIBS ...]): one GoogleTest program, registered
+# test by test with CTest.
+include(GoogleTest)
+function(coadapt_test name)
+  cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
+  add_executable(${name} ${T_UNPARSED_ARGUMENTS})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE
+    COADAPT_PROBLEMS_DIR="${PROJECT_SOURCE_DIR}/examples/problems"
+    COADAPT_BINARY="$<TARGET_FILE:coadapt>")
+  target_link_libraries(${name} PRIVATE coadapt_test_main coadapt::adapt GTest::gtest ${T_LIBS})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "${COADAPT_TEST_ENV}" TIMEOUT 300)
+endfunction()
+
+coadapt_test(test_mesh mesh/test_mesh.cpp mesh/test_domain.cpp mesh/test_medit.cpp)
+coadapt_test(test_solver solver/test_problem_file.cpp solver/test_fe.cpp solver/test_linear_solver.cpp)
+coadapt_test(test_driver driver/test_driver.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_driver coadapt)
+
+# Two ranks: the distributed AMG solve equals the one-rank solve.
+add_executable(test_mpi solver/test_mpi.cpp)
+target_link_libraries(test_mpi PRIVATE coadapt_test_main GTest::gtest)
+add_test(NAME mpi.two_ranks_equal_one
+  COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 $<TARGET_FILE:test_mpi>)
+add_test(NAME mpi.driver_solve_two_ranks
+  COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 $<TARGET_FILE:coadapt> solve
+          ${PROJECT_SOURCE_DIR}/examples/problems/poisson.prm --set Adaptation/cycles=3 --quiet
+          --output ${CMAKE_CURRENT_BINARY_DIR}/mpi-out)
+set_tests_properties(mpi.two_ranks_equal_one mpi.driver_solve_two_ranks PROPERTIES
+  ENVIRONMENT "${COADAPT_TEST_ENV}" TIMEOUT 300 PROCESSORS 2)
+
+# find_package(coadapt) from the build tree, in a project of its own.
+add_test(NAME package.find_package_and_link
+  COMMAND ${CMAKE_COMMAND} -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/package
+          -DBINARY=${CMAKE_CURRENT_BINARY_DIR}/package-build -Dcoadapt_DIR=${PROJECT_BINARY_DIR}
+          -DGENERATOR=${CMAKE_GENERATOR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run.cmake)
+set_tests_properties(package.find_package_and_link PROPERTIES ENVIRONMENT "${COADAPT_TEST_ENV}" TIMEOUT 300)
+
+if(COADAPT_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

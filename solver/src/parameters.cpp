@@ -11,6 +11,7 @@
 #include <sstream>
 #include <type_traits>
 
+#include "coadapt/mesh/domain.hpp"
 #include "coadapt/mesh/error.hpp"
 #include "dealii_messages.hpp"
 
@@ -80,7 +81,7 @@ const std::vector<Entry>& entries() {
          "all | none | comma list of boundary markers with Dirichlet data",
          bind(&PF::problem, &ProblemSpec::dirichlet_markers)});
     add({"Problem", "dirichlet value", "", Kind::Text, 0, 0, nullptr,
-         "Dirichlet data g (default: the exact solution)",
+         "Dirichlet data g (default: the exact solution, or 0 without one)",
          bind(&PF::problem, &ProblemSpec::dirichlet_value)});
     add({"Problem", "neumann markers", "", Kind::Text, 0, 0, nullptr,
          "comma list of boundary markers with Neumann data (others without Dirichlet data get K grad u . n = 0)",
@@ -259,19 +260,32 @@ ProblemFile extract(ParameterHandler& prm, const std::string& name) {
 }
 
 ProblemFile parse(const std::function<void(ParameterHandler&)>& read, const std::string& name,
-                  const std::vector<std::string>& overrides) {
+                  const std::string& base_dir, const std::vector<std::string>& overrides) {
   ParameterHandler prm;
   declare(prm);
   try {
     read(prm);
   } catch (const dealii::ExceptionBase& e) {
-    throw InputError(detail::concat(name, ": ", dealii_message(e)));
+    const std::string m = dealii_message(e);
+    throw InputError(m.rfind(name, 0) == 0 ? m : detail::concat(name, ": ", m));
   }
   for (const auto& o : overrides) apply_override(prm, o);
   ProblemFile f = extract(prm, name);
+  // The domain first (a .mesh file is read later, by the driver).
+  const std::string& domain = f.problem.domain;
+  if (domain.size() < 5 || domain.compare(domain.size() - 5, 5, ".mesh") != 0) {
+    try {
+      parse_domain(domain, base_dir);
+    } catch (const InputError& e) {
+      throw InputError(detail::concat(name, ": Problem/domain: ", e.what()));
+    }
+  }
   // Compile the expressions now so that a bad one is reported before any work.
-  Problem check(f.problem);
-  (void)check;
+  try {
+    const Problem check(f.problem);
+  } catch (const InputError& e) {
+    throw InputError(detail::concat(name, ": ", e.what()));
+  }
   return f;
 }
 
@@ -291,7 +305,8 @@ ProblemFile read_problem_file(const std::string& path, const std::vector<std::st
         else
           prm.parse_input(in, path, "", false);
       },
-      path, overrides);
+      path, fs::path(path).has_parent_path() ? fs::path(path).parent_path().string() : ".",
+      overrides);
   f.path = path;
   f.base_dir = fs::path(path).has_parent_path() ? fs::path(path).parent_path().string() : ".";
   return f;
@@ -304,18 +319,38 @@ ProblemFile parse_problem_text(const std::string& text, const std::string& name,
         std::istringstream in(text);
         prm.parse_input(in, name, "", false);
       },
-      name, overrides);
+      name, ".", overrides);
   f.path = "";
   f.base_dir = ".";
   return f;
 }
 
 std::string parameter_documentation() {
-  ParameterHandler prm;
-  declare(prm);
+  // Problem-file syntax, so the listing itself is a valid problem file.
   std::ostringstream out;
-  prm.print_parameters(out, ParameterHandler::OutputStyle::PRM |
-                                ParameterHandler::OutputStyle::KeepDeclarationOrder);
+  out << "# coadapt problem-file parameters: default values, ranges and documentation.\n"
+         "# Expressions are muParser syntax in x, y with pi, the constants, and a ? b : c.\n";
+  std::string current;
+  for (const auto& e : entries()) {
+    if (current != e.section) {
+      if (!current.empty()) out << "end\n";
+      out << "\nsubsection " << e.section << "\n";
+      current = e.section;
+    }
+    std::string range;
+    switch (e.kind) {
+      case Kind::Text: range = "text"; break;
+      case Kind::Double:
+        range = detail::concat("real in [", e.lo, ", ", e.hi >= inf ? std::string("inf)") : detail::concat(e.hi, "]"));
+        break;
+      case Kind::Integer: range = detail::concat("integer in [", e.lo, ", ", e.hi, "]"); break;
+      case Kind::Selection: range = std::string("one of ") + e.selection; break;
+      case Kind::Bool: range = "true|false"; break;
+    }
+    out << "  # " << e.doc << "\n  # range: " << range << "\n  set " << e.key << " = "
+        << e.default_value << "\n";
+  }
+  if (!current.empty()) out << "end\n";
   return out.str();
 }
 

@@ -70,6 +70,7 @@ public:
     COADAPT_CHECK(!text_.empty(), "Problem/", key_, ": the expression is empty");
     parser_ = std::make_unique<dealii::FunctionParser<2>>(1);
     try {
+      const SilenceCerr quiet;
       parser_->initialize("x,y", text_, constants);
       const auto ids = identifiers(text_);
       constant_ = !ids.count("x") && !ids.count("y");
@@ -201,9 +202,8 @@ Problem::Problem(const ProblemSpec& spec) : impl_(std::make_unique<Impl>()) {
   if (any_dirichlet) {
     if (!trim(spec.dirichlet_value).empty())
       d.dirichlet = Expression("dirichlet value", spec.dirichlet_value, d.constants);
-    else
-      COADAPT_CHECK(d.exact.valid(),
-                    "Problem/dirichlet value is empty and there is no exact solution to use");
+    else if (!d.exact.valid())
+      d.dirichlet = Expression("dirichlet value", "0", d.constants);
   }
   d.neumann = Expression("neumann value", spec.neumann_value.empty() ? "0" : spec.neumann_value,
                          d.constants);

@@ -22,7 +22,7 @@ struct ProblemSpec {
   std::string exact_solution;              ///< u, empty when unknown
   std::string exact_gradient;              ///< "ux; uy", optional
   std::string dirichlet_markers = "all";   ///< all | none | comma list
-  std::string dirichlet_value;             ///< g; empty: the exact solution
+  std::string dirichlet_value;             ///< g; empty: the exact solution, or 0 without one
   std::string neumann_markers;             ///< comma list
   std::string neumann_value = "0";         ///< K∇u·n
 };

@@ -1,0 +1,185 @@
+// Foundation benchmark: the cost of each phase of one P1 solve at about 10⁶
+// DoFs, and coadapt's linear solve against raw Hypre on the same matrix with
+// the same settings (run alternately in this process; best of N each).
+//
+//   bench_foundation [--h 0.004] [--refinements 2] [--repeat 2] [--json FILE]
+//
+// Prints a table and a JSON object; it asserts nothing (benchmarks are not tests).
+#include <HYPRE.h>
+#include <HYPRE_krylov.h>
+#include <HYPRE_parcsr_ls.h>
+#include <mpi.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <string>
+
+#include "coadapt/mesh/domain.hpp"
+#include "coadapt/solver/fe_problem.hpp"
+#include "coadapt/solver/mpi.hpp"
+
+using namespace coadapt;
+using Clock = std::chrono::steady_clock;
+static double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+struct RawResult {
+  double setup_s, solve_s;
+  int iterations;
+  double residual;
+};
+
+// The raw-Hypre anchor: IJ/ParCSR + BoomerAMG(HMIS, ext+i, PMax 4, hybrid
+// symmetric GS, θ = 0.25) + PCG, written directly against the Hypre API.
+static RawResult raw_hypre(const CsrMatrix& A, const std::vector<double>& b, double tol) {
+  const int n = A.n_rows;
+  RawResult r{};
+  auto t = Clock::now();
+  HYPRE_IJMatrix ij;
+  HYPRE_IJMatrixCreate(MPI_COMM_WORLD, 0, n - 1, 0, n - 1, &ij);
+  HYPRE_IJMatrixSetObjectType(ij, HYPRE_PARCSR);
+  std::vector<HYPRE_Int> sizes(n), rows(n);
+  for (int i = 0; i < n; ++i) {
+    sizes[i] = A.row_ptr[i + 1] - A.row_ptr[i];
+    rows[i] = i;
+  }
+  HYPRE_IJMatrixSetRowSizes(ij, sizes.data());
+  HYPRE_IJMatrixInitialize(ij);
+  HYPRE_IJMatrixSetValues(ij, n, sizes.data(), rows.data(), A.col_idx.data(), A.values.data());
+  HYPRE_IJMatrixAssemble(ij);
+  HYPRE_ParCSRMatrix par;
+  HYPRE_IJMatrixGetObject(ij, (void**)&par);
+  HYPRE_IJVector ib, ix;
+  std::vector<double> zero(n, 0.0);
+  HYPRE_IJVectorCreate(MPI_COMM_WORLD, 0, n - 1, &ib);
+  HYPRE_IJVectorCreate(MPI_COMM_WORLD, 0, n - 1, &ix);
+  HYPRE_IJVectorSetObjectType(ib, HYPRE_PARCSR);
+  HYPRE_IJVectorSetObjectType(ix, HYPRE_PARCSR);
+  HYPRE_IJVectorInitialize(ib);
+  HYPRE_IJVectorInitialize(ix);
+  HYPRE_IJVectorSetValues(ib, n, rows.data(), b.data());
+  HYPRE_IJVectorSetValues(ix, n, rows.data(), zero.data());
+  HYPRE_IJVectorAssemble(ib);
+  HYPRE_IJVectorAssemble(ix);
+  HYPRE_ParVector pb, px;
+  HYPRE_IJVectorGetObject(ib, (void**)&pb);
+  HYPRE_IJVectorGetObject(ix, (void**)&px);
+  HYPRE_Solver amg, pcg;
+  HYPRE_BoomerAMGCreate(&amg);
+  HYPRE_BoomerAMGSetCoarsenType(amg, 10);
+  HYPRE_BoomerAMGSetInterpType(amg, 6);
+  HYPRE_BoomerAMGSetPMaxElmts(amg, 4);
+  HYPRE_BoomerAMGSetRelaxType(amg, 6);
+  HYPRE_BoomerAMGSetStrongThreshold(amg, 0.25);
+  HYPRE_BoomerAMGSetTol(amg, 0.0);
+  HYPRE_BoomerAMGSetMaxIter(amg, 1);
+  HYPRE_ParCSRPCGCreate(MPI_COMM_WORLD, &pcg);
+  HYPRE_PCGSetTol(pcg, tol);
+  HYPRE_PCGSetMaxIter(pcg, 1000);
+  HYPRE_PCGSetTwoNorm(pcg, 1);
+  HYPRE_PCGSetPrecond(pcg, (HYPRE_PtrToSolverFcn)HYPRE_BoomerAMGSolve, (HYPRE_PtrToSolverFcn)HYPRE_BoomerAMGSetup, amg);
+  HYPRE_ParCSRPCGSetup(pcg, par, pb, px);
+  r.setup_s = since(t);
+  t = Clock::now();
+  HYPRE_ParCSRPCGSolve(pcg, par, pb, px);
+  r.solve_s = since(t);
+  HYPRE_Int its;
+  HYPRE_PCGGetNumIterations(pcg, &its);
+  HYPRE_PCGGetFinalRelativeResidualNorm(pcg, &r.residual);
+  r.iterations = its;
+  HYPRE_ParCSRPCGDestroy(pcg);
+  HYPRE_BoomerAMGDestroy(amg);
+  HYPRE_IJMatrixDestroy(ij);
+  HYPRE_IJVectorDestroy(ib);
+  HYPRE_IJVectorDestroy(ix);
+  return r;
+}
+
+int main(int argc, char** argv) {
+  MpiSession mpi(argc, argv);
+  double h = 0.004;
+  int refinements = 2, repeat = 2;
+  std::string json;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--h" && i + 1 < argc) h = std::stod(argv[++i]);
+    else if (a == "--refinements" && i + 1 < argc) refinements = std::stoi(argv[++i]);
+    else if (a == "--repeat" && i + 1 < argc) repeat = std::stoi(argv[++i]);
+    else if (a == "--json" && i + 1 < argc) json = argv[++i];
+    else {
+      std::fprintf(stderr, "usage: bench_foundation [--h H] [--refinements R] [--repeat N] [--json FILE]\n");
+      return 1;
+    }
+  }
+  auto t = Clock::now();
+  Mesh mesh = triangulate(Domain::rectangle(0, 1, 0, 1), {h});
+  const double cdt_s = since(t);
+  const int cdt_vertices = mesh.n_vertices();
+  t = Clock::now();
+  for (int k = 0; k < refinements; ++k) mesh = refine_uniform(mesh);
+  const double refine_s = since(t);
+
+  ProblemSpec spec;
+  spec.rhs = "2*pi^2*sin(pi*x)*sin(pi*y)";
+  spec.exact_solution = "sin(pi*x)*sin(pi*y)";
+  spec.exact_gradient = "pi*cos(pi*x)*sin(pi*y); pi*sin(pi*x)*cos(pi*y)";
+  const Problem problem(spec);
+  t = Clock::now();
+  FeProblem fe(mesh, problem, {1});
+  const double fe_setup_s = since(t);
+  fe.assemble();
+  const double assemble_s = fe.assemble_seconds();
+
+  LinearSolverOptions options;
+  options.tolerance = 1e-10;
+  double best_coadapt = 1e300, best_raw = 1e300, c_setup = 0, c_solve = 0, r_setup = 0, r_solve = 0;
+  int c_its = 0, r_its = 0;
+  for (int k = 0; k < repeat; ++k) {
+    const RawResult raw = raw_hypre(fe.matrix(), fe.rhs(), options.tolerance);
+    if (raw.setup_s + raw.solve_s < best_raw) {
+      best_raw = raw.setup_s + raw.solve_s;
+      r_setup = raw.setup_s;
+      r_solve = raw.solve_s;
+      r_its = raw.iterations;
+    }
+    std::vector<double> x;
+    const SolveReport rep = solve_linear(fe.matrix(), fe.rhs(), x, options);
+    if (rep.setup_s + rep.solve_s < best_coadapt) {
+      best_coadapt = rep.setup_s + rep.solve_s;
+      c_setup = rep.setup_s;
+      c_solve = rep.solve_s;
+      c_its = rep.iterations;
+    }
+  }
+  fe.solve(options);
+  t = Clock::now();
+  const ErrorNorms e = fe.errors();
+  const double error_s = since(t);
+
+  const int n = fe.n_dofs();
+  if (mpi_rank() == 0) {
+    std::printf("coadapt foundation benchmark: P1 Poisson on (0,1)^2, %d DoFs, %d triangles, %d rank(s)\n",
+                n, mesh.n_triangles(), mpi_size());
+    std::printf("  mesh: CGAL CDT + Delaunay refinement (h=%g, %d vertices) %.3f s; %d uniform refinements %.3f s\n",
+                h, cdt_vertices, cdt_s, refinements, refine_s);
+    std::printf("  FE set-up (deal.II triangulation, DoFs, constraints, sparsity) %.3f s\n", fe_setup_s);
+    std::printf("  assembly %.3f s (%.3f us per DoF)\n", assemble_s, 1e6 * assemble_s / n);
+    std::printf("  AMG-PCG to 1e-10, coadapt: setup %.3f s + solve %.3f s, %d iterations\n", c_setup, c_solve, c_its);
+    std::printf("  AMG-PCG to 1e-10, raw Hypre: setup %.3f s + solve %.3f s, %d iterations\n", r_setup, r_solve, r_its);
+    std::printf("  ratio coadapt / raw Hypre (setup+solve, best of %d): %.3f (target <= 1.2)\n", repeat,
+                best_coadapt / best_raw);
+    std::printf("  error integration (L2 + H1, Witherden-Vincent degree 7) %.3f s: L2 %.3e, H1 %.3e\n", error_s, e.L2, e.H1);
+    char buf[2048];
+    std::snprintf(buf, sizeof buf,
+                  "{\"n_dofs\": %d, \"n_triangles\": %d, \"cdt_s\": %.4f, \"refine_s\": %.4f, \"fe_setup_s\": %.4f, "
+                  "\"assemble_s\": %.4f, \"assemble_us_per_dof\": %.4f, \"coadapt_setup_s\": %.4f, "
+                  "\"coadapt_solve_s\": %.4f, \"coadapt_iterations\": %d, \"raw_setup_s\": %.4f, \"raw_solve_s\": %.4f, "
+                  "\"raw_iterations\": %d, \"ratio\": %.4f, \"error_s\": %.4f, \"error_L2\": %.4e, \"error_H1\": %.4e}\n",
+                  n, mesh.n_triangles(), cdt_s, refine_s, fe_setup_s, assemble_s, 1e6 * assemble_s / n, c_setup,
+                  c_solve, c_its, r_setup, r_solve, r_its, best_coadapt / best_raw, error_s, e.L2, e.H1);
+    std::printf("%s", buf);
+    if (!json.empty()) std::ofstream(json) << buf;
+  }
+  return 0;
+}

@@ -1,0 +1,124 @@
+// The problem file: defaults, overrides, JSON, and every kind of bad input.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "coadapt/solver/parameters.hpp"
+#include "coadapt/solver/problem.hpp"
+#include "test_util.hpp"
+
+using namespace coadapt;
+
+TEST(ProblemFile, DefaultsAndOverrides) {
+  const ProblemFile f = parse_problem_text("", "empty.prm", {"Discretization/degree=2", "Solver/type=cg-ic"});
+  EXPECT_EQ(f.discretization.degree, 2);
+  EXPECT_EQ(f.solver.type, SolverType::CgIc);
+  EXPECT_DOUBLE_EQ(f.solver.tolerance, 1e-10);
+  EXPECT_EQ(f.adaptation.cycles, 8);
+  EXPECT_EQ(f.problem.domain, "square(0,1,0,1)");
+  EXPECT_GT(f.entries.size(), 30u);
+  EXPECT_EQ(f.entries.front().first, "Problem/domain");
+}
+
+TEST(ProblemFile, ReadsEveryShippedProblem) {
+  for (const char* name : {"smooth-aniso", "poisson", "variable-aniso", "lshape", "peak", "boundary-layer",
+                           "wavefront-mild", "internal-layer", "dmp-aniso"}) {
+    SCOPED_TRACE(name);
+    const ProblemFile f = read_problem_file(test::problems_dir() + "/" + name + ".prm");
+    const Problem p(f.problem);
+    // Every shipped problem with an exact solution has f consistent with it:
+    // checked by the convergence tests; here, only that everything evaluates.
+    EXPECT_TRUE(std::isfinite(p.rhs({0.3, 0.7})));
+  }
+}
+
+TEST(ProblemFile, ExpressionsConstantsAndMarkers) {
+  ProblemSpec s;
+  s.constants = "a=2, b=a*pi";
+  s.diffusion = "1+x; 0.5*a; 2+y";
+  s.rhs = "x > 0.5 ? b : -b";
+  s.exact_solution = "x*y";
+  s.dirichlet_markers = "1, 3";
+  s.neumann_markers = "2";
+  const Problem p(s);
+  const auto k = p.diffusion({0.5, 0.25});
+  EXPECT_DOUBLE_EQ(k[0], 1.5);
+  EXPECT_DOUBLE_EQ(k[1], 1.0);
+  EXPECT_DOUBLE_EQ(k[2], 2.25);
+  EXPECT_DOUBLE_EQ(p.rhs({0.75, 0}), 2 * M_PI);
+  EXPECT_DOUBLE_EQ(p.rhs({0.25, 0}), -2 * M_PI);
+  EXPECT_DOUBLE_EQ(p.dirichlet_value({0.5, 4}), 2.0);  // defaults to the exact solution
+  const auto g = p.exact_gradient({0.5, 0.25});       // numerical: no exact gradient given
+  EXPECT_NEAR(g[0], 0.25, 1e-9);
+  EXPECT_NEAR(g[1], 0.5, 1e-9);
+  EXPECT_TRUE(p.is_dirichlet(1));
+  EXPECT_FALSE(p.is_dirichlet(2));
+  EXPECT_TRUE(p.is_neumann(2));
+  EXPECT_FALSE(p.is_dirichlet(4));
+  EXPECT_FALSE(p.diffusion_isotropic());
+}
+
+TEST(ProblemFile, BadInputIsNamed) {
+  const auto dir = test::temp_dir();
+  auto file = [&](const char* name, const std::string& text) { return test::write_text(dir / name, text); };
+  EXPECT_INPUT_ERROR(read_problem_file((dir / "none.prm").string()), "none.prm: no such file");
+  EXPECT_INPUT_ERROR(read_problem_file(file("a.prm", "subsection Problem\n  set domian = lshape\nend\n")),
+                     "a.prm:2: No entry with name <domian>");
+  EXPECT_INPUT_ERROR(read_problem_file(file("b.prm", "subsection Problem\n  set rhs = sin(pi*x\nend\n")),
+                     "b.prm: Problem/rhs: cannot parse 'sin(pi*x'");
+  EXPECT_INPUT_ERROR(read_problem_file(file("c.prm", "subsection Problem\n  set domain = circle(1)\nend\n")),
+                     "c.prm: Problem/domain: unknown domain 'circle(1)'");
+  EXPECT_INPUT_ERROR(read_problem_file(file("d.prm", "subsection Discretization\n  set degree = 3\nend\n")),
+                     "d.prm:2: The entry value 3 for the entry named degree does not match");
+  EXPECT_INPUT_ERROR(read_problem_file(file("e.prm", "subsection Problem\n  set rhs = foo*x\nend\n")),
+                     "Problem/rhs: cannot parse 'foo*x'");
+  EXPECT_INPUT_ERROR(read_problem_file(file("f.prm", "subsection Adaptation\n  set h min = 1\n  set h max = 0.5\nend\n")),
+                     "f.prm: Adaptation/h min = 1 must be smaller than h max = 0.5");
+  EXPECT_INPUT_ERROR(read_problem_file(file("g.prm", "subsection Adaptation\n  set initial complexity = 0\nend\n")),
+                     "Adaptation/initial complexity = 0 must be > 0");
+  EXPECT_INPUT_ERROR(read_problem_file(file("h.prm", "subsection Mesh\n  set initial size = 0\nend\n")),
+                     "Mesh/initial size = 0 must be > 0");
+  EXPECT_INPUT_ERROR(read_problem_file(file("i.prm", "subsection Problem\n  set diffusion = 1; 2\nend\n")),
+                     "expected 'K' or 'K11; K12; K22'");
+  EXPECT_INPUT_ERROR(read_problem_file(file("j.prm", "subsection Problem\n  set constants = a\nend\n")),
+                     "Problem/constants: 'a' is not of the form name=value");
+  EXPECT_INPUT_ERROR(read_problem_file(file("k.prm", "subsection Problem\n  set rhs = 0/0\nend\n")),
+                     "Problem/rhs: '0/0' evaluates to");
+  EXPECT_INPUT_ERROR(read_problem_file(file("l.prm", "subsection Problem\n  set dirichlet markers = 1,x\nend\n")),
+                     "Problem/dirichlet markers: 'x' is not a boundary marker");
+  EXPECT_INPUT_ERROR(read_problem_file(file("m.prm", "subsection Problem\n  set dirichlet markers = 1\n  set neumann markers = 1\nend\n")),
+                     "boundary marker 1 is both a Dirichlet and a Neumann marker");
+  const auto ok = file("ok.prm", "");
+  EXPECT_INPUT_ERROR(read_problem_file(ok, {"Foo/bar=1"}), "--set 'Foo/bar=1': unknown parameter 'Foo/bar'");
+  EXPECT_INPUT_ERROR(read_problem_file(ok, {"Solver/tolerance=abc"}), "--set 'Solver/tolerance=abc': The string <abc>");
+  EXPECT_INPUT_ERROR(read_problem_file(ok, {"novalue"}), "expected Subsection/key=value");
+}
+
+TEST(ProblemFile, NaNAtAPointNamesThePoint) {
+  ProblemSpec s;
+  s.rhs = "log(x - 0.25)";
+  const Problem p(s);
+  EXPECT_NO_THROW(p.rhs({0.5, 0.5}));
+  EXPECT_INPUT_ERROR(p.rhs({0.125, 0.5}), "Problem/rhs: 'log(x - 0.25)' evaluates to");
+  EXPECT_INPUT_ERROR(p.rhs({0.125, 0.5}), "nan at (0.125, 0.5)");
+}
+
+TEST(ProblemFile, JsonInput) {
+  const auto dir = test::temp_dir();
+  const auto path = test::write_text(dir / "p.json", R"({
+  "Problem": { "domain": "lshape", "rhs": "1" },
+  "Discretization": { "degree": "2" }
+})");
+  const ProblemFile f = read_problem_file(path);
+  EXPECT_EQ(f.problem.domain, "lshape");
+  EXPECT_EQ(f.discretization.degree, 2);
+}
+
+TEST(ProblemFile, PrintedParametersAreAValidProblemFile) {
+  const auto dir = test::temp_dir();
+  const std::string doc = parameter_documentation();
+  EXPECT_NE(doc.find("# range: one of 1|2"), std::string::npos);
+  EXPECT_NE(doc.find("set tolerance = 1e-10"), std::string::npos);
+  const ProblemFile f = read_problem_file(test::write_text(dir / "all.prm", doc));
+  EXPECT_EQ(f.adaptation.cycles, 8);
+}
