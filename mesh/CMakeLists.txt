@@ -6,6 +6,7 @@ add_library(coadapt_mesh
   src/mesh.cpp
   src/predicates.cpp
   src/quality.cpp
+  src/spatial_order.cpp
   src/triangulate.cpp)
 add_library(coadapt::mesh ALIAS coadapt_mesh)
 set_target_properties(coadapt_mesh PROPERTIES EXPORT_NAME mesh OUTPUT_NAME coadapt_mesh)

@@ -43,7 +43,7 @@ void axes(std::ostringstream& o, const Panel& p, const std::string& xlabel,
       for (double e = std::ceil(lo); e <= std::floor(hi) + 1e-9; e += 1) t.push_back(e);
     } else {
       const double step = std::max(1.0, std::ceil((hi - lo) / 5.0));
-      for (double v = std::ceil(lo / step) * step; v <= hi + 1e-9; v += step) t.push_back(v);
+      for (double v = std::ceil(lo / step) * step; v <= hi + 1e-9; v += step) t.push_back(v + 0.0);
     }
     return t;
   };

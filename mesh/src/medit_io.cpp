@@ -89,7 +89,7 @@ Mesh read_medit_mesh(const std::string& path) {
   int dim = 0;
   read_header(in, dim);
   Mesh mesh;
-  std::vector<int> required;
+  std::vector<int> required, vertex_refs;
   bool has_edges = false, ended = false;
   while (!in.done() && !ended) {
     const int line = in.line();
@@ -101,10 +101,11 @@ Mesh read_medit_mesh(const std::string& path) {
       COADAPT_CHECK(mesh.points.empty(), path, ":", line, ": second 'Vertices' section");
       const int n = count("vertex count");
       mesh.points.resize(n);
+      vertex_refs.resize(n);
       for (int i = 0; i < n; ++i) {
         mesh.points[i][0] = in.next_double("vertex x");
         mesh.points[i][1] = in.next_double("vertex y");
-        in.next_int("vertex reference");
+        vertex_refs[i] = static_cast<int>(in.next_int("vertex reference"));
       }
     } else if (kw == "edges") {
       has_edges = true;
@@ -175,6 +176,11 @@ Mesh read_medit_mesh(const std::string& path) {
     }
   }
   mesh.classify_vertices(required);
+  // A corner joins several markers: keep the one the file gives when it is one of them.
+  for (int e = 0; e < mesh.n_edges(); ++e)
+    for (const int v : mesh.edges[e])
+      if (mesh.vertex_kinds[v] == VertexKind::Corner && vertex_refs[v] == mesh.edge_markers[e])
+        mesh.vertex_markers[v] = vertex_refs[v];
   mesh.validate(path);
   return mesh;
 }

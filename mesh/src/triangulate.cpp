@@ -256,6 +256,7 @@ Mesh triangulate(const Domain& domain, const TriangulateOptions& options) {
     }
   }
 
+  reorder_for_locality(mesh);
   const auto c = mesh.check();
   COADAPT_VERIFY(c.ok, "triangulate produced an invalid mesh: ", c.message);
   return mesh;

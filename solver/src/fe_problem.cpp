@@ -267,7 +267,9 @@ ErrorNorms FeProblem::errors() const {
   const auto& d = *impl_;
   COADAPT_CHECK(d.problem.has_exact_solution(), "error norms need an exact solution");
   COADAPT_VERIFY(d.solution_vec.size() == d.dof.n_dofs(), "solve() first");
-  const QWitherdenVincentSimplex<2> quadrature(std::min(d.fe.degree + 3, 7u));
+  // Exact to degree 2p + 3: the squared error of a smooth u against a degree-p
+  // u_h needs no more (P1: 7 points, P2: 15).
+  const QWitherdenVincentSimplex<2> quadrature(d.fe.degree + 2);
   FEValues<2> fv(d.mapping, d.fe, quadrature,
                  update_values | update_gradients | update_quadrature_points | update_JxW_values);
   std::vector<double> values(quadrature.size());

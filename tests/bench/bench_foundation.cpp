@@ -2,7 +2,7 @@
 // DoFs, and coadapt's linear solve against raw Hypre on the same matrix with
 // the same settings (run alternately in this process; best of N each).
 //
-//   bench_foundation [--h 0.004] [--refinements 2] [--repeat 2] [--json FILE]
+//   bench_foundation [--h 0.0063] [--refinements 2] [--repeat 2] [--json FILE]
 //
 // Prints a table and a JSON object; it asserts nothing (benchmarks are not tests).
 #include <HYPRE.h>
@@ -39,12 +39,12 @@ static RawResult raw_hypre(const CsrMatrix& A, const std::vector<double>& b, dou
   HYPRE_IJMatrix ij;
   HYPRE_IJMatrixCreate(MPI_COMM_WORLD, 0, n - 1, 0, n - 1, &ij);
   HYPRE_IJMatrixSetObjectType(ij, HYPRE_PARCSR);
-  std::vector<HYPRE_Int> sizes(n), rows(n);
+  std::vector<HYPRE_Int> sizes(n), rows(n), offd(n, 0);
   for (int i = 0; i < n; ++i) {
     sizes[i] = A.row_ptr[i + 1] - A.row_ptr[i];
     rows[i] = i;
   }
-  HYPRE_IJMatrixSetRowSizes(ij, sizes.data());
+  HYPRE_IJMatrixSetDiagOffdSizes(ij, sizes.data(), offd.data());
   HYPRE_IJMatrixInitialize(ij);
   HYPRE_IJMatrixSetValues(ij, n, sizes.data(), rows.data(), A.col_idx.data(), A.values.data());
   HYPRE_IJMatrixAssemble(ij);
@@ -98,7 +98,7 @@ static RawResult raw_hypre(const CsrMatrix& A, const std::vector<double>& b, dou
 
 int main(int argc, char** argv) {
   MpiSession mpi(argc, argv);
-  double h = 0.004;
+  double h = 0.0063;
   int refinements = 2, repeat = 2;
   std::string json;
   for (int i = 1; i < argc; ++i) {
@@ -135,21 +135,25 @@ int main(int argc, char** argv) {
   options.tolerance = 1e-10;
   double best_coadapt = 1e300, best_raw = 1e300, c_setup = 0, c_solve = 0, r_setup = 0, r_solve = 0;
   int c_its = 0, r_its = 0;
-  for (int k = 0; k < repeat; ++k) {
-    const RawResult raw = raw_hypre(fe.matrix(), fe.rhs(), options.tolerance);
-    if (raw.setup_s + raw.solve_s < best_raw) {
-      best_raw = raw.setup_s + raw.solve_s;
-      r_setup = raw.setup_s;
-      r_solve = raw.solve_s;
-      r_its = raw.iterations;
-    }
-    std::vector<double> x;
-    const SolveReport rep = solve_linear(fe.matrix(), fe.rhs(), x, options);
-    if (rep.setup_s + rep.solve_s < best_coadapt) {
-      best_coadapt = rep.setup_s + rep.solve_s;
-      c_setup = rep.setup_s;
-      c_solve = rep.solve_s;
-      c_its = rep.iterations;
+  // Alternate which one runs first: the first run in a process pays for page faults.
+  for (int k = 0; k < 2 * repeat; ++k) {
+    if ((k % 2 == 0) == (k / 2 % 2 == 0)) {
+      const RawResult raw = raw_hypre(fe.matrix(), fe.rhs(), options.tolerance);
+      if (raw.setup_s + raw.solve_s < best_raw) {
+        best_raw = raw.setup_s + raw.solve_s;
+        r_setup = raw.setup_s;
+        r_solve = raw.solve_s;
+        r_its = raw.iterations;
+      }
+    } else {
+      std::vector<double> x;
+      const SolveReport rep = solve_linear(fe.matrix(), fe.rhs(), x, options);
+      if (rep.setup_s + rep.solve_s < best_coadapt) {
+        best_coadapt = rep.setup_s + rep.solve_s;
+        c_setup = rep.setup_s;
+        c_solve = rep.solve_s;
+        c_its = rep.iterations;
+      }
     }
   }
   fe.solve(options);
@@ -169,7 +173,7 @@ int main(int argc, char** argv) {
     std::printf("  AMG-PCG to 1e-10, raw Hypre: setup %.3f s + solve %.3f s, %d iterations\n", r_setup, r_solve, r_its);
     std::printf("  ratio coadapt / raw Hypre (setup+solve, best of %d): %.3f (target <= 1.2)\n", repeat,
                 best_coadapt / best_raw);
-    std::printf("  error integration (L2 + H1, Witherden-Vincent degree 7) %.3f s: L2 %.3e, H1 %.3e\n", error_s, e.L2, e.H1);
+    std::printf("  error integration (L2 + H1, Witherden-Vincent, degree 2p+3) %.3f s: L2 %.3e, H1 %.3e\n", error_s, e.L2, e.H1);
     char buf[2048];
     std::snprintf(buf, sizeof buf,
                   "{\"n_dofs\": %d, \"n_triangles\": %d, \"cdt_s\": %.4f, \"refine_s\": %.4f, \"fe_setup_s\": %.4f, "

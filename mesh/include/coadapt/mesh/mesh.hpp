@@ -88,6 +88,11 @@ int incircle(const Point2& a, const Point2& b, const Point2& c, const Point2& d)
 /// The result satisfies `check().ok` when the input does.
 Mesh refine_uniform(const Mesh& mesh);
 
+/// Renumbers vertices along a Hilbert curve and sorts triangles by their
+/// lowest vertex (and marked edges likewise), for memory locality in
+/// assembly and AMG. Deterministic; the mesh stays valid.
+void reorder_for_locality(Mesh& mesh);
+
 /// Unique undirected edges of the mesh, each as (min, max) vertex index,
 /// sorted. #edges by 2.
 std::vector<std::array<int, 2>> unique_edges(const Mesh& mesh);

@@ -64,7 +64,7 @@ public:
   std::vector<double> vertex_values() const;
 
   /// L² and H¹-seminorm errors by high-order quadrature (Witherden–Vincent,
-  /// exact to degree 2p+4). \pre the problem has an exact solution.
+  /// exact to degree 2p+3). \pre the problem has an exact solution.
   ErrorNorms errors() const;
 
   /// Writes a VTU file: the solution (quadratic cells for P2), the exact
