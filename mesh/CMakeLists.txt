@@ -1,13 +1,17 @@
 find_package(CGAL 5.5 REQUIRED)
 
 add_library(coadapt_mesh
+  src/acvt.cpp
   src/domain.cpp
   src/medit_io.cpp
+  src/metric.cpp
   src/mesh.cpp
   src/predicates.cpp
   src/quality.cpp
+  src/remesh.cpp
   src/spatial_order.cpp
-  src/triangulate.cpp)
+  src/triangulate.cpp
+  src/work_mesh.cpp)
 add_library(coadapt::mesh ALIAS coadapt_mesh)
 set_target_properties(coadapt_mesh PROPERTIES EXPORT_NAME mesh OUTPUT_NAME coadapt_mesh)
 target_include_directories(coadapt_mesh PUBLIC
@@ -15,6 +19,13 @@ target_include_directories(coadapt_mesh PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(coadapt_mesh PUBLIC cxx_std_17)
 target_link_libraries(coadapt_mesh PRIVATE CGAL::CGAL)
+# The remesher's small geometric helpers live in several files: let the
+# optimiser inline across them.
+include(CheckIPOSupported)
+check_ipo_supported(RESULT COADAPT_IPO OUTPUT COADAPT_IPO_MESSAGE LANGUAGES CXX)
+if(COADAPT_IPO AND NOT COADAPT_SANITIZE)
+  set_property(TARGET coadapt_mesh PROPERTY INTERPROCEDURAL_OPTIMIZATION TRUE)
+endif()
 
 install(TARGETS coadapt_mesh EXPORT coadaptTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

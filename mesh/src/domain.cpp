@@ -163,6 +163,43 @@ Domain Domain::rectangle_with_hole(double x0, double x1, double y0, double y1, d
   return d;
 }
 
+Mesh structured_rectangle(int nx, int ny, double x0, double x1, double y0, double y1) {
+  COADAPT_CHECK(nx >= 1 && ny >= 1 && static_cast<double>(nx) * ny <= 1e8,
+                "structured mesh: need 1 <= nx, ny and nx*ny <= 1e8, got ", nx, " x ", ny);
+  COADAPT_CHECK(x0 < x1 && y0 < y1, "structured mesh: empty box");
+  Mesh m;
+  auto id = [&](int i, int j) { return j * (nx + 1) + i; };
+  for (int j = 0; j <= ny; ++j)
+    for (int i = 0; i <= nx; ++i)
+      m.points.push_back({i == nx ? x1 : x0 + (x1 - x0) * i / nx, j == ny ? y1 : y0 + (y1 - y0) * j / ny});
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      const int a = id(i, j), b = id(i + 1, j), c = id(i + 1, j + 1), d = id(i, j + 1);
+      if ((i + j) % 2 == 0) {
+        m.triangles.push_back({a, b, c});
+        m.triangles.push_back({a, c, d});
+      } else {
+        m.triangles.push_back({a, b, d});
+        m.triangles.push_back({b, c, d});
+      }
+    }
+  for (int i = 0; i < nx; ++i) {
+    m.edges.push_back({id(i, 0), id(i + 1, 0)});
+    m.edge_markers.push_back(1);
+    m.edges.push_back({id(i + 1, ny), id(i, ny)});
+    m.edge_markers.push_back(3);
+  }
+  for (int j = 0; j < ny; ++j) {
+    m.edges.push_back({id(nx, j), id(nx, j + 1)});
+    m.edge_markers.push_back(2);
+    m.edges.push_back({id(0, j + 1), id(0, j)});
+    m.edge_markers.push_back(4);
+  }
+  m.classify_vertices();
+  m.ensure_regions();
+  return m;
+}
+
 namespace {
 
 /// Reads the vertex block of a .node or .poly file.

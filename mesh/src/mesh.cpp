@@ -44,10 +44,6 @@ std::string point_str(const Point2& p) { return detail::concat("(", p[0], ", ", 
 
 }  // namespace
 
-double signed_area(const Point2& a, const Point2& b, const Point2& c) {
-  return 0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]));
-}
-
 MeshCheck Mesh::check() const {
   auto fail = [](std::string m) { return MeshCheck{false, std::move(m)}; };
   const int nv = n_vertices();

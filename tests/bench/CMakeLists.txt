@@ -7,3 +7,14 @@ target_include_directories(bench_foundation SYSTEM PRIVATE ${BENCH_HYPRE_INCLUDE
 target_link_libraries(bench_foundation PRIVATE coadapt::solver ${BENCH_HYPRE_LIBRARY} MPI::MPI_CXX)
 add_test(NAME bench.foundation_smoke COMMAND bench_foundation --h 0.05 --refinements 1 --repeat 1)
 set_tests_properties(bench.foundation_smoke PROPERTIES ENVIRONMENT "${COADAPT_TEST_ENV}" TIMEOUT 120)
+
+add_executable(bench_remesh bench_remesh.cpp)
+target_link_libraries(bench_remesh PRIVATE coadapt::mesh)
+add_test(NAME bench.remesh_smoke COMMAND bench_remesh --sizes small --acvt 2)
+set_tests_properties(bench.remesh_smoke PROPERTIES TIMEOUT 120)
+
+find_package(CGAL 5.5 REQUIRED)
+add_executable(bench_acvt bench_acvt.cpp)
+target_link_libraries(bench_acvt PRIVATE coadapt::mesh CGAL::CGAL)
+add_test(NAME bench.acvt_smoke COMMAND bench_acvt --h0 1.5e-3 --H 0.025 --lloyd 3 --lbfgs 3)
+set_tests_properties(bench.acvt_smoke PROPERTIES TIMEOUT 120)

@@ -112,9 +112,10 @@ TEST(Triangulate, InterfaceSegmentsAndRegions) {
   EXPECT_NEAR(area1, 0.5, 1e-12);
   EXPECT_NEAR(area2, 0.5, 1e-12);
   // Interface edges lie on x = 0.5.
-  for (int e = 0; e < m.n_edges(); ++e)
-    if (m.edge_markers[e] == 7)
-      for (const int v : m.edges[e]) EXPECT_EQ(m.points[v][0], 0.5);
+  for (int e = 0; e < m.n_edges(); ++e) {
+    if (m.edge_markers[e] != 7) continue;
+    for (const int v : m.edges[e]) EXPECT_EQ(m.points[v][0], 0.5);
+  }
 }
 
 TEST(Domain, RejectsBrokenGraphs) {

@@ -114,7 +114,9 @@ TEST(Mesh, RefineUniformKeepsValidityAreaAndMarkers) {
     for (int e = 0; e < r.n_edges(); ++e)
       for (const int v : r.edges[e]) {
         EXPECT_NE(r.vertex_kinds[v], VertexKind::Interior);
-        if (r.vertex_kinds[v] == VertexKind::Boundary) EXPECT_EQ(r.vertex_markers[v], r.edge_markers[e]);
+        if (r.vertex_kinds[v] == VertexKind::Boundary) {
+          EXPECT_EQ(r.vertex_markers[v], r.edge_markers[e]);
+        }
       }
     m = r;
   }

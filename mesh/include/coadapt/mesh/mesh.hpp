@@ -73,7 +73,9 @@ struct Mesh {
 
 /// Signed area of the triangle (a, b, c): positive when counter-clockwise.
 /// Floating point; use `orient2d` for decisions.
-double signed_area(const Point2& a, const Point2& b, const Point2& c);
+inline double signed_area(const Point2& a, const Point2& b, const Point2& c) {
+  return 0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]));
+}
 
 /// Exact orientation predicate (CGAL): +1 counter-clockwise, -1 clockwise, 0 collinear.
 int orient2d(const Point2& a, const Point2& b, const Point2& c);

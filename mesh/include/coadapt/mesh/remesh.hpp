@@ -1,0 +1,92 @@
+#pragma once
+/// \file remesh.hpp
+/// The anisotropic remesher (unit mesh of a metric by local operations), the
+/// ACVT/ACVDT optimisation after Du & Wang, and the metric measures of
+/// BENCHMARKS.md.
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "coadapt/mesh/metric.hpp"
+
+namespace coadapt {
+
+/// BENCHMARKS.md measures of a mesh against a vertex metric.
+struct MetricMeshQuality {
+  int n_vertices = 0, n_triangles = 0;
+  double complexity = 0;            ///< ∫√det M over the mesh
+  double expected_vertices = 0;     ///< 2C/√3
+  double unit_edge_fraction = 0;    ///< share of edges with ℓ_M ∈ [1/√2, √2]
+  double edge_length_min = 0, edge_length_mean = 0, edge_length_max = 0;
+  double quality_min = 0, quality_mean = 0;  ///< q_M with the mean vertex tensor
+  int inverted = 0;                 ///< triangles with orient2d ≤ 0 (exact)
+  int quality_below_0_3 = 0;        ///< triangles with q_M < 0.3
+};
+
+/// Measures `mesh` against the vertex metric `metric` (#V tensors).
+MetricMeshQuality measure(const Mesh& mesh, const Metric& metric);
+
+/// Per-triangle metric quality (#T values).
+std::vector<double> metric_qualities(const Mesh& mesh, const Metric& metric);
+
+enum class AcvtMethod { Lloyd, Lbfgs };
+
+/// Options of the ACVT optimisation (Du & Wang).
+struct AcvtOptions {
+  AcvtMethod method = AcvtMethod::Lbfgs;
+  int iterations = 10;        ///< optimisation iterations (≥ 0)
+  /// Isotropic CVT as the special case: energy with M = I and density
+  /// ρ = det M (= h⁻⁴ for M = h⁻² I, i.e. ρ = h^{−(d+2)}).
+  bool isotropic = false;
+  bool reconnect = true;      ///< anisotropic Delaunay flips after each iteration (ACVDT)
+  int lbfgs_memory = 7;
+};
+
+/// What the optimisation did: the energy before the first and after
+/// every iteration (`energy[0]` is the start), and the elapsed seconds.
+struct AcvtReport {
+  std::vector<double> energy;
+  std::vector<double> seconds;
+  long moves = 0, rejected_moves = 0, flips = 0;
+};
+
+/// Optimises the vertex positions of `mesh` as generators of an anisotropic
+/// centroidal Voronoi tessellation of the metric, E = Σᵢ ∫_{Vᵢ} ρ (x−zᵢ)ᵀM(x)(x−zᵢ),
+/// with Vᵢ approximated on the triangulation (its barycentric dual, exact
+/// quadrature for M linear on each triangle), and reconnection by metric
+/// Delaunay flips (the ACVDT). Corners stay, boundary vertices move
+/// along their segment, no triangle is ever inverted (exact orientation).
+/// Each iteration is linear in the number of vertices.
+AcvtReport optimize_acvt(Mesh& mesh, const MetricField& metric, const AcvtOptions& options = {});
+
+enum class RemeshStatus { Converged, Degraded };
+
+struct RemeshOptions {
+  int max_passes = 30;        ///< split/collapse/flip/smooth passes at most (termination)
+  int smoothing_sweeps = 2;   ///< smoothing sweeps per pass
+  AcvtOptions acvt;           ///< the final ACVT optimisation (iterations = 0: none)
+  /// Called with a one-line status at each pass.
+  std::function<void(const std::string&)> progress;
+};
+
+struct RemeshReport {
+  RemeshStatus status = RemeshStatus::Converged;
+  std::string message;        ///< what was not reached, when Degraded
+  int passes = 0;
+  long splits = 0, collapses = 0, flips = 0, moves = 0;
+  double time_s = 0, acvt_time_s = 0;
+  AcvtReport acvt;
+};
+
+/// Unit mesh of `metric` from `mesh` by local operations: split edges with
+/// ℓ_M > √2, collapse edges with ℓ_M < 1/√2, metric Delaunay flips and
+/// smoothing, then the ACVT optimisation. Corners and required vertices stay,
+/// boundary vertices slide along their segments, markers and regions survive.
+/// Exact orientation tests: never an inverted or degenerate element. Bounded
+/// passes; deterministic. The result is validated. When the passes end with
+/// edges still outside [1/√2, √2] the best mesh is returned, status Degraded.
+Mesh remesh(const Mesh& mesh, const MetricField& metric, const RemeshOptions& options = {},
+            RemeshReport* report = nullptr);
+
+}  // namespace coadapt

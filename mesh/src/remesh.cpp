@@ -1,0 +1,249 @@
+// Unit mesh of a metric by local operations (split, collapse, flip, smooth),
+// in bounded passes, followed by the ACVT optimisation.
+#include "coadapt/mesh/remesh.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "coadapt/mesh/error.hpp"
+#include "work_mesh.hpp"
+
+namespace coadapt {
+
+namespace {
+
+using detail::kNone;
+using detail::WorkMesh;
+using Clock = std::chrono::steady_clock;
+
+constexpr double kLongEdge = 1.4142135623730951;   // √2
+constexpr double kShortEdge = 0.7071067811865476;  // 1/√2
+
+struct EdgeRef {
+  double length;
+  int a, b;
+  int t, i;  ///< where the edge was when collected (checked before use)
+};
+
+/// Unique edges (a < b by slot order of the triangle) whose length satisfies `keep`.
+template <typename Keep>
+std::vector<EdgeRef> collect_edges(const WorkMesh& w, Keep keep) {
+  std::vector<EdgeRef> out;
+  for (int t = 0; t < w.n_triangle_slots(); ++t) {
+    if (!w.alive(t)) continue;
+    for (int i = 0; i < 3; ++i) {
+      const int n = w.nb[t][i];
+      if (n >= 0 && n / 3 < t) continue;
+      const int a = w.v[t][(i + 1) % 3], b = w.v[t][(i + 2) % 3];
+      const double l = w.length(a, b);
+      if (keep(l)) out.push_back({l, std::min(a, b), std::max(a, b), t, i});
+    }
+  }
+  return out;
+}
+
+long split_pass(WorkMesh& w) {
+  auto edges = collect_edges(w, [](double l) { return l > kLongEdge; });
+  std::sort(edges.begin(), edges.end(), [](const EdgeRef& x, const EdgeRef& y) {
+    return x.length != y.length ? x.length > y.length : (x.a != y.a ? x.a < y.a : x.b < y.b);
+  });
+  long n = 0;
+  for (const auto& e : edges) {
+    int t = e.t, i = e.i;
+    const int x = w.v[t][(i + 1) % 3], y = w.v[t][(i + 2) % 3];
+    const bool same = w.alive(t) && std::min(x, y) == e.a && std::max(x, y) == e.b;
+    if (!same && !w.find_edge(e.a, e.b, t, i)) continue;
+    // Neighbouring splits can have made this edge's split a bad idea: the
+    // two new edges to the opposite vertices must not be very short.
+    n += w.split(t, i);
+  }
+  return n;
+}
+
+long collapse_pass(WorkMesh& w) {
+  auto edges = collect_edges(w, [](double l) { return l < kShortEdge; });
+  std::sort(edges.begin(), edges.end(), [](const EdgeRef& x, const EdgeRef& y) {
+    return x.length != y.length ? x.length < y.length : (x.a != y.a ? x.a < y.a : x.b < y.b);
+  });
+  long n = 0;
+  for (const auto& e : edges) {
+    if (w.vdead[e.a] || w.vdead[e.b]) continue;
+    if (w.length(e.a, e.b) >= kShortEdge) continue;
+    // Remove the vertex of the lower kind (interior before boundary).
+    const bool a_first = static_cast<int>(w.kind[e.a]) <= static_cast<int>(w.kind[e.b]);
+    const int x = a_first ? e.a : e.b, y = a_first ? e.b : e.a;
+    if (w.collapse(x, y, kLongEdge, 0.3) || w.collapse(y, x, kLongEdge, 0.3)) ++n;
+  }
+  return n;
+}
+
+/// The two neighbours of boundary vertex a along its segment (marker vmark[a]).
+bool boundary_neighbours(const WorkMesh& w, int a, const std::vector<int>& ball, int& e1, int& e2) {
+  e1 = e2 = -1;
+  for (const int t : ball) {
+    const int i = w.local(t, a);
+    if (w.mk[t][(i + 2) % 3] == w.vmark[a]) {  // edge (a, v[i+1])
+      const int x = w.v[t][(i + 1) % 3];
+      if (e1 < 0) e1 = x;
+      else if (x != e1 && e2 < 0) e2 = x;
+    }
+    if (w.mk[t][(i + 1) % 3] == w.vmark[a]) {  // edge (v[i+2], a)
+      const int x = w.v[t][(i + 2) % 3];
+      if (e1 < 0) e1 = x;
+      else if (x != e1 && e2 < 0) e2 = x;
+    }
+  }
+  return e1 >= 0 && e2 >= 0;
+}
+
+long smooth_pass(WorkMesh& w, int sweeps) {
+  long moved = 0;
+  std::vector<int> ball;
+  const double s3 = std::sqrt(3.0) / 2;
+  for (int sweep = 0; sweep < sweeps; ++sweep) {
+    for (int a = 0; a < w.n_vertex_slots(); ++a) {
+      if (w.vdead[a] || w.kind[a] == VertexKind::Corner) continue;
+      w.ball(a, ball);
+      double old_min = INFINITY;
+      for (const int t : ball) old_min = std::min(old_min, w.quality(t));
+      Point2 target{0, 0};
+      if (w.kind[a] == VertexKind::Interior) {
+        // Mean of the points that make each ball triangle equilateral in M(a).
+        const Tensor2 S = sqrt_tensor(w.m[a]);
+        const Tensor2 Si = inverse(S);
+        double sx = 0, sy = 0;
+        for (const int t : ball) {
+          const int i = w.local(t, a);
+          const auto& p1 = w.p[w.v[t][(i + 1) % 3]];
+          const auto& p2 = w.p[w.v[t][(i + 2) % 3]];
+          const double P1x = S.m11 * p1[0] + S.m12 * p1[1], P1y = S.m12 * p1[0] + S.m22 * p1[1];
+          const double P2x = S.m11 * p2[0] + S.m12 * p2[1], P2y = S.m12 * p2[0] + S.m22 * p2[1];
+          const double dx = P2x - P1x, dy = P2y - P1y;
+          const double Ix = 0.5 * (P1x + P2x) - s3 * dy, Iy = 0.5 * (P1y + P2y) + s3 * dx;
+          sx += Si.m11 * Ix + Si.m12 * Iy;
+          sy += Si.m12 * Ix + Si.m22 * Iy;
+        }
+        target = {sx / ball.size(), sy / ball.size()};
+      } else {
+        // Along the segment, to where both boundary edges have equal metric length.
+        int e1, e2;
+        if (!boundary_neighbours(w, a, ball, e1, e2)) continue;
+        const double l1 = w.length(e1, a), l2 = w.length(a, e2);
+        const double f = 0.5 * (l2 - l1) / (l1 + l2);
+        target = {w.p[a][0] + f * (w.p[e2][0] - w.p[e1][0]), w.p[a][1] + f * (w.p[e2][1] - w.p[e1][1])};
+      }
+      const Point2 from = w.p[a];
+      for (const double omega : {1.0, 0.5}) {
+        const Point2 x{from[0] + omega * (target[0] - from[0]), from[1] + omega * (target[1] - from[1])};
+        if (w.move(a, x, ball, old_min)) {
+          ++moved;
+          break;
+        }
+      }
+    }
+  }
+  return moved;
+}
+
+}  // namespace
+
+MetricMeshQuality measure(const Mesh& mesh, const Metric& metric) {
+  COADAPT_CHECK(metric.n_vertices() == mesh.n_vertices(), "metric has ", metric.n_vertices(),
+                " tensors for ", mesh.n_vertices(), " vertices");
+  MetricMeshQuality q;
+  q.n_vertices = mesh.n_vertices();
+  q.n_triangles = mesh.n_triangles();
+  q.complexity = complexity(mesh, metric);
+  q.expected_vertices = expected_vertices(q.complexity);
+  const auto edges = unique_edges(mesh);
+  q.edge_length_min = INFINITY;
+  double sum = 0;
+  long unit = 0;
+  for (const auto& e : edges) {
+    const double l = edge_length(mesh.points[e[0]], mesh.points[e[1]], metric.tensors[e[0]], metric.tensors[e[1]]);
+    q.edge_length_min = std::min(q.edge_length_min, l);
+    q.edge_length_max = std::max(q.edge_length_max, l);
+    sum += l;
+    unit += (l >= kShortEdge && l <= kLongEdge);
+  }
+  q.edge_length_mean = edges.empty() ? 0 : sum / edges.size();
+  q.unit_edge_fraction = edges.empty() ? 0 : static_cast<double>(unit) / edges.size();
+  q.quality_min = INFINITY;
+  double qs = 0;
+  for (const auto& t : mesh.triangles) {
+    if (orient2d(mesh.points[t[0]], mesh.points[t[1]], mesh.points[t[2]]) <= 0) ++q.inverted;
+    const double qt = metric_quality(mesh.points[t[0]], mesh.points[t[1]], mesh.points[t[2]],
+                                     metric.tensors[t[0]], metric.tensors[t[1]], metric.tensors[t[2]]);
+    q.quality_min = std::min(q.quality_min, qt);
+    q.quality_below_0_3 += qt < 0.3;
+    qs += qt;
+  }
+  q.quality_mean = mesh.triangles.empty() ? 0 : qs / mesh.triangles.size();
+  return q;
+}
+
+std::vector<double> metric_qualities(const Mesh& mesh, const Metric& metric) {
+  std::vector<double> q(mesh.triangles.size());
+  for (std::size_t k = 0; k < q.size(); ++k) {
+    const auto& t = mesh.triangles[k];
+    q[k] = metric_quality(mesh.points[t[0]], mesh.points[t[1]], mesh.points[t[2]], metric.tensors[t[0]],
+                          metric.tensors[t[1]], metric.tensors[t[2]]);
+  }
+  return q;
+}
+
+Mesh remesh(const Mesh& input, const MetricField& field, const RemeshOptions& options, RemeshReport* report) {
+  const auto start = Clock::now();
+  input.validate("remesh input");
+  COADAPT_CHECK(options.max_passes >= 0 && options.smoothing_sweeps >= 0, "remesh: negative pass counts");
+  RemeshReport rep;
+  WorkMesh w(input, field);
+  long last_changes = -1;
+  for (int pass = 0; pass < options.max_passes; ++pass) {
+    const long ns = split_pass(w);
+    const long nc = collapse_pass(w);
+    w.flip_sweeps(8);
+    // Once the mesh is nearly unit, global smoothing only costs time: the
+    // last few splits and collapses are cleaned up by flips, and the ACVT
+    // optimisation smooths everything at the end.
+    if (ns + nc > w.n_live_vertices() / 200) {
+      smooth_pass(w, options.smoothing_sweeps);
+      w.flip_sweeps(8);
+    }
+    rep.passes = pass + 1;
+    if (options.progress)
+      options.progress(detail::concat("remesh pass ", pass + 1, ": ", w.n_live_vertices(), " vertices, ", ns,
+                                      " splits, ", nc, " collapses"));
+    // Converged, or a handful of splits and collapses undoing each other.
+    const long changes = ns + nc;
+    if (changes == 0) break;
+    if (changes <= w.n_live_vertices() / 1000 && changes >= last_changes) break;
+    last_changes = changes;
+  }
+  rep.splits = w.stats.splits;
+  rep.collapses = w.stats.collapses;
+  rep.flips = w.stats.flips;
+  rep.moves = w.stats.moves;
+  Mesh out = w.to_mesh();
+  const auto acvt_start = Clock::now();
+  if (options.acvt.iterations > 0) {
+    if (options.progress) options.progress("ACVT optimisation");
+    rep.acvt = detail::optimize_acvt_unchecked(out, field, options.acvt);
+  }
+  rep.acvt_time_s = std::chrono::duration<double>(Clock::now() - acvt_start).count();
+  reorder_for_locality(out);
+  const auto check = out.check();
+  COADAPT_VERIFY(check.ok, "remesh produced an invalid mesh: ", check.message);
+  const auto q = measure(out, sample(field, out));
+  if (q.edge_length_max > kLongEdge * 1.5 || q.edge_length_min < kShortEdge / 1.5) {
+    rep.status = RemeshStatus::Degraded;
+    rep.message = detail::concat("edge lengths in [", q.edge_length_min, ", ", q.edge_length_max,
+                                 "] after ", rep.passes, " passes");
+  }
+  rep.time_s = std::chrono::duration<double>(Clock::now() - start).count();
+  if (report) *report = rep;
+  return out;
+}
+
+}  // namespace coadapt

@@ -1,0 +1,110 @@
+#pragma once
+// The remesher's working mesh: triangles with neighbour links, edge markers
+// and per-vertex metrics, and the local operations (split, collapse, flip,
+// move) that keep it valid. Private to coadapt::mesh.
+//
+// Conventions: triangle t has vertices v[t] = (v0, v1, v2) counter-clockwise;
+// "edge i" of t is the edge opposite vertex i, (v[i+1], v[i+2]). nb[t][i]
+// encodes the neighbour across edge i as 3·t' + j (edge j of t' is the same
+// edge) or -1 at the boundary; mk[t][i] is its marker or kNone.
+
+#include <array>
+#include <climits>
+#include <vector>
+
+#include "coadapt/mesh/metric.hpp"
+#include "coadapt/mesh/remesh.hpp"
+
+namespace coadapt::detail {
+
+constexpr int kNone = INT_MIN;  // "edge not marked"
+
+struct OpStats {
+  long splits = 0, collapses = 0, flips = 0, moves = 0;
+};
+
+class WorkMesh {
+public:
+  /// \pre mesh.check().ok; vertex metrics are sampled from `field`.
+  WorkMesh(const Mesh& mesh, const MetricField& field);
+
+  /// The live part as a `Mesh` (vertices and triangles renumbered in order).
+  Mesh to_mesh() const;
+
+  // --- queries -----------------------------------------------------------
+  int n_triangle_slots() const { return static_cast<int>(v.size()); }
+  int n_vertex_slots() const { return static_cast<int>(p.size()); }
+  int n_live_vertices() const { return live_vertices_; }
+  int n_live_triangles() const { return live_triangles_; }
+  bool alive(int t) const { return !tdead[t]; }
+  double length(int a, int b) const { return edge_length(p[a], p[b], m[a], m[b]); }
+  double quality(int t) const;
+  /// Triangles around vertex a, counter-clockwise; for a boundary vertex the
+  /// first one has the boundary edge (a, next) on its clockwise side.
+  void ball(int a, std::vector<int>& tris) const;
+  /// The triangle and edge index of the edge (a, b), or false when absent.
+  bool find_edge(int a, int b, int& t, int& i) const;
+  int local(int t, int a) const { return v[t][0] == a ? 0 : v[t][1] == a ? 1 : 2; }
+
+  // --- operations (each returns false and changes nothing when invalid) ---
+  /// Splits edge i of t at its metric midpoint.
+  bool split(int t, int i);
+  /// Moves vertex a onto b and removes it (edge (a, b) must exist). Checks
+  /// kinds (corners stay, boundary vertices only along their segment), the
+  /// link condition, exact orientation, the longest new edge (≤ max_length)
+  /// and the quality (new minimum ≥ min_quality_ratio × old minimum).
+  bool collapse(int a, int b, double max_length, double min_quality_ratio);
+  /// Flips edge i of t when the metric Delaunay criterion asks for it (or
+  /// unconditionally with `force`), never a marked edge, never into an
+  /// inverted or degenerate pair (exact orientation).
+  bool flip_if_better(int t, int i);
+  /// Metric Delaunay flips to a fixed point (at most `max_sweeps`): the first
+  /// sweep tests every edge once, later ones only the triangles changed by
+  /// the previous sweep. Returns the number of flips.
+  long flip_sweeps(int max_sweeps);
+  /// Moves vertex a to x when every triangle of its ball stays positively
+  /// oriented (exact) and, if `min_quality` ≥ 0, the ball's minimum metric
+  /// quality with the new metric is at least `min_quality`.
+  bool move(int a, const Point2& x, const std::vector<int>& ball_tris, double min_quality);
+  /// The metric field value at x, with vertex a's location hint.
+  Tensor2 metric_at(const Point2& x, int a) const { return field_.at(x, hint[a]); }
+
+  // --- data --------------------------------------------------------------
+  std::vector<Point2> p;
+  std::vector<Tensor2> m;
+  std::vector<VertexKind> kind;
+  std::vector<int> vmark;
+  mutable std::vector<int> hint;
+  std::vector<int> vtri;
+  std::vector<char> vdead;
+  std::vector<std::array<int, 3>> v, nb, mk;
+  std::vector<int> region;
+  std::vector<char> tdead;
+  OpStats stats;
+
+private:
+  int new_triangle();
+  int new_vertex(const Point2& x, const Tensor2& metric, int hint_from);
+  void link(int enc, int other) {
+    if (enc >= 0) nb[enc / 3][enc % 3] = other;
+  }
+  const MetricField& field_;
+  int live_vertices_ = 0, live_triangles_ = 0;
+  std::vector<int> free_t_, free_v_;
+  mutable std::vector<int> scratch_;
+  std::vector<int> ball_a_, ball_b_, ring_a_, ring_b_;
+  std::vector<int> stamp_;
+  int stamp_counter_ = 0;
+};
+
+/// `optimize_acvt` without validating its input and output (the remesher's
+/// mesh is valid by construction and checked once at the end).
+AcvtReport optimize_acvt_unchecked(Mesh& mesh, const MetricField& field, const AcvtOptions& options);
+
+/// Metric Delaunay predicate (floating point, with a relative tolerance): true
+/// when d lies strictly inside the circumellipse of the counter-clockwise
+/// triangle (a, b, c) measured in the metric mbar.
+bool in_circumellipse(const Point2& a, const Point2& b, const Point2& c, const Point2& d,
+                      const Tensor2& mbar);
+
+}  // namespace coadapt::detail
