@@ -19,6 +19,7 @@
 #include "coadapt/solver/mpi.hpp"
 #include "coadapt/solver/parameters.hpp"
 #include "demo_problem.hpp"
+#include "metric_commands.hpp"
 
 namespace {
 
@@ -124,6 +125,23 @@ int run(int argc, char** argv) {
   mesh->add_option("--out", mesh_out, "output medit mesh (.mesh)")->required();
   mesh->add_option("--set", mesh_sets, "override a problem-file entry (repeatable)");
 
+  RemeshArgs remesh_args;
+  auto* remesh = app.add_subcommand("remesh", "unit mesh of a metric: local operations, then ACVT optimisation");
+  remesh->add_option("--mesh", remesh_args.mesh, "input medit mesh (.mesh)")->required();
+  remesh->add_option("--out", remesh_args.out, "output medit mesh (.mesh); STEM.vtu and STEM.svg go beside it")->required();
+  add_metric_options(remesh, remesh_args.metric);
+  remesh->add_option("--acvt", remesh_args.acvt, "ACVT iterations (0: none)")->capture_default_str();
+  remesh->add_option("--method", remesh_args.method, "ACVT method: lloyd | lbfgs")->capture_default_str();
+  remesh->add_option("--vertices", remesh_args.vertices, "scale the metric to this target vertex count");
+  remesh->add_option("--json", remesh_args.json, "also write the report JSON to this file");
+  remesh->add_flag("--quiet", remesh_args.quiet, "no progress display");
+
+  QualityArgs quality_args;
+  auto* quality = app.add_subcommand("quality", "measure a mesh against a metric (BENCHMARKS.md measures)");
+  quality->add_option("--mesh", quality_args.mesh, "medit mesh (.mesh)")->required();
+  add_metric_options(quality, quality_args.metric);
+  quality->add_option("--json", quality_args.json, "also write the report JSON to this file");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -153,6 +171,8 @@ int run(int argc, char** argv) {
     }
     return 0;
   }
+  if (*remesh) return run_remesh(remesh_args);
+  if (*quality) return run_quality(quality_args);
   if (*solve) return run_study(read_problem_file(solve_args.problem, solve_args.sets), solve_args, "solve");
   // The demo, explicitly or by default.
   return run_study(parse_problem_text(coadapt_demo_problem, "smooth-aniso (embedded)", demo_args.sets),

@@ -11,6 +11,7 @@ add_library(coadapt_mesh
   src/remesh.cpp
   src/spatial_order.cpp
   src/triangulate.cpp
+  src/vtu_io.cpp
   src/work_mesh.cpp)
 add_library(coadapt::mesh ALIAS coadapt_mesh)
 set_target_properties(coadapt_mesh PROPERTIES EXPORT_NAME mesh OUTPUT_NAME coadapt_mesh)

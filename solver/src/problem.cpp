@@ -67,7 +67,7 @@ public:
   Expression(const std::string& key, const std::string& text,
              const std::map<std::string, double>& constants)
       : key_(key), text_(trim(text)) {
-    COADAPT_CHECK(!text_.empty(), "Problem/", key_, ": the expression is empty");
+    COADAPT_CHECK(!text_.empty(), prefix(), ": the expression is empty");
     parser_ = std::make_unique<dealii::FunctionParser<2>>(1);
     try {
       const SilenceCerr quiet;
@@ -77,17 +77,18 @@ public:
       // Evaluate once: undefined names and type errors surface here.
       value_ = parser_->value(dealii::Point<2>(0.5, 0.5));
     } catch (const dealii::ExceptionBase& e) {
-      throw InputError(detail::concat("Problem/", key_, ": cannot parse '", text_,
-                                      "': ", dealii_message(e)));
+      throw InputError(detail::concat(prefix(), ": cannot parse '", text_, "': ", dealii_message(e)));
     } catch (const std::exception& e) {
-      throw InputError(
-          detail::concat("Problem/", key_, ": cannot parse '", text_, "': ", e.what()));
+      throw InputError(detail::concat(prefix(), ": cannot parse '", text_, "': ", e.what()));
     }
     if (constant_)
-      COADAPT_CHECK(std::isfinite(value_), "Problem/", key_, ": '", text_, "' evaluates to ",
-                    value_);
+      COADAPT_CHECK(std::isfinite(value_), prefix(), ": '", text_, "' evaluates to ", value_);
   }
   bool valid() const { return parser_ != nullptr; }
+  /// Problem-file keys are named "Problem/key"; others (--metric-expr) as given.
+  std::string prefix() const {
+    return key_.rfind("--", 0) == 0 ? key_ : "Problem/" + key_;
+  }
   bool constant() const { return constant_; }
   const std::string& text() const { return text_; }
 
@@ -95,8 +96,8 @@ public:
     if (constant_) return value_;
     const double v = parser_->value(dealii::Point<2>(p[0], p[1]));
     if (!std::isfinite(v))
-      throw InputError(detail::concat("Problem/", key_, ": '", text_, "' evaluates to ", v,
-                                      " at (", p[0], ", ", p[1], ")"));
+      throw InputError(detail::concat(prefix(), ": '", text_, "' evaluates to ", v, " at (", p[0],
+                                      ", ", p[1], ")"));
     return v;
   }
 
@@ -154,6 +155,29 @@ MarkerSet parse_markers(const std::string& key, const std::string& text) {
 }
 
 }  // namespace
+
+struct ExpressionList::Impl {
+  std::vector<Expression> e;
+};
+
+ExpressionList::ExpressionList(const std::string& text, int n, const std::string& what,
+                               const std::string& constants)
+    : impl_(std::make_unique<Impl>()) {
+  const auto c = parse_constants(constants);
+  const auto parts = split(text, ';');
+  COADAPT_CHECK(static_cast<int>(parts.size()) == n, what, ": expected ", n,
+                " expressions separated by ';', found ", parts.size(), " in '", text, "'");
+  for (const auto& part : parts) impl_->e.emplace_back(what, part, c);
+}
+ExpressionList::~ExpressionList() = default;
+ExpressionList::ExpressionList(ExpressionList&&) noexcept = default;
+
+std::vector<double> ExpressionList::operator()(const Point2& p) const {
+  std::vector<double> out;
+  out.reserve(impl_->e.size());
+  for (const auto& e : impl_->e) out.push_back(e(p));
+  return out;
+}
 
 struct Problem::Impl {
   ProblemSpec spec;

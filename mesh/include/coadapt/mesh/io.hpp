@@ -3,7 +3,9 @@
 /// Mesh and vertex-field files: medit `.mesh` / `.sol` (the format of MMG),
 /// and the atomic-write helper every coadapt writer goes through.
 
+#include <array>
 #include <functional>
+#include <map>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -46,5 +48,14 @@ VertexField read_medit_sol(const std::string& path);
 
 /// Writes a medit `.sol` file (2D, 17 significant digits).
 void write_medit_sol(const VertexField& field, const std::string& path);
+
+/// Writes an ASCII VTU (ParaView) file of the mesh with per-vertex fields
+/// (`point_data`: #V values each; `point_tensors`: #V symmetric tensors
+/// (m11, m12, m22), written as full 3×3 tensors) and per-triangle fields
+/// (`cell_data`: #T values each). Atomic like every writer.
+void write_vtu(const Mesh& mesh, const std::string& path,
+               const std::map<std::string, std::vector<double>>& point_data = {},
+               const std::map<std::string, std::vector<double>>& cell_data = {},
+               const std::map<std::string, std::vector<std::array<double, 3>>>& point_tensors = {});
 
 }  // namespace coadapt

@@ -1,0 +1,191 @@
+// `coadapt remesh` and `coadapt quality`: a mesh and a metric from the
+// command line (a medit .sol file on the mesh, or expressions of x and y).
+#include "metric_commands.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "coadapt/adapt/svg_plot.hpp"
+#include "coadapt/mesh/error.hpp"
+#include "coadapt/mesh/io.hpp"
+#include "coadapt/mesh/remesh.hpp"
+#include "coadapt/solver/problem.hpp"
+
+namespace coadapt {
+
+namespace {
+
+/// Multiplies another field by a constant (the metric scaled to a target count).
+class ScaledField : public MetricField {
+public:
+  ScaledField(std::shared_ptr<const MetricField> base, double alpha) : base_(std::move(base)), alpha_(alpha) {}
+  Tensor2 at(const Point2& p, int& hint) const override { return alpha_ * base_->at(p, hint); }
+
+private:
+  std::shared_ptr<const MetricField> base_;
+  double alpha_;
+};
+
+/// An analytic field from expressions, with the expressions kept alive.
+class ExpressionField : public MetricField {
+public:
+  ExpressionField(const std::string& text, bool sizes)
+      : e_(text, 3, sizes ? "--size-expr" : "--metric-expr"), sizes_(sizes) {}
+  Tensor2 at(const Point2& p, int&) const override {
+    const auto v = e_(p);
+    Tensor2 t;
+    if (sizes_) {
+      COADAPT_CHECK(v[0] > 0 && v[1] > 0, "--size-expr: sizes (", v[0], ", ", v[1], ") at (", p[0], ", ", p[1],
+                    ") must be positive");
+      t = from_sizes(v[0], v[1], v[2]);
+    } else {
+      t = {v[0], v[1], v[2]};
+    }
+    COADAPT_CHECK(is_spd(t), sizes_ ? "--size-expr" : "--metric-expr", ": tensor (", t.m11, ", ", t.m12, ", ",
+                  t.m22, ") at (", p[0], ", ", p[1], ") is not symmetric positive definite");
+    return t;
+  }
+
+private:
+  ExpressionList e_;
+  bool sizes_;
+};
+
+std::string stem_of(const std::string& out) {
+  std::filesystem::path p(out);
+  return (p.parent_path() / p.stem()).string();
+}
+
+nlohmann::json quality_json(const MetricMeshQuality& q) {
+  return {{"n_vertices", q.n_vertices},
+          {"n_triangles", q.n_triangles},
+          {"complexity", q.complexity},
+          {"expected_vertices", q.expected_vertices},
+          {"unit_edge_fraction", q.unit_edge_fraction},
+          {"edge_length_min", q.edge_length_min},
+          {"edge_length_mean", q.edge_length_mean},
+          {"edge_length_max", q.edge_length_max},
+          {"quality_min", q.quality_min},
+          {"quality_mean", q.quality_mean},
+          {"quality_below_0_3", q.quality_below_0_3},
+          {"inverted", q.inverted}};
+}
+
+void write_json(const nlohmann::json& j, const std::string& path) {
+  const std::string text = j.dump(2) + "\n";
+  std::cout << text;
+  if (!path.empty()) write_file_atomically(path, [&](std::ostream& o) { o << text; });
+}
+
+}  // namespace
+
+void add_metric_options(CLI::App* cmd, MetricArgs& a) {
+  cmd->add_option("--metric", a.sol, "metric at the mesh vertices: medit .sol, tensor (m11 m12 m22) or scalar size h");
+  cmd->add_option("--metric-expr", a.metric_expr, "metric \"m11; m12; m22\" as expressions of x, y");
+  cmd->add_option("--size-expr", a.size_expr, "sizes \"h1; h2; theta\": M = R(theta) diag(h1^-2, h2^-2) R(theta)^T");
+}
+
+std::shared_ptr<const MetricField> make_metric(const MetricArgs& a, const Mesh& mesh) {
+  const int given = !a.sol.empty() + !a.metric_expr.empty() + !a.size_expr.empty();
+  COADAPT_CHECK(given == 1, "give exactly one of --metric FILE.sol, --metric-expr, --size-expr (", given, " given)");
+  if (!a.metric_expr.empty()) return std::make_shared<ExpressionField>(a.metric_expr, false);
+  if (!a.size_expr.empty()) return std::make_shared<ExpressionField>(a.size_expr, true);
+  const VertexField f = read_medit_sol(a.sol);
+  COADAPT_CHECK(f.n_vertices() == mesh.n_vertices(), a.sol, ": ", f.n_vertices(), " values for a mesh of ",
+                mesh.n_vertices(), " vertices");
+  Metric m;
+  if (f.type == 1) {
+    try {
+      m = metric_from_sizes(f.values);
+    } catch (const InputError& e) {
+      throw InputError(a.sol + ": " + e.what());
+    }
+  } else {
+    m.tensors.resize(f.n_vertices());
+    for (int v = 0; v < f.n_vertices(); ++v) m.tensors[v] = {f.values[3 * v], f.values[3 * v + 1], f.values[3 * v + 2]};
+  }
+  m.validate(a.sol);
+  return std::make_shared<BackgroundMetric>(mesh, m);
+}
+
+int run_remesh(const RemeshArgs& a) {
+  const auto start = std::chrono::steady_clock::now();
+  COADAPT_CHECK(a.acvt >= 0 && a.acvt <= 100000, "--acvt ", a.acvt, " must lie in [0, 100000]");
+  COADAPT_CHECK(a.vertices >= 0, "--vertices ", a.vertices, " must be positive");
+  COADAPT_CHECK(a.method == "lloyd" || a.method == "lbfgs", "--method '", a.method, "': lloyd | lbfgs");
+  const Mesh input = read_medit_mesh(a.mesh);
+  std::shared_ptr<const MetricField> field = make_metric(a.metric, input);
+  if (a.vertices > 0) {
+    // Complexity of the field on the input mesh refined until it resolves it.
+    Mesh fine = input;
+    while (fine.n_triangles() < 200000) fine = refine_uniform(fine);
+    const double c = complexity(fine, sample(*field, fine));
+    field = std::make_shared<ScaledField>(field, scale_for_vertices(c, a.vertices));
+  }
+  // Check the metric on the input vertices first: a bad tensor is bad input.
+  (void)sample(*field, input);
+  RemeshOptions o;
+  o.acvt.iterations = a.acvt;
+  o.acvt.method = a.method == "lloyd" ? AcvtMethod::Lloyd : AcvtMethod::Lbfgs;
+  if (!a.quiet && ::isatty(2))
+    o.progress = [](const std::string& s) { std::fprintf(stderr, "\r\033[K%s", s.c_str()), std::fflush(stderr); };
+  RemeshReport r;
+  const Mesh out = remesh(input, *field, o, &r);
+  if (o.progress) std::fprintf(stderr, "\r\033[K");
+  const Metric m = sample(*field, out);
+  const MetricMeshQuality q = measure(out, m);
+  const auto qualities = metric_qualities(out, m);
+  write_medit_mesh(out, a.out);
+  const std::string stem = stem_of(a.out);
+  std::vector<std::array<double, 3>> tensors(m.tensors.size());
+  std::vector<double> hmin(m.tensors.size()), hmax(m.tensors.size());
+  for (std::size_t v = 0; v < tensors.size(); ++v) {
+    const auto& t = m.tensors[v];
+    tensors[v] = {t.m11, t.m12, t.m22};
+    const auto e = eigen(t);
+    hmin[v] = 1 / std::sqrt(e.lambda1);
+    hmax[v] = 1 / std::sqrt(e.lambda2);
+  }
+  write_vtu(out, stem + ".vtu", {{"h_min", hmin}, {"h_max", hmax}}, {{"quality", qualities}}, {{"metric", tensors}});
+  const std::string svg = mesh_svg(out, qualities);
+  write_file_atomically(stem + ".svg", [&](std::ostream& os) { os << svg; });
+
+  nlohmann::json j = quality_json(q);
+  j["time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  j["remesh_s"] = r.time_s;
+  j["acvt_s"] = r.acvt_time_s;
+  j["passes"] = r.passes;
+  j["splits"] = r.splits;
+  j["collapses"] = r.collapses;
+  j["flips"] = r.flips;
+  j["status"] = r.status == RemeshStatus::Converged ? "converged" : "degraded";
+  j["message"] = r.message;
+  j["acvt"] = {{"method", a.method}, {"iterations", static_cast<int>(r.acvt.energy.size()) - 1},
+               {"energy", r.acvt.energy}};
+  j["input"] = {{"mesh", a.mesh}, {"n_vertices", input.n_vertices()}, {"n_triangles", input.n_triangles()}};
+  j["outputs"] = {a.out, stem + ".vtu", stem + ".svg"};
+  write_json(j, a.json);
+  if (r.status != RemeshStatus::Converged) {
+    std::fprintf(stderr, "coadapt: the remesher did not reach the metric (%s); the best valid mesh was written\n",
+                 r.message.c_str());
+    return 2;
+  }
+  return 0;
+}
+
+int run_quality(const QualityArgs& a) {
+  const auto start = std::chrono::steady_clock::now();
+  const Mesh mesh = read_medit_mesh(a.mesh);
+  const auto field = make_metric(a.metric, mesh);
+  const MetricMeshQuality q = measure(mesh, sample(*field, mesh));
+  nlohmann::json j = quality_json(q);
+  j["time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  write_json(j, a.json);
+  return 0;
+}
+
+}  // namespace coadapt
