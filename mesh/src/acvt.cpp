@@ -45,31 +45,65 @@ public:
     const int n = w_.n_vertex_slots();
     A_.assign(n, Tensor2{0, 0, 0});
     b_.assign(n, {0, 0});
-    static const double L[5][3] = {{0.75, 0.25, 0}, {5.0 / 12, 5.0 / 12, 1.0 / 6}, {2.0 / 3, 1.0 / 6, 1.0 / 6},
-                                   {5.0 / 12, 1.0 / 6, 5.0 / 12}, {0.75, 0, 0.25}};
-    static const double W[5] = {1.0 / 18, 1.0 / 18, 2.0 / 18, 1.0 / 18, 1.0 / 18};
     double e = 0;
+    Point2 poly[8], tmp[8];
     for (int t = 0; t < w_.n_triangle_slots(); ++t) {
       if (!w_.alive(t)) continue;
       const auto& x = w_.v[t];
-      const double area = signed_area(w_.p[x[0]], w_.p[x[1]], w_.p[x[2]]);
+      Tensor2 M = (1.0 / 3) * (fm_[x[0]] + fm_[x[1]] + fm_[x[2]]);
+      double rho = 1;
+      if (o_.isotropic) {
+        rho = M.det();
+        M = Tensor2{};
+      }
       for (int i = 0; i < 3; ++i) {
-        const int a = x[i], b = x[(i + 1) % 3], c = x[(i + 2) % 3];
-        const Point2 &pa = w_.p[a], &pb = w_.p[b], &pc = w_.p[c];
-        for (int q = 0; q < 5; ++q) {
-          const double la = L[q][0], lb = L[q][1], lc = L[q][2];
-          const Point2 y{la * pa[0] + lb * pb[0] + lc * pc[0], la * pa[1] + lb * pb[1] + lc * pc[1]};
-          Tensor2 M = la * fm_[a] + lb * fm_[b] + lc * fm_[c];
-          double wt = W[q] * area;
-          if (o_.isotropic) {
-            wt *= M.det();
-            M = Tensor2{};
+        const int a = x[i];
+        const Point2& z = w_.p[a];
+        int np = 3;
+        for (int k = 0; k < 3; ++k) poly[k] = w_.p[x[(i + k) % 3]];
+        // Clip K by the metric bisectors with the two other vertices:
+        // keep {y : 2 (z_j − z)ᵀ M y ≤ z_jᵀ M z_j − zᵀ M z}.
+        for (int k = 1; k < 3 && np > 0; ++k) {
+          const Point2& zj = w_.p[x[(i + k) % 3]];
+          const double dx = zj[0] - z[0], dy = zj[1] - z[1];
+          const double nx = 2 * (M.m11 * dx + M.m12 * dy), ny = 2 * (M.m12 * dx + M.m22 * dy);
+          const double rhs = M.quad(zj[0], zj[1]) - M.quad(z[0], z[1]);
+          int nt = 0;
+          for (int q = 0; q < np; ++q) {
+            const Point2& P = poly[q];
+            const Point2& Q = poly[(q + 1) % np];
+            const double fp = nx * P[0] + ny * P[1] - rhs, fq = nx * Q[0] + ny * Q[1] - rhs;
+            if (fp <= 0) tmp[nt++] = P;
+            if ((fp < 0) != (fq < 0) && fp != fq) {
+              const double s = fp / (fp - fq);
+              if (s > 0 && s < 1) tmp[nt++] = {P[0] + s * (Q[0] - P[0]), P[1] + s * (Q[1] - P[1])};
+            }
           }
-          e += wt * M.quad(y[0] - pa[0], y[1] - pa[1]);
-          A_[a] = A_[a] + wt * M;
-          b_[a][0] += wt * (M.m11 * y[0] + M.m12 * y[1]);
-          b_[a][1] += wt * (M.m12 * y[0] + M.m22 * y[1]);
+          np = nt;
+          for (int q = 0; q < np; ++q) poly[q] = tmp[q];
         }
+        // Area, first and second moments of the convex polygon (fan from poly[0]).
+        double area = 0, sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0;
+        for (int q = 1; q + 1 < np; ++q) {
+          const Point2 &p0 = poly[0], &p1 = poly[q], &p2 = poly[q + 1];
+          const double ar = signed_area(p0, p1, p2);
+          const double cx = p0[0] + p1[0] + p2[0], cy = p0[1] + p1[1] + p2[1];
+          area += ar;
+          sx += ar * cx / 3;
+          sy += ar * cy / 3;
+          sxx += ar / 12 * (p0[0] * p0[0] + p1[0] * p1[0] + p2[0] * p2[0] + cx * cx);
+          sxy += ar / 12 * (p0[0] * p0[1] + p1[0] * p1[1] + p2[0] * p2[1] + cx * cy);
+          syy += ar / 12 * (p0[1] * p0[1] + p1[1] * p1[1] + p2[1] * p2[1] + cy * cy);
+        }
+        if (!(area > 0)) continue;
+        // ∫ (y − z)ᵀ M (y − z) = M : (∫yyᵀ − z Sᵀ − S zᵀ + area z zᵀ).
+        const double cxx = sxx - 2 * z[0] * sx + area * z[0] * z[0];
+        const double cxy = sxy - z[0] * sy - z[1] * sx + area * z[0] * z[1];
+        const double cyy = syy - 2 * z[1] * sy + area * z[1] * z[1];
+        e += rho * (M.m11 * cxx + 2 * M.m12 * cxy + M.m22 * cyy);
+        A_[a] = A_[a] + (rho * area) * M;
+        b_[a][0] += rho * (M.m11 * sx + M.m12 * sy);
+        b_[a][1] += rho * (M.m12 * sx + M.m22 * sy);
       }
     }
     return e;

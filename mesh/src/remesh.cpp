@@ -97,7 +97,9 @@ bool boundary_neighbours(const WorkMesh& w, int a, const std::vector<int>& ball,
   return e1 >= 0 && e2 >= 0;
 }
 
-long smooth_pass(WorkMesh& w, int sweeps) {
+/// Smoothing sweeps; with `only_below` < 1, only the vertices of triangles
+/// whose quality is below it.
+long smooth_pass(WorkMesh& w, int sweeps, double only_below = 2.0) {
   long moved = 0;
   std::vector<int> ball;
   const double s3 = std::sqrt(3.0) / 2;
@@ -107,6 +109,7 @@ long smooth_pass(WorkMesh& w, int sweeps) {
       w.ball(a, ball);
       double old_min = INFINITY;
       for (const int t : ball) old_min = std::min(old_min, w.quality(t));
+      if (old_min >= only_below) continue;
       Point2 target{0, 0};
       if (w.kind[a] == VertexKind::Interior) {
         // Mean of the points that make each ball triangle equilateral in M(a).
@@ -193,8 +196,26 @@ std::vector<double> metric_qualities(const Mesh& mesh, const Metric& metric) {
   return q;
 }
 
-Mesh remesh(const Mesh& input, const MetricField& field, const RemeshOptions& options, RemeshReport* report) {
+namespace {
+
+/// The field times a constant.
+class Scaled : public MetricField {
+public:
+  Scaled(const MetricField& f, double a) : f_(f), a_(a) {}
+  Tensor2 at(const Point2& p, int& hint) const override { return a_ * f_.at(p, hint); }
+
+private:
+  const MetricField& f_;
+  double a_;
+};
+
+}  // namespace
+
+Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOptions& options, RemeshReport* report) {
   const auto start = Clock::now();
+  COADAPT_CHECK(options.density_correction > 0.5 && options.density_correction <= 2,
+                "remesh: density correction ", options.density_correction, " outside (0.5, 2]");
+  const Scaled field(user_field, options.density_correction);
   input.validate("remesh input");
   COADAPT_CHECK(options.max_passes >= 0 && options.smoothing_sweeps >= 0, "remesh: negative pass counts");
   RemeshReport rep;
@@ -231,15 +252,31 @@ Mesh remesh(const Mesh& input, const MetricField& field, const RemeshOptions& op
     if (options.progress) options.progress("ACVT optimisation");
     rep.acvt = detail::optimize_acvt_unchecked(out, field, options.acvt);
   }
+  if (options.acvt.iterations > 0) {
+    // Clean-up after the optimisation: the few edges it stretched or shrank
+    // past the unit range, and the vertices of its worst triangles.
+    WorkMesh c(out, field);
+    const long ns = split_pass(c), nc = collapse_pass(c);
+    c.flip_sweeps(8);
+    smooth_pass(c, 3, 0.6);
+    c.flip_sweeps(8);
+    rep.splits += ns;
+    rep.collapses += nc;
+    rep.flips += c.stats.flips;
+    rep.moves += c.stats.moves;
+    out = c.to_mesh();
+  }
   rep.acvt_time_s = std::chrono::duration<double>(Clock::now() - acvt_start).count();
   reorder_for_locality(out);
   const auto check = out.check();
   COADAPT_VERIFY(check.ok, "remesh produced an invalid mesh: ", check.message);
-  const auto q = measure(out, sample(field, out));
-  if (q.edge_length_max > kLongEdge * 1.5 || q.edge_length_min < kShortEdge / 1.5) {
+  const auto q = measure(out, sample(user_field, out));
+  // "Could not reach the metric": edges a factor 2 outside the unit range, or
+  // fewer than 90 % of the edges in it.
+  if (q.edge_length_max > 2 * kLongEdge || q.edge_length_min < 0.5 * kShortEdge || q.unit_edge_fraction < 0.9) {
     rep.status = RemeshStatus::Degraded;
-    rep.message = detail::concat("edge lengths in [", q.edge_length_min, ", ", q.edge_length_max,
-                                 "] after ", rep.passes, " passes");
+    rep.message = detail::concat("edge lengths in [", q.edge_length_min, ", ", q.edge_length_max, "], ",
+                                 100 * q.unit_edge_fraction, " % unit, after ", rep.passes, " passes");
   }
   rep.time_s = std::chrono::duration<double>(Clock::now() - start).count();
   if (report) *report = rep;

@@ -66,6 +66,10 @@ struct RemeshOptions {
   int max_passes = 30;        ///< split/collapse/flip/smooth passes at most (termination)
   int smoothing_sweeps = 2;   ///< smoothing sweeps per pass
   AcvtOptions acvt;           ///< the final ACVT optimisation (iterations = 0: none)
+  /// The metric is multiplied by this factor while remeshing: unit meshes
+  /// are not made of equilateral unit triangles, and without it they carry
+  /// about 4.5 % more vertices than 2C/√3 (measured by bench_remesh).
+  double density_correction = 0.955;
   /// Called with a one-line status at each pass.
   std::function<void(const std::string&)> progress;
 };
@@ -85,7 +89,8 @@ struct RemeshReport {
 /// boundary vertices slide along their segments, markers and regions survive.
 /// Exact orientation tests: never an inverted or degenerate element. Bounded
 /// passes; deterministic. The result is validated. When the passes end with
-/// edges still outside [1/√2, √2] the best mesh is returned, status Degraded.
+/// edges a factor 2 outside [1/√2, √2] or fewer than 90 % unit edges, the best
+/// mesh is returned with status Degraded.
 Mesh remesh(const Mesh& mesh, const MetricField& metric, const RemeshOptions& options = {},
             RemeshReport* report = nullptr);
 

@@ -1,0 +1,162 @@
+// The remesher and the ACVT optimisation on the analytic metrics of
+// BENCHMARKS.md: validity, counts as ranges, quality, boundaries, energy.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
+
+#include "coadapt/mesh/domain.hpp"
+#include "coadapt/mesh/quality.hpp"
+#include "coadapt/mesh/remesh.hpp"
+#include "test_util.hpp"
+
+using namespace coadapt;
+
+namespace {
+
+AnalyticMetric linear2d(double h0, double H) {
+  return AnalyticMetric([=](const Point2& p) { return from_sizes(H, h0 + 2 * (H - h0) * std::abs(p[1] - 0.5), 0.0); });
+}
+AnalyticMetric circle(double h0, double H) {
+  return AnalyticMetric([=](const Point2& p) {
+    const double dx = p[0] - 0.5, dy = p[1] - 0.5;
+    return from_sizes(h0 + 2 * (H - h0) * std::abs(std::hypot(dx, dy) - 0.5), H, std::atan2(dy, dx));
+  });
+}
+double exact_expected_vertices(const MetricField& f, const Mesh& domain_mesh) {
+  Mesh fine = domain_mesh;
+  while (fine.n_triangles() < 100000) fine = refine_uniform(fine);
+  return expected_vertices(complexity(fine, sample(f, fine)));
+}
+
+}  // namespace
+
+TEST(Remesh, Linear2dFromStructuredMesh) {
+  const Mesh input = structured_rectangle(20, 20);
+  const auto field = linear2d(1.5e-3, 0.025);
+  RemeshReport r;
+  const Mesh m = remesh(input, field, {}, &r);
+  ASSERT_TRUE(m.check().ok) << m.check().message;
+  EXPECT_EQ(r.status, RemeshStatus::Converged) << r.message;
+  const auto q = measure(m, sample(field, m));
+  const double expected = exact_expected_vertices(field, input);
+  EXPECT_GE(q.n_vertices, 0.95 * expected);
+  EXPECT_LE(q.n_vertices, 1.08 * expected);
+  EXPECT_GE(q.unit_edge_fraction, 0.975);
+  EXPECT_GE(q.quality_mean, 0.955);
+  EXPECT_GE(q.quality_min, 0.4);
+  EXPECT_EQ(q.inverted, 0);
+  // Boundary preserved: the area, the corners, the markers and their lines.
+  EXPECT_NEAR(m.area(), 1.0, 1e-12);
+  EXPECT_EQ(std::set<int>(m.edge_markers.begin(), m.edge_markers.end()), (std::set<int>{1, 2, 3, 4}));
+  std::set<std::pair<double, double>> corners;
+  for (int v = 0; v < m.n_vertices(); ++v) {
+    const auto& p = m.points[v];
+    if (m.vertex_kinds[v] == VertexKind::Corner) corners.insert({p[0], p[1]});
+    if (m.vertex_kinds[v] != VertexKind::Boundary) continue;
+    switch (m.vertex_markers[v]) {
+      case 1: ASSERT_EQ(p[1], 0.0); break;
+      case 2: ASSERT_EQ(p[0], 1.0); break;
+      case 3: ASSERT_EQ(p[1], 1.0); break;
+      case 4: ASSERT_EQ(p[0], 0.0); break;
+      default: FAIL() << "marker " << m.vertex_markers[v];
+    }
+  }
+  EXPECT_EQ(corners, (std::set<std::pair<double, double>>{{0, 0}, {1, 0}, {1, 1}, {0, 1}}));
+}
+
+TEST(Remesh, CircleOnLshapeWithHoleAndRegions) {
+  // A non-convex domain with a re-entrant corner, a hole and an interface.
+  Domain d = Domain::lshape();
+  const Mesh input = triangulate(d, {0.25});
+  const auto field = circle(3e-3, 0.05);
+  const Mesh m = remesh(input, field);
+  ASSERT_TRUE(m.check().ok) << m.check().message;
+  const auto q = measure(m, sample(field, m));
+  EXPECT_NEAR(m.area(), 3.0, 1e-12);
+  EXPECT_GE(q.unit_edge_fraction, 0.97);
+  EXPECT_GE(q.quality_mean, 0.94);
+  EXPECT_GE(q.quality_min, 0.3);
+  EXPECT_EQ(std::set<int>(m.edge_markers.begin(), m.edge_markers.end()), (std::set<int>{1, 2, 3, 4, 5, 6}));
+
+  const Mesh h = triangulate(Domain::rectangle_with_hole(0, 1, 0, 1, 0.3, 0.6, 0.3, 0.6), {0.2});
+  const auto iso = AnalyticMetric([](const Point2& p) { return isotropic(0.01 + 0.05 * p[0]); });
+  const Mesh mh = remesh(h, iso);
+  ASSERT_TRUE(mh.check().ok);
+  EXPECT_NEAR(mh.area(), 1 - 0.09, 1e-12);
+  EXPECT_GE(measure(mh, sample(iso, mh)).quality_mean, 0.95);
+}
+
+TEST(Remesh, Deterministic) {
+  const Mesh input = structured_rectangle(10, 10);
+  const auto field = circle(5e-3, 0.05);
+  const Mesh a = remesh(input, field), b = remesh(input, field);
+  EXPECT_EQ(a.points, b.points);
+  EXPECT_EQ(a.triangles, b.triangles);
+  EXPECT_EQ(a.edges, b.edges);
+}
+
+TEST(Remesh, BackgroundMetricFromVertices) {
+  // The same linear-2d metric given at the vertices of a fine background mesh.
+  const Mesh bg = structured_rectangle(60, 60);
+  const auto analytic = linear2d(3e-3, 0.04);
+  const BackgroundMetric field(bg, sample(analytic, bg));
+  const Mesh m = remesh(structured_rectangle(5, 5), field);
+  ASSERT_TRUE(m.check().ok);
+  const auto q = measure(m, sample(field, m));
+  EXPECT_GE(q.unit_edge_fraction, 0.97);
+  EXPECT_GE(q.quality_mean, 0.95);
+}
+
+TEST(Remesh, BadMetricIsRejectedWithThePoint) {
+  const AnalyticMetric bad([](const Point2& p) { return p[0] > 0.5 ? Tensor2{1, 2, 1} : isotropic(0.1); });
+  EXPECT_INPUT_ERROR(remesh(structured_rectangle(4, 4), bad), "is not symmetric positive definite");
+  const AnalyticMetric nan([](const Point2&) { return Tensor2{NAN, 0, 1}; });
+  EXPECT_INPUT_ERROR(remesh(structured_rectangle(4, 4), nan), "metric at (");
+}
+
+TEST(Acvt, LloydEnergyNeverIncreases) {
+  const auto field = linear2d(2e-3, 0.03);
+  RemeshOptions o;
+  o.acvt.iterations = 0;
+  Mesh m = remesh(structured_rectangle(10, 10), field, o);
+  AcvtOptions a;
+  a.method = AcvtMethod::Lloyd;
+  a.iterations = 30;
+  const auto r = optimize_acvt(m, field, a);
+  ASSERT_EQ(r.energy.size(), 31u);
+  for (std::size_t k = 1; k < r.energy.size(); ++k)
+    EXPECT_LE(r.energy[k], r.energy[k - 1] * (1 + 1e-12)) << "iteration " << k;
+  EXPECT_LT(r.energy.back(), 0.99 * r.energy.front());
+  EXPECT_TRUE(m.check().ok);
+}
+
+TEST(Acvt, LbfgsIsAheadOfLloyd) {
+  const auto field = linear2d(1e-3, 0.02);
+  RemeshOptions o;
+  o.acvt.iterations = 0;
+  const Mesh unit = remesh(structured_rectangle(10, 10), field, o);
+  AcvtReport r[2];
+  for (int k = 0; k < 2; ++k) {
+    Mesh m = unit;
+    AcvtOptions a;
+    a.method = k == 0 ? AcvtMethod::Lloyd : AcvtMethod::Lbfgs;
+    a.iterations = 15;
+    r[k] = optimize_acvt(m, field, a);
+    EXPECT_TRUE(m.check().ok);
+  }
+  EXPECT_EQ(r[0].energy.front(), r[1].energy.front());
+  EXPECT_LT(r[1].energy.back(), r[0].energy.back());
+}
+
+TEST(Acvt, IsotropicCvtOfUniformDensityIsNearlyEquilateral) {
+  Mesh m = triangulate(Domain::rectangle(0, 1, 0, 1), {0.04});
+  const AnalyticMetric uniform([](const Point2&) { return isotropic(0.03); });
+  AcvtOptions a;
+  a.isotropic = true;
+  a.iterations = 60;
+  const auto r = optimize_acvt(m, uniform, a);
+  ASSERT_TRUE(m.check().ok);
+  EXPECT_LT(r.energy.back(), r.energy.front());
+  EXPECT_GE(euclidean_quality(m).quality_mean, 0.97);
+}
