@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 
 #include "coadapt/mesh/error.hpp"
 #include "work_mesh.hpp"
@@ -219,9 +220,12 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
   input.validate("remesh input");
   COADAPT_CHECK(options.max_passes >= 0 && options.smoothing_sweeps >= 0, "remesh: negative pass counts");
   RemeshReport rep;
-  WorkMesh w(input, field);
+  auto wp = std::make_unique<WorkMesh>(input, field);
+  detail::OpStats done;  // operations of the working meshes already replaced
   long last_changes = -1;
+  int ordered_at = wp->n_live_vertices();
   for (int pass = 0; pass < options.max_passes; ++pass) {
+    WorkMesh& w = *wp;
     const long ns = split_pass(w);
     const long nc = collapse_pass(w);
     w.flip_sweeps(8);
@@ -241,12 +245,25 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
     if (changes == 0) break;
     if (changes <= w.n_live_vertices() / 1000 && changes >= last_changes) break;
     last_changes = changes;
+    // Splits append vertices and triangles at the end: renumber along the
+    // Hilbert curve when the mesh has grown, for memory locality.
+    if (w.n_live_vertices() > 20000 && w.n_live_vertices() > 1.5 * ordered_at) {
+      Mesh tmp = w.to_mesh();
+      reorder_for_locality(tmp);
+      done.splits += w.stats.splits, done.collapses += w.stats.collapses;
+      done.flips += w.stats.flips, done.moves += w.stats.moves;
+      wp = std::make_unique<WorkMesh>(tmp, field);
+      ordered_at = wp->n_live_vertices();
+    }
   }
-  rep.splits = w.stats.splits;
-  rep.collapses = w.stats.collapses;
-  rep.flips = w.stats.flips;
-  rep.moves = w.stats.moves;
+  WorkMesh& w = *wp;
+  rep.splits = done.splits + w.stats.splits;
+  rep.collapses = done.collapses + w.stats.collapses;
+  rep.flips = done.flips + w.stats.flips;
+  rep.moves = done.moves + w.stats.moves;
   Mesh out = w.to_mesh();
+  wp.reset();
+  reorder_for_locality(out);
   const auto acvt_start = Clock::now();
   if (options.acvt.iterations > 0) {
     if (options.progress) options.progress("ACVT optimisation");

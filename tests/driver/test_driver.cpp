@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "coadapt/mesh/io.hpp"
+#include "coadapt/mesh/metric.hpp"
 #include "test_util.hpp"
 
 namespace fs = std::filesystem;
@@ -151,4 +152,67 @@ TEST(Driver, SameInputSameOutput) {
   ASSERT_EQ(run_coadapt(dir, "solve " + problem("lshape") + args + "b").status, 0);
   for (const char* f : {"cycle-0.mesh", "cycle-1.mesh", "cycle-1.sol", "mesh-1.svg"})
     EXPECT_EQ(slurp(dir / "a" / f), slurp(dir / "b" / f)) << f;
+}
+
+TEST(Driver, RemeshAndQuality) {
+  const auto dir = test::temp_dir();
+  ASSERT_EQ(run_coadapt(dir, "mesh " + problem("poisson") + " --out in.mesh").status, 0);
+  const std::string size = " --size-expr '0.05; 0.004+2*(0.05-0.004)*abs(y-0.5); 0'";
+  const Outcome r = run_coadapt(dir, "remesh --mesh in.mesh" + size + " --out r/out.mesh --json r.json --quiet");
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const char* f : {"r/out.mesh", "r/out.vtu", "r/out.svg", "r.json"}) EXPECT_TRUE(fs::exists(dir / f)) << f;
+  const auto j = nlohmann::json::parse(slurp(dir / "r.json"));
+  for (const char* k : {"n_vertices", "n_triangles", "complexity", "unit_edge_fraction", "edge_length_min",
+                        "edge_length_mean", "edge_length_max", "quality_min", "quality_mean", "inverted", "time_s"})
+    EXPECT_TRUE(j.contains(k)) << k;
+  EXPECT_EQ(j["inverted"], 0);
+  EXPECT_GE(j["unit_edge_fraction"].get<double>(), 0.97);
+  const Mesh m = read_medit_mesh((dir / "r/out.mesh").string());
+  EXPECT_EQ(m.n_vertices(), j["n_vertices"].get<int>());
+  // quality of the written mesh against the same metric agrees with the report.
+  const Outcome q = run_coadapt(dir, "quality --mesh r/out.mesh" + size);
+  ASSERT_EQ(q.status, 0) << q.err;
+  const auto jq = nlohmann::json::parse(q.out);
+  EXPECT_NEAR(jq["quality_mean"].get<double>(), j["quality_mean"].get<double>(), 1e-9);
+  // A target vertex count.
+  const Outcome t = run_coadapt(dir, "remesh --mesh in.mesh" + size + " --vertices 3000 --out t.mesh --json t.json --quiet");
+  ASSERT_EQ(t.status, 0) << t.err;
+  const int n = nlohmann::json::parse(slurp(dir / "t.json"))["n_vertices"];
+  EXPECT_GE(n, 2850);
+  EXPECT_LE(n, 3150);
+  // A tensor .sol metric on the input mesh: written by coadapt, read back.
+  const Mesh in = read_medit_mesh((dir / "in.mesh").string());
+  VertexField f{3, {}};
+  for (const auto& p : in.points) {
+    const Tensor2 t = from_sizes(0.02, 0.005 + 0.05 * p[0], 0.4);
+    f.values.insert(f.values.end(), {t.m11, t.m12, t.m22});
+  }
+  write_medit_sol(f, (dir / "m.sol").string());
+  EXPECT_EQ(run_coadapt(dir, "remesh --mesh in.mesh --metric m.sol --out s.mesh --quiet").status, 0);
+}
+
+TEST(Driver, BadMetricsAreNamed) {
+  const auto dir = test::temp_dir();
+  ASSERT_EQ(run_coadapt(dir, "mesh " + problem("poisson") + " --out in.mesh").status, 0);
+  const Mesh in = read_medit_mesh((dir / "in.mesh").string());
+  VertexField bad{3, {}};
+  for (int v = 0; v < in.n_vertices(); ++v) bad.values.insert(bad.values.end(), {1.0, v == 7 ? 5.0 : 0.0, 1.0});
+  write_medit_sol(bad, (dir / "bad.sol").string());
+  write_medit_sol({1, {0.1, 0.2}}, (dir / "short.sol").string());
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"--metric bad.sol", "bad.sol: vertex 8: tensor (1, 5, 1) is not symmetric positive definite"},
+      {"--metric short.sol", "short.sol: 2 values for a mesh of"},
+      {"--metric-expr '1; 2; 1'", "--metric-expr: tensor (1, 2, 1) at ("},
+      {"--metric-expr '1; 0'", "--metric-expr: expected 3 expressions"},
+      {"--size-expr '0.1; x-0.5; 0'", "--size-expr: sizes"},
+      {"--size-expr '0.1; sqrt(x-2); 0'", "--size-expr: 'sqrt(x-2)' evaluates to"},
+      {"--metric-expr '1; 0; 1' --size-expr '1; 1; 0'", "give exactly one of"},
+  };
+  for (const auto& [args, needle] : cases) {
+    SCOPED_TRACE(args);
+    const Outcome r = run_coadapt(dir, "remesh --mesh in.mesh " + args + " --out never.mesh --quiet");
+    EXPECT_EQ(r.status, 1) << r.err;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "never.mesh"));
+  }
 }
