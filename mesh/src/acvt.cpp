@@ -176,18 +176,8 @@ private:
       if (w_.vdead[a] || w_.kind[a] == VertexKind::Corner) continue;
       if (w_.kind[a] == VertexKind::Boundary) {
         // Direction of its segment, from the two neighbours on it.
-        w_.ball(a, ball_);
-        int e1 = -1, e2 = -1;
-        for (const int t : ball_) {
-          const int i = w_.local(t, a);
-          for (const auto& [edge, other] : {std::pair{(i + 2) % 3, (i + 1) % 3}, std::pair{(i + 1) % 3, (i + 2) % 3}})
-            if (w_.mk[t][edge] == w_.vmark[a]) {
-              const int x = w_.v[t][other];
-              if (e1 < 0) e1 = x;
-              else if (x != e1) e2 = x;
-            }
-        }
-        if (e1 < 0 || e2 < 0) continue;  // cannot tell the segment: keep it fixed
+        int e1, e2;
+        if (!w_.segment_neighbours(a, e1, e2)) continue;  // cannot tell the segment: keep it fixed
         double dx = w_.p[e2][0] - w_.p[e1][0], dy = w_.p[e2][1] - w_.p[e1][1];
         const double l = std::hypot(dx, dy);
         dir_[a] = {dx / l, dy / l};

@@ -79,25 +79,6 @@ long collapse_pass(WorkMesh& w) {
   return n;
 }
 
-/// The two neighbours of boundary vertex a along its segment (marker vmark[a]).
-bool boundary_neighbours(const WorkMesh& w, int a, const std::vector<int>& ball, int& e1, int& e2) {
-  e1 = e2 = -1;
-  for (const int t : ball) {
-    const int i = w.local(t, a);
-    if (w.mk[t][(i + 2) % 3] == w.vmark[a]) {  // edge (a, v[i+1])
-      const int x = w.v[t][(i + 1) % 3];
-      if (e1 < 0) e1 = x;
-      else if (x != e1 && e2 < 0) e2 = x;
-    }
-    if (w.mk[t][(i + 1) % 3] == w.vmark[a]) {  // edge (v[i+2], a)
-      const int x = w.v[t][(i + 2) % 3];
-      if (e1 < 0) e1 = x;
-      else if (x != e1 && e2 < 0) e2 = x;
-    }
-  }
-  return e1 >= 0 && e2 >= 0;
-}
-
 /// Smoothing sweeps; with `only_below` < 1, only the vertices of triangles
 /// whose quality is below it.
 long smooth_pass(WorkMesh& w, int sweeps, double only_below = 2.0) {
@@ -132,7 +113,7 @@ long smooth_pass(WorkMesh& w, int sweeps, double only_below = 2.0) {
       } else {
         // Along the segment, to where both boundary edges have equal metric length.
         int e1, e2;
-        if (!boundary_neighbours(w, a, ball, e1, e2)) continue;
+        if (!w.segment_neighbours(a, e1, e2)) continue;
         const double l1 = w.length(e1, a), l2 = w.length(a, e2);
         const double f = 0.5 * (l2 - l1) / (l1 + l2);
         target = {w.p[a][0] + f * (w.p[e2][0] - w.p[e1][0]), w.p[a][1] + f * (w.p[e2][1] - w.p[e1][1])};

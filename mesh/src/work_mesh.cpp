@@ -131,6 +131,22 @@ bool WorkMesh::find_edge(int a, int b, int& t_out, int& i_out) const {
   return false;
 }
 
+bool WorkMesh::segment_neighbours(int a, int& e1, int& e2) const {
+  e1 = e2 = -1;
+  ball(a, scratch_);
+  for (const int t : scratch_) {
+    const int i = local(t, a);
+    // Edge (a, v[i+1]) is edge i+2; edge (v[i+2], a) is edge i+1.
+    for (const auto& [edge, other] : {std::pair{(i + 2) % 3, (i + 1) % 3}, std::pair{(i + 1) % 3, (i + 2) % 3}}) {
+      if (mk[t][edge] != vmark[a]) continue;
+      const int x = v[t][other];
+      if (e1 < 0) e1 = x;
+      else if (x != e1 && e2 < 0) e2 = x;
+    }
+  }
+  return e1 >= 0 && e2 >= 0;
+}
+
 int WorkMesh::new_triangle() {
   int t;
   if (!free_t_.empty()) {
@@ -306,9 +322,8 @@ bool WorkMesh::collapse(int a, int b, double max_length, double min_quality_rati
     }
     const int c = x1 == b ? x2 : x1;
     // Edge (a, c) and edge (b, c) of the removed triangle.
-    const int ib = local(t, b), ic = local(t, c);
+    const int ib = local(t, b);
     const int n_ac = nb[t][ib], n_bc = nb[t][i];
-    (void)ic;
     const int merged = mk[t][i] != kNone ? mk[t][i] : mk[t][ib];
     if (n_ac >= 0) {
       nb[n_ac / 3][n_ac % 3] = n_bc;

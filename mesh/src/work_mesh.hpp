@@ -44,6 +44,9 @@ public:
   void ball(int a, std::vector<int>& tris) const;
   /// The triangle and edge index of the edge (a, b), or false when absent.
   bool find_edge(int a, int b, int& t, int& i) const;
+  /// The two neighbours of boundary vertex a along its segment (the marked
+  /// edges at a with a's marker); false when there are not two.
+  bool segment_neighbours(int a, int& e1, int& e2) const;
   int local(int t, int a) const { return v[t][0] == a ? 0 : v[t][1] == a ? 1 : 2; }
 
   // --- operations (each returns false and changes nothing when invalid) ---
