@@ -1,7 +1,14 @@
 find_package(nlohmann_json 3.10 REQUIRED)
 
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
 add_library(coadapt_adapt
+  src/adaptive_loop.cpp
+  src/coadaptation.cpp
   src/convergence_table.cpp
+  src/error_metric.cpp
+  src/estimators.cpp
+  src/recovery.cpp
   src/study.cpp
   src/svg_plot.cpp)
 add_library(coadapt::adapt ALIAS coadapt_adapt)
@@ -12,7 +19,7 @@ target_include_directories(coadapt_adapt PUBLIC
 target_compile_definitions(coadapt_adapt PRIVATE COADAPT_VERSION="${PROJECT_VERSION}")
 target_link_libraries(coadapt_adapt
   PUBLIC coadapt::mesh coadapt::solver
-  PRIVATE nlohmann_json::nlohmann_json)
+  PRIVATE nlohmann_json::nlohmann_json Eigen3::Eigen)
 
 install(TARGETS coadapt_adapt EXPORT coadaptTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -11,7 +11,9 @@
 #include <filesystem>
 #include <iostream>
 
+#include "coadapt/adapt/adaptive_loop.hpp"
 #include "coadapt/adapt/convergence_table.hpp"
+#include "coadapt/adapt/svg_plot.hpp"
 #include "coadapt/adapt/study.hpp"
 #include "coadapt/mesh/error.hpp"
 #include "coadapt/mesh/io.hpp"
@@ -98,6 +100,67 @@ int run_study(const ProblemFile& file, const StudyArgs& a, const std::string& co
   return 0;
 }
 
+/// The co-adaptation loop, and (Co-adaptation/compare) the error-only loop
+/// beside it for the work–precision plot. Returns the exit status.
+int run_adapt(ProblemFile file, const StudyArgs& a, const std::string& command) {
+  namespace fs = std::filesystem;
+  const bool root = mpi_rank() == 0;
+  const bool compare = file.coadaptation.enabled && file.coadaptation.compare;
+  if (root && !a.quiet)
+    std::fprintf(stderr, "coadapt %s: %s, P%d, %s, %d cycles from %g vertices (x%g), %s%s, output in %s/\n",
+                 command.c_str(), file.path.empty() ? "embedded problem" : file.path.c_str(),
+                 file.discretization.degree, to_string(file.solver.type).c_str(), file.adaptation.cycles,
+                 file.adaptation.initial_complexity, file.adaptation.complexity_growth,
+                 file.coadaptation.enabled ? "co-adapted" : "error-only",
+                 compare ? " and error-only for comparison" : "", a.output.c_str());
+  Progress progress(!a.quiet);
+  StudyOptions options;
+  options.output_dir = a.output;
+  options.progress = [&](const std::string& s) { progress(s); };
+  if (root) fs::create_directories(a.output);
+  StudyReport report = run_adaptive_study(file, options);
+  report.command = command;
+  StudyReport reference;
+  if (compare) {
+    ProblemFile error_only = file;
+    error_only.coadaptation.enabled = false;
+    for (auto& [key, value] : error_only.entries)
+      if (key == "Co-adaptation/enabled") value = "false";
+    options.output_dir = (fs::path(a.output) / "error-only").string();
+    if (root) fs::create_directories(options.output_dir);
+    reference = run_adaptive_study(error_only, options);
+    reference.command = command;
+  }
+  progress.finish();
+  if (root) {
+    write_report_files(report, a.output, a.json);
+    std::cout << to_markdown(report) << std::flush;
+    if (compare) {
+      write_report_files(reference, options.output_dir);
+      const std::string cmp = comparison_markdown(report, reference);
+      write_file_atomically((fs::path(a.output) / "comparison.md").string(), [&](std::ostream& o) { o << cmp; });
+      if (file.output.plots) {
+        const std::string svg = work_precision_svg(report, reference);
+        write_file_atomically((fs::path(a.output) / "work-precision.svg").string(),
+                              [&](std::ostream& o) { o << svg; });
+      }
+      std::cout << "\n" << cmp << std::flush;
+    }
+  }
+  for (const auto& c : report.cycles) {
+    if (!c.solver.converged()) {
+      if (root)
+        std::fprintf(stderr,
+                     "coadapt: the linear solver (%s) did not converge in cycle %d: %s after %d "
+                     "iterations, relative residual %.3g; results were written to %s/\n",
+                     to_string(c.solver.type).c_str(), c.cycle, to_string(c.solver.status).c_str(),
+                     c.solver.iterations, c.solver.relative_residual, a.output.c_str());
+      return 2;
+    }
+  }
+  return 0;
+}
+
 int run(int argc, char** argv) {
   CLI::App app{"coadapt: mesh-solver co-adaptation of elliptic PDEs.\n"
                "Without a command, runs the demo (same as `coadapt demo`)."};
@@ -107,9 +170,10 @@ int run(int argc, char** argv) {
                "list every problem-file parameter with its default, range and documentation");
   app.require_subcommand(0, 1);
 
-  StudyArgs demo_args, solve_args;
+  StudyArgs demo_args, solve_args, adapt_args;
   auto* demo = app.add_subcommand(
-      "demo", "run the embedded default: the smooth-aniso problem (BENCHMARKS.md) under uniform refinement");
+      "demo", "run the embedded default: the co-adaptation loop on the smooth-aniso problem (BENCHMARKS.md), "
+              "beside the error-only loop");
   add_study_options(demo, demo_args);
 
   auto* solve = app.add_subcommand("solve",
@@ -117,6 +181,10 @@ int run(int argc, char** argv) {
                                    "(cycle k = k uniform refinements; count = Adaptation/cycles)");
   solve->add_option("problem", solve_args.problem, "problem file (.prm or .json)")->required();
   add_study_options(solve, solve_args);
+  auto* adapt = app.add_subcommand("adapt", "the co-adaptation loop (with Co-adaptation/compare, also the "
+                                            "error-only loop into OUTPUT/error-only and work-precision.svg)");
+  adapt->add_option("problem", adapt_args.problem, "problem file (.prm or .json)")->required();
+  add_study_options(adapt, adapt_args);
 
   std::string mesh_problem, mesh_out;
   std::vector<std::string> mesh_sets;
@@ -174,9 +242,10 @@ int run(int argc, char** argv) {
   if (*remesh) return run_remesh(remesh_args);
   if (*quality) return run_quality(quality_args);
   if (*solve) return run_study(read_problem_file(solve_args.problem, solve_args.sets), solve_args, "solve");
-  // The demo, explicitly or by default.
-  return run_study(parse_problem_text(coadapt_demo_problem, "smooth-aniso (embedded)", demo_args.sets),
-                   demo_args, "demo");
+  if (*adapt) return run_adapt(read_problem_file(adapt_args.problem, adapt_args.sets), adapt_args, "adapt");
+  // The demo, explicitly or by default: the co-adaptation loop on the embedded problem.
+  return run_adapt(parse_problem_text(coadapt_demo_problem, "smooth-aniso (embedded)", demo_args.sets), demo_args,
+                   "demo");
 }
 
 }  // namespace

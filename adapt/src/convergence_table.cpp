@@ -98,6 +98,57 @@ std::string to_markdown(const StudyReport& r) {
   out << "\nrates (least-squares slope vs n_dofs, all cycles): L2 "
       << fmt("%.3f", study_rate(r, "error_L2")) << ", H1 " << fmt("%.3f", study_rate(r, "error_H1"))
       << "\n";
+  bool decisions = false;
+  for (const auto& c : r.cycles) decisions = decisions || (!c.decision.empty() && c.decision != "error-only");
+  if (decisions) {
+    out << "\nco-adaptation decisions (after each cycle, for the next):\n";
+    for (const auto& c : r.cycles) out << "- cycle " << c.cycle << ": " << c.decision << "\n";
+  }
+  return out.str();
+}
+
+std::string comparison_markdown(const StudyReport& co, const StudyReport& eo) {
+  std::ostringstream out;
+  out << "| cycle | vertices (co / err) | L2 error (co / err) | H1 error (co / err) | AMG its (co / err) | "
+         "CG-Jacobi its (co / err) | M-matrix violations (co / err) | cum. solve s (co / err) | "
+         "cum. total s (co / err) |\n";
+  out << "|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  auto num = [](const CycleRecord& c, const char* key) -> std::optional<double> {
+    const auto it = c.coadaptation.find(key);
+    if (it == c.coadaptation.end()) return std::nullopt;
+    return it->second;
+  };
+  double cs = 0, es = 0, ct = 0, et = 0;
+  const std::size_t n = std::min(co.cycles.size(), eo.cycles.size());
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto& a = co.cycles[k];
+    const auto& b = eo.cycles[k];
+    cs += a.times.solve_s;
+    es += b.times.solve_s;
+    ct += a.times.total_s;
+    et += b.times.total_s;
+    out << "| " << a.cycle << " | " << a.n_vertices << " / " << b.n_vertices << " | " << fmt("%.3e", a.error_L2)
+        << " / " << fmt("%.3e", b.error_L2) << " | " << fmt("%.3e", a.error_H1) << " / " << fmt("%.3e", b.error_H1)
+        << " | " << a.solver.iterations << " / " << b.solver.iterations << " | "
+        << fmt("%.0f", num(a, "cg_jacobi_iterations")) << " / " << fmt("%.0f", num(b, "cg_jacobi_iterations"))
+        << " | " << fmt("%.0f", num(a, "positive_offdiagonal")) << " / "
+        << fmt("%.0f", num(b, "positive_offdiagonal")) << " | " << fmt("%.3f", cs) << " / " << fmt("%.3f", es)
+        << " | " << fmt("%.3f", ct) << " / " << fmt("%.3f", et) << " |\n";
+  }
+  if (n > 0) {
+    const auto& a = co.cycles[n - 1];
+    const auto& b = eo.cycles[n - 1];
+    out << "\nfinal cycle: cumulative solve time error-only / co-adapted = " << fmt("%.2f", es / cs)
+        << "x, cumulative total time = " << fmt("%.2f", et / ct) << "x";
+    if (a.error_L2 && b.error_L2)
+      out << "; error co-adapted / error-only: L2 " << fmt("%.3f", *a.error_L2 / *b.error_L2) << ", H1 "
+          << fmt("%.3f", *a.error_H1 / *b.error_H1);
+    else if (a.estimate && b.estimate)
+      out << "; estimate co-adapted / error-only " << fmt("%.3f", *a.estimate / *b.estimate);
+    const auto va = num(a, "bound_violations"), vb = num(b, "bound_violations");
+    if (va && vb) out << "; vertices outside the solution bounds: " << *va << " / " << *vb;
+    out << "\n";
+  }
   return out.str();
 }
 

@@ -137,6 +137,59 @@ std::string convergence_svg(const StudyReport& r, int degree) {
   return o.str();
 }
 
+std::string work_precision_svg(const StudyReport& co, const StudyReport& eo) {
+  const bool exact = !co.cycles.empty() && co.cycles.front().error_H1.has_value();
+  struct Curve {
+    std::vector<double> work, error, dofs, solve;
+  };
+  auto curve = [&](const StudyReport& r) {
+    Curve c;
+    double w = 0, s = 0;
+    for (const auto& cy : r.cycles) {
+      w += cy.times.total_s;
+      s += cy.times.solve_s;
+      const std::optional<double> e = exact ? cy.error_H1 : cy.estimate;
+      if (!e || !(*e > 0) || !(w > 0)) continue;
+      c.work.push_back(w);
+      c.error.push_back(*e);
+      c.dofs.push_back(cy.n_dofs);
+      c.solve.push_back(std::max(s, 1e-6));
+    }
+    return c;
+  };
+  const Curve a = curve(co), b = curve(eo);
+  std::ostringstream o;
+  o << "<svg xmlns='http://www.w3.org/2000/svg' width='960' height='420' "
+       "font-family='sans-serif'>\n<rect width='960' height='420' fill='white'/>\n";
+  auto range = [](const std::vector<double>& x, const std::vector<double>& y, double& lo, double& hi) {
+    for (double v : x) lo = std::min(lo, v), hi = std::max(hi, v);
+    for (double v : y) lo = std::min(lo, v), hi = std::max(hi, v);
+  };
+  if (!a.work.empty() && !b.work.empty()) {
+    double x0 = INFINITY, x1 = 0, y0 = INFINITY, y1 = 0;
+    range(a.work, b.work, x0, x1);
+    range(a.error, b.error, y0, y1);
+    Panel p{80, 40, 420, 320, std::floor(std::log10(x0)), std::ceil(std::log10(x1 * 1.01)),
+            std::floor(std::log10(y0)), std::ceil(std::log10(y1 * 1.01)), true, true};
+    axes(o, p, "cumulative total seconds (mesh + assemble + solve + estimate)",
+         exact ? "H1 seminorm error" : "error estimate", "work-precision");
+    polyline(o, p, a.work, a.error, "#d62728", "co-adapted", 0);
+    polyline(o, p, b.work, b.error, "#1f77b4", "error-only", 1);
+    double d0 = INFINITY, d1 = 0, s0 = INFINITY, s1 = 0;
+    range(a.dofs, b.dofs, d0, d1);
+    range(a.solve, b.solve, s0, s1);
+    Panel q{600, 40, 320, 320, std::floor(std::log10(d0)), std::ceil(std::log10(d1 * 1.01)),
+            std::floor(std::log10(s0)), std::ceil(std::log10(s1 * 1.01)), true, true};
+    axes(o, q, "degrees of freedom", "cumulative solve seconds", "solver cost");
+    polyline(o, q, a.dofs, a.solve, "#d62728", "co-adapted", 0);
+    polyline(o, q, b.dofs, b.solve, "#1f77b4", "error-only", 1);
+  } else {
+    o << "<text x='480' y='200' font-size='13' text-anchor='middle'>no error data</text>\n";
+  }
+  o << "</svg>\n";
+  return o.str();
+}
+
 std::string mesh_svg(const Mesh& mesh, const std::vector<double>& values, int max_triangles) {
   double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
   for (const auto& p : mesh.points) {

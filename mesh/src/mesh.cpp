@@ -1,6 +1,7 @@
 #include "coadapt/mesh/mesh.hpp"
 
 #include <algorithm>
+#include <cstdint>
 #include <cmath>
 #include <map>
 #include <numeric>
@@ -263,6 +264,105 @@ Mesh refine_uniform(const Mesh& mesh) {
     out.vertex_markers[m] = mesh.edge_markers[e];
   }
   return out;
+}
+
+PointLocator::PointLocator(const Mesh& mesh) : mesh_(mesh) {
+  struct H {
+    std::uint64_t key;
+    int t, i;
+  };
+  std::vector<H> half;
+  half.reserve(3 * mesh_.triangles.size());
+  for (int t = 0; t < mesh_.n_triangles(); ++t)
+    for (int i = 0; i < 3; ++i) {
+      const auto a = static_cast<std::uint64_t>(mesh_.triangles[t][(i + 1) % 3]);
+      const auto b = static_cast<std::uint64_t>(mesh_.triangles[t][(i + 2) % 3]);
+      half.push_back({(std::min(a, b) << 32) | std::max(a, b), t, i});
+    }
+  std::sort(half.begin(), half.end(), [](const H& x, const H& y) { return x.key < y.key; });
+  neighbor_.assign(mesh_.triangles.size(), {-1, -1, -1});
+  for (std::size_t k = 0; k + 1 < half.size(); ++k)
+    if (half[k].key == half[k + 1].key) {
+      neighbor_[half[k].t][half[k].i] = half[k + 1].t;
+      neighbor_[half[k + 1].t][half[k + 1].i] = half[k].t;
+    }
+}
+
+PointLocation PointLocator::locate(const Point2& p, int hint) const {
+  const int nt = mesh_.n_triangles();
+  COADAPT_CHECK(nt > 0, "point location in an empty mesh");
+  int t = (hint >= 0 && hint < nt) ? hint : 0;
+  // Visibility walk with a rotating start edge (avoids cycles in non-Delaunay
+  // meshes); bounded, then an exhaustive search as the last resort.
+  const int max_steps = 64 + 4 * static_cast<int>(std::sqrt(static_cast<double>(nt)));
+  bool found = false;
+  for (int step = 0; step < max_steps; ++step) {
+    const auto& tri = mesh_.triangles[t];
+    int next = -2;
+    for (int k = 0; k < 3; ++k) {
+      const int i = (k + step) % 3;
+      const auto& a = mesh_.points[tri[(i + 1) % 3]];
+      const auto& b = mesh_.points[tri[(i + 2) % 3]];
+      if (orient2d(a, b, p) < 0) {
+        next = neighbor_[t][i];
+        break;
+      }
+    }
+    if (next == -2) {
+      found = true;
+      break;
+    }
+    if (next == -1) break;  // outside, across a boundary edge
+    t = next;
+  }
+  auto violation = [&](int s) {
+    const auto& tri = mesh_.triangles[s];
+    const double A = signed_area(mesh_.points[tri[0]], mesh_.points[tri[1]], mesh_.points[tri[2]]);
+    double v = 0;
+    for (int i = 0; i < 3; ++i)
+      v += std::max(0.0, -signed_area(mesh_.points[tri[(i + 1) % 3]], mesh_.points[tri[(i + 2) % 3]], p) / A);
+    return v;
+  };
+  if (!found) {
+    // Outside or lost: take the triangle whose barycentric violation is smallest.
+    double best_v = violation(t);
+    if (best_v > 1e-9) {
+      int best = t;
+      for (int s = 0; s < nt; ++s) {
+        const double v = violation(s);
+        if (v < best_v) {
+          best_v = v;
+          best = s;
+        }
+      }
+      t = best;
+    }
+  }
+  PointLocation loc;
+  loc.triangle = t;
+  const auto& tri = mesh_.triangles[t];
+  const auto& a = mesh_.points[tri[0]];
+  const auto& b = mesh_.points[tri[1]];
+  const auto& c = mesh_.points[tri[2]];
+  const double area = signed_area(a, b, c);
+  double w[3] = {signed_area(p, b, c) / area, signed_area(a, p, c) / area, signed_area(a, b, p) / area};
+  double sum = 0;
+  for (double& x : w) {
+    x = std::max(0.0, x);
+    sum += x;
+  }
+  for (int i = 0; i < 3; ++i) loc.weights[i] = sum > 0 ? w[i] / sum : 1.0 / 3.0;
+  return loc;
+}
+
+double PointLocator::interpolate(const std::vector<double>& vertex_values, const Point2& p, int& hint) const {
+  COADAPT_CHECK(vertex_values.size() == mesh_.points.size(), "interpolation: ", vertex_values.size(),
+                " values for ", mesh_.points.size(), " vertices");
+  const PointLocation loc = locate(p, hint);
+  hint = loc.triangle;
+  const auto& tri = mesh_.triangles[loc.triangle];
+  return loc.weights[0] * vertex_values[tri[0]] + loc.weights[1] * vertex_values[tri[1]] +
+         loc.weights[2] * vertex_values[tri[2]];
 }
 
 }  // namespace coadapt

@@ -220,97 +220,20 @@ Tensor2 AnalyticMetric::at(const Point2& p, int&) const {
 }
 
 BackgroundMetric::BackgroundMetric(const Mesh& mesh, const Metric& metric)
-    : mesh_(mesh), metric_(metric) {
+    : locator_(mesh), metric_(metric) {
   COADAPT_CHECK(metric.n_vertices() == mesh.n_vertices(), "background metric has ",
                 metric.n_vertices(), " tensors for ", mesh.n_vertices(), " vertices");
   metric_.validate();
   log_.resize(metric_.tensors.size());
   for (std::size_t v = 0; v < log_.size(); ++v) log_[v] = log_tensor(metric_.tensors[v]);
-  // Neighbours by sorting half-edges.
-  struct H {
-    std::uint64_t key;
-    int t, i;
-  };
-  std::vector<H> half;
-  half.reserve(3 * mesh_.triangles.size());
-  for (int t = 0; t < mesh_.n_triangles(); ++t)
-    for (int i = 0; i < 3; ++i) {
-      const auto a = static_cast<std::uint64_t>(mesh_.triangles[t][(i + 1) % 3]);
-      const auto b = static_cast<std::uint64_t>(mesh_.triangles[t][(i + 2) % 3]);
-      half.push_back({(std::min(a, b) << 32) | std::max(a, b), t, i});
-    }
-  std::sort(half.begin(), half.end(), [](const H& x, const H& y) { return x.key < y.key; });
-  neighbor_.assign(mesh_.triangles.size(), {-1, -1, -1});
-  for (std::size_t k = 0; k + 1 < half.size(); ++k)
-    if (half[k].key == half[k + 1].key) {
-      neighbor_[half[k].t][half[k].i] = half[k + 1].t;
-      neighbor_[half[k + 1].t][half[k + 1].i] = half[k].t;
-    }
 }
 
 Tensor2 BackgroundMetric::at(const Point2& p, int& hint) const {
-  const int nt = mesh_.n_triangles();
-  int t = (hint >= 0 && hint < nt) ? hint : 0;
-  // Visibility walk with a rotating start edge (avoids cycles in non-Delaunay
-  // meshes); bounded, then an exhaustive search as the last resort.
-  const int max_steps = 64 + 4 * static_cast<int>(std::sqrt(static_cast<double>(nt)));
-  bool found = false;
-  for (int step = 0; step < max_steps; ++step) {
-    const auto& tri = mesh_.triangles[t];
-    int next = -2;
-    for (int k = 0; k < 3; ++k) {
-      const int i = (k + step) % 3;
-      const auto& a = mesh_.points[tri[(i + 1) % 3]];
-      const auto& b = mesh_.points[tri[(i + 2) % 3]];
-      if (orient2d(a, b, p) < 0) {
-        next = neighbor_[t][i];
-        break;
-      }
-    }
-    if (next == -2) {
-      found = true;
-      break;
-    }
-    if (next == -1) break;  // outside, across a boundary edge: use t
-    t = next;
-  }
-  if (!found) {
-    // Outside or lost: take the triangle whose barycentric violation is smallest.
-    int best = t;
-    double best_v = INFINITY;
-    auto violation = [&](int s) {
-      const auto& tri = mesh_.triangles[s];
-      const double A = signed_area(mesh_.points[tri[0]], mesh_.points[tri[1]], mesh_.points[tri[2]]);
-      double v = 0;
-      for (int i = 0; i < 3; ++i)
-        v += std::max(0.0, -signed_area(mesh_.points[tri[(i + 1) % 3]], mesh_.points[tri[(i + 2) % 3]], p) / A);
-      return v;
-    };
-    best_v = violation(t);
-    if (best_v > 1e-9)
-      for (int s = 0; s < nt; ++s) {
-        const double v = violation(s);
-        if (v < best_v) {
-          best_v = v;
-          best = s;
-        }
-      }
-    t = best;
-  }
-  hint = t;
-  const auto& tri = mesh_.triangles[t];
-  const auto& a = mesh_.points[tri[0]];
-  const auto& b = mesh_.points[tri[1]];
-  const auto& c = mesh_.points[tri[2]];
-  const double area = signed_area(a, b, c);
-  double w[3] = {signed_area(p, b, c) / area, signed_area(a, p, c) / area, signed_area(a, b, p) / area};
-  double sum = 0;
-  for (double& x : w) {
-    x = std::max(0.0, x);
-    sum += x;
-  }
+  const PointLocation loc = locator_.locate(p, hint);
+  hint = loc.triangle;
+  const auto& tri = locator_.mesh().triangles[loc.triangle];
   Tensor2 l{0, 0, 0};
-  for (int i = 0; i < 3; ++i) l = l + (w[i] / sum) * log_[tri[i]];
+  for (int i = 0; i < 3; ++i) l = l + loc.weights[i] * log_[tri[i]];
   return exp_tensor(l);
 }
 

@@ -263,6 +263,38 @@ std::vector<double> FeProblem::vertex_values() const {
   return out;
 }
 
+NodalField FeProblem::nodal_field() const {
+  const auto& d = *impl_;
+  NodalField f;
+  f.degree = static_cast<int>(d.fe.degree);
+  f.vertex_values = vertex_values();
+  if (f.degree == 2) {
+    const auto edges = unique_edges(d.mesh);
+    f.edge_values.assign(edges.size(), 0.0);
+    for (const auto& cell : d.dof.active_cell_iterators())
+      for (const auto e : cell->face_indices()) {
+        const auto face = cell->face(e);
+        std::array<int, 2> key{static_cast<int>(face->vertex_index(0)), static_cast<int>(face->vertex_index(1))};
+        if (key[0] > key[1]) std::swap(key[0], key[1]);
+        const auto it = std::lower_bound(edges.begin(), edges.end(), key);
+        COADAPT_VERIFY(it != edges.end() && *it == key, "cell edge missing from unique_edges");
+        f.edge_values[it - edges.begin()] = d.solution_vec[face->dof_index(0)];
+      }
+  }
+  return f;
+}
+
+void FeProblem::set_initial_guess(const std::function<double(const Point2&)>& f) {
+  auto& d = *impl_;
+  COADAPT_VERIFY(d.assembled, "assemble() first");
+  ScalarFunction g(f);
+  Vector<double> v(d.dof.n_dofs());
+  VectorTools::interpolate(d.mapping, d.dof, g, v);
+  for (const auto& line : d.constraints.get_lines())
+    if (line.entries.empty()) v[line.index] = line.inhomogeneity;
+  d.solution.assign(v.begin(), v.end());
+}
+
 ErrorNorms FeProblem::errors() const {
   const auto& d = *impl_;
   COADAPT_CHECK(d.problem.has_exact_solution(), "error norms need an exact solution");

@@ -88,6 +88,9 @@ const std::vector<Entry>& entries() {
          bind(&PF::problem, &ProblemSpec::neumann_markers)});
     add({"Problem", "neumann value", "0", Kind::Text, 0, 0, nullptr, "Neumann data K grad u . n",
          bind(&PF::problem, &ProblemSpec::neumann_value)});
+    add({"Problem", "solution bounds", "", Kind::Text, 0, 0, nullptr,
+         "lo, hi: bounds the exact solution obeys (maximum principle); u_h outside them is counted",
+         bind(&PF::problem, &ProblemSpec::solution_bounds)});
     // Discretization
     add({"Discretization", "degree", "1", Kind::Selection, 0, 0, "1|2",
          "polynomial degree of the FE_SimplexP Lagrange element",
@@ -121,6 +124,15 @@ const std::vector<Entry>& entries() {
     add({"Adaptation", "gradation", "1.5", Kind::Double, 1, inf, nullptr,
          "largest growth of the size per unit metric length",
          bind(&PF::adaptation, &AdaptationOptions::gradation)});
+    add({"Adaptation", "estimator", "zz", Kind::Selection, 0, 0, "zz|residual",
+         "error estimator reported as the estimate (both are computed)",
+         bind(&PF::adaptation, &AdaptationOptions::estimator)});
+    add({"Adaptation", "gradient recovery", "ppr", Kind::Selection, 0, 0, "ppr|averaging",
+         "recovered gradient of the ZZ estimator: polynomial-preserving fit or ZZ patch averaging",
+         bind(&PF::adaptation, &AdaptationOptions::gradient_recovery)});
+    add({"Adaptation", "acvt iterations", "10", Kind::Integer, 0, 1000, nullptr,
+         "ACVT (L-BFGS) iterations after remeshing each cycle",
+         bind(&PF::adaptation, &AdaptationOptions::acvt_iterations)});
     // Co-adaptation
     add({"Co-adaptation", "enabled", "true", Kind::Bool, 0, 0, nullptr,
          "feed solver cost back into the mesh (false: error-driven metric only)",
@@ -128,6 +140,24 @@ const std::vector<Entry>& entries() {
     add({"Co-adaptation", "target iterations", "15", Kind::Integer, 1, 100000, nullptr,
          "AMG-PCG iteration count the policy aims at",
          bind(&PF::coadaptation, &CoadaptationOptions::target_iterations)});
+    add({"Co-adaptation", "initial alignment", "0", Kind::Double, 0, 1, nullptr,
+         "K^-1 alignment weight w of the first adapted mesh (the policy changes it from there)",
+         bind(&PF::coadaptation, &CoadaptationOptions::initial_alignment)});
+    add({"Co-adaptation", "feedback", "true", Kind::Bool, 0, 0, nullptr,
+         "let the policy change the targets from the solver's measurements (false: keep the initial ones; ablation)",
+         bind(&PF::coadaptation, &CoadaptationOptions::feedback)});
+    add({"Co-adaptation", "compare", "true", Kind::Bool, 0, 0, nullptr,
+         "adapt: also run the error-only loop (into OUTPUT/error-only) for the work-precision plot",
+         bind(&PF::coadaptation, &CoadaptationOptions::compare)});
+    add({"Co-adaptation", "min quality", "0.3", Kind::Double, 0, 1, nullptr,
+         "smallest metric element quality the policy accepts before it spends more ACVT iterations",
+         bind(&PF::coadaptation, &CoadaptationOptions::min_quality)});
+    add({"Co-adaptation", "warm start", "true", Kind::Bool, 0, 0, nullptr,
+         "start the solver from the previous cycle's solution (nested iteration)",
+         bind(&PF::coadaptation, &CoadaptationOptions::warm_start)});
+    add({"Co-adaptation", "cg diagnostic iterations", "3000", Kind::Integer, 0, 10000000, nullptr,
+         "iteration limit of the CG-Jacobi diagnostic solve on each cycle's matrix (0: skip it)",
+         bind(&PF::coadaptation, &CoadaptationOptions::cg_diagnostic_iterations)});
     // Solver
     add({"Solver", "type", "amg-pcg", Kind::Selection, 0, 0, "amg-pcg|cg-jacobi|cg-ic|direct",
          "linear solver: Hypre BoomerAMG-PCG, Eigen CG with Jacobi or incomplete Cholesky, sparse direct",

@@ -58,6 +58,11 @@ std::string to_markdown(const StudyReport& report);
 std::string to_csv(const StudyReport& report);
 std::string to_json(const StudyReport& report, const std::string& version);
 
+/// Side-by-side summary of a co-adapted and an error-only run: per cycle
+/// vertices, errors, AMG iterations, cumulative solve and total seconds, and
+/// the final ratios (comparison.md).
+std::string comparison_markdown(const StudyReport& coadapted, const StudyReport& error_only);
+
 /// Writes table.md, table.csv and report.json into `dir` (atomically), and
 /// the JSON also to `json_copy` when not empty.
 void write_report_files(const StudyReport& report, const std::string& dir,

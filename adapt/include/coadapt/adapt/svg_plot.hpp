@@ -14,6 +14,12 @@ namespace coadapt {
 /// slopes of the optimal rates for `degree`, and solver iterations per cycle.
 std::string convergence_svg(const StudyReport& report, int degree);
 
+/// work-precision.svg: the error (H¹ when an exact solution is known, else
+/// the estimate) against cumulative total work (mesh + assemble + solve +
+/// estimate seconds), co-adapted vs error-only; and cumulative solve time
+/// against n_dofs.
+std::string work_precision_svg(const StudyReport& coadapted, const StudyReport& error_only);
+
 /// The mesh drawn to scale, triangles coloured by `cell_values` (e.g. quality,
 /// from red at 0 to green at 1) when given; at most `max_triangles` are drawn
 /// (a larger mesh is drawn as its outline and a note).

@@ -95,6 +95,34 @@ Mesh refine_uniform(const Mesh& mesh);
 /// assembly and AMG. Deterministic; the mesh stays valid.
 void reorder_for_locality(Mesh& mesh);
 
+/// Where a point lies in a mesh: a triangle and the barycentric weights of
+/// its three vertices (clamped to [0, 1] and summing to 1, so a point just
+/// outside the mesh is projected onto the nearest point of that triangle).
+struct PointLocation {
+  int triangle = -1;
+  std::array<double, 3> weights{};
+};
+
+/// Point location in a mesh by a visibility walk (exact orientation tests,
+/// rotating start edge, bounded) from a hint, falling back to the triangle
+/// of least barycentric violation. Query points in a spatially coherent order
+/// (e.g. the vertices of a Hilbert-ordered mesh) and pass the previous
+/// triangle as the hint: each query is then O(1) on average.
+class PointLocator {
+public:
+  /// Copies the mesh and builds the triangle adjacency.
+  explicit PointLocator(const Mesh& mesh);
+  PointLocation locate(const Point2& p, int hint = -1) const;
+  const Mesh& mesh() const { return mesh_; }
+
+  /// Piecewise-linear interpolation of vertex values at p (updates `hint`).
+  double interpolate(const std::vector<double>& vertex_values, const Point2& p, int& hint) const;
+
+private:
+  Mesh mesh_;
+  std::vector<std::array<int, 3>> neighbor_;  ///< triangle across the edge opposite vertex i, -1 at the boundary
+};
+
 /// Unique undirected edges of the mesh, each as (min, max) vertex index,
 /// sorted. #edges by 2.
 std::vector<std::array<int, 2>> unique_edges(const Mesh& mesh);

@@ -150,14 +150,13 @@ public:
   /// is validated.
   BackgroundMetric(const Mesh& mesh, const Metric& metric);
   Tensor2 at(const Point2& p, int& hint) const override;
-  const Mesh& mesh() const { return mesh_; }
+  const Mesh& mesh() const { return locator_.mesh(); }
   const Metric& metric() const { return metric_; }
 
 private:
-  Mesh mesh_;
+  PointLocator locator_;
   Metric metric_;
-  std::vector<Tensor2> log_;                 ///< log of each vertex tensor
-  std::vector<std::array<int, 3>> neighbor_;  ///< triangle across the edge opposite vertex i, -1 at the boundary
+  std::vector<Tensor2> log_;  ///< log of each vertex tensor
 };
 
 /// Samples a field at the vertices of a mesh.

@@ -3,6 +3,7 @@
 /// `FeProblem`: the finite-element discretisation of a `Problem` on a `Mesh`
 /// with deal.II's simplex Lagrange elements (FE_SimplexP, degree 1 or 2).
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -24,6 +25,14 @@ struct ErrorNorms {
   double H1 = 0;  ///< |u − u_h|_{H¹(Ω)} (seminorm)
   /// Per triangle: squared L² and squared H¹-seminorm error contributions.
   std::vector<double> cell_L2_squared, cell_H1_squared;
+};
+
+/// A P1 or P2 Lagrange function on a mesh by its nodal values: one value per
+/// vertex and, for P2, one per edge midpoint in the order of `unique_edges(mesh)`.
+struct NodalField {
+  int degree = 1;
+  std::vector<double> vertex_values;
+  std::vector<double> edge_values;  ///< P2 only
 };
 
 /// Discretisation, assembly, solution and error evaluation of one problem on
@@ -62,6 +71,13 @@ public:
 
   /// Discrete solution at the mesh vertices (#V values).
   std::vector<double> vertex_values() const;
+  /// The discrete solution as nodal values (vertices, and edge midpoints for P2).
+  NodalField nodal_field() const;
+
+  /// Sets the initial guess of the next `solve()` to the interpolant of `f`
+  /// (e.g. the previous cycle's solution), with the Dirichlet values imposed.
+  /// \pre `assemble()` was called.
+  void set_initial_guess(const std::function<double(const Point2&)>& f);
 
   /// L² and H¹-seminorm errors by high-order quadrature (Witherden–Vincent,
   /// exact to degree 2p+3). \pre the problem has an exact solution.

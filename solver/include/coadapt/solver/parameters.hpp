@@ -28,10 +28,19 @@ struct AdaptationOptions {
   double h_max = 1;
   double max_anisotropy = 1e4;
   double gradation = 1.5;
+  std::string estimator = "zz";
+  std::string gradient_recovery = "ppr";
+  int acvt_iterations = 10;
 };
 struct CoadaptationOptions {
   bool enabled = true;
   int target_iterations = 15;
+  double initial_alignment = 0;
+  bool feedback = true;
+  bool compare = true;
+  double min_quality = 0.3;
+  bool warm_start = true;
+  int cg_diagnostic_iterations = 3000;
 };
 struct OutputOptions {
   bool vtu = true;

@@ -25,6 +25,7 @@ struct ProblemSpec {
   std::string dirichlet_value;             ///< g; empty: the exact solution, or 0 without one
   std::string neumann_markers;             ///< comma list
   std::string neumann_value = "0";         ///< K∇u·n
+  std::string solution_bounds;             ///< "lo, hi" (maximum principle), optional
 };
 
 /// A list of muParser expressions of x and y separated by ';' (e.g. the

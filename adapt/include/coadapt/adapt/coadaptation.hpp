@@ -1,0 +1,114 @@
+#pragma once
+/// \file coadaptation.hpp
+/// The solver-feedback policy: what the linear solver measured on cycle k
+/// sets the element-shape targets of the metric for cycle k + 1 and the
+/// BoomerAMG parameters of its solve.
+///
+/// ## The policy (every decision is logged with the numbers behind it)
+///
+/// Targets: the iteration count T (`Co-adaptation/target iterations`) and
+/// the convergence factor ρ* = tol^{1/T} it implies (T = 15, tol = 1e-10:
+/// ρ* = 0.215). A cycle is
+/// - *slow* when AMG needed more than T iterations, ρ > ρ*, or did not converge,
+///   or when the iteration count's growth from the previous cycle, continued
+///   one cycle, would exceed T with unchanged AMG settings (the trend: AMG
+///   counts on adapted meshes grow with the size, and the next mesh is twice
+///   as large) — a trend alone triggers only step 1 and the AMG step;
+/// - *fast* when it needed at most T/2 iterations and ρ ≤ ρ*².
+///
+/// Slow cycle — tighten, in this order, each step once per cycle:
+/// 1. M-matrix: when more than 0.5 % of the stiffness rows have positive
+///    off-diagonal entries and K is anisotropic, raise the K⁻¹ alignment
+///    weight w by 0.5 (to 1). The metric is intersected with the K⁻¹ shape
+///    (`intersect_diffusion_alignment`): elements equilateral in K⁻¹ make the
+///    P1 matrix an M-matrix (discrete maximum principle) and the operator
+///    look isotropic to AMG.
+///    When u_h leaves `Problem/solution bounds` (the maximum principle is
+///    violated) on any cycle, slow or not, switch to the exact K⁻¹ shape
+///    (K-Delaunay) with w = 1 for the rest of the run.
+/// 2. Anisotropy cap: when the mesh's element anisotropy exceeds 8 and step 1
+///    did not apply, halve a_max (not below 4).
+/// 3. AMG: raise the strong threshold (0.25 → 0.5 → 0.7 → 0.85; anisotropic
+///    operators need a larger one) and switch the smoother to l1-symmetric
+///    Gauss–Seidel at threshold ≥ 0.7.
+/// 4. Minimum quality: when the mesh's metric quality minimum is below
+///    `Co-adaptation/min quality`, double the ACVT iterations (to 40).
+///
+/// Fast cycle — relax (cheaper meshes and hierarchies): double a_max (up to
+/// `Adaptation/max anisotropy`); lower the strong threshold one step; with at
+/// most T/3 iterations, one level of aggressive coarsening (cheaper AMG set-up).
+/// The alignment weight is not relaxed: it is what keeps the M-matrix.
+///
+/// Error guard: the residual estimate in the adaptation norm (L2: h_min-
+/// weighted, H1/energy: Kunert's; reliable where the interpolation model and
+/// ZZ miss the pollution of unaligned anisotropic diffusion), scaled by the optimal rate (η N^{r/2}, r = p + 1 for L2, p for H1),
+/// must not grow by more than 10 % from one cycle to the next after a
+/// tightening of the mesh targets; when it does, that tightening is undone
+/// (a_max doubled, w lowered by 0.5) and the decision says so.
+///
+/// Solver side also: with `Co-adaptation/warm start` the solve starts from the
+/// previous cycle's solution interpolated on the new mesh (nested iteration).
+
+#include <map>
+#include <optional>
+#include <string>
+
+#include "coadapt/solver/linear_solver.hpp"
+#include "coadapt/solver/parameters.hpp"
+
+namespace coadapt {
+
+/// What one cycle measured.
+struct SolverObservation {
+  int iterations = 0;
+  double convergence_factor = 0;
+  bool converged = true;
+  int n_rows = 0;
+  int positive_offdiagonal_rows = 0;    ///< rows with a positive off-diagonal entry
+  int bound_violations = 0;             ///< vertices where u_h leaves Problem/solution bounds
+  double mesh_anisotropy_max = 1;       ///< largest element anisotropy (Euclidean)
+  double metric_quality_min = 1;        ///< smallest element quality in the metric (1 when unknown)
+  std::optional<double> estimate;       ///< error estimate η in the norm of the metric (L2: residual L2; H1: residual)
+  int n_dofs = 0;
+};
+
+/// Element-shape targets for the next metric.
+struct ShapeTargets {
+  double max_anisotropy = 1e4;  ///< a_max: cap of the metric's size ratio
+  double alignment = 0;         ///< w ∈ [0, 1]: weight of the K⁻¹ alignment
+  bool k_delaunay = false;      ///< exact K⁻¹ shape (M-matrix, maximum principle) instead of the intersection
+  int acvt_iterations = 10;     ///< ACVT iterations of the remesher
+};
+
+struct PolicyDecision {
+  std::string text;                      ///< e.g. "slow (23 its > 15): alignment 0 -> 0.5; ..."
+  std::map<std::string, double> numbers; ///< the measured and the new values
+};
+
+class CoadaptationPolicy {
+public:
+  /// \param diffusion_anisotropy the largest eigenvalue ratio of K over the domain (1: isotropic).
+  CoadaptationPolicy(const ProblemFile& file, double diffusion_anisotropy);
+
+  const ShapeTargets& shape() const { return shape_; }
+  const AmgOptions& amg() const { return amg_; }
+
+  /// Updates the targets after a cycle and says why.
+  PolicyDecision update(const SolverObservation& obs);
+
+private:
+  double tolerance_;
+  int target_;
+  double file_max_anisotropy_, min_quality_, diffusion_anisotropy_;
+  int degree_;
+  ShapeTargets shape_;
+  AmgOptions amg_;
+  std::optional<double> last_scaled_estimate_;
+  bool last_tightened_mesh_ = false;
+  int guard_order_ = 1;  ///< rate exponent r of the guard: η N^{r/2}
+  int last_iterations_ = -1;
+  std::optional<AmgOptions> last_amg_;
+  double last_alignment_step_ = 0, last_anisotropy_step_ = 1;
+};
+
+}  // namespace coadapt

@@ -1,0 +1,65 @@
+#pragma once
+/// \file error_metric.hpp
+/// The metric from a discrete solution (continuous-mesh framework): the
+/// recovered error model, its Lp-optimal normalisation to a vertex count,
+/// bounds, anisotropy cap, gradation, and the diffusion-alignment metric that
+/// co-adaptation intersects into it.
+
+#include <string>
+#include <vector>
+
+#include "coadapt/adapt/recovery.hpp"
+#include "coadapt/mesh/metric.hpp"
+#include "coadapt/solver/problem.hpp"
+
+namespace coadapt {
+
+enum class ErrorNorm { L2, H1, Linf };
+/// "L2" | "H1" | "Linf". \throws InputError otherwise.
+ErrorNorm parse_error_norm(const std::string& name);
+
+/// The local error model of a degree-p solution at each vertex: a tensor Q
+/// with the error along a unit direction d scaling as (dᵀQd)^{(p+1)/2} h^{p+1}.
+/// P1: Q = |H| (eigenvalues in absolute value) of the recovered Hessian. P2:
+/// Q(d) ≥ |∂³u/∂d³|^{2/3} for all directions d, the tightest such ellipse
+/// through the direction of largest third derivative. Eigenvalues are
+/// floored at 1e-10 × the largest one of the field (no zero tensors).
+std::vector<Tensor2> error_model(const MeshTopology& topo, const NodalField& u, HessianRecovery method);
+
+/// The P2 error model tensor of one cubic form (see `error_model`).
+Tensor2 metric_from_cubic(const CubicForm& t);
+
+/// Lp-optimal shape of the metric for an error of order r = p + 1 in L² and
+/// L∞, r = p in H¹: M = det(Q)^{−1/(r q + 2)} Q with q = 2 (L², H¹) or
+/// q = ∞ (L∞: M = Q) — the minimiser of the Lp norm of the model error for a
+/// fixed complexity (Loseille–Alauzet, extended to degree p). The scale is
+/// arbitrary: `normalise_to_vertices` fixes it.
+Metric lp_shape(const std::vector<Tensor2>& Q, int degree, ErrorNorm norm);
+
+/// Scales the metric so that a unit mesh has `n_vertices` vertices (2C/√3),
+/// applying the bounds (sizes in [h_min, h_max], anisotropy ≤ max_anisotropy)
+/// after each scaling, a few fixed-point steps. Returns the final scale factor.
+double normalise_to_vertices(const Mesh& mesh, Metric& metric, double n_vertices, double h_min, double h_max,
+                             double max_anisotropy);
+
+/// The shape the P1 stiffness matrix wants: elements that are equilateral in
+/// the K⁻¹ metric make it an M-matrix (K-Delaunay / non-obtuse in K⁻¹).
+/// Returns the unit-determinant tensor (K⁻¹/√det K⁻¹)^w, its anisotropy ratio
+/// capped at `max_anisotropy`; w ∈ [0, 1] weights the alignment (0: isotropic).
+Tensor2 diffusion_shape(const std::array<double, 3>& K, double weight, double max_anisotropy);
+
+/// Aligns the metric with K at every vertex where K is anisotropic, and
+/// returns their count.
+/// - `exact_shape` false: intersects the diffusion shape scaled to the same
+///   density (√det): elements at least as fine as both, partly aligned with
+///   K. Measured on smooth-aniso: AMG iterations 36 → 14 and the L² error
+///   0.37× (less pollution) at equal vertex count.
+/// - `exact_shape` true (K-Delaunay): replaces the tensor by the smallest
+///   multiple c S of the shape that contains it (c = λ_max(S^{-1/2} M S^{-1/2})):
+///   elements equilateral in K⁻¹, an M-matrix and the discrete maximum
+///   principle, at a higher interpolation error for solutions that are not
+///   themselves aligned with K.
+int intersect_diffusion_alignment(const Mesh& mesh, Metric& metric, const Problem& problem, double weight,
+                                  double max_anisotropy, bool exact_shape = false);
+
+}  // namespace coadapt

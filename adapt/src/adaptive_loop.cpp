@@ -1,0 +1,299 @@
+#include "coadapt/adapt/adaptive_loop.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+#include "coadapt/adapt/coadaptation.hpp"
+#include "coadapt/adapt/error_metric.hpp"
+#include "coadapt/adapt/estimators.hpp"
+#include "coadapt/adapt/svg_plot.hpp"
+#include "coadapt/mesh/error.hpp"
+#include "coadapt/mesh/io.hpp"
+#include "coadapt/mesh/quality.hpp"
+#include "coadapt/mesh/remesh.hpp"
+#include "coadapt/solver/fe_problem.hpp"
+#include "coadapt/solver/mpi.hpp"
+
+namespace coadapt {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+// Largest eigenvalue ratio of K at the vertices of a mesh.
+double diffusion_anisotropy(const Problem& problem, const Mesh& mesh) {
+  double a = 1;
+  for (const auto& p : mesh.points) {
+    const auto K = problem.diffusion(p);
+    const auto e = eigen(Tensor2{K[0], K[1], K[2]});
+    if (e.lambda2 > 0) a = std::max(a, e.lambda1 / e.lambda2);
+  }
+  return a;
+}
+
+// "lo, hi" of Problem/solution bounds, or none.
+std::optional<std::array<double, 2>> parse_bounds(const std::string& text) {
+  if (text.find_first_not_of(" \t") == std::string::npos) return std::nullopt;
+  std::string s = text;
+  std::replace(s.begin(), s.end(), ',', ' ');
+  std::istringstream in(s);
+  double lo, hi;
+  std::string rest;
+  if (!(in >> lo >> hi) || (in >> rest) || !(lo <= hi))
+    throw InputError(detail::concat("Problem/solution bounds = '", text, "': expected 'lo, hi' with lo <= hi"));
+  return std::array<double, 2>{lo, hi};
+}
+
+// Rows of A with a positive off-diagonal entry (M-matrix violations).
+int rows_with_positive_offdiagonal(const CsrMatrix& A) {
+  int n = 0;
+  for (int i = 0; i < A.n_rows; ++i) {
+    double diag = 0;
+    for (int k = A.row_ptr[i]; k < A.row_ptr[i + 1]; ++k)
+      if (A.col_idx[k] == i) diag = std::abs(A.values[k]);
+    for (int k = A.row_ptr[i]; k < A.row_ptr[i + 1]; ++k)
+      if (A.col_idx[k] != i && A.values[k] > 1e-12 * diag) {
+        ++n;
+        break;
+      }
+  }
+  return n;
+}
+
+}  // namespace
+
+StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& options) {
+  namespace fs = std::filesystem;
+  const bool writer = mpi_rank() == 0;
+  const bool coadapt = file.coadaptation.enabled;
+  const Problem problem(file.problem);
+  const auto bounds = parse_bounds(file.problem.solution_bounds);
+  const ErrorNorm norm = parse_error_norm(file.adaptation.norm);
+  const HessianRecovery hessian = parse_hessian_recovery(file.adaptation.hessian_recovery);
+  const GradientRecovery gradient = parse_gradient_recovery(file.adaptation.gradient_recovery);
+  const int degree = file.discretization.degree;
+
+  StudyReport report;
+  report.command = "adapt";
+  report.problem = file.path.empty() ? "(embedded)" : file.path;
+  report.parameters = file.entries;
+
+  const int n = file.adaptation.cycles;
+  auto progress = [&](int k, const std::string& phase) {
+    if (options.progress)
+      options.progress(detail::concat(coadapt ? "" : "error-only ", "cycle ", k + 1, "/", n, ": ", phase));
+  };
+  auto t = Clock::now();
+  progress(0, "initial mesh");
+  Mesh mesh = initial_mesh(file);
+  double mesh_s = seconds_since(t);
+  problem.check_markers(mesh);
+  CoadaptationPolicy policy(file, diffusion_anisotropy(problem, mesh));
+
+  Mesh previous_mesh;
+  NodalField previous_u;
+  std::vector<double> cell_quality_metric;
+  std::optional<MetricMeshQuality> metric_quality;
+  std::string remesh_note;
+  Metric previous_metric;
+  std::vector<Tensor2> previous_Q;  // error model of the previous solution
+
+  for (int k = 0; k < n; ++k) {
+    CycleRecord rec;
+    rec.cycle = k;
+    if (k > 0) {
+      // The next mesh from the previous solution.
+      t = Clock::now();
+      const double target = file.adaptation.initial_complexity * std::pow(file.adaptation.complexity_growth, k - 1);
+      progress(k, detail::concat("metric (", static_cast<long>(target), " vertices)"));
+      Metric M = lp_shape(previous_Q, degree, norm);
+      const ShapeTargets& shape = policy.shape();
+      const double a_max = coadapt ? std::min(shape.max_anisotropy, file.adaptation.max_anisotropy)
+                                   : file.adaptation.max_anisotropy;
+      const auto normalise = [&] {
+        normalise_to_vertices(previous_mesh, M, target, file.adaptation.h_min, file.adaptation.h_max, a_max);
+      };
+      normalise();
+      if (coadapt && shape.alignment > 0) {
+        intersect_diffusion_alignment(previous_mesh, M, problem, shape.alignment, a_max, shape.k_delaunay);
+        normalise();
+      }
+      if (file.adaptation.gradation > 1) {
+        gradate(previous_mesh, M, file.adaptation.gradation);
+        normalise();
+      }
+      rec.coadaptation["target_vertices"] = target;
+      progress(k, "remesh");
+      const BackgroundMetric background(previous_mesh, M);
+      RemeshOptions ro;
+      ro.acvt.iterations = coadapt ? shape.acvt_iterations : file.adaptation.acvt_iterations;
+      RemeshReport rr;
+      mesh = remesh(previous_mesh, background, ro, &rr);
+      mesh_s = seconds_since(t);
+      remesh_note = rr.status == RemeshStatus::Degraded ? rr.message : "";
+      const Metric on_mesh = sample(background, mesh);
+      metric_quality = measure(mesh, on_mesh);
+      cell_quality_metric = metric_qualities(mesh, on_mesh);
+      previous_metric = on_mesh;
+    }
+    rec.n_vertices = mesh.n_vertices();
+    rec.n_cells = mesh.n_triangles();
+    rec.times.mesh_s = mesh_s;
+
+    progress(k, detail::concat("assemble (", mesh.n_triangles(), " triangles)"));
+    t = Clock::now();
+    FeProblem fe(mesh, problem, {degree});
+    fe.assemble();
+    rec.times.assemble_s = seconds_since(t);
+    rec.n_dofs = fe.n_dofs();
+
+    LinearSolverOptions so = file.solver;
+    if (coadapt) {
+      so.amg = policy.amg();
+      if (file.coadaptation.warm_start && k > 0) {
+        const PointLocator locator(previous_mesh);
+        int hint = -1;
+        const auto& values = previous_u.vertex_values;
+        fe.set_initial_guess([&](const Point2& p) { return locator.interpolate(values, p, hint); });
+      }
+    }
+    progress(k, detail::concat("solve (", fe.n_dofs(), " dofs)"));
+    rec.solver = fe.solve(so);
+    rec.times.solve_s = rec.solver.setup_s + rec.solver.solve_s;
+
+    // Diagnostics on the same matrix (not counted as work).
+    const CsrMatrix& A = fe.matrix();
+    const int pos_rows = rows_with_positive_offdiagonal(A);
+    rec.coadaptation["positive_offdiagonal"] = A.count_positive_offdiagonal();
+    rec.coadaptation["positive_offdiagonal_rows"] = pos_rows;
+    if (file.coadaptation.cg_diagnostic_iterations > 0 && file.solver.type == SolverType::AmgPcg) {
+      progress(k, "CG-Jacobi diagnostic");
+      LinearSolverOptions cg;
+      cg.type = SolverType::CgJacobi;
+      cg.tolerance = file.solver.tolerance;
+      cg.max_iterations = file.coadaptation.cg_diagnostic_iterations;
+      std::vector<double> x;
+      const SolveReport r = solve_linear(A, fe.rhs(), x, cg);
+      rec.coadaptation["cg_jacobi_iterations"] = r.iterations;
+      rec.coadaptation["cg_jacobi_converged"] = r.converged() ? 1 : 0;
+      rec.coadaptation["cg_jacobi_convergence_factor"] = r.convergence_factor;
+    }
+
+    // Estimation (counted as work: the loop needs it).
+    progress(k, "estimate");
+    t = Clock::now();
+    const NodalField u = fe.nodal_field();
+    const MeshTopology topo(mesh);
+    const ErrorEstimate zz = zz_estimate(topo, u, gradient);
+    const ErrorEstimate res = residual_estimate(topo, u, problem);
+    const ErrorEstimate zz_energy = zz_estimate(topo, u, gradient, &problem);
+    rec.coadaptation["estimate_zz_energy"] = zz_energy.total;
+    const ErrorEstimate res_l2 = residual_estimate_L2(mesh, res);
+    rec.coadaptation["estimate_residual_L2"] = res_l2.total;
+    std::vector<Tensor2> Q = error_model(topo, u, hessian);
+    const ErrorEstimate interp = interpolation_estimate(mesh, Q, degree);
+    rec.times.estimate_s = seconds_since(t);
+    rec.coadaptation["estimate_interpolation_L2"] = interp.total;
+    const bool use_zz = file.adaptation.estimator == "zz";
+    rec.estimate = use_zz ? zz.total : res.total;
+    rec.coadaptation["estimate_zz"] = zz.total;
+    rec.coadaptation["estimate_residual"] = res.total;
+    rec.times.total_s = rec.times.mesh_s + rec.times.assemble_s + rec.times.solve_s + rec.times.estimate_s;
+
+    std::vector<double> cell_error;
+    if (problem.has_exact_solution()) {
+      progress(k, "errors");
+      const ErrorNorms e = fe.errors();
+      rec.error_L2 = e.L2;
+      rec.error_H1 = e.H1;
+      if (e.H1 > 0) rec.effectivity = *rec.estimate / e.H1;
+      rec.coadaptation["effectivity_zz"] = e.H1 > 0 ? zz.total / e.H1 : 0.0;
+      rec.coadaptation["effectivity_residual"] = e.H1 > 0 ? res.total / e.H1 : 0.0;
+      cell_error.resize(e.cell_H1_squared.size());
+      for (std::size_t i = 0; i < cell_error.size(); ++i) cell_error[i] = std::sqrt(e.cell_H1_squared[i]);
+    }
+    {
+      const auto& vv = u.vertex_values;
+      const double lo = *std::min_element(vv.begin(), vv.end()), hi = *std::max_element(vv.begin(), vv.end());
+      rec.coadaptation["u_h_min"] = lo;
+      rec.coadaptation["u_h_max"] = hi;
+      if (bounds) {
+        const double tol = 1e-9 * std::max(1.0, std::abs((*bounds)[1] - (*bounds)[0]));
+        int violations = 0;
+        for (double v : vv)
+          if (v < (*bounds)[0] - tol || v > (*bounds)[1] + tol) ++violations;
+        rec.coadaptation["bound_violations"] = violations;
+      }
+    }
+    const QualityStats q = euclidean_quality(mesh);
+    rec.mesh_quality.quality_min = q.quality_min;
+    rec.mesh_quality.quality_mean = q.quality_mean;
+    rec.mesh_quality.anisotropy_max = q.anisotropy_max;
+    rec.mesh_quality.max_angle_deg = q.max_angle_deg;
+    if (metric_quality) {
+      rec.mesh_quality.unit_edge_fraction = metric_quality->unit_edge_fraction;
+      rec.coadaptation["metric_quality_min"] = metric_quality->quality_min;
+      rec.coadaptation["metric_quality_mean"] = metric_quality->quality_mean;
+    }
+
+    if (coadapt) {
+      SolverObservation obs;
+      obs.iterations = rec.solver.iterations;
+      obs.convergence_factor = rec.solver.convergence_factor;
+      obs.converged = rec.solver.converged();
+      obs.n_rows = A.n_rows;
+      obs.positive_offdiagonal_rows = pos_rows;
+      obs.mesh_anisotropy_max = q.anisotropy_max;
+      obs.metric_quality_min = metric_quality ? metric_quality->quality_min : 1.0;
+      obs.estimate = norm == ErrorNorm::H1 ? res.total : res_l2.total;
+      obs.n_dofs = rec.n_dofs;
+      if (const auto it = rec.coadaptation.find("bound_violations"); it != rec.coadaptation.end())
+        obs.bound_violations = static_cast<int>(it->second);
+      PolicyDecision d = file.coadaptation.feedback ? policy.update(obs) : PolicyDecision{"feedback off: keep", {}};
+      rec.decision = d.text;
+      for (const auto& [key, value] : d.numbers) rec.coadaptation[key] = value;
+    } else {
+      rec.decision = "error-only";
+    }
+    if (!remesh_note.empty()) rec.decision += "; remesher: " + remesh_note;
+
+    if (writer && options.write_cycle_files) {
+      progress(k, "write");
+      const fs::path dir(options.output_dir);
+      const std::string stem = "cycle-" + std::to_string(k);
+      write_medit_mesh(mesh, (dir / (stem + ".mesh")).string());
+      write_medit_sol({1, u.vertex_values}, (dir / (stem + ".sol")).string());
+      const auto quality = triangle_qualities(mesh);
+      if (file.output.vtu) {
+        std::map<std::string, std::vector<double>> fields{{"quality", quality}};
+        std::vector<double> eta(zz.cell_squared.size());
+        for (std::size_t i = 0; i < eta.size(); ++i) eta[i] = std::sqrt(zz.cell_squared[i]);
+        fields["error_indicator"] = eta;
+        if (!cell_quality_metric.empty()) fields["metric_quality"] = cell_quality_metric;
+        if (!cell_error.empty()) fields["error_H1"] = cell_error;
+        fe.write_vtu((dir / (stem + ".vtu")).string(), fields);
+      }
+      if (file.output.plots) {
+        const std::string svg = mesh_svg(mesh, cell_quality_metric.empty() ? quality : cell_quality_metric);
+        write_file_atomically((dir / ("mesh-" + std::to_string(k) + ".svg")).string(),
+                              [&](std::ostream& o) { o << svg; });
+      }
+    }
+    report.cycles.push_back(std::move(rec));
+    previous_mesh = mesh;
+    previous_u = u;
+    previous_Q = std::move(Q);
+  }
+  if (writer && options.write_cycle_files && file.output.plots) {
+    const std::string svg = convergence_svg(report, degree);
+    write_file_atomically((fs::path(options.output_dir) / "convergence.svg").string(),
+                          [&](std::ostream& o) { o << svg; });
+  }
+  return report;
+}
+
+}  // namespace coadapt

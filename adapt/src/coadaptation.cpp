@@ -1,0 +1,158 @@
+#include "coadapt/adapt/coadaptation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace coadapt {
+
+namespace {
+std::string fmt(double x) {
+  std::ostringstream o;
+  o.precision(3);
+  o << x;
+  return o.str();
+}
+}  // namespace
+
+CoadaptationPolicy::CoadaptationPolicy(const ProblemFile& file, double diffusion_anisotropy)
+    : tolerance_(file.solver.tolerance),
+      target_(file.coadaptation.target_iterations),
+      file_max_anisotropy_(file.adaptation.max_anisotropy),
+      min_quality_(file.coadaptation.min_quality),
+      diffusion_anisotropy_(diffusion_anisotropy),
+      degree_(file.discretization.degree),
+      amg_(file.solver.amg) {
+  shape_.max_anisotropy = file.adaptation.max_anisotropy;
+  shape_.acvt_iterations = file.adaptation.acvt_iterations;
+  shape_.alignment = file.coadaptation.initial_alignment;
+  guard_order_ = file.adaptation.norm == "H1" ? degree_ : degree_ + 1;
+}
+
+PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
+  PolicyDecision d;
+  const double rho_target = std::pow(tolerance_, 1.0 / target_);
+  const double violation_share =
+      obs.n_rows > 0 ? static_cast<double>(obs.positive_offdiagonal_rows) / obs.n_rows : 0.0;
+  auto& n = d.numbers;
+  n["iterations"] = obs.iterations;
+  n["convergence_factor"] = obs.convergence_factor;
+  n["target_iterations"] = target_;
+  n["target_convergence_factor"] = rho_target;
+  n["positive_offdiagonal_share"] = violation_share;
+  n["mesh_anisotropy_max"] = obs.mesh_anisotropy_max;
+  n["metric_quality_min"] = obs.metric_quality_min;
+  n["diffusion_anisotropy"] = diffusion_anisotropy_;
+
+  std::vector<std::string> actions;
+  // The trend counts only when the AMG settings did not change in between.
+  const bool same_amg = last_amg_ && last_amg_->strong_threshold == amg_.strong_threshold &&
+                        last_amg_->aggressive_levels == amg_.aggressive_levels &&
+                        last_amg_->smoother == amg_.smoother;
+  const bool trend = last_iterations_ >= 0 && same_amg &&
+                     obs.iterations + (obs.iterations - last_iterations_) > target_;
+  const bool over = !obs.converged || obs.iterations > target_ || obs.convergence_factor > rho_target;
+  last_amg_ = amg_;
+  const bool slow =
+      !obs.converged || obs.iterations > target_ || obs.convergence_factor > rho_target || trend;
+  last_iterations_ = obs.iterations;
+  const bool fast = obs.converged && obs.iterations <= target_ / 2 &&
+                    obs.convergence_factor <= rho_target * rho_target;
+
+  // Error guard: the estimate scaled by the optimal rate, η N^{p/2}.
+  std::optional<double> scaled;
+  if (obs.estimate && obs.n_dofs > 0) scaled = *obs.estimate * std::pow(obs.n_dofs, 0.5 * guard_order_);
+  bool guard = false;
+  if (scaled && last_scaled_estimate_ && last_tightened_mesh_ && *scaled > 1.10 * *last_scaled_estimate_) {
+    guard = true;
+    n["scaled_estimate_ratio"] = *scaled / *last_scaled_estimate_;
+    if (last_alignment_step_ > 0) {
+      shape_.alignment = std::max(0.0, shape_.alignment - last_alignment_step_);
+      actions.push_back("error guard (eta N^{r/2} grew " + fmt(*scaled / *last_scaled_estimate_) +
+                        "x): alignment back to " + fmt(shape_.alignment));
+    }
+    if (last_anisotropy_step_ < 1) {
+      shape_.max_anisotropy = std::min(file_max_anisotropy_, shape_.max_anisotropy / last_anisotropy_step_);
+      actions.push_back("error guard: a_max back to " + fmt(shape_.max_anisotropy));
+    }
+  }
+  last_tightened_mesh_ = false;
+  last_alignment_step_ = 0;
+  last_anisotropy_step_ = 1;
+
+  n["bound_violations"] = obs.bound_violations;
+  if (obs.bound_violations > 0 && diffusion_anisotropy_ > 1.5 && !shape_.k_delaunay) {
+    shape_.k_delaunay = true;
+    shape_.alignment = 1;
+    actions.push_back("maximum principle violated at " + std::to_string(obs.bound_violations) +
+                      " vertices: K-Delaunay shape (exact K^-1 alignment)");
+  }
+  std::string verdict;
+  if (slow) {
+    verdict = !obs.converged ? "not converged"
+              : (obs.iterations > target_ || obs.convergence_factor > rho_target)
+                  ? "slow (" + std::to_string(obs.iterations) + " its, rho " + fmt(obs.convergence_factor) +
+                        " vs target " + std::to_string(target_) + " its, rho " + fmt(rho_target) + ")"
+                  : "slow trend (" + std::to_string(obs.iterations) + " its, growing; target " +
+                        std::to_string(target_) + ")";
+    bool mesh_step = false;
+    if (!guard && violation_share > 0.005 && diffusion_anisotropy_ > 1.5 && shape_.alignment < 1) {
+      const double before = shape_.alignment;
+      shape_.alignment = std::min(1.0, before + (violation_share > 0.25 ? 1.0 : 0.5));
+      last_alignment_step_ = shape_.alignment - before;
+      actions.push_back("M-matrix violations in " + fmt(100 * violation_share) + " % of rows: K^-1 alignment " +
+                        fmt(before) + " -> " + fmt(shape_.alignment));
+      mesh_step = true;
+    }
+    if (over && !guard && !mesh_step && obs.mesh_anisotropy_max > 8 && shape_.max_anisotropy > 4) {
+      const double before = shape_.max_anisotropy;
+      shape_.max_anisotropy = std::max(4.0, std::min(before, obs.mesh_anisotropy_max) / 2);
+      last_anisotropy_step_ = shape_.max_anisotropy / before;
+      actions.push_back("element anisotropy " + fmt(obs.mesh_anisotropy_max) + ": a_max " + fmt(before) + " -> " +
+                        fmt(shape_.max_anisotropy));
+      mesh_step = true;
+    }
+    last_tightened_mesh_ = mesh_step;
+    if (amg_.aggressive_levels > 0) {
+      amg_.aggressive_levels = 0;
+      actions.push_back("AMG aggressive coarsening off");
+    } else if ((obs.mesh_anisotropy_max > 8 || diffusion_anisotropy_ > 8) && amg_.strong_threshold < 0.5) {
+      const double before = amg_.strong_threshold;
+      amg_.strong_threshold = 0.5;
+      actions.push_back("anisotropic operator: AMG strong threshold " + fmt(before) + " -> 0.5");
+    }
+    if (over && obs.metric_quality_min < min_quality_ && shape_.acvt_iterations < 40) {
+      const int before = shape_.acvt_iterations;
+      shape_.acvt_iterations = std::min(40, std::max(5, 2 * before));
+      actions.push_back("quality min " + fmt(obs.metric_quality_min) + " < " + fmt(min_quality_) +
+                        ": ACVT iterations " + std::to_string(before) + " -> " +
+                        std::to_string(shape_.acvt_iterations));
+    }
+  } else if (fast) {
+    verdict = "fast (" + std::to_string(obs.iterations) + " its, rho " + fmt(obs.convergence_factor) + ")";
+    if (!guard && shape_.max_anisotropy < file_max_anisotropy_) {
+      const double before = shape_.max_anisotropy;
+      shape_.max_anisotropy = std::min(file_max_anisotropy_, 2 * before);
+      actions.push_back("a_max " + fmt(before) + " -> " + fmt(shape_.max_anisotropy));
+    }
+    if (amg_.aggressive_levels == 0) {
+      amg_.aggressive_levels = 1;
+      actions.push_back("AMG aggressive coarsening on 1 level (cheaper set-up)");
+    }
+  } else {
+    verdict = "on target (" + std::to_string(obs.iterations) + " its, rho " + fmt(obs.convergence_factor) + ")";
+  }
+  if (scaled) last_scaled_estimate_ = scaled;
+
+  d.text = verdict + (actions.empty() ? ": keep" : ": ");
+  for (std::size_t i = 0; i < actions.size(); ++i) d.text += (i ? "; " : "") + actions[i];
+  n["a_max"] = shape_.max_anisotropy;
+  n["alignment"] = shape_.alignment;
+  n["k_delaunay"] = shape_.k_delaunay ? 1 : 0;
+  n["acvt_iterations"] = shape_.acvt_iterations;
+  n["amg_strong_threshold"] = amg_.strong_threshold;
+  n["amg_aggressive_levels"] = amg_.aggressive_levels;
+  return d;
+}
+
+}  // namespace coadapt

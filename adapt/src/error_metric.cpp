@@ -1,0 +1,140 @@
+#include "coadapt/adapt/error_metric.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "coadapt/mesh/error.hpp"
+
+namespace coadapt {
+
+ErrorNorm parse_error_norm(const std::string& name) {
+  if (name == "L2") return ErrorNorm::L2;
+  if (name == "H1") return ErrorNorm::H1;
+  if (name == "Linf") return ErrorNorm::Linf;
+  throw InputError(detail::concat("Adaptation/norm = '", name, "' is not one of L2, H1, Linf"));
+}
+
+Tensor2 metric_from_cubic(const CubicForm& t) {
+  constexpr int n = 72;  // directions over [0, π)
+  std::array<double, n> q{};
+  int imax = 0;
+  for (int i = 0; i < n; ++i) {
+    const double th = M_PI * i / n, c = std::cos(th), s = std::sin(th);
+    const double d = t[0] * c * c * c + 3 * t[1] * c * c * s + 3 * t[2] * c * s * s + t[3] * s * s * s;
+    q[i] = std::pow(std::abs(d), 2.0 / 3.0);
+    if (q[i] > q[imax]) imax = i;
+  }
+  const double th1 = M_PI * imax / n;
+  const double l1 = q[imax];
+  // Smallest λ₂ with λ₁cos² + λ₂sin² ≥ q in every sampled direction.
+  double l2 = 0;
+  for (int i = 0; i < n; ++i) {
+    const double a = M_PI * i / n - th1;
+    const double s2 = std::sin(a) * std::sin(a);
+    if (s2 < 0.05) continue;
+    l2 = std::max(l2, (q[i] - l1 * std::cos(a) * std::cos(a)) / s2);
+  }
+  l2 = std::min(std::max(l2, 0.0), l1);
+  return from_eigen(l1, l2, th1);
+}
+
+std::vector<Tensor2> error_model(const MeshTopology& topo, const NodalField& u, HessianRecovery method) {
+  const int nv = topo.mesh().n_vertices();
+  std::vector<Tensor2> Q(nv);
+  std::vector<EigenDecomposition> ed(nv);
+  if (u.degree == 1) {
+    const auto H = recover_hessian(topo, u, method);
+    for (int v = 0; v < nv; ++v) {
+      const auto e = eigen(H[v]);
+      ed[v] = {std::abs(e.lambda1), std::abs(e.lambda2), e.theta};
+    }
+  } else {
+    const auto T = recover_third_derivatives(topo, u);
+    for (int v = 0; v < nv; ++v) ed[v] = eigen(metric_from_cubic(T[v]));
+  }
+  double lmax = 0;
+  for (const auto& e : ed) {
+    if (!std::isfinite(e.lambda1) || !std::isfinite(e.lambda2))
+      throw NumericalError("recovered derivatives are not finite (the discrete solution has NaN or Inf values)");
+    lmax = std::max({lmax, e.lambda1, e.lambda2});
+  }
+  const double floor = lmax > 0 ? 1e-10 * lmax : 1.0;
+  for (int v = 0; v < nv; ++v)
+    Q[v] = from_eigen(std::max(ed[v].lambda1, floor), std::max(ed[v].lambda2, floor), ed[v].theta);
+  return Q;
+}
+
+Metric lp_shape(const std::vector<Tensor2>& Q, int degree, ErrorNorm norm) {
+  COADAPT_CHECK(degree == 1 || degree == 2, "error metric for degree ", degree);
+  const int r = norm == ErrorNorm::H1 ? degree : degree + 1;
+  const double exponent = norm == ErrorNorm::Linf ? 0.0 : -1.0 / (2.0 * r + 2.0);
+  Metric m;
+  m.tensors.resize(Q.size());
+  for (std::size_t v = 0; v < Q.size(); ++v) m.tensors[v] = std::pow(Q[v].det(), exponent) * Q[v];
+  return m;
+}
+
+double normalise_to_vertices(const Mesh& mesh, Metric& metric, double n_vertices, double h_min, double h_max,
+                             double max_anisotropy) {
+  COADAPT_CHECK(n_vertices > 0, "target vertex count ", n_vertices, " must be > 0");
+  COADAPT_CHECK(h_min > 0 && h_min <= h_max, "h min = ", h_min, " and h max = ", h_max,
+                ": need 0 < h min <= h max");
+  const Metric shape = metric;
+  double alpha = scale_for_vertices(complexity(mesh, shape), n_vertices);
+  for (int it = 0; it < 8; ++it) {
+    for (std::size_t v = 0; v < shape.tensors.size(); ++v)
+      metric.tensors[v] = bound(alpha * shape.tensors[v], h_min, h_max, max_anisotropy);
+    const double n = expected_vertices(complexity(mesh, metric));
+    if (std::abs(n - n_vertices) < 0.002 * n_vertices) break;
+    // Bounds at h_min or h_max make the count insensitive to α: stop when it no longer moves.
+    const double next = alpha * n_vertices / n;
+    if (!std::isfinite(next) || next <= 0) break;
+    alpha = next;
+  }
+  return alpha;
+}
+
+Tensor2 diffusion_shape(const std::array<double, 3>& K, double weight, double max_anisotropy) {
+  const Tensor2 k{K[0], K[1], K[2]};
+  if (!is_spd(k)) throw InputError(detail::concat("diffusion tensor (", K[0], ", ", K[1], ", ", K[2],
+                                                  ") is not symmetric positive definite"));
+  const auto e = eigen(k);
+  // K⁻¹ has the large eigenvalue 1/λ₂ along v₂ (weak diffusion) and 1/λ₁ along
+  // v₁ (strong diffusion): its unit elements are elongated along v₁.
+  double ratio = std::sqrt(e.lambda1 / e.lambda2);  // size ratio of the K⁻¹ metric
+  ratio = std::pow(ratio, std::clamp(weight, 0.0, 1.0));
+  ratio = std::min(ratio, std::max(1.0, max_anisotropy));
+  // Unit determinant: sizes √ratio along v₁ and 1/√ratio along v₂.
+  const double s = std::sqrt(ratio);
+  return from_sizes(s, 1.0 / s, e.theta);
+}
+
+int intersect_diffusion_alignment(const Mesh& mesh, Metric& metric, const Problem& problem, double weight,
+                                  double max_anisotropy, bool exact_shape) {
+  int n = 0;
+  for (int v = 0; v < mesh.n_vertices(); ++v) {
+    const auto K = problem.diffusion(mesh.points[v]);
+    const Tensor2 shape = diffusion_shape(K, weight, max_anisotropy);
+    if (shape.m11 == shape.m22 && shape.m12 == 0) continue;
+    ++n;
+    if (!exact_shape) {
+      const double density = std::sqrt(metric.tensors[v].det());
+      metric.tensors[v] = intersect(metric.tensors[v], density * shape);
+      continue;
+    }
+    // The smallest multiple c S of the shape that contains the error metric:
+    // c = λ_max(S^{-1/2} M S^{-1/2}); the result c S is finer than M in
+    // every direction and has exactly the shape S.
+    const Tensor2 is = sqrt_tensor(inverse(shape));
+    const Tensor2& m = metric.tensors[v];
+    // is * m * is (all symmetric 2×2).
+    const double a11 = is.m11 * m.m11 + is.m12 * m.m12, a12 = is.m11 * m.m12 + is.m12 * m.m22;
+    const double a21 = is.m12 * m.m11 + is.m22 * m.m12, a22 = is.m12 * m.m12 + is.m22 * m.m22;
+    const Tensor2 r{a11 * is.m11 + a12 * is.m12, a11 * is.m12 + a12 * is.m22, a21 * is.m12 + a22 * is.m22};
+    const double c = eigen(r).lambda1;
+    metric.tensors[v] = c * shape;
+  }
+  return n;
+}
+
+}  // namespace coadapt

@@ -1,0 +1,216 @@
+#include "coadapt/adapt/estimators.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <unordered_map>
+
+#include "coadapt/mesh/error.hpp"
+
+namespace coadapt {
+
+namespace {
+
+// Dunavant's 7-point rule, exact to degree 5 (barycentric points, weights summing to 1).
+struct QPoint {
+  std::array<double, 3> b;
+  double w;
+};
+const std::array<QPoint, 7>& dunavant5() {
+  static const std::array<QPoint, 7> rule = [] {
+    const double a1 = 0.059715871789770, b1 = 0.470142064105115, w1 = 0.132394152788506;
+    const double a2 = 0.797426985353087, b2 = 0.101286507323456, w2 = 0.125939180544827;
+    return std::array<QPoint, 7>{QPoint{{1.0 / 3, 1.0 / 3, 1.0 / 3}, 0.225},
+                                 QPoint{{a1, b1, b1}, w1},
+                                 QPoint{{b1, a1, b1}, w1},
+                                 QPoint{{b1, b1, a1}, w1},
+                                 QPoint{{a2, b2, b2}, w2},
+                                 QPoint{{b2, a2, b2}, w2},
+                                 QPoint{{b2, b2, a2}, w2}};
+  }();
+  return rule;
+}
+
+Point2 at(const Mesh& mesh, int t, const std::array<double, 3>& b) {
+  const auto& tri = mesh.triangles[t];
+  Point2 p{0, 0};
+  for (int i = 0; i < 3; ++i) {
+    p[0] += b[i] * mesh.points[tri[i]][0];
+    p[1] += b[i] * mesh.points[tri[i]][1];
+  }
+  return p;
+}
+
+double distance(const Point2& p, const Point2& q) { return std::hypot(q[0] - p[0], q[1] - p[1]); }
+
+ErrorEstimate finish(std::vector<double> cell) {
+  ErrorEstimate e;
+  double s = 0;
+  for (double c : cell) s += c;
+  e.cell_squared = std::move(cell);
+  e.total = std::sqrt(s);
+  return e;
+}
+
+}  // namespace
+
+ErrorEstimate zz_estimate(const MeshTopology& topo, const NodalField& u, GradientRecovery method,
+                          const Problem* problem) {
+  const Mesh& mesh = topo.mesh();
+  const auto G = recover_gradient(topo, u, method);
+  const NodalField gx{u.degree, {G[0].begin(), G[0].begin() + mesh.n_vertices()},
+                      {G[0].begin() + mesh.n_vertices(), G[0].end()}};
+  const NodalField gy{u.degree, {G[1].begin(), G[1].begin() + mesh.n_vertices()},
+                      {G[1].begin() + mesh.n_vertices(), G[1].end()}};
+  std::vector<double> cell(mesh.n_triangles(), 0.0);
+  for (int t = 0; t < mesh.n_triangles(); ++t) {
+    const auto& tri = mesh.triangles[t];
+    const double area = signed_area(mesh.points[tri[0]], mesh.points[tri[1]], mesh.points[tri[2]]);
+    double s = 0;
+    for (const auto& q : dunavant5()) {
+      const auto g = field_gradient(topo, u, t, q.b);
+      const double ex = field_value(topo, gx, t, q.b) - g[0];
+      const double ey = field_value(topo, gy, t, q.b) - g[1];
+      if (problem) {
+        const auto K = problem->diffusion(at(mesh, t, q.b));
+        s += q.w * (K[0] * ex * ex + 2 * K[1] * ex * ey + K[2] * ey * ey);
+      } else {
+        s += q.w * (ex * ex + ey * ey);
+      }
+    }
+    cell[t] = s * area;
+  }
+  return finish(std::move(cell));
+}
+
+ErrorEstimate residual_estimate(const MeshTopology& topo, const NodalField& u, const Problem& problem) {
+  const Mesh& mesh = topo.mesh();
+  const int nt = mesh.n_triangles();
+  std::vector<double> cell(nt, 0.0), hmin(nt, 0.0), area(nt, 0.0);
+  for (int t = 0; t < nt; ++t) {
+    const auto& tri = mesh.triangles[t];
+    area[t] = signed_area(mesh.points[tri[0]], mesh.points[tri[1]], mesh.points[tri[2]]);
+    double longest = 0;
+    for (int i = 0; i < 3; ++i)
+      longest = std::max(longest, distance(mesh.points[tri[i]], mesh.points[tri[(i + 1) % 3]]));
+    hmin[t] = 2 * area[t] / longest;
+    const Tensor2 H = field_hessian(topo, u, t);
+    double r2 = 0;
+    for (const auto& q : dunavant5()) {
+      const Point2 x = at(mesh, t, q.b);
+      const auto K = problem.diffusion(x);
+      const double div = K[0] * H.m11 + 2 * K[1] * H.m12 + K[2] * H.m22;
+      const double r = problem.rhs(x) + div - problem.reaction(x) * field_value(topo, u, t, q.b);
+      r2 += q.w * r * r;
+    }
+    cell[t] = hmin[t] * hmin[t] * r2 * area[t];
+  }
+  // Edge jumps, by two-point Gauss quadrature along each edge.
+  std::unordered_map<long long, int> marker;
+  for (int e = 0; e < mesh.n_edges(); ++e) {
+    const auto& ed = mesh.edges[e];
+    marker[static_cast<long long>(std::min(ed[0], ed[1])) * mesh.n_vertices() + std::max(ed[0], ed[1])] =
+        mesh.edge_markers[e];
+  }
+  // For each unique edge, the (triangle, local edge) on each side.
+  const auto& edges = topo.edges();
+  std::vector<std::array<int, 4>> sides(edges.size(), {-1, -1, -1, -1});
+  for (int t = 0; t < nt; ++t)
+    for (int i = 0; i < 3; ++i) {
+      auto& s = sides[topo.triangle_edge(t, i)];
+      if (s[0] < 0) {
+        s[0] = t;
+        s[1] = i;
+      } else {
+        s[2] = t;
+        s[3] = i;
+      }
+    }
+  const double g = 0.5 / std::sqrt(3.0);
+  for (std::size_t e = 0; e < edges.size(); ++e) {
+    const auto& s = sides[e];
+    const int t0 = s[0], i0 = s[1];
+    const auto& tri0 = mesh.triangles[t0];
+    const Point2& p = mesh.points[tri0[i0]];
+    const Point2& q = mesh.points[tri0[(i0 + 1) % 3]];
+    const double len = distance(p, q);
+    // Outward normal of t0 (counter-clockwise: the edge p→q has the interior on its left).
+    const double nx = (q[1] - p[1]) / len, ny = -(q[0] - p[0]) / len;
+    double weight = 0.5;
+    bool boundary = false, neumann_data = false;
+    if (s[2] < 0) {
+      const auto it = marker.find(static_cast<long long>(edges[e][0]) * mesh.n_vertices() + edges[e][1]);
+      const int m = it == marker.end() ? 0 : it->second;
+      if (problem.is_dirichlet(m)) continue;
+      boundary = true;
+      neumann_data = problem.is_neumann(m);  // otherwise natural: K∇u·n = 0
+      weight = 1.0;
+    }
+    double j2 = 0;
+    for (const double sg : {-g, g}) {
+      const double tpar = 0.5 + sg;  // from p to q
+      std::array<double, 3> b0{0, 0, 0};
+      b0[i0] = 1 - tpar;
+      b0[(i0 + 1) % 3] = tpar;
+      const Point2 x{p[0] + tpar * (q[0] - p[0]), p[1] + tpar * (q[1] - p[1])};
+      const auto K = problem.diffusion(x);
+      const auto g0 = field_gradient(topo, u, t0, b0);
+      double flux = (K[0] * g0[0] + K[1] * g0[1]) * nx + (K[1] * g0[0] + K[2] * g0[1]) * ny;
+      if (boundary) {
+        if (neumann_data) flux -= problem.neumann_value(x);
+      } else {
+        const int t1 = s[2], i1 = s[3];
+        // On t1 the same edge runs q→p.
+        std::array<double, 3> b1{0, 0, 0};
+        b1[i1] = tpar;
+        b1[(i1 + 1) % 3] = 1 - tpar;
+        const auto g1 = field_gradient(topo, u, t1, b1);
+        flux -= (K[0] * g1[0] + K[1] * g1[1]) * nx + (K[1] * g1[0] + K[2] * g1[1]) * ny;
+      }
+      j2 += 0.5 * flux * flux;
+    }
+    j2 *= len;
+    for (int side = 0; side < (s[2] < 0 ? 1 : 2); ++side) {
+      const int t = s[2 * side];
+      const double he = 2 * area[t] / len;
+      cell[t] += weight * hmin[t] * hmin[t] / he * j2;
+    }
+  }
+  return finish(std::move(cell));
+}
+
+ErrorEstimate residual_estimate_L2(const Mesh& mesh, const ErrorEstimate& residual) {
+  COADAPT_CHECK(static_cast<int>(residual.cell_squared.size()) == mesh.n_triangles(), "residual estimate has ",
+                residual.cell_squared.size(), " cells for ", mesh.n_triangles(), " triangles");
+  std::vector<double> cell(mesh.n_triangles());
+  for (int t = 0; t < mesh.n_triangles(); ++t) {
+    const auto& tri = mesh.triangles[t];
+    double longest = 0;
+    for (int i = 0; i < 3; ++i) longest = std::max(longest, distance(mesh.points[tri[i]], mesh.points[tri[(i + 1) % 3]]));
+    const double hmin = 2 * signed_area(mesh.points[tri[0]], mesh.points[tri[1]], mesh.points[tri[2]]) / longest;
+    cell[t] = hmin * hmin * residual.cell_squared[t];
+  }
+  return finish(std::move(cell));
+}
+
+ErrorEstimate interpolation_estimate(const Mesh& mesh, const std::vector<Tensor2>& Q, int degree) {
+  COADAPT_CHECK(static_cast<int>(Q.size()) == mesh.n_vertices(), "error model has ", Q.size(), " tensors for ",
+                mesh.n_vertices(), " vertices");
+  const double c = degree == 1 ? 24.0 : 72.0;
+  const double power = 0.5 * (degree + 1);
+  std::vector<double> cell(mesh.n_triangles(), 0.0);
+  for (int t = 0; t < mesh.n_triangles(); ++t) {
+    const auto& tri = mesh.triangles[t];
+    const Tensor2 q = (1.0 / 3.0) * (Q[tri[0]] + Q[tri[1]] + Q[tri[2]]);
+    double s = 0;
+    for (int i = 0; i < 3; ++i) {
+      const Point2& a = mesh.points[tri[i]];
+      const Point2& b = mesh.points[tri[(i + 1) % 3]];
+      s += std::pow(std::max(0.0, q.quad(b[0] - a[0], b[1] - a[1])), power);
+    }
+    const double area = signed_area(mesh.points[tri[0]], mesh.points[tri[1]], mesh.points[tri[2]]);
+    cell[t] = area * (s / c) * (s / c);
+  }
+  return finish(std::move(cell));
+}
+
+}  // namespace coadapt
