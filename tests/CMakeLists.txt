@@ -28,6 +28,7 @@ coadapt_test(test_mesh mesh/test_mesh.cpp mesh/test_domain.cpp mesh/test_medit.c
   mesh/test_remesh.cpp mesh/test_work_mesh.cpp)
 target_include_directories(test_mesh PRIVATE ${PROJECT_SOURCE_DIR}/mesh/src)
 coadapt_test(test_solver solver/test_problem_file.cpp solver/test_fe.cpp solver/test_linear_solver.cpp)
+coadapt_test(test_adapt adapt/test_recovery.cpp adapt/test_policy.cpp)
 coadapt_test(test_driver driver/test_driver.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_driver coadapt)
 

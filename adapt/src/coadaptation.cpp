@@ -48,7 +48,7 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
   // The trend counts only when the AMG settings did not change in between.
   const bool same_amg = last_amg_ && last_amg_->strong_threshold == amg_.strong_threshold &&
                         last_amg_->aggressive_levels == amg_.aggressive_levels &&
-                        last_amg_->smoother == amg_.smoother;
+                        last_amg_->smoother == amg_.smoother && last_amg_->sweeps == amg_.sweeps;
   const bool trend = last_iterations_ >= 0 && same_amg &&
                      obs.iterations + (obs.iterations - last_iterations_) > target_;
   const bool over = !obs.converged || obs.iterations > target_ || obs.convergence_factor > rho_target;
@@ -115,11 +115,15 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
     last_tightened_mesh_ = mesh_step;
     if (amg_.aggressive_levels > 0) {
       amg_.aggressive_levels = 0;
+      aggressive_failed_ = true;  // hysteresis: not again in this run
       actions.push_back("AMG aggressive coarsening off");
     } else if ((obs.mesh_anisotropy_max > 8 || diffusion_anisotropy_ > 8) && amg_.strong_threshold < 0.5) {
       const double before = amg_.strong_threshold;
       amg_.strong_threshold = 0.5;
       actions.push_back("anisotropic operator: AMG strong threshold " + fmt(before) + " -> 0.5");
+    } else if (over && amg_.sweeps < 2) {
+      amg_.sweeps = 2;
+      actions.push_back("AMG smoother sweeps 1 -> 2");
     }
     if (over && obs.metric_quality_min < min_quality_ && shape_.acvt_iterations < 40) {
       const int before = shape_.acvt_iterations;
@@ -135,7 +139,7 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
       shape_.max_anisotropy = std::min(file_max_anisotropy_, 2 * before);
       actions.push_back("a_max " + fmt(before) + " -> " + fmt(shape_.max_anisotropy));
     }
-    if (amg_.aggressive_levels == 0) {
+    if (amg_.aggressive_levels == 0 && !aggressive_failed_ && amg_.sweeps == 1) {
       amg_.aggressive_levels = 1;
       actions.push_back("AMG aggressive coarsening on 1 level (cheaper set-up)");
     }
@@ -152,6 +156,7 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
   n["acvt_iterations"] = shape_.acvt_iterations;
   n["amg_strong_threshold"] = amg_.strong_threshold;
   n["amg_aggressive_levels"] = amg_.aggressive_levels;
+  n["amg_sweeps"] = amg_.sweeps;
   return d;
 }
 

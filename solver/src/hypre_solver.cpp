@@ -133,7 +133,7 @@ void solve_hypre_amg_pcg(const CsrMatrix& A, const std::vector<double>& b, std::
   HYPRE_BoomerAMGSetInterpType(s.amg, interp_type(o.interpolation));
   HYPRE_BoomerAMGSetPMaxElmts(s.amg, o.p_max);
   HYPRE_BoomerAMGSetRelaxType(s.amg, relax_type(o.smoother));
-  HYPRE_BoomerAMGSetNumSweeps(s.amg, 1);
+  HYPRE_BoomerAMGSetNumSweeps(s.amg, o.sweeps);
   HYPRE_BoomerAMGSetStrongThreshold(s.amg, o.strong_threshold);
   HYPRE_BoomerAMGSetAggNumLevels(s.amg, o.aggressive_levels);
   HYPRE_BoomerAMGSetTol(s.amg, 0.0);
@@ -195,6 +195,7 @@ void solve_hypre_amg_pcg(const CsrMatrix& A, const std::vector<double>& b, std::
   report.parameters["p_max"] = std::to_string(o.p_max);
   report.parameters["smoother"] = o.smoother;
   report.parameters["aggressive_levels"] = std::to_string(o.aggressive_levels);
+  report.parameters["sweeps"] = std::to_string(o.sweeps);
   report.parameters["ranks"] = std::to_string(size);
 }
 

@@ -199,6 +199,11 @@ const std::vector<Entry>& entries() {
          [](PF& f, const ParameterHandler& p, const std::string& k) {
            f.solver.amg.aggressive_levels = static_cast<int>(p.get_integer(k));
          }});
+    add({"Solver", "amg sweeps", "1", Kind::Integer, 1, 10, nullptr,
+         "BoomerAMG smoother sweeps per level",
+         [](PF& f, const ParameterHandler& p, const std::string& k) {
+           f.solver.amg.sweeps = static_cast<int>(p.get_integer(k));
+         }});
     // Output
     add({"Output", "vtu", "true", Kind::Bool, 0, 0, nullptr, "write cycle-K.vtu files",
          bind(&PF::output, &OutputOptions::vtu)});

@@ -28,15 +28,18 @@
 ///    (K-Delaunay) with w = 1 for the rest of the run.
 /// 2. Anisotropy cap: when the mesh's element anisotropy exceeds 8 and step 1
 ///    did not apply, halve a_max (not below 4).
-/// 3. AMG: raise the strong threshold (0.25 → 0.5 → 0.7 → 0.85; anisotropic
-///    operators need a larger one) and switch the smoother to l1-symmetric
-///    Gauss–Seidel at threshold ≥ 0.7.
+/// 3. AMG, one step: aggressive coarsening off (and never on again in the
+///    run); else, for an anisotropic mesh or K (ratio > 8), strong threshold
+///    0.25 → 0.5; else (iterations over the target, not a mere trend) two
+///    smoother sweeps instead of one. (Thresholds 0.7–0.85 with l1-Gauss–Seidel
+///    were tried and doubled the iterations on unaligned smooth-aniso meshes.)
 /// 4. Minimum quality: when the mesh's metric quality minimum is below
 ///    `Co-adaptation/min quality`, double the ACVT iterations (to 40).
 ///
 /// Fast cycle — relax (cheaper meshes and hierarchies): double a_max (up to
-/// `Adaptation/max anisotropy`); lower the strong threshold one step; with at
-/// most T/3 iterations, one level of aggressive coarsening (cheaper AMG set-up).
+/// `Adaptation/max anisotropy`); one level of aggressive coarsening (cheaper
+/// AMG set-up, about twice the iterations) unless it failed before or two
+/// sweeps are in use.
 /// The alignment weight is not relaxed: it is what keeps the M-matrix.
 ///
 /// Error guard: the residual estimate in the adaptation norm (L2: h_min-
@@ -108,6 +111,7 @@ private:
   int guard_order_ = 1;  ///< rate exponent r of the guard: η N^{r/2}
   int last_iterations_ = -1;
   std::optional<AmgOptions> last_amg_;
+  bool aggressive_failed_ = false;
   double last_alignment_step_ = 0, last_anisotropy_step_ = 1;
 };
 

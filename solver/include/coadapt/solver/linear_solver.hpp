@@ -39,6 +39,7 @@ struct AmgOptions {
   int p_max = 4;                           ///< interpolation truncation (elements per row), 0: none
   std::string smoother = "hybrid-sym-gs";  ///< hybrid-sym-gs | l1-sym-gs | l1-jacobi | jacobi
   int aggressive_levels = 0;               ///< levels of aggressive coarsening
+  int sweeps = 1;                          ///< smoother sweeps per level (pre and post)
 };
 
 struct LinearSolverOptions {

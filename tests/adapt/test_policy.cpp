@@ -1,0 +1,176 @@
+// The co-adaptation policy: each rule fires on the numbers that should
+// trigger it, logs them, and the loop built on it behaves (valid meshes,
+// rates, effectivity, maximum principle, determinism).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "coadapt/adapt/adaptive_loop.hpp"
+#include "coadapt/adapt/coadaptation.hpp"
+#include "coadapt/adapt/convergence_table.hpp"
+#include "coadapt/solver/parameters.hpp"
+#include "test_util.hpp"
+
+using namespace coadapt;
+
+namespace {
+ProblemFile file_with(const std::vector<std::string>& sets = {}) { return parse_problem_text("", "t.prm", sets); }
+
+SolverObservation observe(int its, double rho, int violations = 0, double aniso = 2) {
+  SolverObservation o;
+  o.iterations = its;
+  o.convergence_factor = rho;
+  o.n_rows = 1000;
+  o.positive_offdiagonal_rows = violations;
+  o.mesh_anisotropy_max = aniso;
+  o.n_dofs = 1000;
+  return o;
+}
+}  // namespace
+
+TEST(Policy, MMatrixViolationsOnAnisotropicDiffusionRaiseTheAlignment) {
+  CoadaptationPolicy p(file_with(), 1000.0);
+  const auto d = p.update(observe(30, 0.46, 900));
+  EXPECT_DOUBLE_EQ(p.shape().alignment, 1.0);
+  EXPECT_NE(d.text.find("M-matrix violations in 90 % of rows"), std::string::npos) << d.text;
+  EXPECT_DOUBLE_EQ(d.numbers.at("iterations"), 30);
+  EXPECT_DOUBLE_EQ(d.numbers.at("positive_offdiagonal_share"), 0.9);
+  EXPECT_DOUBLE_EQ(d.numbers.at("alignment"), 1.0);
+  EXPECT_DOUBLE_EQ(p.amg().strong_threshold, 0.5);  // anisotropic operator
+  // A small violation share steps by one half.
+  CoadaptationPolicy q(file_with(), 1000.0);
+  q.update(observe(30, 0.46, 100));
+  EXPECT_DOUBLE_EQ(q.shape().alignment, 0.5);
+  // Isotropic diffusion: no alignment, the anisotropy cap instead.
+  CoadaptationPolicy r(file_with(), 1.0);
+  const auto dr = r.update(observe(30, 0.46, 900, 100));
+  EXPECT_DOUBLE_EQ(r.shape().alignment, 0.0);
+  EXPECT_DOUBLE_EQ(r.shape().max_anisotropy, 50.0);
+  EXPECT_NE(dr.text.find("a_max"), std::string::npos) << dr.text;
+}
+
+TEST(Policy, FastCyclesRelaxAndSlowOnesUndoTheRelaxation) {
+  CoadaptationPolicy p(file_with({"Adaptation/max anisotropy=100"}), 1.0);
+  p.update(observe(30, 0.46, 0, 100));  // a_max 100 -> 50
+  EXPECT_DOUBLE_EQ(p.shape().max_anisotropy, 50);
+  const auto d = p.update(observe(5, 0.01));
+  EXPECT_NE(d.text.find("fast"), std::string::npos) << d.text;
+  EXPECT_DOUBLE_EQ(p.shape().max_anisotropy, 100);
+  EXPECT_EQ(p.amg().aggressive_levels, 1);
+  p.update(observe(25, 0.4));
+  EXPECT_EQ(p.amg().aggressive_levels, 0);
+  p.update(observe(5, 0.01));
+  EXPECT_EQ(p.amg().aggressive_levels, 0) << "aggressive coarsening failed once: not again";
+  const auto on = p.update(observe(8, 0.1));
+  EXPECT_NE(on.text.find("on target"), std::string::npos) << on.text;
+}
+
+TEST(Policy, TrendTriggersBeforeTheTargetIsExceeded) {
+  CoadaptationPolicy p(file_with(), 1000.0);
+  p.update(observe(10, 0.1, 0));
+  const auto d = p.update(observe(14, 0.19, 800));  // 14 + 4 > 15
+  EXPECT_NE(d.text.find("slow trend"), std::string::npos) << d.text;
+  EXPECT_DOUBLE_EQ(p.shape().alignment, 1.0);
+}
+
+TEST(Policy, ErrorGuardUndoesAMeshTighteningThatCostAccuracy) {
+  CoadaptationPolicy p(file_with(), 1000.0);
+  auto o = observe(30, 0.46, 900);
+  o.estimate = 1e-3;  // η N^{(p+1)/2} = 1
+  p.update(o);
+  ASSERT_DOUBLE_EQ(p.shape().alignment, 1.0);
+  auto o2 = observe(12, 0.14, 900);
+  o2.n_dofs = 2000;
+  o2.estimate = 1e-3;  // should have halved: scaled estimate doubled
+  const auto d = p.update(o2);
+  EXPECT_NE(d.text.find("error guard"), std::string::npos) << d.text;
+  EXPECT_DOUBLE_EQ(p.shape().alignment, 0.0);
+  EXPECT_NEAR(d.numbers.at("scaled_estimate_ratio"), 2.0, 1e-12);
+}
+
+TEST(Policy, MaximumPrincipleViolationSwitchesToKDelaunay) {
+  CoadaptationPolicy p(file_with(), 1000.0);
+  auto o = observe(12, 0.14);
+  o.bound_violations = 7;
+  const auto d = p.update(o);
+  EXPECT_TRUE(p.shape().k_delaunay);
+  EXPECT_NE(d.text.find("maximum principle violated at 7 vertices"), std::string::npos) << d.text;
+  EXPECT_DOUBLE_EQ(d.numbers.at("bound_violations"), 7);
+}
+
+namespace {
+ProblemFile suite_problem(const std::string& name, std::vector<std::string> sets) {
+  sets.push_back("Output/vtu=false");
+  return read_problem_file(test::problems_dir() + "/" + name + ".prm", sets);
+}
+}  // namespace
+
+TEST(Loop, PoissonAdaptsAtTheOptimalRatesWithAccurateEstimates) {
+  const ProblemFile f = suite_problem("poisson", {"Adaptation/cycles=6", "Adaptation/initial complexity=200"});
+  StudyOptions o;
+  o.output_dir = test::temp_dir().string();
+  const StudyReport r = run_adaptive_study(f, o);
+  ASSERT_EQ(r.cycles.size(), 6u);
+  EXPECT_LE(study_rate(r, "error_L2", 1), -0.95);
+  EXPECT_LE(study_rate(r, "error_H1", 1), -0.47);
+  for (std::size_t k = 3; k < r.cycles.size(); ++k) {
+    EXPECT_GE(*r.cycles[k].effectivity, 0.7);
+    EXPECT_LE(*r.cycles[k].effectivity, 1.5);
+  }
+  for (std::size_t k = 1; k < r.cycles.size(); ++k) {
+    const double target = 200 * std::pow(2.0, static_cast<double>(k) - 1);
+    // The boundary's share of vertices is largest on the smallest mesh.
+    EXPECT_NEAR(r.cycles[k].n_vertices, target, (k <= 2 ? 0.25 : 0.08) * target) << "cycle " << k;
+    EXPECT_LE(r.cycles[k].solver.iterations, 20);
+    EXPECT_FALSE(r.cycles[k].decision.empty());
+  }
+  EXPECT_TRUE(std::filesystem::exists(std::filesystem::path(o.output_dir) / "cycle-5.mesh"));
+  EXPECT_TRUE(std::filesystem::exists(std::filesystem::path(o.output_dir) / "convergence.svg"));
+}
+
+TEST(Loop, DmpAnisoCoadaptedKeepsTheMaximumPrincipleAndErrorOnlyDoesNot) {
+  StudyOptions o;
+  o.write_cycle_files = false;
+  const std::vector<std::string> sets{"Adaptation/cycles=4", "Adaptation/initial complexity=400"};
+  const StudyReport co = run_adaptive_study(suite_problem("dmp-aniso", sets), o);
+  auto eo_sets = sets;
+  eo_sets.push_back("Co-adaptation/enabled=false");
+  const StudyReport eo = run_adaptive_study(suite_problem("dmp-aniso", eo_sets), o);
+  int eo_violations = 0;
+  for (std::size_t k = 1; k < co.cycles.size(); ++k) {
+    EXPECT_EQ(co.cycles[k].coadaptation.at("bound_violations"), 0) << "cycle " << k;
+    EXPECT_GE(co.cycles[k].coadaptation.at("u_h_min"), -1e-9);
+    EXPECT_LE(co.cycles[k].coadaptation.at("u_h_max"), 2 + 1e-9);
+    EXPECT_EQ(co.cycles[k].coadaptation.at("positive_offdiagonal"), 0) << "cycle " << k;
+    EXPECT_LE(co.cycles[k].solver.iterations, 20);
+    EXPECT_LT(co.cycles[k].solver.iterations, eo.cycles[k].solver.iterations);
+    eo_violations += static_cast<int>(eo.cycles[k].coadaptation.at("bound_violations"));
+  }
+  EXPECT_GT(eo_violations, 0) << "error-only meshes violate the maximum principle";
+}
+
+TEST(Loop, SameInputGivesIdenticalTablesAndMeshes) {
+  const ProblemFile f = suite_problem("smooth-aniso", {"Adaptation/cycles=4", "Adaptation/initial complexity=300"});
+  std::string csv[2], mesh[2];
+  for (int run = 0; run < 2; ++run) {
+    StudyOptions o;
+    o.output_dir = (test::temp_dir() / std::to_string(run)).string();
+    std::filesystem::create_directories(o.output_dir);
+    StudyReport r = run_adaptive_study(f, o);
+    for (auto& c : r.cycles) {  // timings excluded
+      c.times = {};
+      c.solver.setup_s = c.solver.solve_s = 0;
+    }
+    csv[run] = to_csv(r);
+    std::ifstream in(std::filesystem::path(o.output_dir) / "cycle-3.mesh");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    mesh[run] = ss.str();
+  }
+  EXPECT_EQ(csv[0], csv[1]);
+  EXPECT_FALSE(mesh[0].empty());
+  EXPECT_EQ(mesh[0], mesh[1]);
+}
