@@ -1,8 +1,8 @@
 find_package(CLI11 CONFIG REQUIRED)
 
-# The demo's problem is the smooth-aniso problem file, embedded at build time.
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/problems/smooth-aniso.prm)
-file(READ ${CMAKE_CURRENT_SOURCE_DIR}/problems/smooth-aniso.prm COADAPT_DEMO_TEXT)
+# The demo's problem file (smooth-aniso, adapted), embedded at build time.
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/problems/demo.prm)
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/problems/demo.prm COADAPT_DEMO_TEXT)
 configure_file(demo_problem.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/demo_problem.hpp @ONLY)
 
 find_package(nlohmann_json 3.10 REQUIRED)

@@ -29,6 +29,14 @@ coadapt_test(test_mesh mesh/test_mesh.cpp mesh/test_domain.cpp mesh/test_medit.c
 target_include_directories(test_mesh PRIVATE ${PROJECT_SOURCE_DIR}/mesh/src)
 coadapt_test(test_solver solver/test_problem_file.cpp solver/test_fe.cpp solver/test_linear_solver.cpp)
 coadapt_test(test_adapt adapt/test_recovery.cpp adapt/test_policy.cpp)
+# Convergence-table regression (own main: --update-expected).
+add_executable(test_regression regression/test_regression.cpp)
+target_compile_definitions(test_regression PRIVATE
+  COADAPT_PROBLEMS_DIR="${PROJECT_SOURCE_DIR}/examples/problems"
+  COADAPT_EXPECTED_DIR="${CMAKE_CURRENT_SOURCE_DIR}/regression/expected")
+target_link_libraries(test_regression PRIVATE coadapt::adapt GTest::gtest nlohmann_json::nlohmann_json)
+gtest_discover_tests(test_regression DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "${COADAPT_TEST_ENV}" TIMEOUT 300)
+
 coadapt_test(test_driver driver/test_driver.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_driver coadapt)
 
