@@ -67,6 +67,22 @@ void add_study_options(CLI::App* cmd, StudyArgs& a) {
   cmd->add_flag("--quiet", a.quiet, "no progress display");
 }
 
+/// 2 (numerical failure, with a message) when a cycle's linear solve did not converge, else 0.
+int exit_status(const StudyReport& report, const std::string& output) {
+  for (const auto& c : report.cycles) {
+    if (!c.solver.converged()) {
+      if (mpi_rank() == 0)
+        std::fprintf(stderr,
+                     "coadapt: the linear solver (%s) did not converge in cycle %d: %s after %d "
+                     "iterations, relative residual %.3g; results were written to %s/\n",
+                     to_string(c.solver.type).c_str(), c.cycle, to_string(c.solver.status).c_str(),
+                     c.solver.iterations, c.solver.relative_residual, output.c_str());
+      return 2;
+    }
+  }
+  return 0;
+}
+
 /// Runs a uniform-refinement study and prints its table. Returns the exit status.
 int run_study(const ProblemFile& file, const StudyArgs& a, const std::string& command) {
   const bool root = mpi_rank() == 0;
@@ -86,18 +102,7 @@ int run_study(const ProblemFile& file, const StudyArgs& a, const std::string& co
     write_report_files(report, a.output, a.json);
     std::cout << to_markdown(report) << std::flush;
   }
-  for (const auto& c : report.cycles) {
-    if (!c.solver.converged()) {
-      if (root)
-        std::fprintf(stderr,
-                     "coadapt: the linear solver (%s) did not converge in cycle %d: %s after %d "
-                     "iterations, relative residual %.3g; results were written to %s/\n",
-                     to_string(c.solver.type).c_str(), c.cycle, to_string(c.solver.status).c_str(),
-                     c.solver.iterations, c.solver.relative_residual, a.output.c_str());
-      return 2;
-    }
-  }
-  return 0;
+  return exit_status(report, a.output);
 }
 
 /// The co-adaptation loop, and (Co-adaptation/compare) the error-only loop
@@ -147,18 +152,7 @@ int run_adapt(ProblemFile file, const StudyArgs& a, const std::string& command) 
       std::cout << "\n" << cmp << std::flush;
     }
   }
-  for (const auto& c : report.cycles) {
-    if (!c.solver.converged()) {
-      if (root)
-        std::fprintf(stderr,
-                     "coadapt: the linear solver (%s) did not converge in cycle %d: %s after %d "
-                     "iterations, relative residual %.3g; results were written to %s/\n",
-                     to_string(c.solver.type).c_str(), c.cycle, to_string(c.solver.status).c_str(),
-                     c.solver.iterations, c.solver.relative_residual, a.output.c_str());
-      return 2;
-    }
-  }
-  return 0;
+  return exit_status(report, a.output);
 }
 
 int run(int argc, char** argv) {
