@@ -1,16 +1,22 @@
 find_package(CGAL 5.5 REQUIRED)
+# Gmsh .msh files go through the gmsh library (Debian libgmsh-dev; no CMake config).
+find_path(GMSH_INCLUDE_DIR gmsh.h REQUIRED)
+find_library(GMSH_LIBRARY gmsh REQUIRED)
 
 add_library(coadapt_mesh
   src/acvt.cpp
   src/domain.cpp
+  src/gmsh_io.cpp
   src/medit_io.cpp
   src/metric.cpp
   src/mesh.cpp
+  src/mesh_files.cpp
   src/predicates.cpp
   src/quality.cpp
   src/remesh.cpp
   src/spatial_order.cpp
   src/triangulate.cpp
+  src/volume_mesh.cpp
   src/vtu_io.cpp
   src/work_mesh.cpp)
 add_library(coadapt::mesh ALIAS coadapt_mesh)
@@ -19,7 +25,8 @@ target_include_directories(coadapt_mesh PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(coadapt_mesh PUBLIC cxx_std_17)
-target_link_libraries(coadapt_mesh PRIVATE CGAL::CGAL)
+target_link_libraries(coadapt_mesh PRIVATE CGAL::CGAL ${GMSH_LIBRARY})
+target_include_directories(coadapt_mesh SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
 # The remesher's small geometric helpers live in several files: let the
 # optimiser inline across them.
 include(CheckIPOSupported)

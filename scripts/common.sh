@@ -8,7 +8,7 @@ COADAPT_BUILD=${COADAPT_BUILD_DIR:-$COADAPT_ROOT/build}
 # Debian 12 packages coadapt builds with (DEPENDENCIES.md).
 COADAPT_PACKAGES=(cmake ninja-build g++ ccache pkg-config
   libdeal.ii-dev libhypre-dev libcgal-dev libeigen3-dev
-  nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
+  libgmsh-dev nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
   openmpi-bin libopenmpi-dev)
 
 coadapt_ensure_packages() {

@@ -34,6 +34,8 @@ public:
   }
 
   bool done() const { return pos_ >= tokens_.size(); }
+  /// Tokens not read yet (bounds a section's claimed count before allocating).
+  std::size_t remaining() const { return tokens_.size() - pos_; }
   int line() const { return done() ? last_line_ : tokens_[pos_].line; }
   const std::string& path() const { return path_; }
 
