@@ -184,25 +184,35 @@ int run(int argc, char** argv) {
   std::vector<std::string> mesh_sets;
   auto* mesh = app.add_subcommand("mesh", "write the initial domain mesh of a problem file");
   mesh->add_option("problem", mesh_problem, "problem file (.prm or .json)")->required();
-  mesh->add_option("--out", mesh_out, "output medit mesh (.mesh)")->required();
+  mesh->add_option("--out", mesh_out, "output mesh (.mesh, .msh or .vtu)")->required();
   mesh->add_option("--set", mesh_sets, "override a problem-file entry (repeatable)");
 
   RemeshArgs remesh_args;
   auto* remesh = app.add_subcommand("remesh", "unit mesh of a metric: local operations, then ACVT optimisation");
-  remesh->add_option("--mesh", remesh_args.mesh, "input medit mesh (.mesh)")->required();
-  remesh->add_option("--out", remesh_args.out, "output medit mesh (.mesh); STEM.vtu and STEM.svg go beside it")->required();
+  remesh->add_option("--mesh", remesh_args.mesh, "input mesh (.mesh or .msh)")->required();
+  remesh->add_option("--out", remesh_args.out, "output mesh (.mesh or .msh); STEM.vtu and STEM.svg go beside it")->required();
   add_metric_options(remesh, remesh_args.metric);
   remesh->add_option("--acvt", remesh_args.acvt, "ACVT iterations (0: none)")->capture_default_str();
   remesh->add_option("--method", remesh_args.method, "ACVT method: lloyd | lbfgs")->capture_default_str();
   remesh->add_option("--vertices", remesh_args.vertices, "scale the metric to this target vertex count");
+  remesh->add_option("--hmin", remesh_args.hmin, "smallest edge length (bounds the metric)");
+  remesh->add_option("--hmax", remesh_args.hmax, "largest edge length (bounds the metric)");
+  remesh->add_option("--max-anisotropy", remesh_args.max_anisotropy, "largest ratio of the sizes (>= 1)");
+  remesh->add_option("--gradation", remesh_args.gradation, "size growth per unit metric length (> 1; Alauzet)");
   remesh->add_option("--json", remesh_args.json, "also write the report JSON to this file");
   remesh->add_flag("--quiet", remesh_args.quiet, "no progress display");
 
   QualityArgs quality_args;
   auto* quality = app.add_subcommand("quality", "measure a mesh against a metric (BENCHMARKS.md measures)");
-  quality->add_option("--mesh", quality_args.mesh, "medit mesh (.mesh)")->required();
+  quality->add_option("--mesh", quality_args.mesh, "mesh (.mesh or .msh)")->required();
   add_metric_options(quality, quality_args.metric);
   quality->add_option("--json", quality_args.json, "also write the report JSON to this file");
+
+  ConvertArgs convert_args;
+  auto* convert = app.add_subcommand("convert", "read a 2D or 3D mesh (.mesh or .msh), validate it, write it "
+                                                "(.mesh, .msh or .vtu)");
+  convert->add_option("in", convert_args.in, "input mesh (.mesh or .msh)")->required();
+  convert->add_option("out", convert_args.out, "output mesh (.mesh, .msh or .vtu)")->required();
 
   try {
     app.parse(argc, argv);
@@ -225,7 +235,7 @@ int run(int argc, char** argv) {
     const ProblemFile file = read_problem_file(mesh_problem, mesh_sets);
     const Mesh m = initial_mesh(file);
     if (mpi_rank() == 0) {
-      write_medit_mesh(m, mesh_out);
+      write_mesh(m, mesh_out);
       const auto q = euclidean_quality(m);
       std::printf("wrote %s: %d vertices, %d triangles, %d boundary edges, quality min %.3f mean %.3f\n",
                   mesh_out.c_str(), m.n_vertices(), m.n_triangles(), m.n_edges(), q.quality_min,
@@ -235,6 +245,7 @@ int run(int argc, char** argv) {
   }
   if (*remesh) return run_remesh(remesh_args);
   if (*quality) return run_quality(quality_args);
+  if (*convert) return run_convert(convert_args);
   if (*solve) return run_study(read_problem_file(solve_args.problem, solve_args.sets), solve_args, "solve");
   if (*adapt) return run_adapt(read_problem_file(adapt_args.problem, adapt_args.sets), adapt_args, "adapt");
   // The demo, explicitly or by default: the co-adaptation loop on the embedded problem.

@@ -13,6 +13,7 @@
 #include "coadapt/mesh/error.hpp"
 #include "coadapt/mesh/io.hpp"
 #include "coadapt/mesh/remesh.hpp"
+#include "coadapt/mesh/resources.hpp"
 #include "coadapt/solver/problem.hpp"
 
 namespace coadapt {
@@ -115,19 +116,42 @@ std::shared_ptr<const MetricField> make_metric(const MetricArgs& a, const Mesh& 
 int run_remesh(const RemeshArgs& a) {
   const auto start = std::chrono::steady_clock::now();
   COADAPT_CHECK(a.acvt >= 0 && a.acvt <= 100000, "--acvt ", a.acvt, " must lie in [0, 100000]");
-  COADAPT_CHECK(a.vertices >= 0, "--vertices ", a.vertices, " must be positive");
+  COADAPT_CHECK(a.vertices >= 0 && std::isfinite(a.vertices), "--vertices ", a.vertices, " must be positive");
+  COADAPT_CHECK(a.vertices == 0 || a.vertices >= 3, "--vertices ", a.vertices, ": a mesh has at least 3 vertices");
   COADAPT_CHECK(a.method == "lloyd" || a.method == "lbfgs", "--method '", a.method, "': lloyd | lbfgs");
-  const Mesh input = read_medit_mesh(a.mesh);
+  COADAPT_CHECK(a.hmin >= 0 && a.hmax >= 0, "--hmin/--hmax must be positive (", a.hmin, ", ", a.hmax, ")");
+  COADAPT_CHECK(a.hmin == 0 || a.hmax == 0 || a.hmin <= a.hmax, "--hmin ", a.hmin, " is larger than --hmax ",
+                a.hmax);
+  COADAPT_CHECK(a.max_anisotropy == 0 || a.max_anisotropy >= 1, "--max-anisotropy ", a.max_anisotropy,
+                " must be >= 1");
+  COADAPT_CHECK(a.gradation == 0 || a.gradation > 1, "--gradation ", a.gradation, " must be > 1");
+  if (a.vertices > 0) check_vertex_budget(a.vertices, kRemeshBytesPerVertex, "--vertices");
+  const Mesh input = read_mesh(a.mesh);
   std::shared_ptr<const MetricField> field = make_metric(a.metric, input);
-  if (a.vertices > 0) {
-    // Complexity of the field on the input mesh refined until it resolves it.
-    Mesh fine = input;
-    while (fine.n_triangles() < 200000) fine = refine_uniform(fine);
-    const double c = complexity(fine, sample(*field, fine));
-    field = std::make_shared<ScaledField>(field, scale_for_vertices(c, a.vertices));
-  }
   // Check the metric on the input vertices first: a bad tensor is bad input.
   (void)sample(*field, input);
+  // The metric on the input mesh refined until it resolves the field: its
+  // complexity (for --vertices and the memory check), and the discrete
+  // metric that bounds and gradation act on.
+  Mesh fine = input;
+  while (fine.n_triangles() < 200000) fine = refine_uniform(fine);
+  Metric discrete = sample(*field, fine);
+  if (a.vertices > 0) {
+    const double alpha = scale_for_vertices(complexity(fine, discrete), a.vertices);
+    field = std::make_shared<ScaledField>(field, alpha);
+    for (auto& t : discrete.tensors) t = alpha * t;
+  }
+  const bool bounded = a.hmin > 0 || a.hmax > 0 || a.max_anisotropy > 0;
+  if (bounded) bound(discrete, a.hmin > 0 ? a.hmin : 1e-300, a.hmax > 0 ? a.hmax : 1e300,
+                     a.max_anisotropy > 0 ? a.max_anisotropy : 1e300);
+  if (a.gradation > 0) gradate(fine, discrete, a.gradation);
+  if (bounded || a.gradation > 0) field = std::make_shared<BackgroundMetric>(fine, discrete);
+  {
+    const double c = complexity(fine, discrete);
+    char text[160];
+    std::snprintf(text, sizeof text, "the metric (complexity %.3g; bound it with --hmin or scale it with --vertices)", c);
+    check_vertex_budget(expected_vertices(c), kRemeshBytesPerVertex, text);
+  }
   RemeshOptions o;
   o.acvt.iterations = a.acvt;
   o.acvt.method = a.method == "lloyd" ? AcvtMethod::Lloyd : AcvtMethod::Lbfgs;
@@ -139,7 +163,7 @@ int run_remesh(const RemeshArgs& a) {
   const Metric m = sample(*field, out);
   const MetricMeshQuality q = measure(out, m);
   const auto qualities = metric_qualities(out, m);
-  write_medit_mesh(out, a.out);
+  write_mesh(out, a.out);
   const std::string stem = stem_of(a.out);
   std::vector<std::array<double, 3>> tensors(m.tensors.size());
   std::vector<double> hmin(m.tensors.size()), hmax(m.tensors.size());
@@ -179,12 +203,30 @@ int run_remesh(const RemeshArgs& a) {
 
 int run_quality(const QualityArgs& a) {
   const auto start = std::chrono::steady_clock::now();
-  const Mesh mesh = read_medit_mesh(a.mesh);
+  const Mesh mesh = read_mesh(a.mesh);
   const auto field = make_metric(a.metric, mesh);
   const MetricMeshQuality q = measure(mesh, sample(*field, mesh));
   nlohmann::json j = quality_json(q);
   j["time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   write_json(j, a.json);
+  return 0;
+}
+
+int run_convert(const ConvertArgs& a) {
+  const auto ext = [](const std::string& p) { return std::filesystem::path(p).extension().string(); };
+  COADAPT_CHECK(ext(a.out) == ".mesh" || ext(a.out) == ".msh" || ext(a.out) == ".vtu", a.out,
+                ": unknown output format '", ext(a.out), "' (.mesh, .msh or .vtu)");
+  if (mesh_file_dimension(a.in) == 2) {
+    const Mesh m = read_mesh(a.in);
+    write_mesh(m, a.out);
+    std::printf("wrote %s: 2D, %d vertices, %d triangles, %d marked edges\n", a.out.c_str(), m.n_vertices(),
+                m.n_triangles(), m.n_edges());
+  } else {
+    const VolumeMesh m = read_volume_mesh(a.in);
+    write_volume_mesh(m, a.out);
+    std::printf("wrote %s: 3D, %d vertices, %d tetrahedra, %d triangles\n", a.out.c_str(), m.n_vertices(),
+                m.n_tetrahedra(), m.n_triangles());
+  }
   return 0;
 }
 

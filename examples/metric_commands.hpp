@@ -19,7 +19,12 @@ struct RemeshArgs {
   MetricArgs metric;
   int acvt = 10;
   double vertices = 0;
+  double hmin = 0, hmax = 0, max_anisotropy = 0, gradation = 0;  ///< 0: not given
   bool quiet = false;
+};
+
+struct ConvertArgs {
+  std::string in, out;
 };
 
 struct QualityArgs {
@@ -35,5 +40,7 @@ std::shared_ptr<const MetricField> make_metric(const MetricArgs& a, const Mesh& 
 /// Exit status as in INTERFACE.md (2 when the remesher could not reach the metric).
 int run_remesh(const RemeshArgs& a);
 int run_quality(const QualityArgs& a);
+/// `coadapt convert IN OUT`: a 2D or 3D mesh between .mesh, .msh (and .vtu out).
+int run_convert(const ConvertArgs& a);
 
 }  // namespace coadapt

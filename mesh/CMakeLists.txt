@@ -14,6 +14,7 @@ add_library(coadapt_mesh
   src/predicates.cpp
   src/quality.cpp
   src/remesh.cpp
+  src/resources.cpp
   src/spatial_order.cpp
   src/triangulate.cpp
   src/volume_mesh.cpp

@@ -27,10 +27,10 @@ bool ends_with(const std::string& s, const std::string& suffix) {
 Mesh initial_mesh(const ProblemFile& file) {
   namespace fs = std::filesystem;
   const std::string& spec = file.problem.domain;
-  if (ends_with(spec, ".mesh")) {
+  if (ends_with(spec, ".mesh") || ends_with(spec, ".msh")) {
     fs::path p(spec);
     if (p.is_relative()) p = fs::path(file.base_dir) / p;
-    return read_medit_mesh(p.string());
+    return read_mesh(p.string());
   }
   TriangulateOptions options;
   options.max_edge = file.mesh.initial_size;

@@ -1,6 +1,7 @@
 // Unit mesh of a metric by local operations (split, collapse, flip, smooth),
 // in bounded passes, followed by the ACVT optimisation.
 #include "coadapt/mesh/remesh.hpp"
+#include "coadapt/mesh/resources.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -44,7 +45,7 @@ std::vector<EdgeRef> collect_edges(const WorkMesh& w, Keep keep) {
   return out;
 }
 
-long split_pass(WorkMesh& w) {
+long split_pass(WorkMesh& w, double max_vertices = 1e300) {
   auto edges = collect_edges(w, [](double l) { return l > kLongEdge; });
   std::sort(edges.begin(), edges.end(), [](const EdgeRef& x, const EdgeRef& y) {
     return x.length != y.length ? x.length > y.length : (x.a != y.a ? x.a < y.a : x.b < y.b);
@@ -58,6 +59,7 @@ long split_pass(WorkMesh& w) {
     // Neighbouring splits can have made this edge's split a bad idea: the
     // two new edges to the opposite vertices must not be very short.
     n += w.split(t, i);
+    if (w.n_live_vertices() > max_vertices) break;
   }
   return n;
 }
@@ -200,6 +202,8 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
   const Scaled field(user_field, options.density_correction);
   input.validate("remesh input");
   COADAPT_CHECK(options.max_passes >= 0 && options.smoothing_sweeps >= 0, "remesh: negative pass counts");
+  const double max_vertices =
+      options.max_vertices > 0 ? options.max_vertices : vertex_budget(kRemeshBytesPerVertex);
   RemeshReport rep;
   auto wp = std::make_unique<WorkMesh>(input, field);
   detail::OpStats done;  // operations of the working meshes already replaced
@@ -207,7 +211,10 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
   int ordered_at = wp->n_live_vertices();
   for (int pass = 0; pass < options.max_passes; ++pass) {
     WorkMesh& w = *wp;
-    const long ns = split_pass(w);
+    const long ns = split_pass(w, max_vertices);
+    COADAPT_CHECK(w.n_live_vertices() <= max_vertices, "remesh: the metric asks for more than ",
+                  static_cast<long long>(max_vertices), " vertices, more than memory holds (",
+                  w.n_live_vertices(), " after ", pass + 1, " split passes); bound it (h min) or scale it down");
     const long nc = collapse_pass(w);
     w.flip_sweeps(8);
     // Once the mesh is nearly unit, global smoothing only costs time: the

@@ -3,6 +3,7 @@
 // structs.
 #include "coadapt/solver/parameters.hpp"
 
+#include <cstring>
 #include <deal.II/base/parameter_handler.h>
 
 #include <filesystem>
@@ -59,7 +60,7 @@ const std::vector<Entry>& entries() {
     auto add = [&](Entry e) { t.push_back(std::move(e)); };
     // Problem
     add({"Problem", "domain", "square(0,1,0,1)", Kind::Text, 0, 0, nullptr,
-         "square(x0,x1,y0,y1) | lshape | square_with_hole(x0,x1,y0,y1,hx0,hx1,hy0,hy1) | FILE.poly | FILE.mesh",
+         "square(x0,x1,y0,y1) | lshape | square_with_hole(x0,x1,y0,y1,hx0,hx1,hy0,hy1) | FILE.poly | FILE.mesh | FILE.msh",
          bind(&PF::problem, &ProblemSpec::domain)});
     add({"Problem", "constants", "", Kind::Text, 0, 0, nullptr,
          "name=value list usable in every expression (values may use earlier constants and pi)",
@@ -306,9 +307,13 @@ ProblemFile parse(const std::function<void(ParameterHandler&)>& read, const std:
   }
   for (const auto& o : overrides) apply_override(prm, o);
   ProblemFile f = extract(prm, name);
-  // The domain first (a .mesh file is read later, by the driver).
+  // The domain first (a .mesh or .msh file is read later, by the driver).
   const std::string& domain = f.problem.domain;
-  if (domain.size() < 5 || domain.compare(domain.size() - 5, 5, ".mesh") != 0) {
+  const auto ends_with = [&](const char* ext) {
+    const std::size_t n = std::strlen(ext);
+    return domain.size() >= n && domain.compare(domain.size() - n, n, ext) == 0;
+  };
+  if (!ends_with(".mesh") && !ends_with(".msh")) {
     try {
       parse_domain(domain, base_dir);
     } catch (const InputError& e) {

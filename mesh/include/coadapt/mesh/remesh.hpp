@@ -70,6 +70,9 @@ struct RemeshOptions {
   /// are not made of equilateral unit triangles, and without it they carry
   /// about 4.5 % more vertices than 2C/√3 (measured by bench_remesh).
   double density_correction = 0.955;
+  /// Vertex count at which the remesher stops with an `InputError` (a metric
+  /// asking for more than memory holds); 0: `vertex_budget(kRemeshBytesPerVertex)`.
+  double max_vertices = 0;
   /// Called with a one-line status at each pass.
   std::function<void(const std::string&)> progress;
 };
