@@ -87,10 +87,11 @@ int exit_status(const StudyReport& report, const std::string& output) {
 int run_study(const ProblemFile& file, const StudyArgs& a, const std::string& command) {
   const bool root = mpi_rank() == 0;
   if (root && !a.quiet)
-    std::fprintf(stderr, "coadapt %s: %s, P%d, %s, %d cycles, output in %s/\n", command.c_str(),
+    std::fprintf(stdout, "coadapt %s: %s, P%d, %s, %d cycles, output in %s/\n", command.c_str(),
                  file.path.empty() ? "embedded smooth-aniso problem" : file.path.c_str(),
                  file.discretization.degree, to_string(file.solver.type).c_str(),
                  file.adaptation.cycles, a.output.c_str());
+  std::fflush(stdout);
   Progress progress(!a.quiet);
   StudyOptions options;
   options.output_dir = a.output;
@@ -112,7 +113,7 @@ int run_adapt(ProblemFile file, const StudyArgs& a, const std::string& command) 
   const bool root = mpi_rank() == 0;
   const bool compare = file.coadaptation.enabled && file.coadaptation.compare;
   if (root && !a.quiet)
-    std::fprintf(stderr, "coadapt %s: %s, P%d, %s, %d cycles from %g vertices (x%g), %s%s, output in %s/\n",
+    std::fprintf(stdout, "coadapt %s: %s, P%d, %s, %d cycles from %g vertices (x%g), %s%s, output in %s/\n",
                  command.c_str(), file.path.empty() ? "embedded problem" : file.path.c_str(),
                  file.discretization.degree, to_string(file.solver.type).c_str(), file.adaptation.cycles,
                  file.adaptation.initial_complexity, file.adaptation.complexity_growth,
@@ -122,7 +123,6 @@ int run_adapt(ProblemFile file, const StudyArgs& a, const std::string& command) 
   StudyOptions options;
   options.output_dir = a.output;
   options.progress = [&](const std::string& s) { progress(s); };
-  if (root) fs::create_directories(a.output);
   StudyReport report = run_adaptive_study(file, options);
   report.command = command;
   StudyReport reference;
@@ -132,7 +132,6 @@ int run_adapt(ProblemFile file, const StudyArgs& a, const std::string& command) 
     for (auto& [key, value] : error_only.entries)
       if (key == "Co-adaptation/enabled") value = "false";
     options.output_dir = (fs::path(a.output) / "error-only").string();
-    if (root) fs::create_directories(options.output_dir);
     reference = run_adaptive_study(error_only, options);
     reference.command = command;
   }

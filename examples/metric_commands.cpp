@@ -73,6 +73,8 @@ nlohmann::json quality_json(const MetricMeshQuality& q) {
           {"quality_min", q.quality_min},
           {"quality_mean", q.quality_mean},
           {"quality_below_0_3", q.quality_below_0_3},
+          {"n_edges", q.n_edges},
+          {"edges_far", q.edges_far},
           {"inverted", q.inverted}};
 }
 
@@ -96,6 +98,7 @@ std::shared_ptr<const MetricField> make_metric(const MetricArgs& a, const Mesh& 
   if (!a.metric_expr.empty()) return std::make_shared<ExpressionField>(a.metric_expr, false);
   if (!a.size_expr.empty()) return std::make_shared<ExpressionField>(a.size_expr, true);
   const VertexField f = read_medit_sol(a.sol);
+  COADAPT_CHECK(f.dimension == 2, a.sol, ": a 3D metric (Dimension ", f.dimension, ") for a 2D mesh");
   COADAPT_CHECK(f.n_vertices() == mesh.n_vertices(), a.sol, ": ", f.n_vertices(), " values for a mesh of ",
                 mesh.n_vertices(), " vertices");
   Metric m;

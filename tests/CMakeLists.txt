@@ -2,6 +2,13 @@ find_package(GTest REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(MPI REQUIRED COMPONENTS CXX)
 
+# Sanitized builds run several times slower: longer per-test timeouts.
+if(COADAPT_SANITIZE)
+  set(COADAPT_TEST_TIMEOUT 1500)
+else()
+  set(COADAPT_TEST_TIMEOUT 300)
+endif()
+
 # Every test may start MPI (Hypre needs it); as root OpenMPI needs both flags.
 set(COADAPT_TEST_ENV
   OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
@@ -21,7 +28,7 @@ function(coadapt_test name)
     COADAPT_PROBLEMS_DIR="${PROJECT_SOURCE_DIR}/examples/problems"
     COADAPT_BINARY="$<TARGET_FILE:coadapt>")
   target_link_libraries(${name} PRIVATE coadapt_test_main coadapt::adapt GTest::gtest ${T_LIBS})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "${COADAPT_TEST_ENV}" TIMEOUT 300)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "${COADAPT_TEST_ENV}" TIMEOUT ${COADAPT_TEST_TIMEOUT})
 endfunction()
 
 coadapt_test(test_mesh mesh/test_mesh.cpp mesh/test_domain.cpp mesh/test_medit.cpp mesh/test_metric.cpp
@@ -36,9 +43,9 @@ target_compile_definitions(test_regression PRIVATE
   COADAPT_PROBLEMS_DIR="${PROJECT_SOURCE_DIR}/examples/problems"
   COADAPT_EXPECTED_DIR="${CMAKE_CURRENT_SOURCE_DIR}/regression/expected")
 target_link_libraries(test_regression PRIVATE coadapt::adapt GTest::gtest nlohmann_json::nlohmann_json)
-gtest_discover_tests(test_regression DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "${COADAPT_TEST_ENV}" TIMEOUT 300)
+gtest_discover_tests(test_regression DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "${COADAPT_TEST_ENV}" TIMEOUT ${COADAPT_TEST_TIMEOUT})
 
-coadapt_test(test_driver driver/test_driver.cpp LIBS nlohmann_json::nlohmann_json)
+coadapt_test(test_driver driver/test_driver.cpp driver/test_stress.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_driver coadapt)
 
 # Two ranks: the distributed AMG solve equals the one-rank solve.
@@ -51,7 +58,7 @@ add_test(NAME mpi.driver_solve_two_ranks
           ${PROJECT_SOURCE_DIR}/examples/problems/poisson.prm --set Adaptation/cycles=3 --quiet
           --output ${CMAKE_CURRENT_BINARY_DIR}/mpi-out)
 set_tests_properties(mpi.two_ranks_equal_one mpi.driver_solve_two_ranks PROPERTIES
-  ENVIRONMENT "${COADAPT_TEST_ENV}" TIMEOUT 300 PROCESSORS 2)
+  ENVIRONMENT "${COADAPT_TEST_ENV}" TIMEOUT ${COADAPT_TEST_TIMEOUT} PROCESSORS 2)
 
 # find_package(coadapt) from the build tree, in a project of its own.
 add_test(NAME package.find_package_and_link
@@ -59,7 +66,7 @@ add_test(NAME package.find_package_and_link
           -DBINARY=${CMAKE_CURRENT_BINARY_DIR}/package-build -Dcoadapt_DIR=${PROJECT_BINARY_DIR}
           -DGENERATOR=${CMAKE_GENERATOR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run.cmake)
-set_tests_properties(package.find_package_and_link PROPERTIES ENVIRONMENT "${COADAPT_TEST_ENV}" TIMEOUT 300)
+set_tests_properties(package.find_package_and_link PROPERTIES ENVIRONMENT "${COADAPT_TEST_ENV}" TIMEOUT ${COADAPT_TEST_TIMEOUT})
 
 if(COADAPT_BUILD_BENCHMARKS)
   add_subdirectory(bench)

@@ -1,5 +1,7 @@
 #include "coadapt/adapt/adaptive_loop.hpp"
 
+#include "coadapt/mesh/resources.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -76,6 +78,13 @@ StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& opti
   const HessianRecovery hessian = parse_hessian_recovery(file.adaptation.hessian_recovery);
   const GradientRecovery gradient = parse_gradient_recovery(file.adaptation.gradient_recovery);
   const int degree = file.discretization.degree;
+  {
+    const double last = file.adaptation.initial_complexity *
+                        std::pow(file.adaptation.complexity_growth, file.adaptation.cycles - 1);
+    check_vertex_budget(last, solve_bytes_per_vertex(degree),
+                        (file.path.empty() ? std::string("problem") : file.path) + ": Adaptation: the last cycle's target (initial complexity × complexity "
+                                    "growth^(cycles−1))");
+  }
 
   StudyReport report;
   report.command = "adapt";

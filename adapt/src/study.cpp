@@ -1,5 +1,9 @@
 #include "coadapt/adapt/study.hpp"
 
+#include <cmath>
+
+#include "coadapt/mesh/resources.hpp"
+
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -34,7 +38,13 @@ Mesh initial_mesh(const ProblemFile& file) {
   }
   TriangulateOptions options;
   options.max_edge = file.mesh.initial_size;
-  return triangulate(parse_domain(spec, file.base_dir), options);
+  const Domain domain = parse_domain(spec, file.base_dir);
+  try {
+    return triangulate(domain, options);
+  } catch (const InputError& e) {
+    // Name the file and the domain (triangulate knows neither).
+    throw InputError(detail::concat(file.path.empty() ? "problem" : file.path, ": Problem/domain '", spec, "': ", e.what()));
+  }
 }
 
 StudyReport run_uniform_study(const ProblemFile& file, const StudyOptions& options) {
@@ -55,6 +65,11 @@ StudyReport run_uniform_study(const ProblemFile& file, const StudyOptions& optio
   Mesh mesh = initial_mesh(file);
   double mesh_s = seconds_since(t);
   problem.check_markers(mesh);
+  // Each refinement multiplies the vertex count by about 4: refuse up front
+  // what the last cycle could not hold.
+  check_vertex_budget(mesh.n_vertices() * std::pow(4.0, n - 1), solve_bytes_per_vertex(file.discretization.degree),
+                      detail::concat("Adaptation/cycles: ", n - 1, " uniform refinements of the ",
+                                     mesh.n_vertices(), "-vertex initial mesh"));
 
   for (int k = 0; k < n; ++k) {
     if (k > 0) {

@@ -14,6 +14,12 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <cerrno>
+#include <chrono>
+#include <cstring>
 #include <set>
 #include <unistd.h>
 
@@ -86,6 +92,7 @@ struct Block {
   int entity = 0;
   int reference = 0;  ///< first physical tag of the entity, else (see callers)
   bool has_physical = false;
+  std::string name;                   ///< gmsh's name of the element type
   std::vector<std::size_t> elements;  ///< element tags
   std::vector<std::size_t> nodes;     ///< node tags, nodes-per-element each
 };
@@ -95,11 +102,10 @@ struct RawGmsh {
   std::vector<Block> blocks;
 };
 
-RawGmsh read_raw(const std::string& path) {
-  {
-    std::ifstream probe(path);
-    COADAPT_CHECK(probe.good(), path, ": cannot open file for reading");
-  }
+std::string element_name(int type);
+
+/// Reads the file with gmsh in this process (see `read_raw`).
+RawGmsh read_raw_here(const std::string& path) {
   RawGmsh raw;
   Session session;
   guarded(path, "read", [&] {
@@ -134,6 +140,7 @@ RawGmsh read_raw(const std::string& path) {
         b.entity = tag;
         b.has_physical = !physical.empty();
         b.reference = physical.empty() ? tag : physical.front();
+        b.name = element_name(b.type);
         b.elements = std::move(element_tags[k]);
         b.nodes = std::move(node_tags[k]);
         raw.blocks.push_back(std::move(b));
@@ -141,6 +148,177 @@ RawGmsh read_raw(const std::string& path) {
     }
   });
   return raw;
+}
+
+// The pipe format between the reading child and the parent: a tag byte
+// ('E' error message, 'R' result), then raw little-endian fields.
+class Writer {
+public:
+  void bytes(const void* p, std::size_t n) { out_.append(static_cast<const char*>(p), n); }
+  template <typename T>
+  void pod(const T& v) { bytes(&v, sizeof v); }
+  template <typename T>
+  void vec(const std::vector<T>& v) {
+    pod<std::uint64_t>(v.size());
+    bytes(v.data(), v.size() * sizeof(T));
+  }
+  void str(const std::string& s) {
+    pod<std::uint64_t>(s.size());
+    bytes(s.data(), s.size());
+  }
+  const std::string& data() const { return out_; }
+
+private:
+  std::string out_;
+};
+
+class Reader {
+public:
+  explicit Reader(const std::string& in) : in_(in) {}
+  void bytes(void* p, std::size_t n) {
+    COADAPT_VERIFY(pos_ + n <= in_.size(), "truncated gmsh reader message");
+    std::memcpy(p, in_.data() + pos_, n);
+    pos_ += n;
+  }
+  template <typename T>
+  T pod() {
+    T v;
+    bytes(&v, sizeof v);
+    return v;
+  }
+  template <typename T>
+  std::vector<T> vec() {
+    const auto n = pod<std::uint64_t>();
+    COADAPT_VERIFY(n <= (in_.size() - pos_) / sizeof(T), "truncated gmsh reader message");
+    std::vector<T> v(n);
+    bytes(v.data(), n * sizeof(T));
+    return v;
+  }
+  std::string str() {
+    const auto v = vec<char>();
+    return std::string(v.begin(), v.end());
+  }
+
+private:
+  const std::string& in_;
+  std::size_t pos_ = 0;
+};
+
+std::string serialise(const RawGmsh& raw) {
+  Writer w;
+  w.pod<char>('R');
+  w.pod<std::uint64_t>(raw.nodes.size());
+  for (const auto& [tag, p] : raw.nodes) w.pod(tag), w.pod(p);
+  w.pod<std::uint64_t>(raw.blocks.size());
+  for (const Block& b : raw.blocks) {
+    w.pod(b.type), w.pod(b.dim), w.pod(b.entity), w.pod(b.reference), w.pod(b.has_physical);
+    w.str(b.name);
+    w.vec(b.elements);
+    w.vec(b.nodes);
+  }
+  return w.data();
+}
+
+RawGmsh deserialise(const std::string& data) {
+  Reader r(data);
+  COADAPT_VERIFY(r.pod<char>() == 'R', "bad gmsh reader message");
+  RawGmsh raw;
+  const auto n = r.pod<std::uint64_t>();
+  for (std::uint64_t i = 0; i < n; ++i) {
+    const auto tag = r.pod<std::size_t>();
+    raw.nodes.emplace_hint(raw.nodes.end(), tag, r.pod<Point3>());
+  }
+  const auto nb = r.pod<std::uint64_t>();
+  for (std::uint64_t i = 0; i < nb; ++i) {
+    Block b;
+    b.type = r.pod<int>(), b.dim = r.pod<int>(), b.entity = r.pod<int>(), b.reference = r.pod<int>();
+    b.has_physical = r.pod<bool>();
+    b.name = r.str();
+    b.elements = r.vec<std::size_t>();
+    b.nodes = r.vec<std::size_t>();
+    raw.blocks.push_back(std::move(b));
+  }
+  return raw;
+}
+
+void write_all(int fd, const std::string& data) {
+  std::size_t done = 0;
+  while (done < data.size()) {
+    const ssize_t n = ::write(fd, data.data() + done, data.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return;
+    done += static_cast<std::size_t>(n);
+  }
+}
+
+/// Reads the file with gmsh in a child process. gmsh 4.8's readers are not
+/// hardened: fuzzing found malformed `$Entities` sections that corrupt the
+/// heap. The child sends the parsed data (or gmsh's error) through a pipe;
+/// a child that crashes, is killed, or runs past `kReadTimeout` seconds
+/// leaves the caller with an `InputError`, never with a corrupted process.
+RawGmsh read_raw(const std::string& path) {
+  {
+    std::ifstream probe(path);
+    COADAPT_CHECK(probe.good(), path, ": cannot open file for reading");
+  }
+  std::error_code ec;
+  const double mb = static_cast<double>(std::filesystem::file_size(path, ec)) / 1e6;
+  const int timeout_s = static_cast<int>(60 + 2 * (ec ? 0 : mb));
+  int fds[2];
+  COADAPT_VERIFY(::pipe(fds) == 0, "pipe() failed: ", std::strerror(errno));
+  std::fflush(nullptr);
+  const pid_t pid = ::fork();
+  COADAPT_VERIFY(pid >= 0, "fork() failed: ", std::strerror(errno));
+  if (pid == 0) {
+    ::close(fds[0]);
+    int code = 0;
+    std::string message;
+    try {
+      message = serialise(read_raw_here(path));
+    } catch (const std::exception& e) {
+      message = std::string("E") + e.what();
+      code = 1;
+    } catch (...) {
+      message = "Eunknown exception";
+      code = 1;
+    }
+    write_all(fds[1], message);
+    ::close(fds[1]);
+    ::_exit(code);
+  }
+  ::close(fds[1]);
+  std::string data;
+  char buffer[1 << 16];
+  bool timed_out = false;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(timeout_s);
+  for (;;) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0) {
+      timed_out = true;
+      break;
+    }
+    pollfd p{fds[0], POLLIN, 0};
+    const int ready = ::poll(&p, 1, static_cast<int>(std::min<long long>(left.count(), 1000)));
+    if (ready < 0 && errno == EINTR) continue;
+    if (ready <= 0) continue;
+    const ssize_t n = ::read(fds[0], buffer, sizeof buffer);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    data.append(buffer, static_cast<std::size_t>(n));
+  }
+  ::close(fds[0]);
+  if (timed_out) ::kill(pid, SIGKILL);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  COADAPT_CHECK(!timed_out, path, ": gmsh did not finish reading the file within ", timeout_s, " s");
+  COADAPT_CHECK(!WIFSIGNALED(status), path, ": gmsh crashed reading the file (signal ", WTERMSIG(status),
+                "): the file is malformed");
+  if (!data.empty() && data[0] == 'E') throw InputError(data.substr(1));
+  COADAPT_CHECK(WIFEXITED(status) && WEXITSTATUS(status) == 0 && !data.empty() && data[0] == 'R', path,
+                ": gmsh stopped reading the file (exit status ", WIFEXITED(status) ? WEXITSTATUS(status) : -1,
+                "): the file is malformed");
+  return deserialise(data);
 }
 
 int nodes_per_element(int type) {
@@ -170,8 +348,7 @@ void check_blocks(const std::string& path, const RawGmsh& raw) {
   for (const Block& b : raw.blocks) {
     const int n = nodes_per_element(b.type);
     if (n == 0) {
-      Session session;  // element_name needs the library
-      throw InputError(detail::concat(path, ": element type '", element_name(b.type), "' (gmsh type ",
+      throw InputError(detail::concat(path, ": element type '", b.name, "' (gmsh type ",
                                       b.type, ") is not supported (points, 2-node lines, 3-node "
                                       "triangles and 4-node tetrahedra only)"));
     }

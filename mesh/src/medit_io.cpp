@@ -173,7 +173,7 @@ RawMedit read_raw_medit(const std::string& path) {
       throw InputError(detail::concat(path, ":", line, ": unknown medit keyword '", kw, "'"));
     }
   }
-  COADAPT_CHECK(!raw.points.empty(), path, ": no 'Vertices' section");
+  COADAPT_CHECK(!raw.points.empty(), path, ": no vertices ('Vertices' section missing or empty)");
   std::sort(raw.required.begin(), raw.required.end());
   raw.required.erase(std::unique(raw.required.begin(), raw.required.end()), raw.required.end());
   return raw;
@@ -394,7 +394,18 @@ VertexField read_medit_sol(const std::string& path) {
                   ": 'SolAtVertices' announces ", n, " vertices of ", w,
                   " values but the file ends before them");
     field.values.resize(static_cast<std::size_t>(n) * w);
-    for (auto& v : field.values) v = in.next_double("solution value");
+    for (int v = 0; v < n; ++v) {
+      const int value_line = in.line();
+      try {
+        for (int k = 0; k < w; ++k) field.values[static_cast<std::size_t>(v) * w + k] = in.next_double("solution value");
+      } catch (const InputError& e) {
+        // Name the vertex (1-based, as in the file) after the location.
+        std::string m = e.what();
+        const std::string loc = detail::concat(path, ":", value_line, ": ");
+        if (m.rfind(loc, 0) == 0) m = loc + detail::concat("vertex ", v + 1, ": ") + m.substr(loc.size());
+        throw InputError(m);
+      }
+    }
     // medit stores a 3D tensor as m11 m12 m22 m13 m23 m33; MMG (and coadapt)
     // keep it as m11 m12 m13 m22 m23 m33 in memory.
     if (w == 6)

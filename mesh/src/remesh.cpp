@@ -45,6 +45,22 @@ std::vector<EdgeRef> collect_edges(const WorkMesh& w, Keep keep) {
   return out;
 }
 
+/// ∫√det M over the live triangles (vertex tensors averaged per triangle).
+double work_complexity(const WorkMesh& w) {
+  double c = 0;
+  for (std::size_t t = 0; t < w.v.size(); ++t) {
+    if (w.tdead[t]) continue;
+    const auto& tri = w.v[t];
+    double s = 0;
+    for (const int a : tri) s += std::sqrt(std::max(0.0, w.m[a].det()));
+    c += signed_area(w.p[tri[0]], w.p[tri[1]], w.p[tri[2]]) * s / 3;
+  }
+  return c;
+}
+
+/// More vertices than this factor times 2C/√3 (plus 2000): no unit mesh exists.
+constexpr double kUnrealisableFactor = 8;
+
 long split_pass(WorkMesh& w, double max_vertices = 1e300) {
   auto edges = collect_edges(w, [](double l) { return l > kLongEdge; });
   std::sort(edges.begin(), edges.end(), [](const EdgeRef& x, const EdgeRef& y) {
@@ -153,7 +169,9 @@ MetricMeshQuality measure(const Mesh& mesh, const Metric& metric) {
     q.edge_length_max = std::max(q.edge_length_max, l);
     sum += l;
     unit += (l >= kShortEdge && l <= kLongEdge);
+    q.edges_far += (l < 0.5 * kShortEdge || l > 2 * kLongEdge);
   }
+  q.n_edges = static_cast<int>(edges.size());
   q.edge_length_mean = edges.empty() ? 0 : sum / edges.size();
   q.unit_edge_fraction = edges.empty() ? 0 : static_cast<double>(unit) / edges.size();
   q.quality_min = INFINITY;
@@ -205,6 +223,7 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
   const double max_vertices =
       options.max_vertices > 0 ? options.max_vertices : vertex_budget(kRemeshBytesPerVertex);
   RemeshReport rep;
+  bool unrealisable = false;
   auto wp = std::make_unique<WorkMesh>(input, field);
   detail::OpStats done;  // operations of the working meshes already replaced
   long last_changes = -1;
@@ -215,6 +234,20 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
     COADAPT_CHECK(w.n_live_vertices() <= max_vertices, "remesh: the metric asks for more than ",
                   static_cast<long long>(max_vertices), " vertices, more than memory holds (",
                   w.n_live_vertices(), " after ", pass + 1, " split passes); bound it (h min) or scale it down");
+    // A metric whose anisotropy is too strong for how fast it turns has no
+    // unit mesh: edges that cannot align are split on and on. Many more
+    // vertices than its complexity asks for is the sign; stop there with
+    // the valid mesh so far.
+    const double asked = expected_vertices(work_complexity(w));
+    if (w.n_live_vertices() > kUnrealisableFactor * asked + 2000) {
+      rep.status = RemeshStatus::Degraded;
+      rep.message = detail::concat("the metric cannot be realised: ", w.n_live_vertices(), " vertices after ",
+                                   pass + 1, " passes for a complexity asking for ", static_cast<long long>(asked),
+                                   " (anisotropy too strong for its variation?)");
+      rep.passes = pass + 1;
+      unrealisable = true;
+      break;
+    }
     const long nc = collapse_pass(w);
     w.flip_sweeps(8);
     // Once the mesh is nearly unit, global smoothing only costs time: the
@@ -253,11 +286,12 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
   wp.reset();
   reorder_for_locality(out);
   const auto acvt_start = Clock::now();
-  if (options.acvt.iterations > 0) {
+  const bool optimise = options.acvt.iterations > 0 && !unrealisable;
+  if (optimise) {
     if (options.progress) options.progress("ACVT optimisation");
     rep.acvt = detail::optimize_acvt_unchecked(out, field, options.acvt);
   }
-  if (options.acvt.iterations > 0) {
+  if (optimise) {
     // Clean-up after the optimisation: the few edges it stretched or shrank
     // past the unit range, and the vertices of its worst triangles.
     WorkMesh c(out, field);
@@ -276,9 +310,11 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
   const auto check = out.check();
   COADAPT_VERIFY(check.ok, "remesh produced an invalid mesh: ", check.message);
   const auto q = measure(out, sample(user_field, out));
-  // "Could not reach the metric": edges a factor 2 outside the unit range, or
-  // fewer than 90 % of the edges in it.
-  if (q.edge_length_max > 2 * kLongEdge || q.edge_length_min < 0.5 * kShortEdge || q.unit_edge_fraction < 0.9) {
+  // "Could not reach the metric": more than 0.1 % of the edges a factor 2
+  // outside the unit range, or fewer than 90 % of the edges in it. (A few
+  // short edges where fixed corners or boundary points meet an anisotropic
+  // metric are normal: at 10⁶ vertices the shortest is ≈ 0.2.)
+  if (!unrealisable && (q.edges_far > std::max(1.0, 0.001 * q.n_edges) || q.unit_edge_fraction < 0.9)) {
     rep.status = RemeshStatus::Degraded;
     rep.message = detail::concat("edge lengths in [", q.edge_length_min, ", ", q.edge_length_max, "], ",
                                  100 * q.unit_edge_fraction, " % unit, after ", rep.passes, " passes");

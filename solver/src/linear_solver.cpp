@@ -1,5 +1,6 @@
 #include "coadapt/solver/linear_solver.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "coadapt/mesh/error.hpp"
@@ -88,6 +89,9 @@ SolveReport solve_linear(const CsrMatrix& A, const std::vector<double>& b, std::
     return report;
   }
 
+  // A breakdown can leave NaNs in x: then the initial guess (finite) is the
+  // best result there is, and it is what the caller gets.
+  const std::vector<double> x0 = x;
   switch (options.type) {
     case SolverType::AmgPcg: solve_hypre_amg_pcg(A, b, x, options, report); break;
     case SolverType::CgJacobi:
@@ -95,6 +99,10 @@ SolveReport solve_linear(const CsrMatrix& A, const std::vector<double>& b, std::
     case SolverType::Direct: solve_eigen(A, b, x, options, report); break;
   }
 
+  if (!std::all_of(x.begin(), x.end(), [](double v) { return std::isfinite(v); })) {
+    x = x0;
+    report.status = SolveStatus::Breakdown;
+  }
   // The true residual, the same measure for every solver.
   std::vector<double> r;
   A.multiply(x, r);

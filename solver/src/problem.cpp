@@ -96,7 +96,8 @@ public:
     if (constant_) return value_;
     const double v = parser_->value(dealii::Point<2>(p[0], p[1]));
     if (!std::isfinite(v))
-      throw InputError(detail::concat(prefix(), ": '", text_, "' evaluates to ", v, " at (", p[0],
+      throw InputError(detail::concat(prefix(), ": '", text_, "' evaluates to ",
+                                      std::isnan(v) ? "NaN" : (v > 0 ? "+inf" : "-inf"), " at (", p[0],
                                       ", ", p[1], ")"));
     return v;
   }

@@ -11,45 +11,11 @@
 
 #include "coadapt/mesh/io.hpp"
 #include "coadapt/mesh/metric.hpp"
+#include "driver_util.hpp"
 #include "test_util.hpp"
 
-namespace fs = std::filesystem;
 using namespace coadapt;
-
-namespace {
-
-struct Outcome {
-  int status;
-  std::string out, err;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-/// Runs `coadapt ARGS` in `dir` (the child gets no MPI environment of ours).
-Outcome run_coadapt(const fs::path& dir, const std::string& args) {
-  const std::string cmd = "cd '" + dir.string() + "' && env -u OMPI_COMM_WORLD_SIZE -u PMIX_RANK '" +
-                          std::string(COADAPT_BINARY) + "' " + args + " > stdout.txt 2> stderr.txt";
-  const int raw = std::system(cmd.c_str());
-  Outcome r{WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(dir / "stdout.txt"), slurp(dir / "stderr.txt")};
-  fs::remove(dir / "stdout.txt");
-  fs::remove(dir / "stderr.txt");
-  return r;
-}
-
-std::string problem(const char* name) { return test::problems_dir() + "/" + name + ".prm"; }
-
-int count_lines(const std::string& s) {
-  int n = 0;
-  for (const char c : s) n += c == '\n';
-  return n;
-}
-
-}  // namespace
+using namespace coadapt::test;
 
 TEST(Driver, SolveWritesEverythingInterfaceMdLists) {
   const auto dir = test::temp_dir();
@@ -215,4 +181,214 @@ TEST(Driver, BadMetricsAreNamed) {
     EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(dir / "never.mesh"));
   }
+}
+
+namespace {
+
+/// Runs `coadapt ARGS` expecting exit status 1, a one-line message containing
+/// `needle`, and no output file `never`.
+void expect_bad_input(const fs::path& dir, const std::string& args, const std::string& needle,
+                      const char* never = "never") {
+  SCOPED_TRACE(args);
+  const Outcome r = run_coadapt(dir, args);
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
+  EXPECT_EQ(count_lines(r.err), 1) << r.err;
+  EXPECT_FALSE(fs::exists(dir / never)) << "output written for bad input";
+}
+
+std::string poly(const std::vector<Point2>& v, const std::vector<std::array<int, 2>>& s,
+                 const std::vector<Point2>& holes = {}) {
+  std::ostringstream o;
+  o << v.size() << " 2 0 1\n";
+  for (std::size_t i = 0; i < v.size(); ++i) o << i + 1 << ' ' << v[i][0] << ' ' << v[i][1] << " 1\n";
+  o << s.size() << " 1\n";
+  for (std::size_t i = 0; i < s.size(); ++i) o << i + 1 << ' ' << s[i][0] << ' ' << s[i][1] << " 1\n";
+  o << holes.size() << "\n";
+  for (std::size_t i = 0; i < holes.size(); ++i) o << i + 1 << ' ' << holes[i][0] << ' ' << holes[i][1] << "\n";
+  return o.str();
+}
+
+std::string medit2d(const std::vector<Point2>& v, const std::vector<std::array<int, 3>>& t) {
+  std::ostringstream o;
+  o << "MeshVersionFormatted 2\nDimension 2\nVertices\n" << v.size() << "\n";
+  for (const auto& p : v) o << p[0] << ' ' << p[1] << " 0\n";
+  o << "Triangles\n" << t.size() << "\n";
+  for (const auto& x : t) o << x[0] << ' ' << x[1] << ' ' << x[2] << " 0\n";
+  o << "End\n";
+  return o.str();
+}
+
+}  // namespace
+
+TEST(Driver, PlanarGraphFaultsAreNamed) {
+  const auto dir = test::temp_dir();
+  const std::vector<Point2> sq = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  const std::vector<std::array<int, 2>> ring = {{1, 2}, {2, 3}, {3, 4}, {4, 1}};
+  auto with = [](std::vector<Point2> v, const std::vector<Point2>& more) {
+    v.insert(v.end(), more.begin(), more.end());
+    return v;
+  };
+  auto plus = [](std::vector<std::array<int, 2>> s, const std::vector<std::array<int, 2>>& more) {
+    s.insert(s.end(), more.begin(), more.end());
+    return s;
+  };
+  const std::vector<std::tuple<std::string, std::string, std::string>> cases = {
+      {"cross", poly({{0, 0}, {1, 1}, {1, 0}, {0, 1}}, ring), "segments 0 and 2 cross ((0, 0)-(1, 1) and (1, 0)-(0, 1))"},
+      {"overlap", poly(with(sq, {{0.5, 0}}), plus(ring, {{1, 5}, {5, 2}})), "segments 0 and 4 overlap"},
+      {"duplicate", poly(with(sq, {{1, 1}}), plus(ring, {{3, 5}})), "vertices 2 and 4 coincide at (1, 1)"},
+      {"dangling", poly(with(sq, {{0.5, 0.5}}), plus(ring, {{1, 5}})), "segment 4 ends at vertex 4 (0.5, 0.5) where no other segment continues it (dangling segment"},
+      {"unclosed", poly(sq, {{1, 2}, {2, 3}, {3, 4}}), "the boundary is not closed"},
+      {"hole", poly(sq, ring, {{2, 2}}), "': hole 0 seed (2, 2) lies outside the domain"},
+  };
+  for (const auto& [name, text, needle] : cases) {
+    test::write_text(dir / (name + ".poly"), text);
+    test::write_text(dir / (name + ".prm"), "subsection Problem\n  set domain = " + name + ".poly\nend\n");
+    expect_bad_input(dir, "mesh " + name + ".prm --out never", name + ".poly");
+    expect_bad_input(dir, "mesh " + name + ".prm --out never", needle);
+  }
+}
+
+TEST(Driver, MeshFaultsAreNamed) {
+  const auto dir = test::temp_dir();
+  const std::vector<Point2> v = {{0, 0}, {1, 0}, {1, 1}, {0, 1}, {2, 0.5}};
+  const std::vector<std::tuple<std::string, std::string, std::string>> cases = {
+      {"inverted", medit2d(v, {{1, 2, 3}, {1, 4, 3}}), "inverted.mesh: invalid mesh: triangle 1 is inverted"},
+      {"degenerate", medit2d({{0, 0}, {1, 0}, {2, 0}, {0, 1}}, {{1, 2, 4}, {2, 3, 4}, {1, 3, 2}}), "is degenerate (collinear vertices"},
+      {"duplicated", medit2d({v[0], v[1], v[2], v[3]}, {{1, 2, 3}, {1, 3, 4}, {3, 1, 2}}), "triangles 0 and 2 are duplicates"},
+      {"fan", medit2d({{0, 0}, {1, 0}, {0.5, 1}, {0.5, -1}, {1.5, 0.5}}, {{1, 2, 3}, {2, 1, 4}, {1, 2, 5}}),
+       "edge (0, 1) is shared by 3 triangles (non-manifold)"},
+      {"range", medit2d(v, {{1, 2, 9}}), "range.mesh:12: triangle vertex = 9 outside [1, 5]"},
+      {"text", "MeshVersionFormatted 2\nDimension 2\nVertices\n1\n0 zero 1\n", "text.mesh:5: expected a number (vertex y), found 'zero'"},
+  };
+  for (const auto& [name, text, needle] : cases) {
+    test::write_text(dir / (name + ".mesh"), text);
+    expect_bad_input(dir, "convert " + name + ".mesh never.msh", needle, "never.msh");
+  }
+  // 3D: a tetrahedron and its mirror image overlap across their common face.
+  test::write_text(dir / "overlap3d.mesh",
+                   "MeshVersionFormatted 2\nDimension 3\nVertices\n5\n0 0 0 0\n1 0 0 0\n0 1 0 0\n0 0 1 0\n0.1 0.1 0.5 0\n"
+                   "Tetrahedra\n2\n1 2 3 4 1\n1 2 3 5 1\nEnd\n");
+  expect_bad_input(dir, "convert overlap3d.mesh never.mesh", "overlap across face (0, 1, 2)", "never.mesh");
+}
+
+TEST(Driver, MetricAndExpressionFaultsAreNamed) {
+  const auto dir = test::temp_dir();
+  ASSERT_EQ(run_coadapt(dir, "mesh " + problem("poisson") + " --out in.mesh").status, 0);
+  const int nv = read_medit_mesh((dir / "in.mesh").string()).n_vertices();
+  for (const auto& [name, bad] : std::vector<std::pair<std::string, std::string>>{{"nan", "nan"}, {"inf", "inf"}}) {
+    std::ostringstream o;
+    o << "MeshVersionFormatted 2\nDimension 2\nSolAtVertices\n" << nv << "\n1 3\n";
+    for (int v = 0; v < nv; ++v) o << (v == 4 ? bad : "1") << " 0 1\n";
+    test::write_text(dir / (name + ".sol"), o.str());
+    expect_bad_input(dir, "remesh --mesh in.mesh --metric " + name + ".sol --out never.mesh --quiet",
+                     name + ".sol:10: vertex 5: solution value is not finite", "never.mesh");
+  }
+  // Wrong count, 3D metric on a 2D mesh.
+  expect_bad_input(dir, "remesh --mesh in.mesh --metric-expr '1; 0; x' --out never.mesh --quiet",
+                   "--metric-expr: tensor (1, 0, 0) at (", "never.mesh");
+  VertexField f3{3, std::vector<double>(6 * nv, 0.0), 3};
+  write_medit_sol(f3, (dir / "m3.sol").string());
+  expect_bad_input(dir, "remesh --mesh in.mesh --metric m3.sol --out never.mesh --quiet",
+                   "m3.sol: a 3D metric (Dimension 3) for a 2D mesh", "never.mesh");
+  // Expressions: unparsable, and NaN where evaluated.
+  test::write_text(dir / "nan.prm", "subsection Problem\n  set rhs = sqrt(x - 0.5)\nend\n");
+  expect_bad_input(dir, "solve nan.prm --output never", "Problem/rhs: 'sqrt(x - 0.5)' evaluates to NaN at (");
+  test::write_text(dir / "parse.prm", "subsection Problem\n  set exact solution = x +* y\nend\n");
+  expect_bad_input(dir, "solve parse.prm --output never", "Problem/exact solution: cannot parse 'x +* y'");
+}
+
+TEST(Driver, ImpossibleParametersAreRefused) {
+  const auto dir = test::temp_dir();
+  test::write_text(dir / "ok.prm", "subsection Adaptation\n  set cycles = 3\nend\n");
+  expect_bad_input(dir, "adapt ok.prm --set 'Adaptation/initial complexity=0' --output never",
+                   "Adaptation/initial complexity = 0 must be > 0");
+  expect_bad_input(dir, "adapt ok.prm --set 'Adaptation/complexity growth=1e6' --set Adaptation/cycles=8 --output never",
+                   "Adaptation: the last cycle's target (initial complexity × complexity growth^(cycles−1))");
+  expect_bad_input(dir, "adapt ok.prm --set 'Adaptation/h min=0.5' --set 'Adaptation/h max=0.1' --output never",
+                   "Adaptation/h min = 0.5 must be smaller than h max = 0.1");
+  expect_bad_input(dir, "solve ok.prm --set Adaptation/cycles=15 --output never",
+                   "Adaptation/cycles: 14 uniform refinements");
+  ASSERT_EQ(run_coadapt(dir, "mesh ok.prm --out in.mesh").status, 0);
+  expect_bad_input(dir, "remesh --mesh in.mesh --size-expr '0.1; 0.1; 0' --hmin 0.2 --hmax 0.1 --out never.mesh",
+                   "--hmin 0.2 is larger than --hmax 0.1", "never.mesh");
+  expect_bad_input(dir, "remesh --mesh in.mesh --size-expr '0.1; 0.1; 0' --vertices 1e13 --out never.mesh",
+                   "--vertices: about 1e+13 vertices would need", "never.mesh");
+  expect_bad_input(dir, "remesh --mesh in.mesh --size-expr '1e-9; 1e-9; 0' --out never.mesh",
+                   "the metric (complexity 1e+18; bound it with --hmin or scale it with --vertices)", "never.mesh");
+  expect_bad_input(dir, "remesh --mesh in.mesh --size-expr '0.1; 0.1; 0' --gradation 0.5 --out never.mesh",
+                   "--gradation 0.5 must be > 1", "never.mesh");
+}
+
+TEST(Driver, SolverBreakdownKeepsAFiniteResult) {
+  // An indefinite operator (−Δu − 200u): CG cannot solve it. The run ends
+  // with status 2, the report names the solver status, and the written
+  // solution is finite (the best iterate, not NaNs).
+  const auto dir = test::temp_dir();
+  test::write_text(dir / "indefinite.prm",
+                   "subsection Problem\n  set reaction = -200\n  set rhs = 1\n  set exact solution =\nend\n"
+                   "subsection Adaptation\n  set cycles = 2\nend\n");
+  const Outcome r = run_coadapt(dir, "solve indefinite.prm --output res --quiet");
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("did not converge"), std::string::npos) << r.err;
+  const auto j = nlohmann::json::parse(slurp(dir / "res" / "report.json"));
+  const std::string status = j["cycles"][0]["solver"]["status"];
+  EXPECT_TRUE(status == "not converged" || status == "breakdown") << status;
+  const VertexField u = read_medit_sol((dir / "res" / "cycle-0.sol").string());  // the reader rejects NaN
+  EXPECT_GT(u.n_vertices(), 0);
+}
+
+TEST(Driver, AdaptTwiceGivesIdenticalFiles) {
+  // Same input, same output: tables and reports without their timing
+  // columns/keys, meshes and solutions byte for byte.
+  const auto dir = test::temp_dir();
+  const std::string args = " --set Adaptation/cycles=4 --set 'Adaptation/initial complexity=300' --quiet --output ";
+  ASSERT_EQ(run_coadapt(dir, "adapt " + problem("boundary-layer") + args + "a").status, 0);
+  ASSERT_EQ(run_coadapt(dir, "adapt " + problem("boundary-layer") + args + "b").status, 0);
+  for (const std::string sub : {"", "error-only/"})
+    for (int k = 0; k < 4; ++k)
+      for (const char* ext : {".mesh", ".sol"}) {
+        const std::string f = sub + "cycle-" + std::to_string(k) + ext;
+        EXPECT_EQ(slurp(dir / "a" / f), slurp(dir / "b" / f)) << f;
+      }
+  // table.csv without the columns whose name says they are times.
+  const auto strip_csv = [](const std::string& text) {
+    std::istringstream in(text);
+    std::string line, out;
+    std::vector<bool> keep;
+    while (std::getline(in, line)) {
+      std::vector<std::string> cells;
+      std::stringstream ls(line);
+      std::string c;
+      while (std::getline(ls, c, ',')) cells.push_back(c);
+      if (keep.empty())
+        for (const auto& h : cells) keep.push_back(h.find("_s") == std::string::npos && h.find("time") == std::string::npos);
+      for (std::size_t i = 0; i < cells.size() && i < keep.size(); ++i)
+        if (keep[i]) out += cells[i] + ",";
+      out += "\n";
+    }
+    return out;
+  };
+  const std::string ta = strip_csv(slurp(dir / "a" / "table.csv"));
+  EXPECT_EQ(ta, strip_csv(slurp(dir / "b" / "table.csv")));
+  EXPECT_GT(ta.size(), 100u);
+  // report.json without times.
+  const std::function<void(nlohmann::json&)> strip = [&](nlohmann::json& j) {
+    if (j.is_object()) {
+      for (auto it = j.begin(); it != j.end();) {
+        const std::string& k = it.key();
+        if (k == "times" || k.size() > 2 && k.compare(k.size() - 2, 2, "_s") == 0 || k == "time_s")
+          it = j.erase(it);
+        else
+          strip(*it++);
+      }
+    } else if (j.is_array()) {
+      for (auto& e : j) strip(e);
+    }
+  };
+  auto ja = nlohmann::json::parse(slurp(dir / "a" / "report.json"));
+  auto jb = nlohmann::json::parse(slurp(dir / "b" / "report.json"));
+  strip(ja);
+  strip(jb);
+  EXPECT_EQ(ja.dump(1), jb.dump(1));
 }

@@ -100,7 +100,7 @@ TEST(ProblemFile, NaNAtAPointNamesThePoint) {
   const Problem p(s);
   EXPECT_NO_THROW(p.rhs({0.5, 0.5}));
   EXPECT_INPUT_ERROR(p.rhs({0.125, 0.5}), "Problem/rhs: 'log(x - 0.25)' evaluates to");
-  EXPECT_INPUT_ERROR(p.rhs({0.125, 0.5}), "nan at (0.125, 0.5)");
+  EXPECT_INPUT_ERROR(p.rhs({0.125, 0.5}), "NaN at (0.125, 0.5)");
 }
 
 TEST(ProblemFile, JsonInput) {

@@ -22,6 +22,11 @@ struct StudyOptions {
   std::function<void(const std::string&)> progress;
 };
 
+/// Bytes per mesh vertex of a solve cycle (mesh, FE system, AMG hierarchy,
+/// recovery), measured ≈ 2.5 KiB for P1 at 10⁶ DoFs and rounded up; P2 has
+/// about four times the DoFs.
+inline double solve_bytes_per_vertex(int degree) { return degree == 2 ? 16384 : 4096; }
+
 /// Convergence study under uniform refinement: cycle k solves on the initial
 /// mesh refined k times, for k = 0 … Adaptation/cycles − 1. Solver failures
 /// do not stop the study; they are in each cycle's `solver.status`.

@@ -14,6 +14,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 namespace coadapt {
 
@@ -42,11 +43,30 @@ public:
 };
 
 namespace detail {
+/// Shortest of 6, 12 or 17 significant digits that reads back as `v`:
+/// messages show 0.1 as "0.1", and still every bit of a value that needs it.
+inline void put_shortest(std::ostream& os, double v) {
+  for (const int digits : {6, 12, 17}) {
+    std::ostringstream t;
+    t.precision(digits);
+    t << v;
+    if (digits == 17 || std::stod(t.str()) == v) {
+      os << t.str();
+      return;
+    }
+  }
+}
+template <typename T>
+void put(std::ostream& os, const T& v) {
+  if constexpr (std::is_floating_point_v<T>)
+    put_shortest(os, static_cast<double>(v));
+  else
+    os << v;
+}
 template <typename... Args>
 std::string concat(const Args&... args) {
   std::ostringstream os;
-  os.precision(17);
-  (os << ... << args);
+  (put(os, args), ...);
   return os.str();
 }
 }  // namespace detail

@@ -22,6 +22,8 @@ struct MetricMeshQuality {
   double quality_min = 0, quality_mean = 0;  ///< q_M with the mean vertex tensor
   int inverted = 0;                 ///< triangles with orient2d ≤ 0 (exact)
   int quality_below_0_3 = 0;        ///< triangles with q_M < 0.3
+  int n_edges = 0;
+  int edges_far = 0;                ///< edges with ℓ_M < 1/(2√2) or > 2√2
 };
 
 /// Measures `mesh` against the vertex metric `metric` (#V tensors).
@@ -92,8 +94,9 @@ struct RemeshReport {
 /// boundary vertices slide along their segments, markers and regions survive.
 /// Exact orientation tests: never an inverted or degenerate element. Bounded
 /// passes; deterministic. The result is validated. When the passes end with
-/// edges a factor 2 outside [1/√2, √2] or fewer than 90 % unit edges, the best
-/// mesh is returned with status Degraded.
+/// more than 0.1 % of the edges a factor 2 outside [1/√2, √2] or fewer than
+/// 90 % unit edges, or the metric has no unit mesh (8× the vertices its
+/// complexity asks for), the best mesh is returned with status Degraded.
 Mesh remesh(const Mesh& mesh, const MetricField& metric, const RemeshOptions& options = {},
             RemeshReport* report = nullptr);
 

@@ -21,8 +21,8 @@ double vertex_budget(double bytes_per_vertex);
 /// and the memory available.
 void check_vertex_budget(double vertices, double bytes_per_vertex, const std::string& what);
 
-/// Bytes per vertex of the remesher with ACVT (measured peak ≈ 0.6 KiB,
-/// rounded up).
-inline constexpr double kRemeshBytesPerVertex = 1024;
+/// Bytes per vertex of `coadapt remesh` with ACVT: measured peak 359 MB at
+/// 299k vertices (≈ 0.85 KiB each beyond the libraries), rounded up.
+inline constexpr double kRemeshBytesPerVertex = 1536;
 
 }  // namespace coadapt

@@ -1,0 +1,11 @@
+MeshVersionFormatted 2
+
+Dimension 3
+
+SolAtVertices
+2
+1 3
+1 0.10000000000000001 2 0.20000000000000001 0.29999999999999999 3
+4 0 5 0.5 0 6
+
+End

@@ -1,0 +1,26 @@
+// Triangle .poly reader and PSLG validation; small valid domains are also
+// triangulated (CGAL CDT + refinement) and the mesh validated.
+#include "coadapt/mesh/domain.hpp"
+#include "fuzz_util.hpp"
+
+using namespace coadapt;
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const std::string path = fuzz::input_file(data, size, ".poly");
+  fuzz::expect_clean([&] {
+    const Domain d = read_poly(path);  // validated
+    if (d.vertices.size() > 64) return;
+    double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+    for (const auto& p : d.vertices)
+      for (int c = 0; c < 2; ++c) lo[c] = std::min(lo[c], p[c]), hi[c] = std::max(hi[c], p[c]);
+    const double extent = std::max(hi[0] - lo[0], hi[1] - lo[1]);
+    if (!(extent > 1e-6 && extent < 1e6)) return;
+    // Well-scaled inputs only: a coarse size bound keeps each run short.
+    TriangulateOptions o;
+    o.max_edge = extent / 4;
+    const Mesh m = triangulate(d, o);
+    fuzz::require(m.check().ok, "triangulation is valid");
+  });
+  std::remove(path.c_str());
+  return 0;
+}
