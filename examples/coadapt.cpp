@@ -144,9 +144,7 @@ int run_adapt(ProblemFile file, const StudyArgs& a, const std::string& command) 
       const std::string cmp = comparison_markdown(report, reference);
       write_file_atomically((fs::path(a.output) / "comparison.md").string(), [&](std::ostream& o) { o << cmp; });
       if (file.output.plots) {
-        const std::string svg = work_precision_svg(report, reference);
-        write_file_atomically((fs::path(a.output) / "work-precision.svg").string(),
-                              [&](std::ostream& o) { o << svg; });
+        write_plot(work_precision_svg(report, reference), (fs::path(a.output) / "work-precision.svg").string());
       }
       std::cout << "\n" << cmp << std::flush;
     }

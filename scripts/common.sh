@@ -9,7 +9,7 @@ COADAPT_BUILD=${COADAPT_BUILD_DIR:-$COADAPT_ROOT/build}
 COADAPT_PACKAGES=(cmake ninja-build g++ ccache pkg-config
   libdeal.ii-dev libhypre-dev libcgal-dev libeigen3-dev
   libgmsh-dev nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
-  openmpi-bin libopenmpi-dev)
+  openmpi-bin libopenmpi-dev librsvg2-bin)
 
 coadapt_ensure_packages() {
   local missing=() p

@@ -136,8 +136,7 @@ StudyReport run_uniform_study(const ProblemFile& file, const StudyOptions& optio
   }
   if (writer && options.write_cycle_files && file.output.plots) {
     const std::string svg = convergence_svg(report, file.discretization.degree);
-    write_file_atomically((fs::path(options.output_dir) / "convergence.svg").string(),
-                          [&](std::ostream& o) { o << svg; });
+    write_plot(svg, (fs::path(options.output_dir) / "convergence.svg").string());
   }
   return report;
 }

@@ -264,6 +264,7 @@ RawGmsh read_raw(const std::string& path) {
   std::error_code ec;
   const double mb = static_cast<double>(std::filesystem::file_size(path, ec)) / 1e6;
   const int timeout_s = static_cast<int>(60 + 2 * (ec ? 0 : mb));
+  { Session warm_up; }  // initialise gmsh here once: every child inherits it (≈ 0.1 s each otherwise)
   int fds[2];
   COADAPT_VERIFY(::pipe(fds) == 0, "pipe() failed: ", std::strerror(errno));
   std::fflush(nullptr);

@@ -22,7 +22,7 @@ TEST(Driver, SolveWritesEverythingInterfaceMdLists) {
   const Outcome r = run_coadapt(dir, "solve " + problem("poisson") + " --set Adaptation/cycles=3 --output res --json copy.json");
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("| cycle | vertices |"), std::string::npos);
-  for (const char* f : {"table.md", "table.csv", "report.json", "convergence.svg", "cycle-0.mesh", "cycle-0.sol",
+  for (const char* f : {"table.md", "table.csv", "report.json", "convergence.svg", "convergence.png", "cycle-0.mesh", "cycle-0.sol",
                         "cycle-0.vtu", "cycle-2.mesh", "cycle-2.sol", "cycle-2.vtu", "mesh-2.svg"})
     EXPECT_TRUE(fs::exists(dir / "res" / f)) << f;
   EXPECT_TRUE(fs::exists(dir / "copy.json"));
@@ -377,7 +377,7 @@ TEST(Driver, AdaptTwiceGivesIdenticalFiles) {
     if (j.is_object()) {
       for (auto it = j.begin(); it != j.end();) {
         const std::string& k = it.key();
-        if (k == "times" || k.size() > 2 && k.compare(k.size() - 2, 2, "_s") == 0 || k == "time_s")
+        if (k == "times" || (k.size() > 2 && k.compare(k.size() - 2, 2, "_s") == 0))
           it = j.erase(it);
         else
           strip(*it++);

@@ -98,7 +98,9 @@ TEST_P(Regression, TableMatchesTheExpectedOne) {
     expect_relative(g["estimate"], w["estimate"], 0.10, at + " estimate");
     expect_relative(g["error_L2"], w["error_L2"], 0.10, at + " error_L2");
     expect_relative(g["error_H1"], w["error_H1"], 0.10, at + " error_H1");
-    if (!w["bound_violations"].is_null()) EXPECT_EQ(g["bound_violations"], w["bound_violations"]) << at;
+    if (!w["bound_violations"].is_null()) {
+      EXPECT_EQ(g["bound_violations"], w["bound_violations"]) << at;
+    }
   }
   for (const char* col : {"error_L2", "error_H1"}) {
     const auto& w = want["rates_from_cycle_1"][col];
@@ -130,6 +132,7 @@ int main(int argc, char** argv) {
       args.push_back(argv[i]);
   }
   int n = static_cast<int>(args.size());
+  args.push_back(nullptr);  // argv[argc] is a null pointer (gtest reads it; ASan found it missing)
   ::testing::InitGoogleTest(&n, args.data());
   return RUN_ALL_TESTS();
 }

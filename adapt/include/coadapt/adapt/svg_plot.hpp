@@ -26,4 +26,9 @@ std::string work_precision_svg(const StudyReport& coadapted, const StudyReport& 
 std::string mesh_svg(const Mesh& mesh, const std::vector<double>& cell_values = {},
                      int max_triangles = 200000);
 
+/// Writes `svg` to `path` (atomically) and, where `rsvg-convert` (Debian
+/// librsvg2-bin) is installed, the same picture as PNG beside it (PATH.png
+/// with .svg replaced; also atomic). Returns whether the PNG was written.
+bool write_plot(const std::string& svg, const std::string& path);
+
 }  // namespace coadapt
