@@ -36,5 +36,11 @@ if(COADAPT_IPO AND NOT COADAPT_SANITIZE)
   set_property(TARGET coadapt_mesh PROPERTY INTERPROCEDURAL_OPTIMIZATION TRUE)
 endif()
 
+# An instrumented build is consumed instrumented: programs linking coadapt
+# (the package test's consumer too) need the sanitizer runtimes first.
+if(COADAPT_SANITIZE AND NOT COADAPT_FUZZ)
+  target_link_options(coadapt_mesh INTERFACE -fsanitize=address,undefined)
+endif()
+
 install(TARGETS coadapt_mesh EXPORT coadaptTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -164,6 +164,18 @@ RawMedit read_raw_medit(const std::string& path) {
     } else if (kw == "normalatvertices" || kw == "tangentatvertices") {
       const int n = count("entry count", 2);
       for (int i = 0; i < 2 * n; ++i) in.next_int("index");
+    } else if (kw == "identifier" || kw == "geometry") {
+      // FreeFem/BAMG: a quoted string (a name or the geometry file), skipped.
+      std::string t = in.next("quoted string");
+      COADAPT_CHECK(!t.empty() && t.front() == '"', path, ":", line, ": '", kw, "' expects a quoted string, found '",
+                    t, "'");
+      while (t.size() < 2 || t.back() != '"') t = in.next("the closing quote");
+    } else if (kw == "subdomainfrommesh" || kw == "subdomainfromgeom" || kw == "vertexongeometricvertex" ||
+               kw == "edgeongeometricedge" || kw == "vertexongeometricedge") {
+      // FreeFem/BAMG's links to its geometry: not needed, skipped.
+      const int per = kw.rfind("subdomain", 0) == 0 ? 4 : (kw == "vertexongeometricedge" ? 3 : 2);
+      const int n = count("entry count", per);
+      for (int i = 0; i < n * per; ++i) in.next("entry");
     } else if (kw == "end") {
       ended = true;
     } else if (kw == "quadrilaterals" || kw == "hexahedra" || kw == "prisms") {

@@ -395,3 +395,22 @@ TEST(Formats, CorruptCountsFailBeforeAllocating) {
   test::write_text(dir / "tet2d.mesh", "MeshVersionFormatted 2\nDimension 2\nVertices\n1\n0 0 1\nTetrahedra\n0\n");
   EXPECT_INPUT_ERROR(read_medit_mesh((dir / "tet2d.mesh").string()), "tet2d.mesh:6: 'Tetrahedra' in a Dimension 2 file");
 }
+
+TEST(Formats, ReadsFreeFemMeshes) {
+  // What FreeFem++ 4.11's savemesh writes (square(2, 1)): BAMG's identifier,
+  // geometry link and sub-domain sections around the medit sections.
+  const auto dir = test::temp_dir();
+  test::write_text(dir / "ff.mesh",
+                   "MeshVersionFormatted 1\n\nDimension\n2\n\nIdentifier\n\";1, Date: 26/12/13 12:27 55s\"\n\n"
+                   "Geometry\n\"small.mesh.gmsh\"\n\nVertices\n6\n0 0 4\n0.5 0 1\n1 0 2\n0 1 4\n0.5 1 3\n1 1 3\n\n"
+                   "Edges\n6\n1 2 1\n2 3 1\n3 6 2\n5 4 3\n6 5 3\n4 1 4\n\nTriangles\n4\n1 2 5 0\n1 5 4 0\n2 3 6 0\n2 6 5 0\n\n"
+                   "SubDomainFromMesh\n1\n3 1 1 0\n\nSubDomainFromGeom\n1\n2 1 1 0\n\nVertexOnGeometricVertex\n6\n 1 1\n 2 2\n"
+                   " 3 3\n 4 4\n 5 5\n 6 6\n\nVertexOnGeometricEdge\n0\n\nEdgeOnGeometricEdge\n6\n1 1\n2 2\n3 3\n4 4\n5 5\n6 6\n\nEnd\n");
+  const Mesh m = read_mesh((dir / "ff.mesh").string());
+  EXPECT_EQ(m.n_vertices(), 6);
+  EXPECT_EQ(m.n_triangles(), 4);
+  EXPECT_EQ(m.edge_markers, (std::vector<int>{1, 1, 2, 3, 3, 4}));
+  EXPECT_NEAR(m.area(), 1.0, 1e-15);
+  test::write_text(dir / "bad.mesh", "MeshVersionFormatted 1\nDimension 2\nIdentifier\nnoquote\n");
+  EXPECT_INPUT_ERROR(read_mesh((dir / "bad.mesh").string()), "bad.mesh:3: 'identifier' expects a quoted string, found 'noquote'");
+}

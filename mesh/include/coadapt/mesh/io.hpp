@@ -26,7 +26,8 @@ void write_file_atomically(const std::string& path,
 /// Reads an ASCII medit mesh (`MeshVersionFormatted 1|2`, `Dimension 2`, or
 /// `Dimension 3` with every z = 0 as Gmsh writes 2D meshes; `Vertices`,
 /// `Edges`, `Triangles`, `Corners`, `RequiredVertices`; MMG's `Ridges`,
-/// `Required*`, `Normals`, `Tangents` sections are skipped).
+/// `Required*`, `Normals`, `Tangents` sections and FreeFem/BAMG's
+/// `Identifier`, `Geometry`, `SubDomainFrom*`, `*OnGeometric*` are skipped).
 /// Edge references become boundary markers, triangle references regions;
 /// corners and required vertices become `Corner`s. A file without `Edges`
 /// gets its boundary edges with marker 1. A mesh wholly clockwise is
