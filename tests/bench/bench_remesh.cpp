@@ -1,16 +1,26 @@
 // Remesher benchmark: the analytic metrics of BENCHMARKS.md (linear-2d,
 // circle) at several sizes, from a coarse structured background mesh, one
-// thread. Prints the BENCHMARKS.md measures and throughput per run.
+// thread. Prints the BENCHMARKS.md measures and throughput per run. Where
+// FreeFem++ is installed (Debian freefem++), each case also runs FreeFem's
+// BAMG `adaptmesh` on the same analytic metric (from square(20, 20), four
+// adaptmesh passes re-evaluating the metric on the new mesh, no metric
+// smoothing: ratio=0) and its mesh is measured with the same code.
 //
-//   bench_remesh [--sizes small|all] [--acvt N] [--method lloyd|lbfgs] [--json FILE]
+//   bench_remesh [--sizes small|medium|all] [--acvt N] [--method lloyd|lbfgs] [--no-freefem] [--json FILE]
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <string>
 
+#include <filesystem>
+
 #include "coadapt/mesh/domain.hpp"
+#include "coadapt/mesh/io.hpp"
 #include "coadapt/mesh/remesh.hpp"
 
 using namespace coadapt;
@@ -30,19 +40,68 @@ Tensor2 circle(const Point2& p, double h0, double H) {
   return from_sizes(h0 + 2 * (H - h0) * std::abs(r - 0.5), H, std::atan2(dy, dx));
 }
 
+/// Runs FreeFem++ on the case; returns false (and says why) when it cannot.
+bool run_freefem(const Case& c, bool lin, double expected, const AnalyticMetric& field, MetricMeshQuality& q,
+                 double& seconds) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("coadapt-bench-ff-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string edp = (dir / "case.edp").string(), mesh = (dir / "ff.mesh").string(), log = (dir / "log").string();
+  {
+    std::ofstream e(edp);
+    e << "real h0 = " << c.h0 << ", H = " << c.H << ";\nmesh Th = square(20, 20);\nfespace Vh(Th, P1);\n";
+    if (lin)
+      e << "func h = h0 + 2*(H-h0)*abs(y-0.5);\n";
+    else
+      e << "func hr = h0 + 2*(H-h0)*abs(sqrt((x-0.5)^2+(y-0.5)^2)-0.5);\nfunc th = atan2(y-0.5, x-0.5);\n";
+    e << "real t = 0;\nfor (int k = 0; k < 4; k++) {\n";
+    if (lin)
+      e << "  Vh m11 = 1/H^2, m12 = 0, m22 = 1/h^2;\n";
+    else
+      e << "  Vh m11 = cos(th)^2/hr^2 + sin(th)^2/H^2, m12 = cos(th)*sin(th)*(1/hr^2 - 1/H^2), "
+           "m22 = sin(th)^2/hr^2 + cos(th)^2/H^2;\n";
+    e << "  real t0 = clock();\n  Th = adaptmesh(Th, m11, m12, m22, IsMetric=1, nbvx=" << static_cast<long>(3 * expected + 100000)
+      << ", ratio=0);\n  t += clock() - t0;\n}\ncout << \"coadapt-bench \" << t << endl;\nsavemesh(Th, \"" << mesh
+      << "\");\n";
+  }
+  const std::string cmd = "cd '" + dir.string() + "' && FreeFem++-nw -nw -v 0 case.edp > log 2>&1";
+  const int rc = std::system(cmd.c_str());
+  std::ifstream l(log);
+  std::string word;
+  seconds = -1;
+  while (l >> word)
+    if (word == "coadapt-bench") l >> seconds;
+  bool ok = rc == 0 && seconds >= 0 && fs::exists(mesh);
+  if (ok) {
+    try {
+      const Mesh m = read_mesh(mesh);
+      q = measure(m, sample(field, m));
+    } catch (const std::exception& e) {
+      std::printf("  FreeFem's mesh could not be read: %s\n", e.what());
+      ok = false;
+    }
+  } else {
+    std::printf("  FreeFem++ failed (status %d); see %s\n", rc, log.c_str());
+  }
+  if (ok) fs::remove_all(dir);
+  return ok;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string sizes = "all", json, method = "lbfgs";
   int acvt = 10;
+  bool freefem = std::system("command -v FreeFem++-nw > /dev/null 2>&1") == 0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--sizes" && i + 1 < argc) sizes = argv[++i];
     else if (a == "--acvt" && i + 1 < argc) acvt = std::stoi(argv[++i]);
     else if (a == "--method" && i + 1 < argc) method = argv[++i];
     else if (a == "--json" && i + 1 < argc) json = argv[++i];
+    else if (a == "--no-freefem") freefem = false;
     else {
-      std::fprintf(stderr, "usage: bench_remesh [--sizes small|medium|all] [--acvt N] [--method lloyd|lbfgs] [--json FILE]\n");
+      std::fprintf(stderr, "usage: bench_remesh [--sizes small|medium|all] [--acvt N] [--method lloyd|lbfgs] [--no-freefem] [--json FILE]\n");
       return 1;
     }
   }
@@ -78,6 +137,16 @@ int main(int argc, char** argv) {
                 q.edge_length_min, q.edge_length_max, q.quality_mean, q.quality_min, q.quality_below_0_3, q.inverted,
                 r.time_s, r.acvt_time_s, q.n_triangles / r.time_s);
     std::fflush(stdout);
+    MetricMeshQuality fq;
+    double fs_time = -1;
+    if (freefem && run_freefem(c, lin, expected, field, fq, fs_time)) {
+      std::printf("%-10s %8.1e %7.4f | %9d %9.0f %+6.1f | %6.4f %6.3f %6.3f | %6.4f %6.3f %5d %3d | %7.2f %7s %9.0f"
+                  "   <- FreeFem++ adaptmesh; coadapt/FreeFem time %.2f\n",
+                  "  FreeFem", c.h0, c.H, fq.n_vertices, expected, 100 * (fq.n_vertices / expected - 1),
+                  fq.unit_edge_fraction, fq.edge_length_min, fq.edge_length_max, fq.quality_mean, fq.quality_min,
+                  fq.quality_below_0_3, fq.inverted, fs_time, "-", fq.n_triangles / fs_time, r.time_s / fs_time);
+      std::fflush(stdout);
+    }
     char buf[1024];
     std::snprintf(buf, sizeof buf,
                   "  {\"metric\": \"%s\", \"h0\": %g, \"H\": %g, \"n_vertices\": %d, \"n_triangles\": %d, "
