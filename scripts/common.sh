@@ -4,6 +4,8 @@ set -euo pipefail
 
 COADAPT_ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 COADAPT_BUILD=${COADAPT_BUILD_DIR:-$COADAPT_ROOT/build}
+# ccache hashes relative paths under the checkout: clones in other places share the cache.
+export CCACHE_BASEDIR=${CCACHE_BASEDIR:-$COADAPT_ROOT}
 
 # Debian 12 packages coadapt builds with (DEPENDENCIES.md).
 COADAPT_PACKAGES=(cmake ninja-build g++ ccache pkg-config
