@@ -35,6 +35,7 @@ coadapt_test(test_mesh mesh/test_mesh.cpp mesh/test_domain.cpp mesh/test_medit.c
   mesh/test_remesh.cpp mesh/test_work_mesh.cpp mesh/test_formats.cpp LIBS ${GMSH_LIBRARY})
 target_include_directories(test_mesh PRIVATE ${PROJECT_SOURCE_DIR}/mesh/src)
 target_include_directories(test_mesh SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
+target_compile_definitions(test_mesh PRIVATE COADAPT_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 coadapt_test(test_solver solver/test_problem_file.cpp solver/test_fe.cpp solver/test_linear_solver.cpp)
 coadapt_test(test_adapt adapt/test_recovery.cpp adapt/test_policy.cpp)
 # Convergence-table regression (own main: --update-expected).

@@ -414,3 +414,26 @@ TEST(Formats, ReadsFreeFemMeshes) {
   test::write_text(dir / "bad.mesh", "MeshVersionFormatted 1\nDimension 2\nIdentifier\nnoquote\n");
   EXPECT_INPUT_ERROR(read_mesh((dir / "bad.mesh").string()), "bad.mesh:3: 'identifier' expects a quoted string, found 'noquote'");
 }
+
+TEST(Formats, AnIndependentReaderOpensWhatCoadaptWrites) {
+  // meshio (Debian python3-meshio): its own medit, Gmsh and VTU readers, on
+  // every mesh format coadapt writes, 2D and 3D.
+  const auto dir = test::temp_dir();
+  const Mesh m2 = two_region_mesh();
+  const VolumeMesh m3 = kuhn_cube(3);
+  const std::string script = COADAPT_TESTS_DIR "/formats/meshio_read.py";
+  for (const char* ext : {".mesh", ".msh", ".vtu"}) {
+    const std::string f2 = (dir / (std::string("flat") + ext)).string();
+    const std::string f3 = (dir / (std::string("cube") + ext)).string();
+    write_mesh(m2, f2);
+    write_volume_mesh(m3, f3);
+    EXPECT_EQ(std::system(("/usr/bin/python3 " + script + " " + f2 + " " + std::to_string(m2.n_vertices()) +
+                           " triangle " + std::to_string(m2.n_triangles()) + " 6").c_str()),
+              0)
+        << f2;
+    EXPECT_EQ(std::system(("/usr/bin/python3 " + script + " " + f3 + " " + std::to_string(m3.n_vertices()) +
+                           " tetra " + std::to_string(m3.n_tetrahedra()) + " 1").c_str()),
+              0)
+        << f3;
+  }
+}
