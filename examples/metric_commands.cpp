@@ -161,7 +161,33 @@ int run_remesh(const RemeshArgs& a) {
   if (!a.quiet && ::isatty(2))
     o.progress = [](const std::string& s) { std::fprintf(stderr, "\r\033[K%s", s.c_str()), std::fflush(stderr); };
   RemeshReport r;
-  const Mesh out = remesh(input, *field, o, &r);
+  Mesh out = remesh(input, *field, o, &r);
+  // --vertices: a unit mesh has 2C/√3 vertices plus boundary and corner
+  // effects (+18 % at 1,000 vertices). Correct the scale by the achieved
+  // count and remesh again from the input (from the result, the band of
+  // unit lengths would hide a change of a few %), at most 3 times, until
+  // within 2 %.
+  int corrections = 0;
+  if (a.vertices > 0) {
+    double alpha = 1;
+    const double time_s = r.time_s, acvt_s = r.acvt_time_s;
+    double total = time_s, total_acvt = acvt_s;
+    const bool realisable = r.message.rfind("the metric cannot be realised", 0) != 0;
+    while (realisable && corrections < 3 && std::abs(out.n_vertices() / a.vertices - 1) > 0.02) {
+      alpha *= a.vertices / out.n_vertices();
+      const auto scaled = std::make_shared<ScaledField>(field, alpha);
+      RemeshReport again;
+      Mesh next = remesh(input, *scaled, o, &again);
+      total += again.time_s;
+      total_acvt += again.acvt_time_s;
+      out = std::move(next);
+      r = again;
+      ++corrections;
+    }
+    r.time_s = total;
+    r.acvt_time_s = total_acvt;
+    if (alpha != 1) field = std::make_shared<ScaledField>(field, alpha);
+  }
   if (o.progress) std::fprintf(stderr, "\r\033[K");
   const Metric m = sample(*field, out);
   const MetricMeshQuality q = measure(out, m);
@@ -186,6 +212,7 @@ int run_remesh(const RemeshArgs& a) {
   j["remesh_s"] = r.time_s;
   j["acvt_s"] = r.acvt_time_s;
   j["passes"] = r.passes;
+  j["count_corrections"] = corrections;
   j["splits"] = r.splits;
   j["collapses"] = r.collapses;
   j["flips"] = r.flips;

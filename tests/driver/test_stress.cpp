@@ -40,12 +40,12 @@ int run_case(const fs::path& dir, const Case& c) {
     const auto j = nlohmann::json::parse(slurp(dir / (c.name + ".json")));
     EXPECT_EQ(j["inverted"], 0);
     EXPECT_EQ(j["n_vertices"].get<int>(), m.n_vertices());
-    // The count: ±10 % from 10⁴ on; boundary vertices make small meshes
-    // overshoot (+18 % at 10³ with this metric).
-    if (c.vertices >= 1000 && r.status == 0) {
-      const double tol = c.vertices >= 10000 ? 0.1 : 0.25;
-      EXPECT_GE(m.n_vertices(), (1 - tol) * c.vertices);
-      EXPECT_LE(m.n_vertices(), (1 + tol) * c.vertices);
+    // The count (remesh corrects the scale from the achieved count): ±5 %
+    // from 10² vertices on, ±20 % below.
+    if (c.vertices >= 10) {
+      const double tol = c.vertices >= 100 ? 0.05 : 0.2;
+      EXPECT_GE(m.n_vertices(), (1 - tol) * c.vertices) << c.name;
+      EXPECT_LE(m.n_vertices(), (1 + tol) * c.vertices) << c.name;
     }
   }
   return r.status;
