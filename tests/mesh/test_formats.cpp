@@ -437,3 +437,16 @@ TEST(Formats, AnIndependentReaderOpensWhatCoadaptWrites) {
         << f3;
   }
 }
+
+TEST(Formats, AFileThatCorruptsGmshIsAnInputError) {
+  // Found by fuzz_gmsh: gmsh 4.8 corrupts its heap reading this $Entities
+  // section. The read happens in a child process, so this process stays
+  // intact and the answer is an InputError naming the file (which one
+  // depends on whether the child survives: under ASan it aborts).
+  const std::string path = COADAPT_TESTS_DIR "/data/gmsh-heap-corruption.msh";
+  for (int i = 0; i < 3; ++i) EXPECT_INPUT_ERROR(read_gmsh_mesh(path), "gmsh-heap-corruption.msh: ");
+  // And gmsh still works afterwards.
+  const auto dir = test::temp_dir();
+  write_gmsh_mesh(two_region_mesh(), (dir / "ok.msh").string());
+  EXPECT_EQ(read_gmsh_mesh((dir / "ok.msh").string()).n_triangles(), 48);
+}
