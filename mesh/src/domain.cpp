@@ -256,7 +256,7 @@ Domain read_poly(const std::string& path) {
     const long long b = in.next_int_in("segment endpoint", base, n_vertices - 1 + base);
     d.segments[s].a = static_cast<int>(a - base);
     d.segments[s].b = static_cast<int>(b - base);
-    d.segments[s].marker = seg_marks ? static_cast<int>(in.next_int("segment marker")) : 1;
+    d.segments[s].marker = seg_marks ? in.next_int32("segment marker") : 1;
     // Triangle's convention: marker 0 means "no marker"; coadapt needs one.
     if (d.segments[s].marker == 0) d.segments[s].marker = 1;
   }
@@ -274,7 +274,7 @@ Domain read_poly(const std::string& path) {
       RegionSeed seed;
       seed.seed[0] = in.next_double("region x");
       seed.seed[1] = in.next_double("region y");
-      seed.attribute = static_cast<int>(in.next_double("regional attribute"));
+      seed.attribute = in.next_integral_double("regional attribute");
       seed.max_area = in.next_double("region maximum area");
       d.regions.push_back(seed);
     }

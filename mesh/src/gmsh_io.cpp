@@ -14,6 +14,7 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -26,6 +27,9 @@
 #include "coadapt/mesh/error.hpp"
 #include "coadapt/mesh/io.hpp"
 #include "mesh_file_helpers.hpp"
+
+// Present when a sanitizer runtime is linked (weak: null otherwise).
+extern "C" void __sanitizer_set_death_callback(void (*callback)(void)) __attribute__((weak));
 
 namespace coadapt {
 
@@ -272,6 +276,14 @@ RawGmsh read_raw(const std::string& path) {
   COADAPT_VERIFY(pid >= 0, "fork() failed: ", std::strerror(errno));
   if (pid == 0) {
     ::close(fds[0]);
+    // The child only reports through the pipe: its own output (gmsh's, or a
+    // sanitizer's report when gmsh corrupts memory) goes nowhere, and a
+    // crash is just a crash (no inherited libFuzzer/sanitizer crash handler
+    // writing artifacts on the parent's behalf).
+    const int null_fd = ::open("/dev/null", O_WRONLY);
+    if (null_fd >= 0) ::dup2(null_fd, 1), ::dup2(null_fd, 2);
+    if (__sanitizer_set_death_callback) __sanitizer_set_death_callback(nullptr);
+    for (const int sig : {SIGSEGV, SIGBUS, SIGABRT, SIGILL, SIGFPE}) ::signal(sig, SIG_DFL);
     int code = 0;
     std::string message;
     try {

@@ -122,7 +122,7 @@ RawMedit read_raw_medit(const std::string& path) {
       static const char* names[3] = {"vertex x", "vertex y", "vertex z"};
       for (int i = 0; i < n; ++i) {
         for (int c = 0; c < dim; ++c) raw.points[i][c] = in.next_double(names[c]);
-        raw.vertex_refs[i] = static_cast<int>(in.next_int("vertex reference"));
+        raw.vertex_refs[i] = in.next_int32("vertex reference");
       }
     } else if (kw == "edges") {
       raw.has_edges = true;
@@ -131,7 +131,7 @@ RawMedit read_raw_medit(const std::string& path) {
         const int a = index("edge vertex");
         const int b = index("edge vertex");
         raw.edges.push_back({a, b});
-        raw.edge_refs.push_back(static_cast<int>(in.next_int("edge reference")));
+        raw.edge_refs.push_back(in.next_int32("edge reference"));
       }
     } else if (kw == "triangles") {
       const int n = count("triangle count", 4);
@@ -139,7 +139,7 @@ RawMedit read_raw_medit(const std::string& path) {
         std::array<int, 3> t{};
         for (auto& v : t) v = index("triangle vertex");
         raw.triangles.push_back(t);
-        raw.triangle_refs.push_back(static_cast<int>(in.next_int("triangle reference")));
+        raw.triangle_refs.push_back(in.next_int32("triangle reference"));
       }
     } else if (kw == "tetrahedra") {
       COADAPT_CHECK(dim == 3, path, ":", line, ": 'Tetrahedra' in a Dimension 2 file");
@@ -148,7 +148,7 @@ RawMedit read_raw_medit(const std::string& path) {
         std::array<int, 4> t{};
         for (auto& v : t) v = index("tetrahedron vertex");
         raw.tetrahedra.push_back(t);
-        raw.tetrahedron_refs.push_back(static_cast<int>(in.next_int("tetrahedron reference")));
+        raw.tetrahedron_refs.push_back(in.next_int32("tetrahedron reference"));
       }
     } else if (kw == "corners" || kw == "requiredvertices") {
       const int n = count("vertex count", 1);
@@ -398,7 +398,7 @@ VertexField read_medit_sol(const std::string& path) {
     const int n = static_cast<int>(in.next_int_in("vertex count", 1, 200000000));
     in.next_int_in("number of solutions", 1, 1);
     const int type_line = in.line();
-    field.type = static_cast<int>(in.next_int("solution type"));
+    field.type = in.next_int32("solution type");
     COADAPT_CHECK(field.type == 1 || field.type == 3, path, ":", type_line, ": solution type ",
                   field.type, " is not supported (1 scalar or 3 symmetric tensor)");
     const int w = field.width();

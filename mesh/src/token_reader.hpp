@@ -79,6 +79,19 @@ public:
                   ", ", hi, "]");
     return v;
   }
+  /// Next integer that fits an `int` (markers, references).
+  int next_int32(const char* what) {
+    return static_cast<int>(next_int_in(what, -2147483647LL - 1, 2147483647LL));
+  }
+  /// Next number that is an integer fitting an `int` (Triangle writes
+  /// regional attributes as floating-point numbers).
+  int next_integral_double(const char* what) {
+    const int l = line();
+    const double v = next_double(what);
+    COADAPT_CHECK(v == std::floor(v) && std::abs(v) <= 2147483647.0, path_, ":", l, ": ", what, " ", v,
+                  " is not an integer of at most 2^31 - 1 in size");
+    return static_cast<int>(v);
+  }
   /// Skips the rest of the current line's tokens (used for optional columns).
   void skip_line(int line_number) {
     while (!done() && tokens_[pos_].line == line_number) ++pos_;

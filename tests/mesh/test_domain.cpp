@@ -229,3 +229,14 @@ TEST(Poly, NodeFileAndErrorsWithLines) {
   const auto truncated = test::write_text(dir / "e.poly", "3 2 0 0\n0 0 0\n1 1 0\n");
   EXPECT_INPUT_ERROR(read_poly(truncated), "unexpected end of file");
 }
+
+TEST(Poly, OutOfRangeNumbersAreRejected) {
+  // Found by fuzz_poly (UBSan: a double outside int's range cast to int).
+  const auto dir = coadapt::test::temp_dir();
+  const std::string head = "4 2 0 1\n1 0 0 1\n2 1 0 1\n3 1 1 1\n4 0 1 1\n4 1\n1 1 2 1\n2 2 3 1\n3 3 4 1\n4 4 1 1\n0\n";
+  EXPECT_INPUT_ERROR(coadapt::read_poly(coadapt::test::write_text(dir / "a.poly", head + "1\n1 0.5 0.5 2e34 -1\n")),
+                     "a.poly:13: regional attribute 2e+34 is not an integer of at most 2^31 - 1 in size");
+  EXPECT_INPUT_ERROR(coadapt::read_poly(coadapt::test::write_text(dir / "b.poly", "4 2 0 1\n1 0 0 1\n2 1 0 1\n3 1 1 1\n4 0 1 1\n"
+                                                                                    "4 1\n1 1 2 99999999999\n")),
+                     "b.poly:7: segment marker = 99999999999 outside");
+}
