@@ -145,6 +145,12 @@ std::string convergence_svg(const StudyReport& r, int degree) {
 
 std::string work_precision_svg(const StudyReport& co, const StudyReport& eo) {
   const bool exact = !co.cycles.empty() && co.cycles.front().error_H1.has_value();
+  // The error in the norm the problem adapts for (Adaptation/norm): L2 when
+  // it says so, H1 otherwise (Linf is measured by neither: H1).
+  bool l2 = false;
+  for (const auto& [key, value] : co.parameters)
+    if (key == "Adaptation/norm") l2 = value == "L2";
+  l2 = l2 && exact && co.cycles.front().error_L2.has_value();
   struct Curve {
     std::vector<double> work, error, dofs, solve;
   };
@@ -154,7 +160,7 @@ std::string work_precision_svg(const StudyReport& co, const StudyReport& eo) {
     for (const auto& cy : r.cycles) {
       w += cy.times.total_s;
       s += cy.times.solve_s;
-      const std::optional<double> e = exact ? cy.error_H1 : cy.estimate;
+      const std::optional<double> e = l2 ? cy.error_L2 : (exact ? cy.error_H1 : cy.estimate);
       if (!e || !(*e > 0) || !(w > 0)) continue;
       c.work.push_back(w);
       c.error.push_back(*e);
@@ -178,7 +184,7 @@ std::string work_precision_svg(const StudyReport& co, const StudyReport& eo) {
     Panel p{80, 40, 420, 320, std::floor(std::log10(x0)), std::ceil(std::log10(x1 * 1.01)),
             std::floor(std::log10(y0)), std::ceil(std::log10(y1 * 1.01)), true, true};
     axes(o, p, "cumulative total seconds (mesh + assemble + solve + estimate)",
-         exact ? "H1 seminorm error" : "error estimate", "work-precision");
+         l2 ? "L2 error" : (exact ? "H1 seminorm error" : "error estimate"), "work-precision");
     polyline(o, p, a.work, a.error, "#d62728", "co-adapted", 0);
     polyline(o, p, b.work, b.error, "#1f77b4", "error-only", 1);
     double d0 = INFINITY, d1 = 0, s0 = INFINITY, s1 = 0;
