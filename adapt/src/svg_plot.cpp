@@ -2,8 +2,6 @@
 // the files stay deterministic (no timestamps, fixed number formatting).
 #include "coadapt/adapt/svg_plot.hpp"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
@@ -11,6 +9,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "coadapt/mesh/error.hpp"
 #include "coadapt/mesh/io.hpp"
 
 namespace coadapt {
@@ -249,28 +248,26 @@ std::string mesh_svg(const Mesh& mesh, const std::vector<double>& values, int ma
 }
 
 bool write_plot(const std::string& svg, const std::string& path) {
-  namespace fs = std::filesystem;
   write_file_atomically(path, [&](std::ostream& o) { o << svg; });
   static const bool have_rsvg = std::system("command -v rsvg-convert > /dev/null 2>&1") == 0;
   if (!have_rsvg) return false;
-  fs::path png(path);
+  std::filesystem::path png(path);
   png.replace_extension(".png");
-  const std::string tmp = png.string() + ".tmp." + std::to_string(::getpid());
   const auto quote = [](const std::string& s) {
     std::string q = "'";
     for (const char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
     return q + "'";
   };
-  const std::string cmd = "rsvg-convert --format=png --zoom=1.5 --background-color=white -o " + quote(tmp) + " " +
-                          quote(path) + " > /dev/null 2>&1";
-  if (std::system(cmd.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    return false;
+  try {
+    write_path_atomically(png.string(), [&](const std::string& tmp) {
+      const std::string cmd = "rsvg-convert --format=png --zoom=1.5 --background-color=white -o " + quote(tmp) +
+                              " " + quote(path) + " > /dev/null 2>&1";
+      COADAPT_CHECK(std::system(cmd.c_str()) == 0, png.string(), ": rsvg-convert failed");
+    });
+  } catch (const InputError&) {
+    return false;  // the PNG is a convenience; the SVG is written
   }
-  std::error_code ec;
-  fs::rename(tmp, png, ec);
-  if (ec) std::remove(tmp.c_str());
-  return !ec;
+  return true;
 }
 
 }  // namespace coadapt

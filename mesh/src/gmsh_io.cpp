@@ -509,32 +509,19 @@ Groups group(const std::vector<std::array<int, N>>& elements, const std::vector<
 /// Writes the current model to `path` atomically: gmsh writes a temporary
 /// `.msh` beside it, which is renamed onto `path`.
 void write_model(const std::string& path) {
-  namespace fs = std::filesystem;
-  const fs::path target(path);
-  if (target.has_parent_path()) {
-    std::error_code ec;
-    fs::create_directories(target.parent_path(), ec);
-    COADAPT_CHECK(!ec, path, ": cannot create directory ", target.parent_path().string());
-  }
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid()) + ".msh";
-  try {
-    guarded(path, "write", [&] {
-      gmsh::option::setNumber("Mesh.MshFileVersion", 4.1);
-      gmsh::option::setNumber("Mesh.Binary", 0);
-      gmsh::option::setNumber("Mesh.SaveAll", 1);
-      gmsh::write(tmp);
-    });
-    COADAPT_CHECK(fs::exists(tmp) && fs::file_size(tmp) > 0, path, ": gmsh wrote nothing");
-  } catch (...) {
-    std::remove(tmp.c_str());
-    throw;
-  }
-  std::error_code ec;
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw InputError(detail::concat(path, ": cannot rename the temporary file: ", ec.message()));
-  }
+  write_path_atomically(
+      path,
+      [&](const std::string& tmp) {
+        guarded(path, "write", [&] {
+          gmsh::option::setNumber("Mesh.MshFileVersion", 4.1);
+          gmsh::option::setNumber("Mesh.Binary", 0);
+          gmsh::option::setNumber("Mesh.SaveAll", 1);
+          gmsh::write(tmp);
+        });
+        std::error_code ec;
+        COADAPT_CHECK(std::filesystem::file_size(tmp, ec) > 0 && !ec, path, ": gmsh wrote nothing");
+      },
+      ".msh");
 }
 
 /// Discrete entities 1, 2, … of dimension `dim`, one per reference of

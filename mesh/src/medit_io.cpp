@@ -12,8 +12,8 @@
 
 namespace coadapt {
 
-void write_file_atomically(const std::string& path,
-                           const std::function<void(std::ostream&)>& writer) {
+void write_path_atomically(const std::string& path, const std::function<void(const std::string&)>& writer,
+                           const std::string& suffix) {
   namespace fs = std::filesystem;
   const fs::path target(path);
   if (target.has_parent_path()) {
@@ -22,23 +22,12 @@ void write_file_atomically(const std::string& path,
     COADAPT_CHECK(!ec, path, ": cannot create directory ", target.parent_path().string(), ": ",
                   ec.message());
   }
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  bool ok = false;
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid()) + suffix;
   try {
-    std::ofstream out(tmp, std::ios::binary);
-    COADAPT_CHECK(out.good(), path, ": cannot open for writing");
-    writer(out);
-    out.flush();
-    ok = out.good();
-    out.close();
-    ok = ok && !out.fail();
+    writer(tmp);
   } catch (...) {
     std::remove(tmp.c_str());
     throw;
-  }
-  if (!ok) {
-    std::remove(tmp.c_str());
-    throw InputError(detail::concat(path, ": write failed (disk full or not writable?)"));
   }
   std::error_code ec;
   fs::rename(tmp, target, ec);
@@ -46,6 +35,20 @@ void write_file_atomically(const std::string& path,
     std::remove(tmp.c_str());
     throw InputError(detail::concat(path, ": cannot rename the temporary file: ", ec.message()));
   }
+}
+
+void write_file_atomically(const std::string& path,
+                           const std::function<void(std::ostream&)>& writer) {
+  write_path_atomically(path, [&](const std::string& tmp) {
+    std::ofstream out(tmp, std::ios::binary);
+    COADAPT_CHECK(out.good(), path, ": cannot open for writing");
+    writer(out);
+    out.flush();
+    bool ok = out.good();
+    out.close();
+    ok = ok && !out.fail();
+    COADAPT_CHECK(ok, path, ": write failed (disk full or not writable?)");
+  });
 }
 
 namespace {

@@ -66,7 +66,9 @@ TEST(Stress, ComplexitiesFromTenToAMillion) {
   for (double n = 10; n <= max_vertices(); n *= 10) {
     const Case c{"n" + std::to_string(static_cast<long>(n)), metric + " --vertices " + std::to_string(static_cast<long>(n)), n};
     const int status = run_case(dir, c);
-    if (n >= 1000) EXPECT_EQ(status, 0) << c.name;  // ordinary sizes must simply work
+    if (n >= 1000) {
+      EXPECT_EQ(status, 0) << c.name;  // ordinary sizes must simply work
+    }
   }
 }
 
@@ -89,6 +91,8 @@ TEST(Stress, ExtremeAnisotropyAndTinySizes) {
   };
   for (const Case& c : cases) {
     const int status = run_case(dir, c);
-    if (c.name.find("refused") != std::string::npos) EXPECT_EQ(status, 1) << c.name;
+    if (c.name.find("refused") != std::string::npos) {
+      EXPECT_EQ(status, 1) << c.name;
+    }
   }
 }
