@@ -110,6 +110,12 @@ StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& opti
   std::string remesh_note;
   Metric previous_metric;
   std::vector<Tensor2> previous_Q;  // error model of the previous solution
+  // Vertex-count feedback: the previous remesh's excess over the count it
+  // was asked for (boundary vertices and the coarse mesh the complexity is
+  // integrated on make small meshes overshoot). Boundary effects scale like
+  // √N/N, so the excess expected at the next count is the last one times
+  // √(N_last/N_next); the metric is normalised to the target divided by it.
+  double last_asked = 0, last_excess = 0;
 
   for (int k = 0; k < n; ++k) {
     CycleRecord rec;
@@ -123,8 +129,11 @@ StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& opti
       const ShapeTargets& shape = policy.shape();
       const double a_max = coadapt ? std::min(shape.max_anisotropy, file.adaptation.max_anisotropy)
                                    : file.adaptation.max_anisotropy;
+      const double expected_excess =
+          last_asked > 0 ? std::clamp(last_excess * std::sqrt(last_asked / target), -0.3, 0.5) : 0.0;
+      const double asked = target / (1 + expected_excess);
       const auto normalise = [&] {
-        normalise_to_vertices(previous_mesh, M, target, file.adaptation.h_min, file.adaptation.h_max, a_max);
+        normalise_to_vertices(previous_mesh, M, asked, file.adaptation.h_min, file.adaptation.h_max, a_max);
       };
       normalise();
       if (coadapt && shape.alignment > 0) {
@@ -136,12 +145,15 @@ StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& opti
         normalise();
       }
       rec.coadaptation["target_vertices"] = target;
+      rec.coadaptation["asked_vertices"] = asked;
       progress(k, "remesh");
       const BackgroundMetric background(previous_mesh, M);
       RemeshOptions ro;
       ro.acvt.iterations = coadapt ? shape.acvt_iterations : file.adaptation.acvt_iterations;
       RemeshReport rr;
       mesh = remesh(previous_mesh, background, ro, &rr);
+      last_asked = asked;
+      last_excess = mesh.n_vertices() / asked - 1;
       mesh_s = seconds_since(t);
       remesh_note = rr.status == RemeshStatus::Degraded ? rr.message : "";
       const Metric on_mesh = sample(background, mesh);

@@ -1,15 +1,17 @@
 // Anisotropic centroidal Voronoi tessellation (Du & Wang) on a triangulation.
 //
 // The Voronoi region V_i of each generator is approximated on the current
-// triangulation by its barycentric dual: in triangle K the region of vertex i
-// is the quadrilateral (z_i, m_ij, g_K, m_ik). The construction is affine
-// invariant, so in a constant metric it is the dual of the metric-space
-// triangulation, whose Voronoi regions it approximates for near-equilateral
-// (unit) triangles. M is linear on K; a 5-point rule per region is exact for
-// the quadratic integrands of A_i = ∫ρM, b_i = ∫ρMx and E. Lloyd moves z_i to
-// A_i⁻¹b_i (on its segment line for boundary generators); the accelerated
-// variant is L-BFGS on E with g_i = 2(A_i z_i − b_i), preconditioned by the
-// Lloyd block-diagonal (2A_i)⁻¹, so that its first step is the Lloyd step.
+// triangulation: in triangle K, with M the mean of K's vertex metrics, the
+// region of vertex i is K clipped by the metric bisectors with K's two other
+// vertices. For K non-obtuse in M (97 % of the triangles of a unit mesh)
+// that is the quadrilateral (z_i, m_ij, c_K, m_ik), c_K the metric
+// circumcentre, whose moments have a closed form; in a constant metric it is
+// exactly the metric-space Voronoi diagram of the Delaunay triangulation.
+// A_i = ∫ρM, b_i = ∫ρMx and E are integrated exactly for M constant on K.
+// Lloyd moves z_i to A_i⁻¹b_i (on its segment line for boundary generators);
+// the accelerated variant is L-BFGS on E with g_i = 2(A_i z_i − b_i),
+// preconditioned by the Lloyd block-diagonal (2A_i)⁻¹, so that its first
+// step is the Lloyd step.
 
 #include <algorithm>
 #include <chrono>
@@ -30,83 +32,152 @@ using Clock = std::chrono::steady_clock;
 /// The optimisation state: the field metric at the vertices, the movable vertices.
 class Acvt {
 public:
-  Acvt(WorkMesh& w, const AcvtOptions& o) : w_(w), o_(o), fm_(w.m) {
+  Acvt(WorkMesh& w, const AcvtOptions& o) : w_(w), o_(o), fm_(w.m), sampled_at_(w.p) {
     classify();
     if (o_.isotropic)
       for (auto& m : w_.m) m = Tensor2{};  // Euclidean Delaunay reconnection
   }
 
-  /// A_i = ∫_{V_i} ρM, b_i = ∫_{V_i} ρMx and E over the Voronoi regions
-  /// approximated on the current triangulation by its barycentric dual: the
-  /// region of vertex i in K is the quadrilateral (z_i, m_ij, g, m_ik) (affine
-  /// invariant, so in a constant metric it is the metric-space dual), with M
-  /// linear on K and a 5-point rule exact for quadratics.
+  /// A_i = ∫_{V_i} ρM, b_i = ∫_{V_i} ρMx and E_i over the Voronoi regions
+  /// approximated on the current triangulation: the region of vertex i in
+  /// triangle K is K clipped by the metric bisectors with its two other
+  /// vertices (M the mean of K's vertex metrics, constant on K). Returns E.
   double accumulate() {
     const int n = w_.n_vertex_slots();
     A_.assign(n, Tensor2{0, 0, 0});
     b_.assign(n, {0, 0});
+    e_.assign(n, 0.0);
+    for (int t = 0; t < w_.n_triangle_slots(); ++t)
+      if (w_.alive(t)) add_shares(t);
+    return total_energy();
+  }
+
+  double total_energy() const {
     double e = 0;
-    Point2 poly[8], tmp[8];
-    for (int t = 0; t < w_.n_triangle_slots(); ++t) {
-      if (!w_.alive(t)) continue;
-      const auto& x = w_.v[t];
-      Tensor2 M = (1.0 / 3) * (fm_[x[0]] + fm_[x[1]] + fm_[x[2]]);
-      double rho = 1;
-      if (o_.isotropic) {
-        rho = M.det();
-        M = Tensor2{};
+    for (const double x : e_) e += x;
+    return e;
+  }
+
+  /// Adds the shares of triangle t to its vertices. Non-obtuse in M (the
+  /// usual case in a near-unit mesh): vertex i's region is the quadrilateral
+  /// (z_i, m_ij, c, m_ik), m the edge midpoints and c the metric circumcentre,
+  /// in closed form (below); otherwise K is clipped by the two bisectors.
+  void add_shares(int t) {
+    const auto& x = w_.v[t];
+    Tensor2 M = (1.0 / 3) * (fm_[x[0]] + fm_[x[1]] + fm_[x[2]]);
+    double rho = 1;
+    if (o_.isotropic) {
+      rho = M.det();
+      M = Tensor2{};
+    }
+    const Point2* P[3] = {&w_.p[x[0]], &w_.p[x[1]], &w_.p[x[2]]};
+    const Point2& P0 = *P[0];
+    const double d1x = (*P[1])[0] - P0[0], d1y = (*P[1])[1] - P0[1];
+    const double d2x = (*P[2])[0] - P0[0], d2y = (*P[2])[1] - P0[1];
+    const double r1x = M.m11 * d1x + M.m12 * d1y, r1y = M.m12 * d1x + M.m22 * d1y;  // M d1
+    const double r2x = M.m11 * d2x + M.m12 * d2y, r2y = M.m12 * d2x + M.m22 * d2y;  // M d2
+    const double q1 = d1x * r1x + d1y * r1y, q2 = d2x * r2x + d2y * r2y, q12 = d1x * r2x + d1y * r2y;
+    // Angles in M: at P0 d1ᵀMd2, at P1 (P0−P1)ᵀM(P2−P1) = q1 − q12, at P2 q2 − q12.
+    if (q12 >= 0 && q1 - q12 >= 0 && q2 - q12 >= 0) {
+      // c = P0 + y with 2 (M d_k)ᵀ y = d_kᵀ M d_k; R² = yᵀMy.
+      const double det = r1x * r2y - r1y * r2x;
+      if (!(det > 0)) return;
+      const double yx = 0.5 * (r2y * q1 - r1y * q2) / det, yy = 0.5 * (r1x * q2 - r2x * q1) / det;
+      const Point2 c{P0[0] + yx, P0[1] + yy};
+      const double R2 = M.quad(yx, yy);
+      // Edge e = (P_e, P_e+1): q_e = its squared metric length, D_e = twice
+      // the area of (P_e, m_e, c) = of (P_e+1, c, m_e). With u = m_ij − z,
+      // w = c − z: uᵀMw = q_ij/4 (c is equidistant), so for the triangle
+      // (z, m_ij, c) M : ∫(y−z)(y−z)ᵀ = (D/24)(q(u) + q(w) + q(u+w)) = (D/24)(q_ij + 2R²).
+      const double q[3] = {q1, q1 + q2 - 2 * q12, q2};
+      double D[3];
+      for (int e = 0; e < 3; ++e) {
+        const Point2& a = *P[e];
+        const Point2& b = *P[(e + 1) % 3];
+        D[e] = 0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]));
       }
       for (int i = 0; i < 3; ++i) {
-        const int a = x[i];
-        const Point2& z = w_.p[a];
-        int np = 3;
-        for (int k = 0; k < 3; ++k) poly[k] = w_.p[x[(i + k) % 3]];
-        // Clip K by the metric bisectors with the two other vertices:
-        // keep {y : 2 (z_j − z)ᵀ M y ≤ z_jᵀ M z_j − zᵀ M z}.
-        for (int k = 1; k < 3 && np > 0; ++k) {
-          const Point2& zj = w_.p[x[(i + k) % 3]];
-          const double dx = zj[0] - z[0], dy = zj[1] - z[1];
-          const double nx = 2 * (M.m11 * dx + M.m12 * dy), ny = 2 * (M.m12 * dx + M.m22 * dy);
-          const double rhs = M.quad(zj[0], zj[1]) - M.quad(z[0], z[1]);
-          int nt = 0;
-          for (int q = 0; q < np; ++q) {
-            const Point2& P = poly[q];
-            const Point2& Q = poly[(q + 1) % np];
-            const double fp = nx * P[0] + ny * P[1] - rhs, fq = nx * Q[0] + ny * Q[1] - rhs;
-            if (fp <= 0) tmp[nt++] = P;
-            if ((fp < 0) != (fq < 0) && fp != fq) {
-              const double s = fp / (fp - fq);
-              if (s > 0 && s < 1) tmp[nt++] = {P[0] + s * (Q[0] - P[0]), P[1] + s * (Q[1] - P[1])};
-            }
-          }
-          np = nt;
-          for (int q = 0; q < np; ++q) poly[q] = tmp[q];
-        }
-        // Area, first and second moments of the convex polygon (fan from poly[0]).
-        double area = 0, sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0;
-        for (int q = 1; q + 1 < np; ++q) {
-          const Point2 &p0 = poly[0], &p1 = poly[q], &p2 = poly[q + 1];
-          const double ar = signed_area(p0, p1, p2);
-          const double cx = p0[0] + p1[0] + p2[0], cy = p0[1] + p1[1] + p2[1];
-          area += ar;
-          sx += ar * cx / 3;
-          sy += ar * cy / 3;
-          sxx += ar / 12 * (p0[0] * p0[0] + p1[0] * p1[0] + p2[0] * p2[0] + cx * cx);
-          sxy += ar / 12 * (p0[0] * p0[1] + p1[0] * p1[1] + p2[0] * p2[1] + cx * cy);
-          syy += ar / 12 * (p0[1] * p0[1] + p1[1] * p1[1] + p2[1] * p2[1] + cy * cy);
-        }
-        if (!(area > 0)) continue;
-        // ∫ (y − z)ᵀ M (y − z) = M : (∫yyᵀ − z Sᵀ − S zᵀ + area z zᵀ).
-        const double cxx = sxx - 2 * z[0] * sx + area * z[0] * z[0];
-        const double cxy = sxy - z[0] * sy - z[1] * sx + area * z[0] * z[1];
-        const double cyy = syy - 2 * z[1] * sy + area * z[1] * z[1];
-        e += rho * (M.m11 * cxx + 2 * M.m12 * cxy + M.m22 * cyy);
-        A_[a] = A_[a] + (rho * area) * M;
-        b_[a][0] += rho * (M.m11 * sx + M.m12 * sy);
-        b_[a][1] += rho * (M.m12 * sx + M.m22 * sy);
+        const int k = (i + 2) % 3;
+        const double dij = D[i], dki = D[k], a2 = dij + dki;
+        if (!(a2 > 0)) continue;
+        const Point2& z = *P[i];
+        const Point2& pj = *P[(i + 1) % 3];
+        const Point2& pk = *P[k];
+        const double wx = c[0] - z[0], wy = c[1] - z[1];
+        // ∫(y − z) over the two triangles, times 6: D (u + w) + D' (w + v).
+        const double sx6 = dij * (0.5 * (pj[0] - z[0]) + wx) + dki * (wx + 0.5 * (pk[0] - z[0]));
+        const double sy6 = dij * (0.5 * (pj[1] - z[1]) + wy) + dki * (wy + 0.5 * (pk[1] - z[1]));
+        commit(x[i], z, M, rho, a2, sx6, sy6, dij * (q[i] + 2 * R2) + dki * (q[k] + 2 * R2));
       }
+      return;
     }
-    return e;
+    for (int i = 0; i < 3; ++i) {
+      const Point2& z = *P[i];
+      Moments mo;
+      clipped_moments(z, *P[(i + 1) % 3], *P[(i + 2) % 3], M, mo);
+      if (!(mo.a2 > 0)) continue;
+      commit(x[i], z, M, rho, mo.a2, mo.sx6, mo.sy6,
+             M.m11 * mo.cxx24 + 2 * M.m12 * mo.cxy24 + M.m22 * mo.cyy24);
+    }
+  }
+
+  /// Adds a region to vertex a: twice its area a2, six times its first
+  /// moment about z (sx6, sy6), and 24 × M : its second moment about z.
+  void commit(int a, const Point2& z, const Tensor2& M, double rho, double a2, double sx6, double sy6,
+              double energy24) {
+    const double area = 0.5 * a2;
+    e_[a] += (rho / 24) * energy24;
+    A_[a] = A_[a] + (rho * area) * M;
+    // ∫ρMy = ρM (area z + ∫(y − z)).
+    const double fx = area * z[0] + sx6 / 6, fy = area * z[1] + sy6 / 6;
+    b_[a][0] += rho * (M.m11 * fx + M.m12 * fy);
+    b_[a][1] += rho * (M.m12 * fx + M.m22 * fy);
+  }
+
+  /// Area, first and second moments about the generator (y − z) of a
+  /// region, accumulated unscaled: area = a2/2, ∫(y−z) = s6/6, ∫(y−z)(y−z)ᵀ = c24/24.
+  struct Moments {
+    double a2 = 0, sx6 = 0, sy6 = 0, cxx24 = 0, cxy24 = 0, cyy24 = 0;
+    /// Adds triangle (0, a, b) in coordinates relative to the generator.
+    void add(double ax, double ay, double bx, double by) {
+      const double d = ax * by - ay * bx;  // twice its area
+      const double cx = ax + bx, cy = ay + by;
+      a2 += d;
+      sx6 += d * cx;
+      sy6 += d * cy;
+      cxx24 += d * (ax * ax + bx * bx + cx * cx);
+      cxy24 += d * (ax * ay + bx * by + cx * cy);
+      cyy24 += d * (ay * ay + by * by + cy * cy);
+    }
+  };
+
+  /// The region of z in triangle (z, pj, pk): the triangle clipped by the
+  /// metric bisectors {y : 2 (q − z)ᵀ M y ≤ qᵀMq − zᵀMz} for q = pj, pk.
+  static void clipped_moments(const Point2& z, const Point2& pj, const Point2& pk, const Tensor2& M, Moments& mo) {
+    // In coordinates relative to z the bisector of q is 2 dᵀM y ≤ dᵀMd, d = q − z.
+    double px[8] = {0, pj[0] - z[0], pk[0] - z[0]}, py[8] = {0, pj[1] - z[1], pk[1] - z[1]};
+    double tx[8], ty[8];
+    int np = 3;
+    const double dj[2] = {pj[0] - z[0], pj[1] - z[1]}, dk[2] = {pk[0] - z[0], pk[1] - z[1]};
+    for (const double* d : {dj, dk}) {
+      const double nx = 2 * (M.m11 * d[0] + M.m12 * d[1]), ny = 2 * (M.m12 * d[0] + M.m22 * d[1]);
+      const double rhs = M.quad(d[0], d[1]);
+      int nt = 0;
+      for (int q = 0; q < np; ++q) {
+        const int r = (q + 1) % np;
+        const double fp = nx * px[q] + ny * py[q] - rhs, fq = nx * px[r] + ny * py[r] - rhs;
+        if (fp <= 0) tx[nt] = px[q], ty[nt++] = py[q];
+        if ((fp < 0) != (fq < 0) && fp != fq) {
+          const double s = fp / (fp - fq);
+          if (s > 0 && s < 1) tx[nt] = px[q] + s * (px[r] - px[q]), ty[nt++] = py[q] + s * (py[r] - py[q]);
+        }
+      }
+      np = nt;
+      for (int q = 0; q < np; ++q) px[q] = tx[q], py[q] = ty[q];
+      if (np == 0) return;
+    }
+    // The generator (the origin) stays first: fan from it.
+    for (int q = 1; q + 1 < np; ++q) mo.add(px[q] - px[0], py[q] - py[0], px[q + 1] - px[0], py[q + 1] - py[0]);
   }
 
   /// The constrained centroid of vertex a (its energy minimiser with the
@@ -141,13 +212,27 @@ public:
     return true;
   }
 
+  /// The field's metric at a's new position, unless a moved less than 1 %
+  /// of a unit edge since it was last sampled (late iterations move most
+  /// vertices by much less; the metric cannot tell).
   void refresh_metric(int a) {
+    const double dx = w_.p[a][0] - sampled_at_[a][0], dy = w_.p[a][1] - sampled_at_[a][1];
+    if (fm_[a].quad(dx, dy) < 1e-4) return;
     fm_[a] = w_.metric_at(w_.p[a], a);
+    sampled_at_[a] = w_.p[a];
     w_.m[a] = o_.isotropic ? Tensor2{} : fm_[a];
+    w_.touched[a] = w_.epoch;
   }
 
-  /// Metric Delaunay flips (Euclidean in the isotropic case), then the graph.
-  long reconnect() { return w_.flip_sweeps(8); }
+  /// Metric Delaunay flips (Euclidean in the isotropic case) where a vertex
+  /// moved by 1 % of a unit edge or more since the last reconnection (its
+  /// metric was sampled again): smaller moves cannot change the criterion
+  /// but for nearly cocircular quadruples, where either diagonal will do.
+  long reconnect() {
+    const long flips = w_.flip_sweeps(8, w_.epoch);
+    ++w_.epoch;
+    return flips;
+  }
 
   /// All triangles positively oriented (exact)?
   bool all_valid() const {
@@ -162,8 +247,10 @@ public:
   WorkMesh& w_;
   const AcvtOptions& o_;
   std::vector<Tensor2> fm_;                     ///< the field's metric at the vertices
+  std::vector<Point2> sampled_at_;              ///< where fm_ was sampled
   std::vector<Tensor2> A_;
   std::vector<std::array<double, 2>> b_;
+  std::vector<double> e_;                       ///< E_i per vertex
   std::vector<int> movable_;                    ///< vertices that move
   std::vector<std::array<double, 2>> dir_;      ///< segment direction of boundary vertices
   std::vector<int> ball_;
@@ -338,6 +425,10 @@ void lbfgs(Acvt& s, const AcvtOptions& o, AcvtReport& r, Clock::time_point start
       continue;
     }
     r.moves += static_cast<long>(mv.size());
+    // The line search holds the metric fixed (the energy whose gradient it
+    // follows; comparing energies under the moved metric would favour moving
+    // generators to where the metric is small, i.e. coarsening). Then the
+    // metric at the new positions, reconnection, and the regions again.
     for (const int a : mv) s.refresh_metric(a);
     if (o.reconnect) s.reconnect();
     f_new = s.accumulate();
@@ -381,10 +472,11 @@ AcvtReport optimize_acvt(Mesh& mesh, const MetricField& field, const AcvtOptions
   return r;
 }
 
-AcvtReport detail::optimize_acvt_unchecked(Mesh& mesh, const MetricField& field, const AcvtOptions& o) {
+AcvtReport detail::optimize_acvt_unchecked(Mesh& mesh, const MetricField& field, const AcvtOptions& o,
+                                           VertexMetric* carried) {
   COADAPT_CHECK(o.iterations >= 0, "ACVT: iterations must be >= 0, got ", o.iterations);
   const auto start = Clock::now();
-  WorkMesh w(mesh, field);
+  WorkMesh w(mesh, field, carried);
   AcvtReport r;
   Acvt state(w, o);
   r.energy.push_back(state.accumulate());
@@ -395,6 +487,11 @@ AcvtReport detail::optimize_acvt_unchecked(Mesh& mesh, const MetricField& field,
     lbfgs(state, o, r, start);
   r.flips = w.stats.flips;
   mesh = w.to_mesh();
+  if (carried) {
+    // The field's metric (not the identity of the isotropic variant).
+    *carried = w.live_metric();
+    carried->metric = state.fm_;
+  }
   return r;
 }
 

@@ -28,9 +28,11 @@ struct EdgeRef {
   int t, i;  ///< where the edge was when collected (checked before use)
 };
 
-/// Unique edges (a < b by slot order of the triangle) whose length satisfies `keep`.
+/// Unique edges (a < b by slot order of the triangle) whose length satisfies
+/// `keep`; with since > 0, only edges with an endpoint touched at or after
+/// that epoch (the others are as the previous pass left them).
 template <typename Keep>
-std::vector<EdgeRef> collect_edges(const WorkMesh& w, Keep keep) {
+std::vector<EdgeRef> collect_edges(const WorkMesh& w, Keep keep, int since = 0) {
   std::vector<EdgeRef> out;
   for (int t = 0; t < w.n_triangle_slots(); ++t) {
     if (!w.alive(t)) continue;
@@ -38,6 +40,7 @@ std::vector<EdgeRef> collect_edges(const WorkMesh& w, Keep keep) {
       const int n = w.nb[t][i];
       if (n >= 0 && n / 3 < t) continue;
       const int a = w.v[t][(i + 1) % 3], b = w.v[t][(i + 2) % 3];
+      if (since > 0 && !w.touched_since(a, since) && !w.touched_since(b, since)) continue;
       const double l = w.length(a, b);
       if (keep(l)) out.push_back({l, std::min(a, b), std::max(a, b), t, i});
     }
@@ -61,8 +64,8 @@ double work_complexity(const WorkMesh& w) {
 /// More vertices than this factor times 2C/√3 (plus 2000): no unit mesh exists.
 constexpr double kUnrealisableFactor = 8;
 
-long split_pass(WorkMesh& w, double max_vertices = 1e300) {
-  auto edges = collect_edges(w, [](double l) { return l > kLongEdge; });
+long split_pass(WorkMesh& w, double max_vertices = 1e300, int since = 0) {
+  auto edges = collect_edges(w, [](double l) { return l > kLongEdge; }, since);
   std::sort(edges.begin(), edges.end(), [](const EdgeRef& x, const EdgeRef& y) {
     return x.length != y.length ? x.length > y.length : (x.a != y.a ? x.a < y.a : x.b < y.b);
   });
@@ -80,8 +83,8 @@ long split_pass(WorkMesh& w, double max_vertices = 1e300) {
   return n;
 }
 
-long collapse_pass(WorkMesh& w) {
-  auto edges = collect_edges(w, [](double l) { return l < kShortEdge; });
+long collapse_pass(WorkMesh& w, int since = 0) {
+  auto edges = collect_edges(w, [](double l) { return l < kShortEdge; }, since);
   std::sort(edges.begin(), edges.end(), [](const EdgeRef& x, const EdgeRef& y) {
     return x.length != y.length ? x.length < y.length : (x.a != y.a ? x.a < y.a : x.b < y.b);
   });
@@ -98,34 +101,44 @@ long collapse_pass(WorkMesh& w) {
 }
 
 /// Smoothing sweeps; with `only_below` < 1, only the vertices of triangles
-/// whose quality is below it.
-long smooth_pass(WorkMesh& w, int sweeps, double only_below = 2.0) {
+/// whose quality is below it; with since > 0, only the vertices touched at or
+/// after that epoch (the region grows by the moves of each sweep).
+long smooth_pass(WorkMesh& w, int sweeps, double only_below = 2.0, int since = 0) {
   long moved = 0;
   std::vector<int> ball;
+  std::vector<double> new_q;
+  // Triangle qualities, computed when first needed and kept current by the
+  // moves (the only operation of this pass).
+  std::vector<double> tq(w.n_triangle_slots(), -1);
+  auto quality = [&](int t) {
+    if (tq[t] < 0) tq[t] = w.quality(t);
+    return tq[t];
+  };
   const double s3 = std::sqrt(3.0) / 2;
   for (int sweep = 0; sweep < sweeps; ++sweep) {
     for (int a = 0; a < w.n_vertex_slots(); ++a) {
       if (w.vdead[a] || w.kind[a] == VertexKind::Corner) continue;
+      if (since > 0 && !w.touched_since(a, since)) continue;
       w.ball(a, ball);
       double old_min = INFINITY;
-      for (const int t : ball) old_min = std::min(old_min, w.quality(t));
+      for (const int t : ball) old_min = std::min(old_min, quality(t));
       if (old_min >= only_below) continue;
       Point2 target{0, 0};
       if (w.kind[a] == VertexKind::Interior) {
-        // Mean of the points that make each ball triangle equilateral in M(a).
-        const Tensor2 S = sqrt_tensor(w.m[a]);
-        const Tensor2 Si = inverse(S);
+        // Mean of the points that make each ball triangle (a, p1, p2)
+        // equilateral in M = M(a): with S = M^{1/2} and J the rotation by
+        // 90°, x = (p1 + p2)/2 + (√3/2) S⁻¹JS (p2 − p1), and S⁻¹JS = JM/√det M.
+        const Tensor2& M = w.m[a];
+        const double f = s3 / std::sqrt(M.det());
         double sx = 0, sy = 0;
         for (const int t : ball) {
           const int i = w.local(t, a);
           const auto& p1 = w.p[w.v[t][(i + 1) % 3]];
           const auto& p2 = w.p[w.v[t][(i + 2) % 3]];
-          const double P1x = S.m11 * p1[0] + S.m12 * p1[1], P1y = S.m12 * p1[0] + S.m22 * p1[1];
-          const double P2x = S.m11 * p2[0] + S.m12 * p2[1], P2y = S.m12 * p2[0] + S.m22 * p2[1];
-          const double dx = P2x - P1x, dy = P2y - P1y;
-          const double Ix = 0.5 * (P1x + P2x) - s3 * dy, Iy = 0.5 * (P1y + P2y) + s3 * dx;
-          sx += Si.m11 * Ix + Si.m12 * Iy;
-          sy += Si.m12 * Ix + Si.m22 * Iy;
+          const double dx = p2[0] - p1[0], dy = p2[1] - p1[1];
+          const double mx = M.m11 * dx + M.m12 * dy, my = M.m12 * dx + M.m22 * dy;
+          sx += 0.5 * (p1[0] + p2[0]) - f * my;
+          sy += 0.5 * (p1[1] + p2[1]) + f * mx;
         }
         target = {sx / ball.size(), sy / ball.size()};
       } else {
@@ -139,7 +152,8 @@ long smooth_pass(WorkMesh& w, int sweeps, double only_below = 2.0) {
       const Point2 from = w.p[a];
       for (const double omega : {1.0, 0.5}) {
         const Point2 x{from[0] + omega * (target[0] - from[0]), from[1] + omega * (target[1] - from[1])};
-        if (w.move(a, x, ball, old_min)) {
+        if (w.move(a, x, ball, old_min, &new_q)) {
+          for (std::size_t k = 0; k < ball.size(); ++k) tq[ball[k]] = new_q[k];
           ++moved;
           break;
         }
@@ -228,54 +242,71 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
   detail::OpStats done;  // operations of the working meshes already replaced
   long last_changes = -1;
   int ordered_at = wp->n_live_vertices();
-  for (int pass = 0; pass < options.max_passes; ++pass) {
+  double asked = 0;  // 2C/√3 on the working mesh
+  // Epochs: pass k stamps what it changes with epoch k + 2 (the working
+  // mesh starts at 1); a pass revisits only the edges with an endpoint the
+  // previous pass touched, and smooths only what the pass itself touched.
+  int previous = 0;  // 0: every edge
+  // Splits append vertices and triangles at the end: renumber along the
+  // Hilbert curve when the mesh has grown, for memory locality in the
+  // flips and smoothing that follow.
+  auto renumber_if_grown = [&]() {
     WorkMesh& w = *wp;
-    const long ns = split_pass(w, max_vertices);
-    COADAPT_CHECK(w.n_live_vertices() <= max_vertices, "remesh: the metric asks for more than ",
+    if (w.n_live_vertices() <= 20000 || w.n_live_vertices() <= 1.25 * ordered_at) return false;
+    Mesh tmp = w.to_mesh();
+    detail::VertexMetric carried = w.live_metric();
+    carried.renumber(reorder_for_locality(tmp));
+    done.splits += w.stats.splits, done.collapses += w.stats.collapses;
+    done.flips += w.stats.flips, done.moves += w.stats.moves;
+    wp = std::make_unique<WorkMesh>(tmp, field, &carried);
+    if (asked > wp->n_live_vertices() && asked < 0.5 * max_vertices)
+      wp->reserve(static_cast<int>(1.1 * asked) + 1000);
+    ordered_at = wp->n_live_vertices();
+    return true;
+  };
+  for (int pass = 0; pass < options.max_passes; ++pass) {
+    int current = ++wp->epoch;
+    const long ns = split_pass(*wp, max_vertices, previous);
+    COADAPT_CHECK(wp->n_live_vertices() <= max_vertices, "remesh: the metric asks for more than ",
                   static_cast<long long>(max_vertices), " vertices, more than memory holds (",
-                  w.n_live_vertices(), " after ", pass + 1, " split passes); bound it (h min) or scale it down");
+                  wp->n_live_vertices(), " after ", pass + 1,
+                  " split passes); bound it (h min) or scale it down");
     // A metric whose anisotropy is too strong for how fast it turns has no
     // unit mesh: edges that cannot align are split on and on. Many more
     // vertices than its complexity asks for is the sign; stop there with
-    // the valid mesh so far.
-    const double asked = expected_vertices(work_complexity(w));
-    if (w.n_live_vertices() > kUnrealisableFactor * asked + 2000) {
+    // the valid mesh so far. (The complexity on the current mesh: computed
+    // while the mesh grows, and whenever the count leaves the range it predicts.)
+    if (pass < 4 || ns > wp->n_live_vertices() / 100 || wp->n_live_vertices() > 2 * asked)
+      asked = expected_vertices(work_complexity(*wp));
+    if (pass == 0 && asked < 0.5 * max_vertices) wp->reserve(static_cast<int>(1.1 * asked) + 1000);
+    if (wp->n_live_vertices() > kUnrealisableFactor * asked + 2000) {
       rep.status = RemeshStatus::Degraded;
-      rep.message = detail::concat("the metric cannot be realised: ", w.n_live_vertices(), " vertices after ",
+      rep.message = detail::concat("the metric cannot be realised: ", wp->n_live_vertices(), " vertices after ",
                                    pass + 1, " passes for a complexity asking for ", static_cast<long long>(asked),
                                    " (anisotropy too strong for its variation?)");
       rep.passes = pass + 1;
       unrealisable = true;
       break;
     }
-    const long nc = collapse_pass(w);
-    w.flip_sweeps(8);
-    // Once the mesh is nearly unit, global smoothing only costs time: the
-    // last few splits and collapses are cleaned up by flips, and the ACVT
-    // optimisation smooths everything at the end.
-    if (ns + nc > w.n_live_vertices() / 200) {
-      smooth_pass(w, options.smoothing_sweeps);
-      w.flip_sweeps(8);
-    }
+    const long nc = collapse_pass(*wp, previous);
+    // A renumbered mesh starts at epoch 1 with every vertex touched.
+    if (renumber_if_grown()) current = 1;
+    WorkMesh& w = *wp;
+    w.flip_sweeps(8, current);
+    smooth_pass(w, options.smoothing_sweeps, 2.0, current);
+    w.flip_sweeps(8, current);
+    previous = current;
     rep.passes = pass + 1;
     if (options.progress)
       options.progress(detail::concat("remesh pass ", pass + 1, ": ", w.n_live_vertices(), " vertices, ", ns,
                                       " splits, ", nc, " collapses"));
-    // Converged, or a handful of splits and collapses undoing each other.
+    // Converged, or a handful of splits and collapses undoing each other;
+    // from 10⁴ vertices on, fewer than 0.1 % changes (the clean-up after the
+    // ACVT optimisation takes care of the rest).
     const long changes = ns + nc;
     if (changes == 0) break;
-    if (changes <= w.n_live_vertices() / 1000 && changes >= last_changes) break;
+    if (changes <= w.n_live_vertices() / 1000 && (changes >= last_changes || w.n_live_vertices() >= 10000)) break;
     last_changes = changes;
-    // Splits append vertices and triangles at the end: renumber along the
-    // Hilbert curve when the mesh has grown, for memory locality.
-    if (w.n_live_vertices() > 20000 && w.n_live_vertices() > 1.5 * ordered_at) {
-      Mesh tmp = w.to_mesh();
-      reorder_for_locality(tmp);
-      done.splits += w.stats.splits, done.collapses += w.stats.collapses;
-      done.flips += w.stats.flips, done.moves += w.stats.moves;
-      wp = std::make_unique<WorkMesh>(tmp, field);
-      ordered_at = wp->n_live_vertices();
-    }
   }
   WorkMesh& w = *wp;
   rep.splits = done.splits + w.stats.splits;
@@ -283,18 +314,19 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
   rep.flips = done.flips + w.stats.flips;
   rep.moves = done.moves + w.stats.moves;
   Mesh out = w.to_mesh();
+  detail::VertexMetric carried = w.live_metric();
   wp.reset();
-  reorder_for_locality(out);
+  carried.renumber(reorder_for_locality(out));
   const auto acvt_start = Clock::now();
   const bool optimise = options.acvt.iterations > 0 && !unrealisable;
   if (optimise) {
     if (options.progress) options.progress("ACVT optimisation");
-    rep.acvt = detail::optimize_acvt_unchecked(out, field, options.acvt);
+    rep.acvt = detail::optimize_acvt_unchecked(out, field, options.acvt, &carried);
   }
   if (optimise) {
     // Clean-up after the optimisation: the few edges it stretched or shrank
     // past the unit range, and the vertices of its worst triangles.
-    WorkMesh c(out, field);
+    WorkMesh c(out, field, &carried);
     const long ns = split_pass(c), nc = collapse_pass(c);
     c.flip_sweeps(8);
     smooth_pass(c, 3, 0.6);

@@ -13,7 +13,7 @@
 
 namespace coadapt {
 
-void reorder_for_locality(Mesh& mesh) {
+std::vector<int> reorder_for_locality(Mesh& mesh) {
   using K = CGAL::Exact_predicates_inexact_constructions_kernel;
   const int nv = mesh.n_vertices();
   std::vector<K::Point_2> pts(nv);
@@ -37,21 +37,32 @@ void reorder_for_locality(Mesh& mesh) {
     out.vertex_markers[i] = mesh.vertex_markers[order[i]];
   }
   mesh.ensure_regions();
-  std::vector<std::pair<std::array<int, 3>, int>> tris(mesh.triangles.size());
-  for (std::size_t t = 0; t < tris.size(); ++t) {
+  // Triangles in lexicographic order of (rotated vertex triple, region):
+  // bucketed by the lowest vertex (linear), each small bucket sorted.
+  const std::size_t nt = mesh.triangles.size();
+  std::vector<std::pair<std::array<int, 3>, int>> tris(nt);
+  std::vector<int> first(nv + 1, 0);
+  for (std::size_t t = 0; t < nt; ++t) {
     auto tri = mesh.triangles[t];
     for (auto& v : tri) v = new_index[v];
     // Rotate (orientation kept) so that the lowest vertex comes first.
     const auto lowest = std::min_element(tri.begin(), tri.end()) - tri.begin();
     std::rotate(tri.begin(), tri.begin() + lowest, tri.end());
     tris[t] = {tri, mesh.triangle_regions[t]};
+    ++first[tri[0] + 1];
   }
-  std::sort(tris.begin(), tris.end());
-  out.triangles.resize(tris.size());
-  out.triangle_regions.resize(tris.size());
-  for (std::size_t t = 0; t < tris.size(); ++t) {
-    out.triangles[t] = tris[t].first;
-    out.triangle_regions[t] = tris[t].second;
+  for (int v = 0; v < nv; ++v) first[v + 1] += first[v];
+  out.triangles.resize(nt);
+  out.triangle_regions.resize(nt);
+  {
+    std::vector<std::pair<std::array<int, 3>, int>> sorted(nt);
+    std::vector<int> fill(first.begin(), first.end() - 1);
+    for (const auto& t : tris) sorted[fill[t.first[0]]++] = t;
+    for (int v = 0; v < nv; ++v) std::sort(sorted.begin() + first[v], sorted.begin() + first[v + 1]);
+    for (std::size_t t = 0; t < nt; ++t) {
+      out.triangles[t] = sorted[t].first;
+      out.triangle_regions[t] = sorted[t].second;
+    }
   }
   std::vector<std::pair<std::array<int, 2>, int>> edges(mesh.edges.size());
   for (std::size_t e = 0; e < edges.size(); ++e)
@@ -62,6 +73,7 @@ void reorder_for_locality(Mesh& mesh) {
     out.edge_markers.push_back(m);
   }
   mesh = std::move(out);
+  return new_index;
 }
 
 }  // namespace coadapt

@@ -3,17 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <unordered_map>
 
 #include "coadapt/mesh/error.hpp"
 
 namespace coadapt::detail {
 
-namespace {
-inline std::uint64_t key(int a, int b) {
-  return (static_cast<std::uint64_t>(std::min(a, b)) << 32) | static_cast<std::uint32_t>(std::max(a, b));
-}
-}  // namespace
 
 bool in_circumellipse(const Point2& a, const Point2& b, const Point2& c, const Point2& d,
                       const Tensor2& M) {
@@ -31,52 +25,96 @@ bool in_circumellipse(const Point2& a, const Point2& b, const Point2& c, const P
   return det > 1e-10 * mag;
 }
 
-WorkMesh::WorkMesh(const Mesh& mesh, const MetricField& field) : field_(field) {
+WorkMesh::WorkMesh(const Mesh& mesh, const MetricField& field, const VertexMetric* carried)
+    : field_(field) {
   const int nv = mesh.n_vertices(), nt = mesh.n_triangles();
   p = mesh.points;
   kind = mesh.vertex_kinds;
   vmark = mesh.vertex_markers;
   hint.assign(nv, -1);
-  m.resize(nv);
-  int h = -1;
-  for (int i = 0; i < nv; ++i) {
-    m[i] = field.at(p[i], h);
-    hint[i] = h;
+  if (carried && static_cast<int>(carried->metric.size()) == nv && static_cast<int>(carried->hint.size()) == nv) {
+    m = carried->metric;
+    hint = carried->hint;
+  } else {
+    m.resize(nv);
+    int h = -1;
+    for (int i = 0; i < nv; ++i) {
+      m[i] = field.at(p[i], h);
+      hint[i] = h;
+    }
   }
   vdead.assign(nv, 0);
   vtri.assign(nv, -1);
+  touched.assign(nv, epoch);
   v = mesh.triangles;
   region = mesh.triangle_regions;
   region.resize(nt, 0);
   tdead.assign(nt, 0);
   nb.assign(nt, {-1, -1, -1});
   mk.assign(nt, {kNone, kNone, kNone});
-  std::unordered_map<std::uint64_t, int> marker;
-  marker.reserve(mesh.edges.size() * 2);
-  for (int e = 0; e < mesh.n_edges(); ++e) marker[key(mesh.edges[e][0], mesh.edges[e][1])] = mesh.edge_markers[e];
-  struct H {
-    std::uint64_t k;
-    int enc;
-  };
-  std::vector<H> half(3 * static_cast<std::size_t>(nt));
-  for (int t = 0; t < nt; ++t) {
-    for (int i = 0; i < 3; ++i) {
-      const int a = v[t][(i + 1) % 3], b = v[t][(i + 2) % 3];
-      half[3 * t + i] = {key(a, b), 3 * t + i};
-      vtri[v[t][i]] = t;
-    }
+  // Triangles around each vertex (compressed rows), then each edge's
+  // neighbour among the triangles of its first vertex: linear time.
+  std::vector<int> first(nv + 1, 0), around(3 * static_cast<std::size_t>(nt));
+  for (const auto& tri : v)
+    for (const int x : tri) ++first[x + 1];
+  for (int i = 0; i < nv; ++i) first[i + 1] += first[i];
+  {
+    std::vector<int> fill(first.begin(), first.end() - 1);
+    for (int t = 0; t < nt; ++t)
+      for (const int x : v[t]) {
+        around[fill[x]++] = t;
+        vtri[x] = t;
+      }
   }
-  std::sort(half.begin(), half.end(), [](const H& x, const H& y) { return x.k != y.k ? x.k < y.k : x.enc < y.enc; });
-  for (std::size_t k = 0; k < half.size(); ++k) {
-    if (k + 1 < half.size() && half[k].k == half[k + 1].k) {
-      nb[half[k].enc / 3][half[k].enc % 3] = half[k + 1].enc;
-      nb[half[k + 1].enc / 3][half[k + 1].enc % 3] = half[k].enc;
+  // Edge (a, b) of triangle t: the other triangle with both, and its edge index.
+  auto other = [&](int t, int a, int b, int& j) {
+    for (int k = first[a]; k < first[a + 1]; ++k) {
+      const int u = around[k];
+      if (u == t) continue;
+      const auto& y = v[u];
+      if (y[0] != b && y[1] != b && y[2] != b) continue;
+      for (j = 0; j < 3; ++j)
+        if (y[j] != a && y[j] != b) return u;
     }
-    const auto it = marker.find(half[k].k);
-    if (it != marker.end()) mk[half[k].enc / 3][half[k].enc % 3] = it->second;
+    return -1;
+  };
+  for (int t = 0; t < nt; ++t)
+    for (int i = 0; i < 3; ++i) {
+      if (nb[t][i] >= 0) continue;
+      int j;
+      const int u = other(t, v[t][(i + 1) % 3], v[t][(i + 2) % 3], j);
+      if (u < 0) continue;
+      nb[t][i] = 3 * u + j;
+      nb[u][j] = 3 * t + i;
+    }
+  for (int e = 0; e < mesh.n_edges(); ++e) {
+    const int a = mesh.edges[e][0], b = mesh.edges[e][1];
+    for (int k = first[a]; k < first[a + 1]; ++k) {
+      const int t = around[k];
+      const int ia = local(t, a);
+      if (v[t][(ia + 1) % 3] == b) mk[t][(ia + 2) % 3] = mesh.edge_markers[e];
+      else if (v[t][(ia + 2) % 3] == b) mk[t][(ia + 1) % 3] = mesh.edge_markers[e];
+    }
   }
   live_vertices_ = nv;
   live_triangles_ = nt;
+}
+
+VertexMetric WorkMesh::live_metric() const {
+  VertexMetric out;
+  out.metric.reserve(live_vertices_);
+  out.hint.reserve(live_vertices_);
+  for (std::size_t a = 0; a < p.size(); ++a)
+    if (!vdead[a]) out.metric.push_back(m[a]), out.hint.push_back(hint[a]);
+  return out;
+}
+
+void VertexMetric::renumber(const std::vector<int>& new_index) {
+  std::vector<Tensor2> m(metric.size());
+  std::vector<int> h(hint.size());
+  for (std::size_t a = 0; a < new_index.size(); ++a) m[new_index[a]] = metric[a], h[new_index[a]] = hint[a];
+  metric = std::move(m);
+  hint = std::move(h);
 }
 
 double WorkMesh::quality(int t) const {
@@ -87,32 +125,29 @@ double WorkMesh::quality(int t) const {
 void WorkMesh::ball(int a, std::vector<int>& tris) const {
   tris.clear();
   const int t0 = vtri[a];
+  // Counter-clockwise from t0: all the way round for an interior vertex.
   int t = t0;
-  // Clockwise to the boundary (or all the way round).
-  int start = t0;
-  for (;;) {
-    const int i = local(t, a);
-    const int n = nb[t][(i + 2) % 3];  // across edge (a, v[i+1])
-    if (n < 0) {
-      start = t;
-      break;
-    }
-    t = n / 3;
-    if (t == t0) {
-      start = t0;
-      break;
-    }
-  }
-  t = start;
   for (;;) {
     tris.push_back(t);
-    const int i = local(t, a);
-    const int n = nb[t][(i + 1) % 3];  // across edge (v[i+2], a)
+    const int n = nb[t][(local(t, a) + 1) % 3];  // across edge (v[i+2], a)
     if (n < 0) break;
     t = n / 3;
-    if (t == start) break;
+    if (t == t0) return;
     if (tris.size() > 4096) throw InternalError("vertex ball does not close (corrupt mesh)");
   }
+  // Open ball: the triangles clockwise from t0 to the other boundary edge
+  // come first, in counter-clockwise order.
+  const std::size_t ccw = tris.size();
+  t = t0;
+  for (;;) {
+    const int n = nb[t][(local(t, a) + 2) % 3];  // across edge (a, v[i+1])
+    if (n < 0) break;
+    t = n / 3;
+    tris.push_back(t);
+    if (tris.size() > 4096) throw InternalError("vertex ball does not close (corrupt mesh)");
+  }
+  std::reverse(tris.begin() + ccw, tris.end());
+  std::rotate(tris.begin(), tris.begin() + ccw, tris.end());
 }
 
 bool WorkMesh::find_edge(int a, int b, int& t_out, int& i_out) const {
@@ -183,7 +218,9 @@ int WorkMesh::new_vertex(const Point2& x, const Tensor2& metric, int hint_from) 
     hint.push_back(hint[hint_from]);
     vtri.push_back(-1);
     vdead.push_back(0);
+    touched.push_back(epoch);
   }
+  touch(a);
   ++live_vertices_;
   return a;
 }
@@ -239,7 +276,9 @@ bool WorkMesh::split(int t, int i) {
     link(ndb, 3 * T2 + 2);
     link(nad, 3 * T3 + 1);
     vtri[d] = T2;
+    touch(d);
   }
+  touch(a), touch(b), touch(c);
   ++stats.splits;
   return true;
 }
@@ -344,6 +383,7 @@ bool WorkMesh::collapse(int a, int b, double max_length, double min_quality_rati
     v[t][local(t, a)] = b;
   }
   if (keep >= 0) vtri[b] = keep;
+  for (const int x : ring_a) touch(x);
   vdead[a] = 1;
   free_v_.push_back(a);
   --live_vertices_;
@@ -375,16 +415,22 @@ bool WorkMesh::flip_if_better(int t, int i) {
   link(ndb, 3 * t2 + 2);
   vtri[a] = vtri[c] = vtri[d] = t;
   vtri[b] = t2;
+  touch(a), touch(b), touch(c), touch(d);
   ++stats.flips;
   return true;
 }
 
-long WorkMesh::flip_sweeps(int max_sweeps) {
+long WorkMesh::flip_sweeps(int max_sweeps, int since) {
   std::vector<int> active, next;
   active.reserve(v.size());
-  for (int t = 0; t < n_triangle_slots(); ++t)
-    if (!tdead[t]) active.push_back(t);
   stamp_.resize(v.size(), 0);
+  const int initial = ++stamp_counter_;  // the triangles of the first sweep
+  for (int t = 0; t < n_triangle_slots(); ++t)
+    if (!tdead[t] && (since <= 0 || touched[v[t][0]] >= since || touched[v[t][1]] >= since ||
+                      touched[v[t][2]] >= since)) {
+      active.push_back(t);
+      stamp_[t] = initial;
+    }
   long total = 0;
   for (int sweep = 0; sweep < max_sweeps && !active.empty(); ++sweep) {
     const int mark = ++stamp_counter_;
@@ -400,8 +446,8 @@ long WorkMesh::flip_sweeps(int max_sweeps) {
       if (tdead[t]) continue;
       for (int i = 0; i < 3; ++i) {
         const int n = nb[t][i];
-        // In the first sweep every triangle is active: test each edge once.
-        if (n < 0 || (sweep == 0 && n / 3 < t)) continue;
+        // First sweep: an edge between two of its triangles is tested once.
+        if (n < 0 || (sweep == 0 && n / 3 < t && stamp_[n / 3] == initial)) continue;
         const int t2 = n / 3;
         if (flip_if_better(t, i)) {
           ++total;
@@ -416,32 +462,57 @@ long WorkMesh::flip_sweeps(int max_sweeps) {
   return total;
 }
 
-bool WorkMesh::move(int a, const Point2& x, const std::vector<int>& ball_tris, double min_quality) {
+bool WorkMesh::move(int a, const Point2& x, const std::vector<int>& ball_tris, double min_quality,
+                    std::vector<double>* new_quality) {
   for (const int t : ball_tris) {
     const int i = local(t, a);
     if (orient2d(x, p[v[t][(i + 1) % 3]], p[v[t][(i + 2) % 3]]) <= 0) return false;
   }
   Tensor2 mx = m[a];
+  if (new_quality) new_quality->clear();
   if (min_quality >= 0) {
     int h = hint[a];
     mx = field_.at(x, h);
     for (const int t : ball_tris) {
       const int i = local(t, a);
       const int x1 = v[t][(i + 1) % 3], x2 = v[t][(i + 2) % 3];
-      if (metric_quality(x, p[x1], p[x2], mx, m[x1], m[x2]) < min_quality) return false;
+      const double q = metric_quality(x, p[x1], p[x2], mx, m[x1], m[x2]);
+      if (q < min_quality) return false;
+      if (new_quality) new_quality->push_back(q);
     }
     hint[a] = h;
   } else {
     mx = field_.at(x, hint[a]);
+    if (new_quality)
+      for (const int t : ball_tris) {
+        const int i = local(t, a);
+        const int x1 = v[t][(i + 1) % 3], x2 = v[t][(i + 2) % 3];
+        new_quality->push_back(metric_quality(x, p[x1], p[x2], mx, m[x1], m[x2]));
+      }
   }
   p[a] = x;
   m[a] = mx;
+  touch(a);
+  for (const int t : ball_tris)
+    for (const int y : v[t]) touch(y);
   ++stats.moves;
   return true;
 }
 
+void WorkMesh::reserve(int n_vertices) {
+  const std::size_t nv = n_vertices, nt = 2 * nv + 16;
+  p.reserve(nv), m.reserve(nv), kind.reserve(nv), vmark.reserve(nv), hint.reserve(nv);
+  vtri.reserve(nv), vdead.reserve(nv), touched.reserve(nv);
+  v.reserve(nt), nb.reserve(nt), mk.reserve(nt), region.reserve(nt), tdead.reserve(nt);
+}
+
 Mesh WorkMesh::to_mesh() const {
   Mesh out;
+  out.points.reserve(live_vertices_);
+  out.vertex_kinds.reserve(live_vertices_);
+  out.vertex_markers.reserve(live_vertices_);
+  out.triangles.reserve(live_triangles_);
+  out.triangle_regions.reserve(live_triangles_);
   std::vector<int> id(p.size(), -1);
   for (std::size_t a = 0; a < p.size(); ++a) {
     if (vdead[a]) continue;

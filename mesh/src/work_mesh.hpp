@@ -23,11 +23,25 @@ struct OpStats {
   long splits = 0, collapses = 0, flips = 0, moves = 0;
 };
 
+/// The field's metric at a mesh's vertices with their point-location hints,
+/// carried from one working mesh to the next instead of sampled again.
+struct VertexMetric {
+  std::vector<Tensor2> metric;
+  std::vector<int> hint;
+  /// Vertex a becomes new_index[a].
+  void renumber(const std::vector<int>& new_index);
+};
+
 class WorkMesh {
 public:
-  /// \pre mesh.check().ok; vertex metrics are sampled from `field`.
-  WorkMesh(const Mesh& mesh, const MetricField& field);
+  /// \pre mesh.check().ok; vertex metrics (and location hints) are
+  /// `*carried` when given (one per vertex), else sampled from `field`.
+  WorkMesh(const Mesh& mesh, const MetricField& field, const VertexMetric* carried = nullptr);
 
+  /// Room for this many vertices (and twice as many triangles) without reallocation.
+  void reserve(int n_vertices);
+  /// The metrics (and hints) of the live vertices, in the vertex order of `to_mesh`.
+  VertexMetric live_metric() const;
   /// The live part as a `Mesh` (vertices and triangles renumbered in order).
   Mesh to_mesh() const;
 
@@ -62,13 +76,19 @@ public:
   /// inverted or degenerate pair (exact orientation).
   bool flip_if_better(int t, int i);
   /// Metric Delaunay flips to a fixed point (at most `max_sweeps`): the first
-  /// sweep tests every edge once, later ones only the triangles changed by
-  /// the previous sweep. Returns the number of flips.
-  long flip_sweeps(int max_sweeps);
+  /// sweep tests every edge once (only those of triangles with a vertex
+  /// touched at or after epoch `since`, when since > 0), later ones only the
+  /// triangles changed by the previous sweep. Returns the number of flips.
+  long flip_sweeps(int max_sweeps, int since = 0);
   /// Moves vertex a to x when every triangle of its ball stays positively
   /// oriented (exact) and, if `min_quality` ≥ 0, the ball's minimum metric
-  /// quality with the new metric is at least `min_quality`.
-  bool move(int a, const Point2& x, const std::vector<int>& ball_tris, double min_quality);
+  /// quality with the new metric is at least `min_quality`; then the new
+  /// qualities of the ball's triangles are in `new_quality` (when not null).
+  bool move(int a, const Point2& x, const std::vector<int>& ball_tris, double min_quality,
+            std::vector<double>* new_quality = nullptr);
+  /// Whether vertex a (or, for an edge or triangle, one of its vertices)
+  /// changed at or after epoch `since`: moved, or its ball changed.
+  bool touched_since(int a, int since) const { return touched[a] >= since; }
   /// The metric field value at x, with vertex a's location hint.
   Tensor2 metric_at(const Point2& x, int a) const { return field_.at(x, hint[a]); }
 
@@ -83,11 +103,17 @@ public:
   std::vector<std::array<int, 3>> v, nb, mk;
   std::vector<int> region;
   std::vector<char> tdead;
+  /// Change epochs: every operation stamps the vertices whose ball it
+  /// changes with `epoch` (the caller advances it), so that passes can
+  /// revisit only what changed. All vertices start at epoch 1.
+  std::vector<int> touched;
+  int epoch = 1;
   OpStats stats;
 
 private:
   int new_triangle();
   int new_vertex(const Point2& x, const Tensor2& metric, int hint_from);
+  void touch(int a) { touched[a] = epoch; }
   void link(int enc, int other) {
     if (enc >= 0) nb[enc / 3][enc % 3] = other;
   }
@@ -101,8 +127,11 @@ private:
 };
 
 /// `optimize_acvt` without validating its input and output (the remesher's
-/// mesh is valid by construction and checked once at the end).
-AcvtReport optimize_acvt_unchecked(Mesh& mesh, const MetricField& field, const AcvtOptions& options);
+/// mesh is valid by construction and checked once at the end). With
+/// `carried`, the field's metric at the vertices is taken from it (when it
+/// has one per vertex) and left in it for the optimised positions.
+AcvtReport optimize_acvt_unchecked(Mesh& mesh, const MetricField& field, const AcvtOptions& options,
+                                   VertexMetric* carried = nullptr);
 
 /// Metric Delaunay predicate (floating point, with a relative tolerance): true
 /// when d lies strictly inside the circumellipse of the counter-clockwise

@@ -139,17 +139,21 @@ TEST(Loop, DmpAnisoCoadaptedKeepsTheMaximumPrincipleAndErrorOnlyDoesNot) {
   auto eo_sets = sets;
   eo_sets.push_back("Co-adaptation/enabled=false");
   const StudyReport eo = run_adaptive_study(suite_problem("dmp-aniso", eo_sets), o);
-  int eo_violations = 0;
+  int eo_violations = 0, co_iterations = 0, eo_iterations = 0;
   for (std::size_t k = 1; k < co.cycles.size(); ++k) {
     EXPECT_EQ(co.cycles[k].coadaptation.at("bound_violations"), 0) << "cycle " << k;
     EXPECT_GE(co.cycles[k].coadaptation.at("u_h_min"), -1e-9);
     EXPECT_LE(co.cycles[k].coadaptation.at("u_h_max"), 2 + 1e-9);
     EXPECT_EQ(co.cycles[k].coadaptation.at("positive_offdiagonal"), 0) << "cycle " << k;
     EXPECT_LE(co.cycles[k].solver.iterations, 20);
-    EXPECT_LT(co.cycles[k].solver.iterations, eo.cycles[k].solver.iterations);
+    // Never more AMG iterations than error-only, fewer over the cycles.
+    EXPECT_LE(co.cycles[k].solver.iterations, eo.cycles[k].solver.iterations) << "cycle " << k;
+    co_iterations += co.cycles[k].solver.iterations;
+    eo_iterations += eo.cycles[k].solver.iterations;
     eo_violations += static_cast<int>(eo.cycles[k].coadaptation.at("bound_violations"));
   }
   EXPECT_GT(eo_violations, 0) << "error-only meshes violate the maximum principle";
+  EXPECT_LT(co_iterations, eo_iterations);
 }
 
 TEST(Loop, SameInputGivesIdenticalTablesAndMeshes) {

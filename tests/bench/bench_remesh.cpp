@@ -6,9 +6,10 @@
 // adaptmesh passes re-evaluating the metric on the new mesh, no metric
 // smoothing: ratio=0) and its mesh is measured with the same code.
 //
-//   bench_remesh [--sizes small|medium|all] [--acvt N] [--method lloyd|lbfgs] [--no-freefem] [--json FILE]
+//   bench_remesh [--sizes small|medium|all] [--acvt N] [--method lloyd|lbfgs] [--no-freefem] [--verbose] [--repeat N] [--only linear-2d|circle] [--json FILE]
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -90,8 +91,10 @@ bool run_freefem(const Case& c, bool lin, double expected, const AnalyticMetric&
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string sizes = "all", json, method = "lbfgs";
+  std::string sizes = "all", json, method = "lbfgs", only;
   int acvt = 10;
+  bool verbose = false;
+  int repeat = 1;
   bool freefem = std::system("command -v FreeFem++-nw > /dev/null 2>&1") == 0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -100,8 +103,11 @@ int main(int argc, char** argv) {
     else if (a == "--method" && i + 1 < argc) method = argv[++i];
     else if (a == "--json" && i + 1 < argc) json = argv[++i];
     else if (a == "--no-freefem") freefem = false;
+    else if (a == "--verbose") verbose = true;
+    else if (a == "--repeat" && i + 1 < argc) repeat = std::max(1, std::stoi(argv[++i]));
+    else if (a == "--only" && i + 1 < argc) only = argv[++i];
     else {
-      std::fprintf(stderr, "usage: bench_remesh [--sizes small|medium|all] [--acvt N] [--method lloyd|lbfgs] [--no-freefem] [--json FILE]\n");
+      std::fprintf(stderr, "usage: bench_remesh [--sizes small|medium|all] [--acvt N] [--method lloyd|lbfgs] [--no-freefem] [--verbose] [--repeat N] [--only linear-2d|circle] [--json FILE]\n");
       return 1;
     }
   }
@@ -119,14 +125,21 @@ int main(int argc, char** argv) {
               "vertices", "2C/sqrt3", "dev%", "unit", "l_min", "l_max", "q_mean", "q_min", "<0.3", "inv", "time_s",
               "acvt_s", "tri/s");
   for (const auto& c : cases) {
+    if (!only.empty() && only != c.name) continue;
     const Mesh background = structured_rectangle(20, 20);
     const bool lin = std::strcmp(c.name, "linear-2d") == 0;
     AnalyticMetric field([&](const Point2& p) { return lin ? linear2d(p, c.h0, c.H) : circle(p, c.h0, c.H); });
     RemeshOptions o;
     o.acvt.iterations = acvt;
     o.acvt.method = method == "lloyd" ? AcvtMethod::Lloyd : AcvtMethod::Lbfgs;
+    if (verbose) o.progress = [](const std::string& s) { std::printf("  %s\n", s.c_str()); };
     RemeshReport r;
-    const Mesh m = remesh(background, field, o, &r);
+    Mesh m = remesh(background, field, o, &r);
+    for (int k = 1; k < repeat; ++k) {  // best of `repeat` (same mesh: deterministic)
+      RemeshReport again;
+      m = remesh(background, field, o, &again);
+      if (again.time_s < r.time_s) r = again;
+    }
     const auto q = measure(m, sample(field, m));
     // The exact complexity of the analytic metric (fine quadrature on a fine grid).
     const Mesh fine = structured_rectangle(400, 400);

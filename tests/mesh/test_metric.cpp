@@ -133,7 +133,7 @@ TEST(Metric, GradationBoundHoldsOnEveryEdge) {
   EXPECT_LT(sweeps, 50);
   const double lnb = std::log(beta);
   for (const auto& e : unique_edges(mesh)) {
-    for (const auto [p, q] : {std::pair{e[0], e[1]}, std::pair{e[1], e[0]}}) {
+    for (const auto& [p, q] : {std::pair{e[0], e[1]}, std::pair{e[1], e[0]}}) {
       const auto& a = mesh.points[p];
       const auto& b = mesh.points[q];
       const double l = std::sqrt(m.tensors[p].quad(b[0] - a[0], b[1] - a[1]));

@@ -92,8 +92,9 @@ Mesh refine_uniform(const Mesh& mesh);
 
 /// Renumbers vertices along a Hilbert curve and sorts triangles by their
 /// lowest vertex (and marked edges likewise), for memory locality in
-/// assembly and AMG. Deterministic; the mesh stays valid.
-void reorder_for_locality(Mesh& mesh);
+/// assembly and AMG. Deterministic; the mesh stays valid. Returns the new
+/// index of each old vertex.
+std::vector<int> reorder_for_locality(Mesh& mesh);
 
 /// Where a point lies in a mesh: a triangle and the barycentric weights of
 /// its three vertices (clamped to [0, 1] and summing to 1, so a point just

@@ -55,8 +55,9 @@ struct AcvtReport {
 
 /// Optimises the vertex positions of `mesh` as generators of an anisotropic
 /// centroidal Voronoi tessellation of the metric, E = Σᵢ ∫_{Vᵢ} ρ (x−zᵢ)ᵀM(x)(x−zᵢ),
-/// with Vᵢ approximated on the triangulation (its barycentric dual, exact
-/// quadrature for M linear on each triangle), and reconnection by metric
+/// with Vᵢ approximated on the triangulation (each triangle clipped by the
+/// metric bisectors of its vertices: the circumcentric dual where it is
+/// non-obtuse; M constant per triangle, integrated exactly), and reconnection by metric
 /// Delaunay flips (the ACVDT). Corners stay, boundary vertices move
 /// along their segment, no triangle is ever inverted (exact orientation).
 /// Each iteration is linear in the number of vertices.
