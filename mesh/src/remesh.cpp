@@ -150,6 +150,8 @@ long smooth_pass(WorkMesh& w, int sweeps, double only_below = 2.0, int since = 0
         target = {w.p[a][0] + f * (w.p[e2][0] - w.p[e1][0]), w.p[a][1] + f * (w.p[e2][1] - w.p[e1][1])};
       }
       const Point2 from = w.p[a];
+      // A move of under 1 % of a unit edge changes nothing that matters.
+      if (w.m[a].quad(target[0] - from[0], target[1] - from[1]) < 1e-4) continue;
       for (const double omega : {1.0, 0.5}) {
         const Point2 x{from[0] + omega * (target[0] - from[0]), from[1] + omega * (target[1] - from[1])};
         if (w.move(a, x, ball, old_min, &new_q)) {
