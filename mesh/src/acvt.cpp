@@ -52,6 +52,14 @@ public:
     return total_energy();
   }
 
+  /// E alone (the line search's function value): per triangle, no regions stored.
+  double energy() {
+    double e = 0;
+    for (int t = 0; t < w_.n_triangle_slots(); ++t)
+      if (w_.alive(t)) e += add_shares<true>(t);
+    return e;
+  }
+
   double total_energy() const {
     double e = 0;
     for (const double x : e_) e += x;
@@ -62,7 +70,9 @@ public:
   /// usual case in a near-unit mesh): vertex i's region is the quadrilateral
   /// (z_i, m_ij, c, m_ik), m the edge midpoints and c the metric circumcentre,
   /// in closed form (below); otherwise K is clipped by the two bisectors.
-  void add_shares(int t) {
+  /// Returns K's energy; kEnergyOnly: adds nothing to the vertices.
+  template <bool kEnergyOnly = false>
+  double add_shares(int t) {
     const auto& x = w_.v[t];
     Tensor2 M = (1.0 / 3) * (fm_[x[0]] + fm_[x[1]] + fm_[x[2]]);
     double rho = 1;
@@ -81,7 +91,7 @@ public:
     if (q12 >= 0 && q1 - q12 >= 0 && q2 - q12 >= 0) {
       // c = P0 + y with 2 (M d_k)ᵀ y = d_kᵀ M d_k; R² = yᵀMy.
       const double det = r1x * r2y - r1y * r2x;
-      if (!(det > 0)) return;
+      if (!(det > 0)) return 0;
       const double yx = 0.5 * (r2y * q1 - r1y * q2) / det, yy = 0.5 * (r1x * q2 - r2x * q1) / det;
       const Point2 c{P0[0] + yx, P0[1] + yy};
       const double R2 = M.quad(yx, yy);
@@ -96,6 +106,13 @@ public:
         const Point2& b = *P[(e + 1) % 3];
         D[e] = 0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]));
       }
+      if constexpr (kEnergyOnly) {
+        // Each edge's D appears for both of its vertices.
+        double e24 = 0;
+        for (int e = 0; e < 3; ++e) e24 += 2 * D[e] * (q[e] + 2 * R2);
+        return (rho / 24) * e24;
+      }
+      double e_total = 0;
       for (int i = 0; i < 3; ++i) {
         const int k = (i + 2) % 3;
         const double dij = D[i], dki = D[k], a2 = dij + dki;
@@ -107,31 +124,36 @@ public:
         // ∫(y − z) over the two triangles, times 6: D (u + w) + D' (w + v).
         const double sx6 = dij * (0.5 * (pj[0] - z[0]) + wx) + dki * (wx + 0.5 * (pk[0] - z[0]));
         const double sy6 = dij * (0.5 * (pj[1] - z[1]) + wy) + dki * (wy + 0.5 * (pk[1] - z[1]));
-        commit(x[i], z, M, rho, a2, sx6, sy6, dij * (q[i] + 2 * R2) + dki * (q[k] + 2 * R2));
+        e_total += commit(x[i], z, M, rho, a2, sx6, sy6, dij * (q[i] + 2 * R2) + dki * (q[k] + 2 * R2));
       }
-      return;
+      return e_total;
     }
+    double e_total = 0;
     for (int i = 0; i < 3; ++i) {
       const Point2& z = *P[i];
       Moments mo;
       clipped_moments(z, *P[(i + 1) % 3], *P[(i + 2) % 3], M, mo);
       if (!(mo.a2 > 0)) continue;
-      commit(x[i], z, M, rho, mo.a2, mo.sx6, mo.sy6,
-             M.m11 * mo.cxx24 + 2 * M.m12 * mo.cxy24 + M.m22 * mo.cyy24);
+      const double e24 = M.m11 * mo.cxx24 + 2 * M.m12 * mo.cxy24 + M.m22 * mo.cyy24;
+      if constexpr (kEnergyOnly) e_total += (rho / 24) * e24;
+      else e_total += commit(x[i], z, M, rho, mo.a2, mo.sx6, mo.sy6, e24);
     }
+    return e_total;
   }
 
   /// Adds a region to vertex a: twice its area a2, six times its first
   /// moment about z (sx6, sy6), and 24 × M : its second moment about z.
-  void commit(int a, const Point2& z, const Tensor2& M, double rho, double a2, double sx6, double sy6,
-              double energy24) {
+  double commit(int a, const Point2& z, const Tensor2& M, double rho, double a2, double sx6, double sy6,
+                double energy24) {
     const double area = 0.5 * a2;
-    e_[a] += (rho / 24) * energy24;
+    const double e = (rho / 24) * energy24;
+    e_[a] += e;
     A_[a] = A_[a] + (rho * area) * M;
     // ∫ρMy = ρM (area z + ∫(y − z)).
     const double fx = area * z[0] + sx6 / 6, fy = area * z[1] + sy6 / 6;
     b_[a][0] += rho * (M.m11 * fx + M.m12 * fy);
     b_[a][1] += rho * (M.m12 * fx + M.m22 * fy);
+    return e;
   }
 
   /// Area, first and second moments about the generator (y − z) of a
@@ -402,7 +424,7 @@ void lbfgs(Acvt& s, const AcvtOptions& o, AcvtReport& r, Clock::time_point start
         ++r.rejected_moves;
         continue;
       }
-      f_new = s.accumulate();
+      f_new = s.energy();
       if (f_new <= f + 1e-4 * step * slope) {
         accepted = true;
         break;
