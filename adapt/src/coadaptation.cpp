@@ -72,7 +72,10 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
                         "x): alignment back to " + fmt(shape_.alignment));
     }
     if (last_anisotropy_step_ < 1) {
-      shape_.max_anisotropy = std::min(file_max_anisotropy_, shape_.max_anisotropy / last_anisotropy_step_);
+      // Half the step back (geometrically): all of it would give back the
+      // iterations the step removed.
+      shape_.max_anisotropy =
+          std::min(file_max_anisotropy_, shape_.max_anisotropy / std::sqrt(last_anisotropy_step_));
       actions.push_back("error guard: a_max back to " + fmt(shape_.max_anisotropy));
     }
   }
