@@ -421,8 +421,10 @@ bool WorkMesh::flip_if_better(int t, int i) {
 }
 
 long WorkMesh::flip_sweeps(int max_sweeps, int since) {
-  std::vector<int> active, next;
-  active.reserve(v.size());
+  std::vector<int>& active = active_;  // members: no allocation (and page faults) per call
+  std::vector<int>& next = next_;
+  active.clear();
+  next.clear();
   stamp_.resize(v.size(), 0);
   const int initial = ++stamp_counter_;  // the triangles of the first sweep
   for (int t = 0; t < n_triangle_slots(); ++t)

@@ -123,6 +123,7 @@ private:
   mutable std::vector<int> scratch_;
   std::vector<int> ball_a_, ball_b_, ring_a_, ring_b_;
   std::vector<int> stamp_;
+  std::vector<int> active_, next_;  ///< flip_sweeps' work lists
   int stamp_counter_ = 0;
 };
 
