@@ -160,3 +160,70 @@ TEST(Acvt, IsotropicCvtOfUniformDensityIsNearlyEquilateral) {
   EXPECT_LT(r.energy.back(), r.energy.front());
   EXPECT_GE(euclidean_quality(m).quality_mean, 0.97);
 }
+
+namespace {
+/// E = Σ_K ∫_K min_i (y − z_i)ᵀ M (y − z_i) over K's vertices (M constant),
+/// by the centroid rule on K subdivided into 32² triangles.
+double brute_force_energy(const Mesh& m, const Tensor2& M) {
+  const int n = 32;
+  double e = 0;
+  for (const auto& t : m.triangles) {
+    const Point2 &a = m.points[t[0]], &b = m.points[t[1]], &c = m.points[t[2]];
+    const double area = signed_area(a, b, c) / (n * n);
+    auto f = [&](double u, double v) {  // barycentric (1−u−v, u, v)
+      const Point2 y{a[0] + u * (b[0] - a[0]) + v * (c[0] - a[0]), a[1] + u * (b[1] - a[1]) + v * (c[1] - a[1])};
+      double best = INFINITY;
+      for (const int k : t) best = std::min(best, M.quad(y[0] - m.points[k][0], y[1] - m.points[k][1]));
+      return best;
+    };
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; i + j < n; ++j) {
+        e += area * f((i + 1.0 / 3) / n, (j + 1.0 / 3) / n);                      // upright sub-triangle
+        if (i + j + 1 < n) e += area * f((i + 2.0 / 3) / n, (j + 2.0 / 3) / n);  // inverted one
+      }
+  }
+  return e;
+}
+}  // namespace
+
+TEST(Acvt, EnergyOfRightIsoscelesTrianglesIsExact) {
+  // Each right isosceles triangle with legs h: the square (h/2)² at the right
+  // angle, h⁴/24, and at each other vertex the triangle (0, (−h/2, 0),
+  // (−h/2, h/2)) (relative), area/6 (|u|² + |w|² + u·w) = h⁴/48: h⁴/12 in all.
+  const int n = 8;
+  Mesh m = structured_rectangle(n, n);
+  const AnalyticMetric identity([](const Point2&) { return Tensor2{}; });
+  AcvtOptions a;
+  a.iterations = 0;
+  const auto r = optimize_acvt(m, identity, a);
+  EXPECT_NEAR(r.energy[0], 2.0 * n * n * std::pow(1.0 / n, 4) / 12, 1e-15);
+}
+
+TEST(Acvt, EnergyMatchesQuadratureOnObtuseAndAcuteTriangles) {
+  // A unit mesh of an anisotropic metric measured in the constant metric of
+  // two of its points: a mix of obtuse triangles (regions clipped by the
+  // bisectors) and acute ones (the closed form around the circumcentre).
+  const auto field = linear2d(0.02, 0.1);
+  RemeshOptions o;
+  o.acvt.iterations = 0;
+  const Mesh base = remesh(structured_rectangle(4, 4), field, o);
+  int hint = -1;
+  for (const Tensor2 M : {field.at({0.5, 0.5}, hint), field.at({0.3, 0.2}, hint)}) {
+    Mesh m = base;
+    const AnalyticMetric constant([M](const Point2&) { return M; });
+    AcvtOptions a;
+    a.iterations = 0;
+    int obtuse = 0;
+    for (const auto& t : m.triangles)
+      for (int i = 0; i < 3; ++i) {
+        const auto &p = m.points[t[i]], &q = m.points[t[(i + 1) % 3]], &s = m.points[t[(i + 2) % 3]];
+        const double d = M.m11 * (q[0] - p[0]) * (s[0] - p[0]) + M.m12 * ((q[0] - p[0]) * (s[1] - p[1]) + (q[1] - p[1]) * (s[0] - p[0])) +
+                         M.m22 * (q[1] - p[1]) * (s[1] - p[1]);
+        obtuse += d < 0;
+      }
+    ASSERT_GT(obtuse, 10) << "the test needs obtuse triangles";
+    ASSERT_LT(obtuse, static_cast<int>(m.triangles.size()) - 10) << "and acute ones";
+    const auto r = optimize_acvt(m, constant, a);
+    EXPECT_NEAR(r.energy[0], brute_force_energy(m, M), 2e-3 * r.energy[0]) << "M = " << M.m11 << " " << M.m12 << " " << M.m22;
+  }
+}
