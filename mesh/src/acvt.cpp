@@ -379,6 +379,16 @@ void lbfgs(Acvt& s, const AcvtOptions& o, AcvtReport& r, Clock::time_point start
   };
 
   std::deque<std::vector<double>> S, Y;
+  std::vector<std::vector<double>> spare;
+  auto take_spare = [&]() {
+    std::vector<double> v;
+    if (!spare.empty()) {
+      v = std::move(spare.back());
+      spare.pop_back();
+    }
+    v.resize(n);
+    return v;
+  };
   std::deque<double> rho;
   std::vector<double> g, g_new, d(n), q;
   double f = r.energy.back();
@@ -455,7 +465,9 @@ void lbfgs(Acvt& s, const AcvtOptions& o, AcvtReport& r, Clock::time_point start
     if (o.reconnect) s.reconnect();
     f_new = s.accumulate();
     gradient(g_new);
-    std::vector<double> sk(n), yk(n);
+    // The correction pairs' storage is recycled: two fresh vectors of n
+    // doubles per iteration cost page faults at 10⁶ vertices.
+    std::vector<double> sk = take_spare(), yk = take_spare();
     for (std::size_t k = 0; k < mv.size(); ++k) {
       const int a = mv[k];
       if (first[k + 1] - first[k] == 2) {
@@ -472,6 +484,8 @@ void lbfgs(Acvt& s, const AcvtOptions& o, AcvtReport& r, Clock::time_point start
       Y.push_back(std::move(yk));
       rho.push_back(1.0 / sy);
       if (static_cast<int>(S.size()) > o.lbfgs_memory) {
+        spare.push_back(std::move(S.front()));
+        spare.push_back(std::move(Y.front()));
         S.pop_front();
         Y.pop_front();
         rho.pop_front();
