@@ -38,7 +38,7 @@ public:
       for (auto& m : w_.m) m = Tensor2{};  // Euclidean Delaunay reconnection
   }
 
-  /// A_i = ∫_{V_i} ρM, b_i = ∫_{V_i} ρMx and E_i over the Voronoi regions
+  /// A_i = ∫_{V_i} ρM, b_i = ∫_{V_i} ρMx and E over the Voronoi regions
   /// approximated on the current triangulation: the region of vertex i in
   /// triangle K is K clipped by the metric bisectors with its two other
   /// vertices (M the mean of K's vertex metrics, constant on K). Returns E.
@@ -46,10 +46,10 @@ public:
     const int n = w_.n_vertex_slots();
     A_.assign(n, Tensor2{0, 0, 0});
     b_.assign(n, {0, 0});
-    e_.assign(n, 0.0);
+    double e = 0;
     for (int t = 0; t < w_.n_triangle_slots(); ++t)
-      if (w_.alive(t)) add_shares(t);
-    return total_energy();
+      if (w_.alive(t)) e += add_shares(t);
+    return e;
   }
 
   /// E alone (the line search's function value): per triangle, no regions stored.
@@ -57,12 +57,6 @@ public:
     double e = 0;
     for (int t = 0; t < w_.n_triangle_slots(); ++t)
       if (w_.alive(t)) e += add_shares<true>(t);
-    return e;
-  }
-
-  double total_energy() const {
-    double e = 0;
-    for (const double x : e_) e += x;
     return e;
   }
 
@@ -143,11 +137,11 @@ public:
 
   /// Adds a region to vertex a: twice its area a2, six times its first
   /// moment about z (sx6, sy6), and 24 × M : its second moment about z.
+  /// Returns the region's energy.
   double commit(int a, const Point2& z, const Tensor2& M, double rho, double a2, double sx6, double sy6,
                 double energy24) {
     const double area = 0.5 * a2;
     const double e = (rho / 24) * energy24;
-    e_[a] += e;
     A_[a] = A_[a] + (rho * area) * M;
     // ∫ρMy = ρM (area z + ∫(y − z)).
     const double fx = area * z[0] + sx6 / 6, fy = area * z[1] + sy6 / 6;
@@ -272,12 +266,10 @@ public:
   std::vector<Point2> sampled_at_;              ///< where fm_ was sampled
   std::vector<Tensor2> A_;
   std::vector<std::array<double, 2>> b_;
-  std::vector<double> e_;                       ///< E_i per vertex
   std::vector<int> movable_;                    ///< vertices that move
   std::vector<std::array<double, 2>> dir_;      ///< segment direction of boundary vertices
   std::vector<int> ball_;
 
-private:
 private:
   void classify() {
     dir_.assign(w_.n_vertex_slots(), {0, 0});
