@@ -104,6 +104,10 @@ StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& opti
   CoadaptationPolicy policy(file, diffusion_anisotropy(problem, mesh));
 
   Mesh previous_mesh;
+  // K-Delaunay mode: the remesher's mesh before the K⁻¹ reconnection (same
+  // vertices as `mesh`), the next remesh's start: it is a unit mesh of the
+  // error metric already, the reconnected one is not.
+  std::optional<Mesh> unit_mesh, previous_unit_mesh;
   NodalField previous_u;
   std::vector<double> cell_quality_metric;
   std::optional<MetricMeshQuality> metric_quality;
@@ -136,8 +140,10 @@ StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& opti
         normalise_to_vertices(previous_mesh, M, asked, file.adaptation.h_min, file.adaptation.h_max, a_max);
       };
       normalise();
-      if (coadapt && shape.alignment > 0) {
-        intersect_diffusion_alignment(previous_mesh, M, problem, shape.alignment, a_max, shape.k_delaunay);
+      // K-Delaunay mode: the vertices follow the error metric alone, the
+      // connectivity comes from K⁻¹ (after the remesh, below).
+      if (coadapt && shape.alignment > 0 && !shape.k_delaunay) {
+        intersect_diffusion_alignment(previous_mesh, M, problem, shape.alignment, a_max);
         normalise();
       }
       if (file.adaptation.gradation > 1) {
@@ -151,7 +157,17 @@ StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& opti
       RemeshOptions ro;
       ro.acvt.iterations = coadapt ? shape.acvt_iterations : file.adaptation.acvt_iterations;
       RemeshReport rr;
-      mesh = remesh(previous_mesh, background, ro, &rr);
+      mesh = remesh(previous_unit_mesh ? *previous_unit_mesh : previous_mesh, background, ro, &rr);
+      if (coadapt && shape.k_delaunay) {
+        // Delaunay in K⁻¹: the P1 stiffness matrix is an M-matrix (exactly
+        // for a constant K), hence the discrete maximum principle.
+        const AnalyticMetric k_inverse([&](const Point2& p) {
+          const auto K = problem.diffusion(p);
+          return inverse(Tensor2{K[0], K[1], K[2]});
+        });
+        unit_mesh = mesh;
+        rec.coadaptation["k_delaunay_flips"] = static_cast<double>(delaunay_reconnect(mesh, k_inverse));
+      }
       last_asked = asked;
       last_excess = mesh.n_vertices() / asked - 1;
       mesh_s = seconds_since(t);
@@ -306,6 +322,8 @@ StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& opti
     }
     report.cycles.push_back(std::move(rec));
     previous_mesh = mesh;
+    previous_unit_mesh = std::move(unit_mesh);
+    unit_mesh.reset();
     previous_u = u;
     previous_Q = std::move(Q);
   }

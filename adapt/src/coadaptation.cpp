@@ -86,9 +86,9 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
   n["bound_violations"] = obs.bound_violations;
   if (obs.bound_violations > 0 && diffusion_anisotropy_ > 1.5 && !shape_.k_delaunay) {
     shape_.k_delaunay = true;
-    shape_.alignment = 1;
+    shape_.alignment = 0;
     actions.push_back("maximum principle violated at " + std::to_string(obs.bound_violations) +
-                      " vertices: K-Delaunay shape (exact K^-1 alignment)");
+                      " vertices: K-Delaunay connectivity (vertices from the error metric, Delaunay in K^-1)");
   }
   std::string verdict;
   if (slow) {
@@ -99,7 +99,8 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
                   : "slow trend (" + std::to_string(obs.iterations) + " its, growing; target " +
                         std::to_string(target_) + ")";
     bool mesh_step = false;
-    if (!guard && violation_share > 0.005 && diffusion_anisotropy_ > 1.5 && shape_.alignment < 1) {
+    if (!guard && !shape_.k_delaunay && violation_share > 0.005 && diffusion_anisotropy_ > 1.5 &&
+        shape_.alignment < 1) {
       const double before = shape_.alignment;
       shape_.alignment = std::min(1.0, before + (violation_share > 0.25 ? 1.0 : 0.5));
       last_alignment_step_ = shape_.alignment - before;
@@ -118,7 +119,9 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
     last_tightened_mesh_ = mesh_step;
     if (amg_.aggressive_levels > 0) {
       amg_.aggressive_levels = 0;
-      aggressive_failed_ = true;  // hysteresis: not again in this run
+      // Hysteresis: not again in this run once it was over the target (a
+      // trend alone is a forecast: a later fast cycle may try it again).
+      aggressive_failed_ = aggressive_failed_ || over;
       actions.push_back("AMG aggressive coarsening off");
     } else if ((obs.mesh_anisotropy_max > 8 || diffusion_anisotropy_ > 8) && amg_.strong_threshold < 0.5) {
       const double before = amg_.strong_threshold;

@@ -110,29 +110,15 @@ Tensor2 diffusion_shape(const std::array<double, 3>& K, double weight, double ma
 }
 
 int intersect_diffusion_alignment(const Mesh& mesh, Metric& metric, const Problem& problem, double weight,
-                                  double max_anisotropy, bool exact_shape) {
+                                  double max_anisotropy) {
   int n = 0;
   for (int v = 0; v < mesh.n_vertices(); ++v) {
     const auto K = problem.diffusion(mesh.points[v]);
     const Tensor2 shape = diffusion_shape(K, weight, max_anisotropy);
     if (shape.m11 == shape.m22 && shape.m12 == 0) continue;
     ++n;
-    if (!exact_shape) {
-      const double density = std::sqrt(metric.tensors[v].det());
-      metric.tensors[v] = intersect(metric.tensors[v], density * shape);
-      continue;
-    }
-    // The smallest multiple c S of the shape that contains the error metric:
-    // c = λ_max(S^{-1/2} M S^{-1/2}); the result c S is finer than M in
-    // every direction and has exactly the shape S.
-    const Tensor2 is = sqrt_tensor(inverse(shape));
-    const Tensor2& m = metric.tensors[v];
-    // is * m * is (all symmetric 2×2).
-    const double a11 = is.m11 * m.m11 + is.m12 * m.m12, a12 = is.m11 * m.m12 + is.m12 * m.m22;
-    const double a21 = is.m12 * m.m11 + is.m22 * m.m12, a22 = is.m12 * m.m12 + is.m22 * m.m22;
-    const Tensor2 r{a11 * is.m11 + a12 * is.m12, a11 * is.m12 + a12 * is.m22, a21 * is.m12 + a22 * is.m22};
-    const double c = eigen(r).lambda1;
-    metric.tensors[v] = c * shape;
+    const double density = std::sqrt(metric.tensors[v].det());
+    metric.tensors[v] = intersect(metric.tensors[v], density * shape);
   }
   return n;
 }

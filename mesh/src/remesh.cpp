@@ -358,4 +358,16 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
   return out;
 }
 
+long delaunay_reconnect(Mesh& mesh, const MetricField& metric, int max_sweeps) {
+  COADAPT_CHECK(max_sweeps >= 0, "delaunay_reconnect: negative sweep count ", max_sweeps);
+  mesh.validate("delaunay_reconnect input");
+  WorkMesh w(mesh, metric);
+  const long flips = w.flip_sweeps(max_sweeps);
+  if (flips == 0) return 0;
+  mesh = w.to_mesh();
+  const auto check = mesh.check();
+  COADAPT_VERIFY(check.ok, "delaunay_reconnect produced an invalid mesh: ", check.message);
+  return flips;
+}
+
 }  // namespace coadapt

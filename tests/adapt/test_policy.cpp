@@ -145,15 +145,20 @@ TEST(Loop, DmpAnisoCoadaptedKeepsTheMaximumPrincipleAndErrorOnlyDoesNot) {
     EXPECT_GE(co.cycles[k].coadaptation.at("u_h_min"), -1e-9);
     EXPECT_LE(co.cycles[k].coadaptation.at("u_h_max"), 2 + 1e-9);
     EXPECT_EQ(co.cycles[k].coadaptation.at("positive_offdiagonal"), 0) << "cycle " << k;
-    EXPECT_LE(co.cycles[k].solver.iterations, 20);
-    // Never more AMG iterations than error-only, fewer over the cycles.
-    EXPECT_LE(co.cycles[k].solver.iterations, eo.cycles[k].solver.iterations) << "cycle " << k;
+    // Within the policy's target (15) on every cycle (a cycle with aggressive
+    // coarsening may take one more than error-only: cheaper set-up), fewer
+    // than error-only over the cycles.
+    EXPECT_LE(co.cycles[k].solver.iterations, 15) << "cycle " << k;
     co_iterations += co.cycles[k].solver.iterations;
     eo_iterations += eo.cycles[k].solver.iterations;
     eo_violations += static_cast<int>(eo.cycles[k].coadaptation.at("bound_violations"));
   }
   EXPECT_GT(eo_violations, 0) << "error-only meshes violate the maximum principle";
   EXPECT_LT(co_iterations, eo_iterations);
+  // The vertices follow the error metric, only the connectivity is K⁻¹'s: at
+  // this size the estimate is 1.33× error-only's (1.51× with the K⁻¹ shape
+  // imposed on the metric, which fails this).
+  EXPECT_LE(*co.cycles.back().estimate, 1.4 * *eo.cycles.back().estimate);
 }
 
 TEST(Loop, SameInputGivesIdenticalTablesAndMeshes) {

@@ -214,20 +214,14 @@ TEST(ErrorMetric, DiffusionShapeAndAlignment) {
   const Problem problem(spec);
   Metric iso;
   iso.tensors.assign(mesh.n_vertices(), isotropic(0.05));
-  for (const bool exact : {false, true}) {
-    Metric m = iso;
-    EXPECT_EQ(intersect_diffusion_alignment(mesh, m, problem, 1.0, 1e4, exact), mesh.n_vertices());
-    for (int v = 0; v < mesh.n_vertices(); ++v) {
-      // Finer than the error metric in every direction, longer along (1, 1).
-      for (const auto& d : {std::array<double, 2>{1, 0}, {0, 1}, {1, 1}, {1, -1}})
-        EXPECT_GE(m.tensors[v].quad(d[0], d[1]), iso.tensors[v].quad(d[0], d[1]) * (1 - 1e-9));
-      EXPECT_LT(m.tensors[v].quad(1, 1), m.tensors[v].quad(1, -1));
-    }
-    const auto e2 = eigen(m.tensors[0]);
-    const double ratio = std::sqrt(e2.lambda1 / e2.lambda2);
-    if (exact)
-      EXPECT_NEAR(ratio, std::sqrt(1000.0), 1e-6);  // the K⁻¹ shape itself
-    else
-      EXPECT_NEAR(ratio, std::pow(1000.0, 0.25), 1e-6);  // circle ∩ equal-area ellipse
+  Metric m = iso;
+  EXPECT_EQ(intersect_diffusion_alignment(mesh, m, problem, 1.0, 1e4), mesh.n_vertices());
+  for (int v = 0; v < mesh.n_vertices(); ++v) {
+    // Finer than the error metric in every direction, longer along (1, 1).
+    for (const auto& d : {std::array<double, 2>{1, 0}, {0, 1}, {1, 1}, {1, -1}})
+      EXPECT_GE(m.tensors[v].quad(d[0], d[1]), iso.tensors[v].quad(d[0], d[1]) * (1 - 1e-9));
+    EXPECT_LT(m.tensors[v].quad(1, 1), m.tensors[v].quad(1, -1));
   }
+  const auto e2 = eigen(m.tensors[0]);
+  EXPECT_NEAR(std::sqrt(e2.lambda1 / e2.lambda2), std::pow(1000.0, 0.25), 1e-6);  // circle ∩ equal-area ellipse
 }

@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <set>
+#include <tuple>
 
 #include "coadapt/mesh/domain.hpp"
 #include "coadapt/mesh/quality.hpp"
@@ -113,6 +115,71 @@ TEST(Remesh, BadMetricIsRejectedWithThePoint) {
   EXPECT_INPUT_ERROR(remesh(structured_rectangle(4, 4), bad), "is not symmetric positive definite");
   const AnalyticMetric nan([](const Point2&) { return Tensor2{NAN, 0, 1}; });
   EXPECT_INPUT_ERROR(remesh(structured_rectangle(4, 4), nan), "metric at (");
+}
+
+namespace {
+// Largest P1 stiffness entry a_ij = Σ_T |T| ∇φᵢ·K∇φⱼ over the edges shared by
+// two triangles, relative to the largest diagonal entry; K constant.
+double largest_interior_offdiagonal(const Mesh& m, const Tensor2& K) {
+  std::map<std::pair<int, int>, std::pair<double, int>> a;
+  double diag = 0;
+  for (const auto& t : m.triangles) {
+    std::array<Point2, 3> g;  // |T|-scaled gradients: (−e_y, e_x)/2 with e the opposite edge
+    for (int i = 0; i < 3; ++i) {
+      const Point2& p = m.points[t[(i + 1) % 3]];
+      const Point2& q = m.points[t[(i + 2) % 3]];
+      g[i] = {-(q[1] - p[1]), q[0] - p[0]};
+    }
+    const double area2 = g[1][0] * g[2][1] - g[1][1] * g[2][0];  // 2|T|
+    auto kdot = [&](int i, int j) {
+      return (g[i][0] * (K.m11 * g[j][0] + K.m12 * g[j][1]) + g[i][1] * (K.m12 * g[j][0] + K.m22 * g[j][1])) /
+             (2 * area2);
+    };
+    for (int i = 0; i < 3; ++i) {
+      diag = std::max(diag, kdot(i, i));
+      const int x = t[i], y = t[(i + 1) % 3];
+      auto& e = a[{std::min(x, y), std::max(x, y)}];
+      e.first += kdot(i, (i + 1) % 3);
+      ++e.second;
+    }
+  }
+  double worst = -1e300;
+  for (const auto& [edge, e] : a)
+    if (e.second == 2) worst = std::max(worst, e.first);
+  return worst / diag;
+}
+}  // namespace
+
+TEST(Remesh, DelaunayReconnectInKInverseMakesAnMMatrix) {
+  // dmp-aniso's K = R(π/4) diag(1000, 1) R(π/4)ᵀ on a domain with a hole; an
+  // isotropic unit mesh has many positive off-diagonal entries for this K.
+  const Mesh input = triangulate(Domain::rectangle_with_hole(0, 1, 0, 1, 0.4, 0.6, 0.4, 0.6), {0.2});
+  Mesh m = remesh(input, AnalyticMetric([](const Point2&) { return isotropic(0.02); }));
+  const Tensor2 K{500.5, 499.5, 500.5};
+  ASSERT_GT(largest_interior_offdiagonal(m, K), 0.1);
+  const Mesh before = m;
+  const long flips = delaunay_reconnect(m, AnalyticMetric([&](const Point2&) { return inverse(K); }));
+  EXPECT_GT(flips, m.n_triangles() / 4);
+  ASSERT_TRUE(m.check().ok) << m.check().message;
+  EXPECT_LE(largest_interior_offdiagonal(m, K), 1e-12);
+  // The vertices, the boundary and its markers are those of the input.
+  EXPECT_EQ(m.points, before.points);
+  EXPECT_EQ(m.vertex_kinds, before.vertex_kinds);
+  EXPECT_EQ(m.n_triangles(), before.n_triangles());
+  EXPECT_NEAR(m.area(), before.area(), 1e-12);
+  auto marked = [](const Mesh& x) {
+    std::set<std::tuple<int, int, int>> s;
+    for (int e = 0; e < x.n_edges(); ++e)
+      s.insert({std::min(x.edges[e][0], x.edges[e][1]), std::max(x.edges[e][0], x.edges[e][1]), x.edge_markers[e]});
+    return s;
+  };
+  EXPECT_EQ(marked(m), marked(before));
+  // A fixed point: Delaunay in K⁻¹ already.
+  EXPECT_EQ(delaunay_reconnect(m, AnalyticMetric([&](const Point2&) { return inverse(K); })), 0);
+  // Isotropic K: the isotropic unit mesh needs few flips, and keeps its quality.
+  Mesh iso = before;
+  delaunay_reconnect(iso, AnalyticMetric([](const Point2&) { return isotropic(1.0); }));
+  EXPECT_LE(largest_interior_offdiagonal(iso, Tensor2{1, 0, 1}), 1e-12);
 }
 
 TEST(Acvt, LloydEnergyNeverIncreases) {

@@ -24,12 +24,17 @@
 ///    P1 matrix an M-matrix (discrete maximum principle) and the operator
 ///    look isotropic to AMG.
 ///    When u_h leaves `Problem/solution bounds` (the maximum principle is
-///    violated) on any cycle, slow or not, switch to the exact K⁻¹ shape
-///    (K-Delaunay) with w = 1 for the rest of the run.
+///    violated) on any cycle, slow or not, switch to K-Delaunay connectivity
+///    for the rest of the run: the vertices follow the error metric alone
+///    (w = 0), the remeshed mesh is reconnected Delaunay in K⁻¹
+///    (`delaunay_reconnect`), so every interior stiffness entry is ≤ 0.
+///    (Measured on dmp-aniso at 32k vertices against the exact K⁻¹ shape
+///    c·S ⊇ M used before: ZZ estimate 0.64 vs 0.97, error-only 0.57; AMG
+///    iterations 13 either way.)
 /// 2. Anisotropy cap: when the mesh's element anisotropy exceeds 8 and step 1
 ///    did not apply, halve a_max (not below 4).
 /// 3. AMG, one step: aggressive coarsening off (and never on again in the
-///    run); else, for an anisotropic mesh or K (ratio > 8), strong threshold
+///    run when the iterations were over the target, not a mere trend); else, for an anisotropic mesh or K (ratio > 8), strong threshold
 ///    0.25 → 0.5; else (iterations over the target, not a mere trend) two
 ///    smoother sweeps instead of one. (Thresholds 0.7–0.85 with l1-Gauss–Seidel
 ///    were tried and doubled the iterations on unaligned smooth-aniso meshes.)
@@ -38,8 +43,8 @@
 ///
 /// Fast cycle — relax (cheaper meshes and hierarchies): double a_max (up to
 /// `Adaptation/max anisotropy`); one level of aggressive coarsening (cheaper
-/// AMG set-up, about twice the iterations) unless it failed before or two
-/// sweeps are in use.
+/// AMG set-up, about twice the iterations) unless it failed before (over
+/// the target) or two sweeps are in use.
 /// The alignment weight is not relaxed: it is what keeps the M-matrix.
 ///
 /// Error guard: the residual estimate in the adaptation norm (L2: h_min-
@@ -79,7 +84,7 @@ struct SolverObservation {
 struct ShapeTargets {
   double max_anisotropy = 1e4;  ///< a_max: cap of the metric's size ratio
   double alignment = 0;         ///< w ∈ [0, 1]: weight of the K⁻¹ alignment
-  bool k_delaunay = false;      ///< exact K⁻¹ shape (M-matrix, maximum principle) instead of the intersection
+  bool k_delaunay = false;      ///< K⁻¹-Delaunay connectivity (M-matrix, maximum principle); w unused
   int acvt_iterations = 10;     ///< ACVT iterations of the remesher
 };
 

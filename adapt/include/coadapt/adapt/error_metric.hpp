@@ -49,17 +49,12 @@ double normalise_to_vertices(const Mesh& mesh, Metric& metric, double n_vertices
 Tensor2 diffusion_shape(const std::array<double, 3>& K, double weight, double max_anisotropy);
 
 /// Aligns the metric with K at every vertex where K is anisotropic, and
-/// returns their count.
-/// - `exact_shape` false: intersects the diffusion shape scaled to the same
-///   density (√det): elements at least as fine as both, partly aligned with
-///   K. Measured on smooth-aniso: AMG iterations 36 → 14 and the L² error
-///   0.37× (less pollution) at equal vertex count.
-/// - `exact_shape` true (K-Delaunay): replaces the tensor by the smallest
-///   multiple c S of the shape that contains it (c = λ_max(S^{-1/2} M S^{-1/2})):
-///   elements equilateral in K⁻¹, an M-matrix and the discrete maximum
-///   principle, at a higher interpolation error for solutions that are not
-///   themselves aligned with K.
+/// returns their count: intersects the diffusion shape scaled to the same
+/// density (√det), elements at least as fine as both, partly aligned with K.
+/// Measured on smooth-aniso: AMG iterations 36 → 14 and the L² error 0.37×
+/// (less pollution) at equal vertex count. (The maximum principle needs the
+/// K⁻¹-Delaunay connectivity instead: `delaunay_reconnect` in the K⁻¹ metric.)
 int intersect_diffusion_alignment(const Mesh& mesh, Metric& metric, const Problem& problem, double weight,
-                                  double max_anisotropy, bool exact_shape = false);
+                                  double max_anisotropy);
 
 }  // namespace coadapt

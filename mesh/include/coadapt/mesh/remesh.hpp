@@ -101,4 +101,14 @@ struct RemeshReport {
 Mesh remesh(const Mesh& mesh, const MetricField& metric, const RemeshOptions& options = {},
             RemeshReport* report = nullptr);
 
+/// Reconnects `mesh` by Delaunay flips in `metric` (the interior edges that
+/// carry no marker; vertices stay) to a fixed point, at most `max_sweeps`
+/// sweeps. In a constant metric this is the Delaunay triangulation of the
+/// vertices in that metric (an affine image of the Euclidean one), so it
+/// terminates; with M = K⁻¹ it makes the P1 stiffness matrix of −∇·(K∇u)
+/// an M-matrix on the interior edges. Exact orientation tests: no flip
+/// inverts a triangle. Returns the number of flips.
+long delaunay_reconnect(Mesh& mesh, const MetricField& metric, int max_sweeps = 200);
+
 }  // namespace coadapt
+
