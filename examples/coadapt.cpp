@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "coadapt/mesh/resources.hpp"
 #include "coadapt/adapt/adaptive_loop.hpp"
 #include "coadapt/adapt/convergence_table.hpp"
 #include "coadapt/adapt/svg_plot.hpp"
@@ -253,6 +254,7 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  coadapt::tune_allocator();
   coadapt::MpiSession mpi(argc, argv);
   try {
     return run(argc, argv);

@@ -48,6 +48,27 @@ std::vector<EdgeRef> collect_edges(const WorkMesh& w, Keep keep, int since = 0) 
   return out;
 }
 
+/// Orders `edges` by length classes of ratio 2^(1/8), the longest class first
+/// when `longest_first` (splits), else the shortest (collapses), and in
+/// collection order (mesh order) within a class: a stable counting sort. A
+/// global length order would visit the mesh at random (a cache miss per edge
+/// at 10⁶ vertices); within a class of 9 % the order hardly matters to the
+/// result, and the processing stays deterministic.
+void order_by_length_class(std::vector<EdgeRef>& edges, bool longest_first, std::vector<EdgeRef>& scratch) {
+  constexpr int kLow = -256, kHigh = 255;  // classes beyond are clamped
+  auto cls = [&](double l) {
+    const double c = std::floor(8 * std::log2(l));
+    const int k = c < kLow ? kLow : c > kHigh ? kHigh : static_cast<int>(c);
+    return longest_first ? kHigh - k : k - kLow;
+  };
+  std::vector<int> start(kHigh - kLow + 2, 0);
+  for (const auto& e : edges) ++start[cls(e.length) + 1];
+  for (std::size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
+  scratch.resize(edges.size());
+  for (const auto& e : edges) scratch[start[cls(e.length)]++] = e;
+  edges.swap(scratch);
+}
+
 /// ∫√det M over the live triangles (vertex tensors averaged per triangle).
 double work_complexity(const WorkMesh& w) {
   double c = 0;
@@ -66,9 +87,8 @@ constexpr double kUnrealisableFactor = 8;
 
 long split_pass(WorkMesh& w, double max_vertices = 1e300, int since = 0) {
   auto edges = collect_edges(w, [](double l) { return l > kLongEdge; }, since);
-  std::sort(edges.begin(), edges.end(), [](const EdgeRef& x, const EdgeRef& y) {
-    return x.length != y.length ? x.length > y.length : (x.a != y.a ? x.a < y.a : x.b < y.b);
-  });
+  std::vector<EdgeRef> scratch;
+  order_by_length_class(edges, true, scratch);
   long n = 0;
   for (const auto& e : edges) {
     int t = e.t, i = e.i;
@@ -85,9 +105,8 @@ long split_pass(WorkMesh& w, double max_vertices = 1e300, int since = 0) {
 
 long collapse_pass(WorkMesh& w, int since = 0) {
   auto edges = collect_edges(w, [](double l) { return l < kShortEdge; }, since);
-  std::sort(edges.begin(), edges.end(), [](const EdgeRef& x, const EdgeRef& y) {
-    return x.length != y.length ? x.length < y.length : (x.a != y.a ? x.a < y.a : x.b < y.b);
-  });
+  std::vector<EdgeRef> scratch;
+  order_by_length_class(edges, false, scratch);
   long n = 0;
   for (const auto& e : edges) {
     if (w.vdead[e.a] || w.vdead[e.b]) continue;

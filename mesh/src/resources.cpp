@@ -1,9 +1,13 @@
 #include "coadapt/mesh/resources.hpp"
 
 #include <sys/resource.h>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <cmath>
 #include <fstream>
 #include <string>
@@ -11,6 +15,14 @@
 #include "coadapt/mesh/error.hpp"
 
 namespace coadapt {
+
+void tune_allocator() {
+#if defined(__GLIBC__)
+  if (!std::getenv("MALLOC_MMAP_THRESHOLD_")) ::mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  if (!std::getenv("MALLOC_TRIM_THRESHOLD_")) ::mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  if (!std::getenv("MALLOC_TOP_PAD_")) ::mallopt(M_TOP_PAD, 64 << 20);
+#endif
+}
 
 double available_memory_bytes() {
   double bytes = 0;

@@ -134,7 +134,7 @@ TEST(Loop, PoissonAdaptsAtTheOptimalRatesWithAccurateEstimates) {
 TEST(Loop, DmpAnisoCoadaptedKeepsTheMaximumPrincipleAndErrorOnlyDoesNot) {
   StudyOptions o;
   o.write_cycle_files = false;
-  const std::vector<std::string> sets{"Adaptation/cycles=4", "Adaptation/initial complexity=400"};
+  const std::vector<std::string> sets{"Adaptation/cycles=5", "Adaptation/initial complexity=400"};
   const StudyReport co = run_adaptive_study(suite_problem("dmp-aniso", sets), o);
   auto eo_sets = sets;
   eo_sets.push_back("Co-adaptation/enabled=false");
@@ -156,9 +156,10 @@ TEST(Loop, DmpAnisoCoadaptedKeepsTheMaximumPrincipleAndErrorOnlyDoesNot) {
   EXPECT_GT(eo_violations, 0) << "error-only meshes violate the maximum principle";
   EXPECT_LT(co_iterations, eo_iterations);
   // The vertices follow the error metric, only the connectivity is K⁻¹'s: at
-  // this size the estimate is 1.33× error-only's (1.51× with the K⁻¹ shape
-  // imposed on the metric, which fails this).
-  EXPECT_LE(*co.cycles.back().estimate, 1.4 * *eo.cycles.back().estimate);
+  // 3.3k vertices the estimate is 1.09× error-only's (1.43× with the K⁻¹
+  // shape imposed on the metric, which fails this; on the coarse first
+  // cycles both are 1.5–3×).
+  EXPECT_LE(*co.cycles.back().estimate, 1.25 * *eo.cycles.back().estimate);
 }
 
 TEST(Loop, SameInputGivesIdenticalTablesAndMeshes) {

@@ -18,6 +18,7 @@
 #include <fstream>
 #include <string>
 
+#include "coadapt/mesh/resources.hpp"
 #include "coadapt/mesh/domain.hpp"
 #include "coadapt/mesh/remesh.hpp"
 
@@ -46,6 +47,7 @@ static double cgal_lloyd_iteration_seconds(int target_vertices, int& n_vertices)
 }
 
 int main(int argc, char** argv) {
+  coadapt::tune_allocator();
   double h0 = 5e-4, H = 8e-3;
   int n_lloyd = 50, n_lbfgs = 50;
   bool cgal = false;

@@ -16,6 +16,7 @@
 #include <fstream>
 #include <string>
 
+#include "coadapt/mesh/resources.hpp"
 #include "coadapt/mesh/domain.hpp"
 #include "coadapt/solver/fe_problem.hpp"
 #include "coadapt/solver/mpi.hpp"
@@ -97,6 +98,7 @@ static RawResult raw_hypre(const CsrMatrix& A, const std::vector<double>& b, dou
 }
 
 int main(int argc, char** argv) {
+  coadapt::tune_allocator();
   MpiSession mpi(argc, argv);
   double h = 0.0063;
   int refinements = 2, repeat = 2;

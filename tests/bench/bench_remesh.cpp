@@ -20,6 +20,7 @@
 
 #include <filesystem>
 
+#include "coadapt/mesh/resources.hpp"
 #include "coadapt/mesh/domain.hpp"
 #include "coadapt/mesh/io.hpp"
 #include "coadapt/mesh/remesh.hpp"
@@ -91,6 +92,7 @@ bool run_freefem(const Case& c, bool lin, double expected, const AnalyticMetric&
 }  // namespace
 
 int main(int argc, char** argv) {
+  coadapt::tune_allocator();
   std::string sizes = "all", json, method = "lbfgs", only;
   int acvt = 10;
   bool verbose = false;
