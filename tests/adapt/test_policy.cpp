@@ -39,7 +39,8 @@ TEST(Policy, MMatrixViolationsOnAnisotropicDiffusionRaiseTheAlignment) {
   EXPECT_DOUBLE_EQ(d.numbers.at("iterations"), 30);
   EXPECT_DOUBLE_EQ(d.numbers.at("positive_offdiagonal_share"), 0.9);
   EXPECT_DOUBLE_EQ(d.numbers.at("alignment"), 1.0);
-  EXPECT_DOUBLE_EQ(p.amg().strong_threshold, 0.5);  // anisotropic operator
+  EXPECT_DOUBLE_EQ(p.amg().strong_threshold, 0.25);  // never raised: measured worse on every suite problem
+  EXPECT_EQ(p.amg().sweeps, 2);                       // over the target: two sweeps
   // A small violation share steps by one half.
   CoadaptationPolicy q(file_with(), 1000.0);
   q.update(observe(30, 0.46, 100));
@@ -54,18 +55,33 @@ TEST(Policy, MMatrixViolationsOnAnisotropicDiffusionRaiseTheAlignment) {
 
 TEST(Policy, FastCyclesRelaxAndSlowOnesUndoTheRelaxation) {
   CoadaptationPolicy p(file_with({"Adaptation/max anisotropy=100"}), 1.0);
-  p.update(observe(30, 0.46, 0, 100));  // a_max 100 -> 50
+  p.update(observe(30, 0.46, 0, 100));  // a_max 100 -> 50, two sweeps
   EXPECT_DOUBLE_EQ(p.shape().max_anisotropy, 50);
+  EXPECT_EQ(p.amg().sweeps, 2);
   const auto d = p.update(observe(5, 0.01));
   EXPECT_NE(d.text.find("fast"), std::string::npos) << d.text;
   EXPECT_DOUBLE_EQ(p.shape().max_anisotropy, 100);
-  EXPECT_EQ(p.amg().aggressive_levels, 1);
-  p.update(observe(25, 0.4));
-  EXPECT_EQ(p.amg().aggressive_levels, 0);
-  p.update(observe(5, 0.01));
-  EXPECT_EQ(p.amg().aggressive_levels, 0) << "aggressive coarsening failed once: not again";
-  const auto on = p.update(observe(8, 0.1));
+  EXPECT_EQ(p.amg().aggressive_levels, 0) << "two sweeps in use: no aggressive coarsening";
+
+  CoadaptationPolicy q(file_with(), 1.0);
+  q.update(observe(5, 0.01));
+  EXPECT_EQ(q.amg().aggressive_levels, 1);
+  q.update(observe(25, 0.4));
+  EXPECT_EQ(q.amg().aggressive_levels, 0);
+  q.update(observe(5, 0.01));
+  EXPECT_EQ(q.amg().aggressive_levels, 0) << "aggressive coarsening failed once (over the target): not again";
+  const auto on = q.update(observe(8, 0.1));
   EXPECT_NE(on.text.find("on target"), std::string::npos) << on.text;
+
+  // A trend alone (14 its, growing, target 15) switches it off but may try again.
+  CoadaptationPolicy r(file_with(), 1.0);
+  r.update(observe(5, 0.01));
+  r.update(observe(10, 0.1));
+  const auto t = r.update(observe(14, 0.19));
+  EXPECT_NE(t.text.find("slow trend"), std::string::npos) << t.text;
+  EXPECT_EQ(r.amg().aggressive_levels, 0);
+  r.update(observe(5, 0.01));
+  EXPECT_EQ(r.amg().aggressive_levels, 1);
 }
 
 TEST(Policy, TrendTriggersBeforeTheTargetIsExceeded) {
