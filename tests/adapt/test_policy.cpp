@@ -39,8 +39,7 @@ TEST(Policy, MMatrixViolationsOnAnisotropicDiffusionRaiseTheAlignment) {
   EXPECT_DOUBLE_EQ(d.numbers.at("iterations"), 30);
   EXPECT_DOUBLE_EQ(d.numbers.at("positive_offdiagonal_share"), 0.9);
   EXPECT_DOUBLE_EQ(d.numbers.at("alignment"), 1.0);
-  EXPECT_DOUBLE_EQ(p.amg().strong_threshold, 0.25);  // never raised: measured worse on every suite problem
-  EXPECT_EQ(p.amg().sweeps, 2);                       // over the target: two sweeps
+  EXPECT_DOUBLE_EQ(p.amg().strong_threshold, 0.5);  // anisotropic operator
   // A small violation share steps by one half.
   CoadaptationPolicy q(file_with(), 1000.0);
   q.update(observe(30, 0.46, 100));
@@ -55,8 +54,10 @@ TEST(Policy, MMatrixViolationsOnAnisotropicDiffusionRaiseTheAlignment) {
 
 TEST(Policy, FastCyclesRelaxAndSlowOnesUndoTheRelaxation) {
   CoadaptationPolicy p(file_with({"Adaptation/max anisotropy=100"}), 1.0);
-  p.update(observe(30, 0.46, 0, 100));  // a_max 100 -> 50, two sweeps
+  p.update(observe(30, 0.46, 0, 100));  // a_max 100 -> 50, strong threshold 0.5
   EXPECT_DOUBLE_EQ(p.shape().max_anisotropy, 50);
+  EXPECT_DOUBLE_EQ(p.amg().strong_threshold, 0.5);
+  p.update(observe(30, 0.46, 0, 2));  // still over: two sweeps
   EXPECT_EQ(p.amg().sweeps, 2);
   const auto d = p.update(observe(5, 0.01));
   EXPECT_NE(d.text.find("fast"), std::string::npos) << d.text;

@@ -34,12 +34,16 @@
 /// 2. Anisotropy cap: when the mesh's element anisotropy exceeds 8 and step 1
 ///    did not apply, halve a_max (not below 4).
 /// 3. AMG, one step: aggressive coarsening off (and never on again in the
-///    run when the iterations were over the target, not a mere trend); else
-///    (iterations over the target, not a mere trend) two smoother sweeps
-///    instead of one. No strength-threshold step: on the error-only meshes of
-///    smooth-aniso, boundary-layer, internal-layer and dmp-aniso, 0.5 instead
-///    of 0.25 took more iterations on every cycle from the fourth (final
-///    cycle 36 → 44, 30 → 36, 39 → 48, 23 → 27), 0.7–0.9 more still; HMIS,
+///    run when the iterations were over the target, not a mere trend); else,
+///    for an anisotropic mesh or K (ratio > 8), strong threshold 0.25 → 0.5;
+///    else (iterations over the target, not a mere trend) two smoother sweeps
+///    instead of one. Measured: on unaligned (error-only) meshes of the four
+///    anisotropic suite problems 0.5 takes ≈ 20 % more iterations than 0.25
+///    at equal solve time (sparser coarse levels, cheaper set-up and
+///    V-cycles); on smooth-aniso's aligned co-adapted meshes it cuts the
+///    cumulative solve time by 7 % (solve cut 1.69× vs 1.58×, three runs
+///    each). Thresholds 0.7–0.9 take more iterations still (0.7–0.85 with
+///    l1-Gauss–Seidel doubled them on unaligned smooth-aniso meshes); HMIS,
 ///    PMIS, Falgout and classical interpolation differ by ±10 %.
 /// 4. Minimum quality: when the mesh's metric quality minimum is below
 ///    `Co-adaptation/min quality`, double the ACVT iterations (to 40).
