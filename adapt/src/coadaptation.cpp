@@ -123,7 +123,7 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
       // trend alone is a forecast: a later fast cycle may try it again).
       aggressive_failed_ = aggressive_failed_ || over;
       actions.push_back("AMG aggressive coarsening off");
-    } else if ((obs.mesh_anisotropy_max > 8 || diffusion_anisotropy_ > 8) && amg_.strong_threshold < 0.5) {
+    } else if (diffusion_anisotropy_ > 8 && amg_.strong_threshold < 0.5) {
       const double before = amg_.strong_threshold;
       amg_.strong_threshold = 0.5;
       actions.push_back("anisotropic operator: AMG strong threshold " + fmt(before) + " -> 0.5");

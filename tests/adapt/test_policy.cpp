@@ -54,10 +54,9 @@ TEST(Policy, MMatrixViolationsOnAnisotropicDiffusionRaiseTheAlignment) {
 
 TEST(Policy, FastCyclesRelaxAndSlowOnesUndoTheRelaxation) {
   CoadaptationPolicy p(file_with({"Adaptation/max anisotropy=100"}), 1.0);
-  p.update(observe(30, 0.46, 0, 100));  // a_max 100 -> 50, strong threshold 0.5
+  p.update(observe(30, 0.46, 0, 100));  // a_max 100 -> 50, two sweeps
   EXPECT_DOUBLE_EQ(p.shape().max_anisotropy, 50);
-  EXPECT_DOUBLE_EQ(p.amg().strong_threshold, 0.5);
-  p.update(observe(30, 0.46, 0, 2));  // still over: two sweeps
+  EXPECT_DOUBLE_EQ(p.amg().strong_threshold, 0.25) << "isotropic K: no strength-threshold step";
   EXPECT_EQ(p.amg().sweeps, 2);
   const auto d = p.update(observe(5, 0.01));
   EXPECT_NE(d.text.find("fast"), std::string::npos) << d.text;

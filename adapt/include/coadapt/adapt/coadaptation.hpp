@@ -35,14 +35,16 @@
 ///    did not apply, halve a_max (not below 4).
 /// 3. AMG, one step: aggressive coarsening off (and never on again in the
 ///    run when the iterations were over the target, not a mere trend); else,
-///    for an anisotropic mesh or K (ratio > 8), strong threshold 0.25 → 0.5;
-///    else (iterations over the target, not a mere trend) two smoother sweeps
+///    for an anisotropic K (ratio > 8), strong threshold 0.25 → 0.5; else
+///    (iterations over the target, not a mere trend) two smoother sweeps
 ///    instead of one. Measured: on unaligned (error-only) meshes of the four
 ///    anisotropic suite problems 0.5 takes ≈ 20 % more iterations than 0.25
 ///    at equal solve time (sparser coarse levels, cheaper set-up and
 ///    V-cycles); on smooth-aniso's aligned co-adapted meshes it cuts the
 ///    cumulative solve time by 7 % (solve cut 1.69× vs 1.58×, three runs
-///    each). Thresholds 0.7–0.9 take more iterations still (0.7–0.85 with
+///    each); for an isotropic K on an anisotropic mesh (internal-layer) it
+///    raised the maximum to 21 iterations and the solve time (cut 1.22× vs
+///    1.34× without it), so the step is for anisotropic K only. Thresholds 0.7–0.9 take more iterations still (0.7–0.85 with
 ///    l1-Gauss–Seidel doubled them on unaligned smooth-aniso meshes); HMIS,
 ///    PMIS, Falgout and classical interpolation differ by ±10 %.
 /// 4. Minimum quality: when the mesh's metric quality minimum is below
