@@ -66,8 +66,17 @@ std::vector<Tensor2> error_model(const MeshTopology& topo, const NodalField& u, 
 
 Metric lp_shape(const std::vector<Tensor2>& Q, int degree, ErrorNorm norm) {
   COADAPT_CHECK(degree == 1 || degree == 2, "error metric for degree ", degree);
-  const int r = norm == ErrorNorm::H1 ? degree : degree + 1;
-  const double exponent = norm == ErrorNorm::Linf ? 0.0 : -1.0 / (2.0 * r + 2.0);
+  // The model error of order r in h (r = p + 1 for u, r = p for ∇u) is
+  // |D| h^r with Q ∝ |D|^{2/(p+1)} (det Q ∝ |D|^{4/(p+1)}). In 2D, with the
+  // vertex density d ∝ h⁻², minimising ∫ |D|^q d^{−rq/2} at fixed ∫ d gives
+  // d ∝ |D|^{2q/(rq+2)}, so √det M = det(Q)^{1/2−α} with
+  // α = ((r − p − 1) q + 2) / (2 (r q + 2)): 1/(2p + 4) for L², 0 for H¹
+  // (the gradient error is graded like Q itself), 0 for L∞ (q → ∞).
+  const int p = degree;
+  const int r = norm == ErrorNorm::H1 ? p : p + 1;
+  const double q = 2;
+  const double alpha = norm == ErrorNorm::Linf ? 0.0 : ((r - p - 1) * q + 2) / (2 * (r * q + 2));
+  const double exponent = -alpha;
   Metric m;
   m.tensors.resize(Q.size());
   for (std::size_t v = 0; v < Q.size(); ++v) m.tensors[v] = std::pow(Q[v].det(), exponent) * Q[v];

@@ -167,10 +167,11 @@ TEST(Estimators, ResidualEstimateOfTheExactDiscreteLinearSolutionIsZero) {
 }
 
 TEST(ErrorMetric, LpShapeExponentsAndNormalisation) {
-  // Q = λ I: L2/P1 shape det(Q)^{-1/6} Q = λ^{2/3} I; H1/P1: λ^{1/2} I; Linf: Q.
+  // Q = λ I: L2/P1 shape det(Q)^{-1/6} Q = λ^{2/3} I; H1: Q (any degree); Linf: Q.
   const std::vector<Tensor2> Q{Tensor2{64, 0, 64}};
   EXPECT_NEAR(lp_shape(Q, 1, ErrorNorm::L2).tensors[0].m11, std::pow(64.0, 2.0 / 3.0), 1e-9);
-  EXPECT_NEAR(lp_shape(Q, 1, ErrorNorm::H1).tensors[0].m11, 8.0, 1e-9);
+  EXPECT_NEAR(lp_shape(Q, 1, ErrorNorm::H1).tensors[0].m11, 64.0, 1e-9);
+  EXPECT_NEAR(lp_shape(Q, 2, ErrorNorm::H1).tensors[0].m11, 64.0, 1e-9);
   EXPECT_NEAR(lp_shape(Q, 1, ErrorNorm::Linf).tensors[0].m11, 64.0, 1e-9);
   // P2 L2: order 3, det^{-1/8}.
   EXPECT_NEAR(lp_shape(Q, 2, ErrorNorm::L2).tensors[0].m11, std::pow(64.0, 0.75), 1e-9);

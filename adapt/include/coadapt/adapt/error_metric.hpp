@@ -29,11 +29,15 @@ std::vector<Tensor2> error_model(const MeshTopology& topo, const NodalField& u, 
 /// The P2 error model tensor of one cubic form (see `error_model`).
 Tensor2 metric_from_cubic(const CubicForm& t);
 
-/// Lp-optimal shape of the metric for an error of order r = p + 1 in L² and
-/// L∞, r = p in H¹: M = det(Q)^{−1/(r q + 2)} Q with q = 2 (L², H¹) or
-/// q = ∞ (L∞: M = Q) — the minimiser of the Lp norm of the model error for a
-/// fixed complexity (Loseille–Alauzet, extended to degree p). The scale is
-/// arbitrary: `normalise_to_vertices` fixes it.
+/// Lq-optimal shape of the metric M = det(Q)^{−α} Q, the minimiser of the
+/// Lq norm of the model error |D| h^r at a fixed complexity (2D): the vertex
+/// density goes like |D|^{2q/(rq+2)}, so α = ((r − p − 1) q + 2) / (2(rq + 2))
+/// with r = p + 1 for L² (q = 2: α = 1/(2p + 4), Loseille–Alauzet's
+/// det^{−1/6} for P1) and r = p for H¹ (α = 0: the gradient error is graded
+/// like Q itself), α = 0 for L∞. (Until this version H¹ used
+/// α = 1/(2p + 2), which under-refines where |D| is large: on wavefront-mild
+/// at 15.9k vertices its H¹ error was 0.0608 against 0.0520 with α = 0.)
+/// The scale is arbitrary: `normalise_to_vertices` fixes it.
 Metric lp_shape(const std::vector<Tensor2>& Q, int degree, ErrorNorm norm);
 
 /// Scales the metric so that a unit mesh has `n_vertices` vertices (2C/√3),
