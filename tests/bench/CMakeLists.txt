@@ -18,3 +18,6 @@ add_executable(bench_acvt bench_acvt.cpp)
 target_link_libraries(bench_acvt PRIVATE coadapt::mesh CGAL::CGAL)
 add_test(NAME bench.acvt_smoke COMMAND bench_acvt --h0 1.5e-3 --H 0.025 --lloyd 3 --lbfgs 3)
 set_tests_properties(bench.acvt_smoke PROPERTIES TIMEOUT 120)
+
+add_executable(reference_error reference_error.cpp)
+target_link_libraries(reference_error PRIVATE coadapt::mesh)
