@@ -8,27 +8,18 @@
 
 namespace coadapt {
 
-namespace {
-
-// Dunavant's 7-point rule, exact to degree 5 (barycentric points, weights summing to 1).
-struct QPoint {
-  std::array<double, 3> b;
-  double w;
-};
-const std::array<QPoint, 7>& dunavant5() {
-  static const std::array<QPoint, 7> rule = [] {
+const std::array<TriangleQuadraturePoint, 7>& triangle_quadrature_degree5() {
+  static const std::array<TriangleQuadraturePoint, 7> rule = [] {
+    using Q = TriangleQuadraturePoint;
     const double a1 = 0.059715871789770, b1 = 0.470142064105115, w1 = 0.132394152788506;
     const double a2 = 0.797426985353087, b2 = 0.101286507323456, w2 = 0.125939180544827;
-    return std::array<QPoint, 7>{QPoint{{1.0 / 3, 1.0 / 3, 1.0 / 3}, 0.225},
-                                 QPoint{{a1, b1, b1}, w1},
-                                 QPoint{{b1, a1, b1}, w1},
-                                 QPoint{{b1, b1, a1}, w1},
-                                 QPoint{{a2, b2, b2}, w2},
-                                 QPoint{{b2, a2, b2}, w2},
-                                 QPoint{{b2, b2, a2}, w2}};
+    return std::array<Q, 7>{Q{{1.0 / 3, 1.0 / 3, 1.0 / 3}, 0.225}, Q{{a1, b1, b1}, w1}, Q{{b1, a1, b1}, w1},
+                            Q{{b1, b1, a1}, w1}, Q{{a2, b2, b2}, w2}, Q{{b2, a2, b2}, w2}, Q{{b2, b2, a2}, w2}};
   }();
   return rule;
 }
+
+namespace {
 
 Point2 at(const Mesh& mesh, int t, const std::array<double, 3>& b) {
   const auto& tri = mesh.triangles[t];
@@ -66,7 +57,7 @@ ErrorEstimate zz_estimate(const MeshTopology& topo, const NodalField& u, Gradien
     const auto& tri = mesh.triangles[t];
     const double area = signed_area(mesh.points[tri[0]], mesh.points[tri[1]], mesh.points[tri[2]]);
     double s = 0;
-    for (const auto& q : dunavant5()) {
+    for (const auto& q : triangle_quadrature_degree5()) {
       const auto g = field_gradient(topo, u, t, q.b);
       const double ex = field_value(topo, gx, t, q.b) - g[0];
       const double ey = field_value(topo, gy, t, q.b) - g[1];
@@ -95,7 +86,7 @@ ErrorEstimate residual_estimate(const MeshTopology& topo, const NodalField& u, c
     hmin[t] = 2 * area[t] / longest;
     const Tensor2 H = field_hessian(topo, u, t);
     double r2 = 0;
-    for (const auto& q : dunavant5()) {
+    for (const auto& q : triangle_quadrature_degree5()) {
       const Point2 x = at(mesh, t, q.b);
       const auto K = problem.diffusion(x);
       const double div = K[0] * H.m11 + 2 * K[1] * H.m12 + K[2] * H.m22;

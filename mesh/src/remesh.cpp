@@ -54,19 +54,20 @@ std::vector<EdgeRef> collect_edges(const WorkMesh& w, Keep keep, int since = 0) 
 /// global length order would visit the mesh at random (a cache miss per edge
 /// at 10⁶ vertices); within a class of 9 % the order hardly matters to the
 /// result, and the processing stays deterministic.
-void order_by_length_class(std::vector<EdgeRef>& edges, bool longest_first, std::vector<EdgeRef>& scratch) {
+void order_by_length_class(std::vector<EdgeRef>& edges, bool longest_first) {
   constexpr int kLow = -256, kHigh = 255;  // classes beyond are clamped
-  auto cls = [&](double l) {
-    const double c = std::floor(8 * std::log2(l));
-    const int k = c < kLow ? kLow : c > kHigh ? kHigh : static_cast<int>(c);
-    return longest_first ? kHigh - k : k - kLow;
-  };
+  std::vector<int> cls(edges.size());
   std::vector<int> start(kHigh - kLow + 2, 0);
-  for (const auto& e : edges) ++start[cls(e.length) + 1];
+  for (std::size_t e = 0; e < edges.size(); ++e) {
+    const double c = std::floor(8 * std::log2(edges[e].length));
+    const int k = c < kLow ? kLow : c > kHigh ? kHigh : static_cast<int>(c);
+    cls[e] = longest_first ? kHigh - k : k - kLow;
+    ++start[cls[e] + 1];
+  }
   for (std::size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
-  scratch.resize(edges.size());
-  for (const auto& e : edges) scratch[start[cls(e.length)]++] = e;
-  edges.swap(scratch);
+  std::vector<EdgeRef> sorted(edges.size());
+  for (std::size_t e = 0; e < edges.size(); ++e) sorted[start[cls[e]]++] = edges[e];
+  edges.swap(sorted);
 }
 
 /// ∫√det M over the live triangles (vertex tensors averaged per triangle).
@@ -87,8 +88,7 @@ constexpr double kUnrealisableFactor = 8;
 
 long split_pass(WorkMesh& w, double max_vertices = 1e300, int since = 0) {
   auto edges = collect_edges(w, [](double l) { return l > kLongEdge; }, since);
-  std::vector<EdgeRef> scratch;
-  order_by_length_class(edges, true, scratch);
+  order_by_length_class(edges, true);
   long n = 0;
   for (const auto& e : edges) {
     int t = e.t, i = e.i;
@@ -105,8 +105,7 @@ long split_pass(WorkMesh& w, double max_vertices = 1e300, int since = 0) {
 
 long collapse_pass(WorkMesh& w, int since = 0) {
   auto edges = collect_edges(w, [](double l) { return l < kShortEdge; }, since);
-  std::vector<EdgeRef> scratch;
-  order_by_length_class(edges, false, scratch);
+  order_by_length_class(edges, false);
   long n = 0;
   for (const auto& e : edges) {
     if (w.vdead[e.a] || w.vdead[e.b]) continue;

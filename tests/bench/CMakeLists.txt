@@ -20,4 +20,4 @@ add_test(NAME bench.acvt_smoke COMMAND bench_acvt --h0 1.5e-3 --H 0.025 --lloyd 
 set_tests_properties(bench.acvt_smoke PROPERTIES TIMEOUT 120)
 
 add_executable(reference_error reference_error.cpp)
-target_link_libraries(reference_error PRIVATE coadapt::mesh)
+target_link_libraries(reference_error PRIVATE coadapt::adapt)

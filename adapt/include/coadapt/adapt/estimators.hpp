@@ -3,12 +3,22 @@
 /// A posteriori error estimators for P1/P2 solutions: the ZZ recovery-based
 /// estimator and the residual estimator with anisotropic scaling (Kunert).
 
+#include <array>
 #include <vector>
 
 #include "coadapt/adapt/recovery.hpp"
 #include "coadapt/solver/problem.hpp"
 
 namespace coadapt {
+
+/// A point of a triangle quadrature rule: barycentric coordinates and a
+/// weight (the weights sum to 1; multiply by the area).
+struct TriangleQuadraturePoint {
+  std::array<double, 3> b;
+  double w;
+};
+/// Dunavant's 7-point rule, exact to degree 5 (the estimators' rule).
+const std::array<TriangleQuadraturePoint, 7>& triangle_quadrature_degree5();
 
 /// η² per triangle and η = √Σ η_K².
 struct ErrorEstimate {
