@@ -52,11 +52,17 @@ public:
     return e;
   }
 
-  /// E alone (the line search's function value): per triangle, no regions stored.
-  double energy() {
+  /// E alone (the line search's function value): per triangle, no regions
+  /// stored; NaN as soon as a triangle is not positively oriented (exact),
+  /// in the same pass (one sweep over the triangles per trial step).
+  double energy_if_valid() {
     double e = 0;
-    for (int t = 0; t < w_.n_triangle_slots(); ++t)
-      if (w_.alive(t)) e += add_shares<true>(t);
+    for (int t = 0; t < w_.n_triangle_slots(); ++t) {
+      if (!w_.alive(t)) continue;
+      const auto& x = w_.v[t];
+      if (orient2d(w_.p[x[0]], w_.p[x[1]], w_.p[x[2]]) <= 0) return std::nan("");
+      e += add_shares<true>(t);
+    }
     return e;
   }
 
@@ -250,16 +256,6 @@ public:
     return flips;
   }
 
-  /// All triangles positively oriented (exact)?
-  bool all_valid() const {
-    for (int t = 0; t < w_.n_triangle_slots(); ++t) {
-      if (!w_.alive(t)) continue;
-      const auto& x = w_.v[t];
-      if (orient2d(w_.p[x[0]], w_.p[x[1]], w_.p[x[2]]) <= 0) return false;
-    }
-    return true;
-  }
-
   WorkMesh& w_;
   const AcvtOptions& o_;
   std::vector<Tensor2> fm_;                     ///< the field's metric at the vertices
@@ -422,11 +418,11 @@ void lbfgs(Acvt& s, const AcvtOptions& o, AcvtReport& r, Clock::time_point start
         else
           w.p[a] = {base[a][0] + step * d[first[k]] * s.dir_[a][0], base[a][1] + step * d[first[k]] * s.dir_[a][1]};
       }
-      if (!s.all_valid()) {
+      f_new = s.energy_if_valid();
+      if (std::isnan(f_new)) {
         ++r.rejected_moves;
         continue;
       }
-      f_new = s.energy();
       if (f_new <= f + 1e-4 * step * slope) {
         accepted = true;
         break;

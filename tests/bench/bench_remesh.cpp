@@ -6,7 +6,7 @@
 // adaptmesh passes re-evaluating the metric on the new mesh, no metric
 // smoothing: ratio=0) and its mesh is measured with the same code.
 //
-//   bench_remesh [--sizes small|medium|all] [--acvt N] [--method lloyd|lbfgs] [--no-freefem] [--verbose] [--repeat N] [--only linear-2d|circle] [--json FILE]
+//   bench_remesh [--sizes small|medium|all] [--acvt N] [--smooth N] [--method lloyd|lbfgs] [--no-freefem] [--verbose] [--repeat N] [--only linear-2d|circle] [--json FILE]
 #include <unistd.h>
 
 #include <algorithm>
@@ -95,6 +95,7 @@ int main(int argc, char** argv) {
   coadapt::tune_allocator();
   std::string sizes = "all", json, method = "lbfgs", only;
   int acvt = 10;
+  int smooth = RemeshOptions{}.smoothing_sweeps;
   bool verbose = false;
   int repeat = 1;
   bool freefem = std::system("command -v FreeFem++-nw > /dev/null 2>&1") == 0;
@@ -102,6 +103,7 @@ int main(int argc, char** argv) {
     const std::string a = argv[i];
     if (a == "--sizes" && i + 1 < argc) sizes = argv[++i];
     else if (a == "--acvt" && i + 1 < argc) acvt = std::stoi(argv[++i]);
+    else if (a == "--smooth" && i + 1 < argc) smooth = std::stoi(argv[++i]);
     else if (a == "--method" && i + 1 < argc) method = argv[++i];
     else if (a == "--json" && i + 1 < argc) json = argv[++i];
     else if (a == "--no-freefem") freefem = false;
@@ -109,7 +111,7 @@ int main(int argc, char** argv) {
     else if (a == "--repeat" && i + 1 < argc) repeat = std::max(1, std::stoi(argv[++i]));
     else if (a == "--only" && i + 1 < argc) only = argv[++i];
     else {
-      std::fprintf(stderr, "usage: bench_remesh [--sizes small|medium|all] [--acvt N] [--method lloyd|lbfgs] [--no-freefem] [--verbose] [--repeat N] [--only linear-2d|circle] [--json FILE]\n");
+      std::fprintf(stderr, "usage: bench_remesh [--sizes small|medium|all] [--acvt N] [--smooth N] [--method lloyd|lbfgs] [--no-freefem] [--verbose] [--repeat N] [--only linear-2d|circle] [--json FILE]\n");
       return 1;
     }
   }
@@ -133,6 +135,7 @@ int main(int argc, char** argv) {
     AnalyticMetric field([&](const Point2& p) { return lin ? linear2d(p, c.h0, c.H) : circle(p, c.h0, c.H); });
     RemeshOptions o;
     o.acvt.iterations = acvt;
+    o.smoothing_sweeps = smooth;
     o.acvt.method = method == "lloyd" ? AcvtMethod::Lloyd : AcvtMethod::Lbfgs;
     if (verbose) o.progress = [](const std::string& s) { std::printf("  %s\n", s.c_str()); };
     RemeshReport r;
