@@ -93,7 +93,7 @@ double normalise_to_vertices(const Mesh& mesh, Metric& metric, double n_vertices
   for (int it = 0; it < 8; ++it) {
     for (std::size_t v = 0; v < shape.tensors.size(); ++v)
       metric.tensors[v] = bound(alpha * shape.tensors[v], h_min, h_max, max_anisotropy);
-    const double n = expected_vertices(complexity(mesh, metric));
+    const double n = expected_vertices_with_boundary(mesh, metric);
     if (std::abs(n - n_vertices) < 0.002 * n_vertices) break;
     // Bounds at h_min or h_max make the count insensitive to α: stop when it no longer moves.
     const double next = alpha * n_vertices / n;

@@ -163,6 +163,30 @@ double complexity(const Mesh& mesh, const Metric& metric) {
   return c;
 }
 
+double boundary_length(const Mesh& mesh, const Metric& metric) {
+  COADAPT_CHECK(metric.n_vertices() == mesh.n_vertices(), "metric has ", metric.n_vertices(),
+                " tensors for ", mesh.n_vertices(), " vertices");
+  // Edges of one triangle: each (min, max) once after sorting the 3T edges.
+  std::vector<std::array<int, 2>> e;
+  e.reserve(3 * mesh.triangles.size());
+  for (const auto& t : mesh.triangles)
+    for (int i = 0; i < 3; ++i) e.push_back({std::min(t[i], t[(i + 1) % 3]), std::max(t[i], t[(i + 1) % 3])});
+  std::sort(e.begin(), e.end());
+  double l = 0;
+  for (std::size_t k = 0; k < e.size();) {
+    std::size_t j = k + 1;
+    while (j < e.size() && e[j] == e[k]) ++j;
+    if (j - k == 1)
+      l += edge_length(mesh.points[e[k][0]], mesh.points[e[k][1]], metric.tensors[e[k][0]], metric.tensors[e[k][1]]);
+    k = j;
+  }
+  return l;
+}
+
+double expected_vertices_with_boundary(const Mesh& mesh, const Metric& metric) {
+  return expected_vertices(complexity(mesh, metric)) + 0.5 * boundary_length(mesh, metric);
+}
+
 double scale_for_vertices(double complexity, double n_vertices) {
   COADAPT_CHECK(complexity > 0 && std::isfinite(complexity), "metric complexity ", complexity,
                 " must be positive and finite");

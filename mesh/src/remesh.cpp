@@ -83,6 +83,19 @@ double work_complexity(const WorkMesh& w) {
   return c;
 }
 
+/// Expected vertex count of a unit mesh of the working mesh's metric
+/// divided by `scale` (the density correction the remesher applies),
+/// boundary included: 2C/√3 + L_∂/2 (`expected_vertices_with_boundary`).
+double work_expected_vertices(const WorkMesh& w, double scale) {
+  double boundary = 0;
+  for (int t = 0; t < w.n_triangle_slots(); ++t) {
+    if (!w.alive(t)) continue;
+    for (int i = 0; i < 3; ++i)
+      if (w.nb[t][i] < 0) boundary += w.length(w.v[t][(i + 1) % 3], w.v[t][(i + 2) % 3]);
+  }
+  return expected_vertices(work_complexity(w)) / scale + 0.5 * boundary / std::sqrt(scale);
+}
+
 /// More vertices than this factor times 2C/√3 (plus 2000): no unit mesh exists.
 constexpr double kUnrealisableFactor = 8;
 
@@ -103,17 +116,33 @@ long split_pass(WorkMesh& w, double max_vertices = 1e300, int since = 0) {
   return n;
 }
 
-long collapse_pass(WorkMesh& w, int since = 0) {
-  auto edges = collect_edges(w, [](double l) { return l < kShortEdge; }, since);
-  order_by_length_class(edges, false);
+/// Collapses edges shorter than `below` (the unit range's 1/√2 unless
+/// coarsening a mesh that is too dense), shortest class first; with
+/// `max_collapses` ≥ 0, at most that many, evenly in mesh order; none that
+/// makes an edge longer than `max_length`.
+long collapse_pass(WorkMesh& w, int since = 0, double below = kShortEdge, long max_collapses = -1,
+                   double max_length = kLongEdge) {
+  auto edges = collect_edges(w, [below](double l) { return l < below; }, since);
   long n = 0;
+  // With a budget, the candidates are taken evenly in mesh order (error
+  // diffusion, deterministic): the coarsening spreads over the domain
+  // instead of exhausting the budget where the mesh order begins.
+  const double rate = max_collapses >= 0 && !edges.empty() ? static_cast<double>(max_collapses) / edges.size() : 1;
+  if (max_collapses < 0) order_by_length_class(edges, false);
+  double credit = 0;
   for (const auto& e : edges) {
+    if (max_collapses >= 0) {
+      if (n >= max_collapses) break;
+      credit += rate;
+      if (credit < 1) continue;
+      credit -= 1;
+    }
     if (w.vdead[e.a] || w.vdead[e.b]) continue;
-    if (w.length(e.a, e.b) >= kShortEdge) continue;
+    if (w.length(e.a, e.b) >= below) continue;
     // Remove the vertex of the lower kind (interior before boundary).
     const bool a_first = static_cast<int>(w.kind[e.a]) <= static_cast<int>(w.kind[e.b]);
     const int x = a_first ? e.a : e.b, y = a_first ? e.b : e.a;
-    if (w.collapse(x, y, kLongEdge, 0.3) || w.collapse(y, x, kLongEdge, 0.3)) ++n;
+    if (w.collapse(x, y, max_length, 0.3) || w.collapse(y, x, max_length, 0.3)) ++n;
   }
   return n;
 }
@@ -327,6 +356,56 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
     if (changes == 0) break;
     if (changes <= w.n_live_vertices() / 1000 && (changes >= last_changes || w.n_live_vertices() >= 10000)) break;
     last_changes = changes;
+  }
+  // Too dense for its metric: every edge in the unit range, but short on
+  // average. Midpoint splits of a symmetric start (a structured mesh in a
+  // constant metric) stop at right triangles with legs ≈ 0.8, 41 % more
+  // vertices than a unit mesh, a configuration the flips, the smoothing
+  // and the ACVT all leave as it is. Collapse the shortest edges below
+  // unit length, as many as the excess, then pass as usual.
+  // (Measured against the count of the field itself, without the density
+  // correction: equilateral unit meshes have it; 5 % more starts it.)
+  for (int round = 0, before = 0; round < 3 && !unrealisable; ++round) {
+    WorkMesh& w = *wp;
+    if (round > 0 && w.n_live_vertices() > 0.99 * before) break;  // no longer moving
+    before = w.n_live_vertices();
+    const double expected = work_expected_vertices(w, options.density_correction);
+    // Below 2,000 vertices the boundary and the corners make the count
+    // less predictable than 5 %.
+    if (expected < 2000 || w.n_live_vertices() <= (round == 0 ? 1.05 : 1.02) * expected) break;
+    // The budget aims at the corrected count: about a fifth of the
+    // candidates cannot go (the length and quality guards of the collapse).
+    const long excess = static_cast<long>(w.n_live_vertices() - work_expected_vertices(w, 1.0));
+    int current = ++w.epoch;
+    // Removing a vertex of a mesh that dense leaves edges of up to twice
+    // its edge length: allow 1.6, smoothing shortens them before the splits.
+    const long nc = collapse_pass(w, 0, 1.0, excess, 1.6);
+    if (nc == 0) break;
+    w.flip_sweeps(8);
+    // The holes the collapses leave are spread out by a few ACVT
+    // iterations (smoothing alone is too local: the splits would put the
+    // structure back); then the usual split/collapse pass on every edge.
+    Mesh tmp = w.to_mesh();
+    detail::VertexMetric carried = w.live_metric();
+    AcvtOptions relax = options.acvt;
+    relax.iterations = 5;
+    done.splits += w.stats.splits, done.collapses += w.stats.collapses;
+    done.flips += w.stats.flips, done.moves += w.stats.moves;
+    detail::optimize_acvt_unchecked(tmp, field, relax, &carried);
+    wp = std::make_unique<WorkMesh>(tmp, field, &carried);
+    WorkMesh& r = *wp;
+    current = ++r.epoch;
+    const long ns = split_pass(r, max_vertices);
+    const long nc2 = collapse_pass(r);
+    r.flip_sweeps(8, current);
+    smooth_pass(r, options.smoothing_sweeps, 2.0, current);
+    r.flip_sweeps(8, current);
+    previous = current;
+    rep.passes += 2;
+    if (options.progress)
+      options.progress(detail::concat("coarsening pass: ", r.n_live_vertices(), " vertices for ",
+                                      static_cast<long>(expected), " expected, ", nc, " + ", nc2, " collapses, ",
+                                      ns, " splits"));
   }
   WorkMesh& w = *wp;
   rep.splits = done.splits + w.stats.splits;

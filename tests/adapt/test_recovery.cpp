@@ -180,7 +180,8 @@ TEST(ErrorMetric, LpShapeExponentsAndNormalisation) {
   Metric m;
   for (const auto& p : mesh.points) m.tensors.push_back(from_sizes(0.1 + p[0], 0.02 + p[1], 0.3));
   normalise_to_vertices(mesh, m, 5000, 1e-6, 1, 1e4);
-  EXPECT_NEAR(expected_vertices(complexity(mesh, m)), 5000, 0.01 * 5000);
+  EXPECT_NEAR(expected_vertices_with_boundary(mesh, m), 5000, 0.01 * 5000);
+  EXPECT_LT(expected_vertices(complexity(mesh, m)), 0.99 * 5000);  // the boundary's share is off the interior
   for (const auto& t : m.tensors) EXPECT_TRUE(is_spd(t));
   EXPECT_INPUT_ERROR(normalise_to_vertices(mesh, m, 100, 0.5, 0.1, 10), "h min");
 }

@@ -118,6 +118,14 @@ TEST(Metric, BoundsAndComplexity) {
   const double alpha = scale_for_vertices(complexity(mesh, constant), 1000);
   for (auto& t : constant.tensors) t = alpha * t;
   EXPECT_NEAR(expected_vertices(complexity(mesh, constant)), 1000, 1e-6);
+  // Boundary length in a constant metric: the L-shape's boundary (length 8)
+  // has edges along x and y, of metric length |d|·√(M_11) or √(M_22).
+  const Tensor2 m{4.0e4, 0, 2.5e3};  // sizes 0.005 along x, 0.02 along y
+  Metric c2{std::vector<Tensor2>(mesh.n_vertices(), m)};
+  // Horizontal edges 1 + 2 + 1, vertical edges 1 + 2 + 1.
+  EXPECT_NEAR(boundary_length(mesh, c2), 4 * 200.0 + 4 * 50.0, 1e-9 * 1000);
+  EXPECT_NEAR(expected_vertices_with_boundary(mesh, c2),
+              expected_vertices(complexity(mesh, c2)) + 0.5 * 1000, 1e-6);
 }
 
 TEST(Metric, GradationBoundHoldsOnEveryEdge) {

@@ -33,6 +33,27 @@ double exact_expected_vertices(const MetricField& f, const Mesh& domain_mesh) {
 
 }  // namespace
 
+// A constant metric on a structured start: midpoint splits alone stop at
+// right triangles with legs ≈ 0.8 (16,641 vertices, quality 0.866, every
+// edge in the unit range), which flips, smoothing and ACVT leave as they
+// are; the coarsening rounds must bring it to an equilateral unit mesh of
+// 2C/√3 + L_∂/2 vertices (11,547 + 200 at h = 0.01 in the unit square).
+TEST(Remesh, ConstantMetricOnAStructuredStartGivesTheExpectedCount) {
+  const Mesh input = structured_rectangle(4, 4);
+  const AnalyticMetric field([](const Point2&) { return Tensor2{1e4, 0, 1e4}; });
+  const Mesh m = remesh(input, field, {});
+  ASSERT_TRUE(m.check().ok) << m.check().message;
+  const Metric on_input = sample(field, input);
+  const double with_boundary = expected_vertices_with_boundary(input, on_input);
+  EXPECT_NEAR(with_boundary, 2 / (std::sqrt(3.0) * 1e-4) + 200, 1e-6);
+  EXPECT_GE(m.n_vertices(), 0.97 * with_boundary);
+  EXPECT_LE(m.n_vertices(), 1.05 * with_boundary);
+  const auto q = measure(m, sample(field, m));
+  EXPECT_GE(q.quality_mean, 0.95);
+  EXPECT_GE(q.unit_edge_fraction, 0.99);
+  EXPECT_EQ(q.inverted, 0);
+}
+
 TEST(Remesh, Linear2dFromStructuredMesh) {
   const Mesh input = structured_rectangle(20, 20);
   const auto field = linear2d(1.5e-3, 0.025);

@@ -40,7 +40,8 @@ Tensor2 metric_from_cubic(const CubicForm& t);
 /// The scale is arbitrary: `normalise_to_vertices` fixes it.
 Metric lp_shape(const std::vector<Tensor2>& Q, int degree, ErrorNorm norm);
 
-/// Scales the metric so that a unit mesh has `n_vertices` vertices (2C/√3),
+/// Scales the metric so that a unit mesh has `n_vertices` vertices
+/// (2C/√3 + L_∂/2: `expected_vertices_with_boundary`),
 /// applying the bounds (sizes in [h_min, h_max], anisotropy ≤ max_anisotropy)
 /// after each scaling, a few fixed-point steps. Returns the final scale factor.
 double normalise_to_vertices(const Mesh& mesh, Metric& metric, double n_vertices, double h_min, double h_max,

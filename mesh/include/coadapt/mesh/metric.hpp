@@ -103,6 +103,17 @@ double complexity(const Mesh& mesh, const Metric& metric);
 /// Expected vertex count of a unit mesh of the metric: 2C/√3 (BENCHMARKS.md).
 inline double expected_vertices(double complexity) { return 2.0 * complexity / 1.7320508075688772; }
 
+/// Metric length of the domain boundary: Σ ℓ_M over the edges of one
+/// triangle (interface edges do not count).
+double boundary_length(const Mesh& mesh, const Metric& metric);
+
+/// Expected vertex count of a unit mesh of the metric with its boundary:
+/// 2C/√3 + L_∂/2. (Euler: N = T/2 + B/2 + 1 for T triangles and B boundary
+/// vertices; T ≈ 4C/√3 unit triangles, B ≈ L_∂ unit boundary edges.) The
+/// boundary term is what makes small meshes overshoot 2C/√3: ≈ 8 % at 500
+/// isotropic vertices in the unit square.
+double expected_vertices_with_boundary(const Mesh& mesh, const Metric& metric);
+
 /// Scale factor α such that the metric α M has `n_vertices` = 2 C(αM)/√3:
 /// α = √3 N / (2 C) in 2D. \pre complexity > 0, n_vertices > 0.
 double scale_for_vertices(double complexity, double n_vertices);
