@@ -326,7 +326,7 @@ void lbfgs(Acvt& s, const AcvtOptions& o, AcvtReport& r, Clock::time_point start
     first[k + 1] = first[k] + (w.kind[mv[k]] == VertexKind::Interior ? 2 : 1);
   const int n = first.back();
   auto gradient = [&](std::vector<double>& g) {
-    g.assign(n, 0.0);
+    g.resize(n);  // every coordinate is written below
     for (std::size_t k = 0; k < mv.size(); ++k) {
       const int a = mv[k];
       const auto& A = s.A_[a];

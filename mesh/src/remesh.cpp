@@ -83,6 +83,31 @@ double work_complexity(const WorkMesh& w) {
   return c;
 }
 
+/// Edge-length counts of a working mesh, each edge once, its lengths times
+/// `scale`: the unit range [1/√2, √2] and "far" (a factor 2 outside it).
+struct EdgeStats {
+  long n = 0, unit = 0, far = 0;
+  double min = INFINITY, max = 0;
+};
+
+EdgeStats edge_stats(const WorkMesh& w, double scale) {
+  EdgeStats s;
+  for (int t = 0; t < w.n_triangle_slots(); ++t) {
+    if (!w.alive(t)) continue;
+    for (int i = 0; i < 3; ++i) {
+      const int n = w.nb[t][i];
+      if (n >= 0 && n / 3 < t) continue;
+      const double l = scale * w.length(w.v[t][(i + 1) % 3], w.v[t][(i + 2) % 3]);
+      ++s.n;
+      s.unit += l >= kShortEdge && l <= kLongEdge;
+      s.far += l < 0.5 * kShortEdge || l > 2 * kLongEdge;
+      s.min = std::min(s.min, l);
+      s.max = std::max(s.max, l);
+    }
+  }
+  return s;
+}
+
 /// Expected vertex count of a unit mesh of the working mesh's metric
 /// divided by `scale` (the density correction the remesher applies),
 /// boundary included: 2C/√3 + L_∂/2 (`expected_vertices_with_boundary`).
@@ -412,12 +437,17 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
   rep.collapses = done.collapses + w.stats.collapses;
   rep.flips = done.flips + w.stats.flips;
   rep.moves = done.moves + w.stats.moves;
+  // The edge lengths in the user's metric: the working metric is the
+  // field times the density correction, lengths scale by its square root.
+  const double to_user = 1 / std::sqrt(options.density_correction);
+  const bool optimise = options.acvt.iterations > 0 && !unrealisable;
+  EdgeStats lengths;
+  if (!optimise) lengths = edge_stats(w, to_user);
   Mesh out = w.to_mesh();
   detail::VertexMetric carried = w.live_metric();
   wp.reset();
   carried.renumber(reorder_for_locality(out));
   const auto acvt_start = Clock::now();
-  const bool optimise = options.acvt.iterations > 0 && !unrealisable;
   if (optimise) {
     if (options.progress) options.progress("ACVT optimisation");
     rep.acvt = detail::optimize_acvt_unchecked(out, field, options.acvt, &carried);
@@ -434,21 +464,25 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
     rep.collapses += nc;
     rep.flips += c.stats.flips;
     rep.moves += c.stats.moves;
+    lengths = edge_stats(c, to_user);
     out = c.to_mesh();
+    // The mesh was renumbered before the optimisation (which moves vertices
+    // by fractions of an edge); the clean-up appends its few new vertices
+    // and triangles at the end: renumber again only when they are many.
+    if (ns + nc > out.n_vertices() / 100) reorder_for_locality(out);
   }
   rep.acvt_time_s = std::chrono::duration<double>(Clock::now() - acvt_start).count();
-  reorder_for_locality(out);
   const auto check = out.check();
   COADAPT_VERIFY(check.ok, "remesh produced an invalid mesh: ", check.message);
-  const auto q = measure(out, sample(user_field, out));
   // "Could not reach the metric": more than 0.1 % of the edges a factor 2
   // outside the unit range, or fewer than 90 % of the edges in it. (A few
   // short edges where fixed corners or boundary points meet an anisotropic
   // metric are normal: at 10⁶ vertices the shortest is ≈ 0.2.)
-  if (!unrealisable && (q.edges_far > std::max(1.0, 0.001 * q.n_edges) || q.unit_edge_fraction < 0.9)) {
+  const double unit_fraction = lengths.n > 0 ? static_cast<double>(lengths.unit) / lengths.n : 0;
+  if (!unrealisable && (lengths.far > std::max(1.0, 0.001 * lengths.n) || unit_fraction < 0.9)) {
     rep.status = RemeshStatus::Degraded;
-    rep.message = detail::concat("edge lengths in [", q.edge_length_min, ", ", q.edge_length_max, "], ",
-                                 100 * q.unit_edge_fraction, " % unit, after ", rep.passes, " passes");
+    rep.message = detail::concat("edge lengths in [", lengths.min, ", ", lengths.max, "], ",
+                                 100 * unit_fraction, " % unit, after ", rep.passes, " passes");
   }
   rep.time_s = std::chrono::duration<double>(Clock::now() - start).count();
   if (report) *report = rep;

@@ -1,4 +1,5 @@
-// Cache-friendly numbering: vertices along a Hilbert curve (CGAL), triangles
+// Cache-friendly numbering: vertices along a Hilbert curve (CGAL; split at
+// the middle of the box, no median selection: as local, faster), triangles
 // by their lowest vertex. DoF numbering in the FE layer follows the triangle
 // order, so this is what makes AMG set-up and assembly memory-local.
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
@@ -23,7 +24,7 @@ std::vector<int> reorder_for_locality(Mesh& mesh) {
   using Pmap = CGAL::Pointer_property_map<K::Point_2>::type;
   using Traits = CGAL::Spatial_sort_traits_adapter_2<K, Pmap>;
   CGAL::hilbert_sort(order.begin(), order.end(), Traits(CGAL::make_property_map(pts)),
-                     CGAL::Hilbert_sort_median_policy());
+                     CGAL::Hilbert_sort_middle_policy());
 
   std::vector<int> new_index(nv);
   for (int i = 0; i < nv; ++i) new_index[order[i]] = i;
