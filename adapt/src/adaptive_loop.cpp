@@ -114,12 +114,16 @@ StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& opti
   std::string remesh_note;
   Metric previous_metric;
   std::vector<Tensor2> previous_Q;  // error model of the previous solution
-  // Vertex-count feedback: the previous remesh's excess over the count it
-  // was asked for (boundary vertices and the coarse mesh the complexity is
-  // integrated on make small meshes overshoot). Boundary effects scale like
-  // √N/N, so the excess expected at the next count is the last one times
-  // √(N_last/N_next); the metric is normalised to the target divided by it.
-  double last_asked = 0, last_excess = 0;
+  // Vertex-count feedback: the remesher's excess over the count it was
+  // asked for (the normalisation counts the boundary already; what remains
+  // is the coarse mesh the complexity is integrated on, and corners). The
+  // estimate is the mean of the excess expected for a cycle and the one
+  // measured there (exponential smoothing: the full last excess doubled
+  // the cycle-to-cycle scatter when the policy changed the element shapes
+  // in between, ±8–12 % on variable-aniso), scaled by √(N_last/N_next)
+  // like a boundary effect; the metric is normalised to the target
+  // divided by 1 + estimate.
+  double last_asked = 0, excess_estimate = 0;
 
   for (int k = 0; k < n; ++k) {
     CycleRecord rec;
@@ -134,7 +138,7 @@ StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& opti
       const double a_max = coadapt ? std::min(shape.max_anisotropy, file.adaptation.max_anisotropy)
                                    : file.adaptation.max_anisotropy;
       const double expected_excess =
-          last_asked > 0 ? std::clamp(last_excess * std::sqrt(last_asked / target), -0.3, 0.5) : 0.0;
+          last_asked > 0 ? std::clamp(excess_estimate * std::sqrt(last_asked / target), -0.3, 0.5) : 0.0;
       const double asked = target / (1 + expected_excess);
       const auto normalise = [&] {
         normalise_to_vertices(previous_mesh, M, asked, file.adaptation.h_min, file.adaptation.h_max, a_max);
@@ -168,8 +172,9 @@ StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& opti
         unit_mesh = mesh;
         rec.coadaptation["k_delaunay_flips"] = static_cast<double>(delaunay_reconnect(mesh, k_inverse));
       }
+      const double measured_excess = mesh.n_vertices() / asked - 1;
+      excess_estimate = last_asked > 0 ? 0.5 * (expected_excess + measured_excess) : measured_excess;
       last_asked = asked;
-      last_excess = mesh.n_vertices() / asked - 1;
       mesh_s = seconds_since(t);
       remesh_note = rr.status == RemeshStatus::Degraded ? rr.message : "";
       const Metric on_mesh = sample(background, mesh);

@@ -68,8 +68,9 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
     n["scaled_estimate_ratio"] = *scaled / *last_scaled_estimate_;
     if (last_alignment_step_ > 0) {
       shape_.alignment = std::max(0.0, shape_.alignment - last_alignment_step_);
+      alignment_rejected_ = true;
       actions.push_back("error guard (eta N^{r/2} grew " + fmt(*scaled / *last_scaled_estimate_) +
-                        "x): alignment back to " + fmt(shape_.alignment));
+                        "x): alignment back to " + fmt(shape_.alignment) + " (not raised again)");
     }
     if (last_anisotropy_step_ < 1) {
       // Half the step back (geometrically): all of it would give back the
@@ -99,8 +100,8 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
                   : "slow trend (" + std::to_string(obs.iterations) + " its, growing; target " +
                         std::to_string(target_) + ")";
     bool mesh_step = false;
-    if (!guard && !shape_.k_delaunay && violation_share > 0.005 && diffusion_anisotropy_ > 1.5 &&
-        shape_.alignment < 1) {
+    if (!guard && !alignment_rejected_ && !shape_.k_delaunay && violation_share > 0.005 &&
+        diffusion_anisotropy_ > 1.5 && shape_.alignment < 1) {
       const double before = shape_.alignment;
       shape_.alignment = std::min(1.0, before + (violation_share > 0.25 ? 1.0 : 0.5));
       last_alignment_step_ = shape_.alignment - before;

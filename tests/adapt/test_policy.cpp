@@ -105,6 +105,16 @@ TEST(Policy, ErrorGuardUndoesAMeshTighteningThatCostAccuracy) {
   EXPECT_NE(d.text.find("error guard"), std::string::npos) << d.text;
   EXPECT_DOUBLE_EQ(p.shape().alignment, 0.0);
   EXPECT_NEAR(d.numbers.at("scaled_estimate_ratio"), 2.0, 1e-12);
+  // Slow again with the same violations: the rejected alignment stays off,
+  // the policy turns to the solver instead.
+  auto o3 = observe(30, 0.46, 900);
+  o3.n_dofs = 4000;
+  o3.estimate = 0.5e-3;
+  const auto d3 = p.update(o3);
+  EXPECT_NE(d3.text.find("slow"), std::string::npos) << d3.text;
+  EXPECT_DOUBLE_EQ(p.shape().alignment, 0.0) << d3.text;
+  EXPECT_EQ(d3.text.find("alignment 0 ->"), std::string::npos) << d3.text;
+  EXPECT_EQ(p.amg().sweeps, 2) << d3.text;
 }
 
 TEST(Policy, MaximumPrincipleViolationSwitchesToKDelaunay) {

@@ -126,6 +126,10 @@ private:
   int last_iterations_ = -1;
   std::optional<AmgOptions> last_amg_;
   bool aggressive_failed_ = false;
+  /// The error guard took an alignment step back: not again in this run
+  /// (retrying it made variable-aniso flip between aligned and unaligned
+  /// meshes every cycle, and its vertex counts scatter by ±10 %).
+  bool alignment_rejected_ = false;
   double last_alignment_step_ = 0, last_anisotropy_step_ = 1;
 };
 
