@@ -397,14 +397,12 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
     const double expected = work_expected_vertices(w, options.density_correction);
     // Below 2,000 vertices the boundary and the corners make the count
     // less predictable than 5 %.
-    if (expected < 2000 || w.n_live_vertices() <= (round == 0 ? 1.05 : 1.02) * expected) break;
-    // The budget aims at the corrected count: about a fifth of the
-    // candidates cannot go (the length and quality guards of the collapse).
-    const long excess = static_cast<long>(w.n_live_vertices() - work_expected_vertices(w, 1.0));
+    if (expected < 400 || w.n_live_vertices() <= (round == 0 ? 1.05 : 1.02) * expected) break;
+    const long excess = static_cast<long>(w.n_live_vertices() - expected);
     int current = ++w.epoch;
     // Removing a vertex of a mesh that dense leaves edges of up to twice
-    // its edge length: allow 1.6, smoothing shortens them before the splits.
-    const long nc = collapse_pass(w, 0, 1.0, excess, 1.6);
+    // its edge length: allow 2, the ACVT shortens them before the splits.
+    const long nc = collapse_pass(w, 0, 1.0, excess, 2.0);
     if (nc == 0) break;
     w.flip_sweeps(8);
     // The holes the collapses leave are spread out by a few ACVT
