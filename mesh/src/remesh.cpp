@@ -386,8 +386,8 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
   // average. Midpoint splits of a symmetric start (a structured mesh in a
   // constant metric) stop at right triangles with legs ≈ 0.8, 41 % more
   // vertices than a unit mesh, a configuration the flips, the smoothing
-  // and the ACVT all leave as it is. Collapse the shortest edges below
-  // unit length, as many as the excess, then pass as usual.
+  // and the ACVT all leave as it is. Collapse edges below unit length, as
+  // many as the excess and evenly over the mesh, then pass as usual.
   // (Measured against the count of the field itself, without the density
   // correction: equilateral unit meshes have it; 5 % more starts it.)
   for (int round = 0, before = 0; round < 3 && !unrealisable; ++round) {
@@ -395,11 +395,10 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
     if (round > 0 && w.n_live_vertices() > 0.99 * before) break;  // no longer moving
     before = w.n_live_vertices();
     const double expected = work_expected_vertices(w, options.density_correction);
-    // Below 2,000 vertices the boundary and the corners make the count
-    // less predictable than 5 %.
+    // Below 400 vertices the boundary and the corners make the count less
+    // predictable than 5 %.
     if (expected < 400 || w.n_live_vertices() <= (round == 0 ? 1.05 : 1.02) * expected) break;
     const long excess = static_cast<long>(w.n_live_vertices() - expected);
-    int current = ++w.epoch;
     // Removing a vertex of a mesh that dense leaves edges of up to twice
     // its edge length: allow 2, the ACVT shortens them before the splits.
     const long nc = collapse_pass(w, 0, 1.0, excess, 2.0);
@@ -417,13 +416,12 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
     detail::optimize_acvt_unchecked(tmp, field, relax, &carried);
     wp = std::make_unique<WorkMesh>(tmp, field, &carried);
     WorkMesh& r = *wp;
-    current = ++r.epoch;
+    const int current = ++r.epoch;
     const long ns = split_pass(r, max_vertices);
     const long nc2 = collapse_pass(r);
     r.flip_sweeps(8, current);
     smooth_pass(r, options.smoothing_sweeps, 2.0, current);
     r.flip_sweeps(8, current);
-    previous = current;
     rep.passes += 2;
     if (options.progress)
       options.progress(detail::concat("coarsening pass: ", r.n_live_vertices(), " vertices for ",
