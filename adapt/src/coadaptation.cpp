@@ -77,7 +77,8 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
       // iterations the step removed.
       shape_.max_anisotropy =
           std::min(file_max_anisotropy_, shape_.max_anisotropy / std::sqrt(last_anisotropy_step_));
-      actions.push_back("error guard: a_max back to " + fmt(shape_.max_anisotropy));
+      anisotropy_floor_ = std::max(anisotropy_floor_, shape_.max_anisotropy);
+      actions.push_back("error guard: a_max back to " + fmt(shape_.max_anisotropy) + " (not below again)");
     }
   }
   last_tightened_mesh_ = false;
@@ -109,9 +110,11 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
                         fmt(before) + " -> " + fmt(shape_.alignment));
       mesh_step = true;
     }
-    if (over && !guard && !mesh_step && obs.mesh_anisotropy_max > 8 && shape_.max_anisotropy > 4) {
+    const double tightened = std::max(4.0, std::min(shape_.max_anisotropy, obs.mesh_anisotropy_max) / 2);
+    if (over && !guard && !mesh_step && obs.mesh_anisotropy_max > 8 && shape_.max_anisotropy > 4 &&
+        tightened >= anisotropy_floor_) {
       const double before = shape_.max_anisotropy;
-      shape_.max_anisotropy = std::max(4.0, std::min(before, obs.mesh_anisotropy_max) / 2);
+      shape_.max_anisotropy = tightened;
       last_anisotropy_step_ = shape_.max_anisotropy / before;
       actions.push_back("element anisotropy " + fmt(obs.mesh_anisotropy_max) + ": a_max " + fmt(before) + " -> " +
                         fmt(shape_.max_anisotropy));

@@ -117,6 +117,29 @@ TEST(Policy, ErrorGuardUndoesAMeshTighteningThatCostAccuracy) {
   EXPECT_EQ(p.amg().sweeps, 2) << d3.text;
 }
 
+TEST(Policy, ErrorGuardSetsAFloorUnderTheAnisotropyCap) {
+  CoadaptationPolicy p(file_with({"Adaptation/max anisotropy=100"}), 1.0);
+  auto o = observe(30, 0.46, 0, 100);
+  o.estimate = 1e-3;
+  p.update(o);  // a_max 100 -> 50
+  ASSERT_DOUBLE_EQ(p.shape().max_anisotropy, 50);
+  auto o2 = observe(12, 0.14, 0, 50);
+  o2.n_dofs = 2000;
+  o2.estimate = 1e-3;  // the scaled estimate doubled: back by half the step
+  const auto d2 = p.update(o2);
+  EXPECT_NE(d2.text.find("error guard: a_max back to"), std::string::npos) << d2.text;
+  const double restored = p.shape().max_anisotropy;
+  EXPECT_NEAR(restored, 50 * std::sqrt(2.0), 1e-9);
+  // Slow again: halving would go below the restored cap, so the mesh stays.
+  auto o3 = observe(30, 0.46, 0, 70);
+  o3.n_dofs = 4000;
+  o3.estimate = 0.5e-3;
+  const auto d3 = p.update(o3);
+  EXPECT_NE(d3.text.find("slow"), std::string::npos) << d3.text;
+  EXPECT_DOUBLE_EQ(p.shape().max_anisotropy, restored) << d3.text;
+  EXPECT_EQ(d3.text.find("element anisotropy"), std::string::npos) << d3.text;
+}
+
 TEST(Policy, MaximumPrincipleViolationSwitchesToKDelaunay) {
   CoadaptationPolicy p(file_with(), 1000.0);
   auto o = observe(12, 0.14);

@@ -130,6 +130,9 @@ private:
   /// (retrying it made variable-aniso flip between aligned and unaligned
   /// meshes every cycle, and its vertex counts scatter by ±10 %).
   bool alignment_rejected_ = false;
+  /// Likewise the anisotropy cap: no tightening below the value the error
+  /// guard restored (internal-layer went 36 → 18 → 26 → 13 → 18).
+  double anisotropy_floor_ = 0;
   double last_alignment_step_ = 0, last_anisotropy_step_ = 1;
 };
 
