@@ -28,23 +28,31 @@ struct EdgeRef {
   int t, i;  ///< where the edge was when collected (checked before use)
 };
 
+/// Calls f(t, i, a, b, boundary) once for every edge of the live triangles:
+/// edge i of triangle t, from a to b, boundary when it has no neighbour.
+template <typename F>
+void for_each_edge(const WorkMesh& w, F f) {
+  for (int t = 0; t < w.n_triangle_slots(); ++t) {
+    if (!w.alive(t)) continue;
+    for (int i = 0; i < 3; ++i) {
+      const int n = w.nb[t][i];
+      if (n >= 0 && n / 3 < t) continue;
+      f(t, i, w.v[t][(i + 1) % 3], w.v[t][(i + 2) % 3], n < 0);
+    }
+  }
+}
+
 /// Unique edges (a < b by slot order of the triangle) whose length satisfies
 /// `keep`; with since > 0, only edges with an endpoint touched at or after
 /// that epoch (the others are as the previous pass left them).
 template <typename Keep>
 std::vector<EdgeRef> collect_edges(const WorkMesh& w, Keep keep, int since = 0) {
   std::vector<EdgeRef> out;
-  for (int t = 0; t < w.n_triangle_slots(); ++t) {
-    if (!w.alive(t)) continue;
-    for (int i = 0; i < 3; ++i) {
-      const int n = w.nb[t][i];
-      if (n >= 0 && n / 3 < t) continue;
-      const int a = w.v[t][(i + 1) % 3], b = w.v[t][(i + 2) % 3];
-      if (since > 0 && !w.touched_since(a, since) && !w.touched_since(b, since)) continue;
-      const double l = w.length(a, b);
-      if (keep(l)) out.push_back({l, std::min(a, b), std::max(a, b), t, i});
-    }
-  }
+  for_each_edge(w, [&](int t, int i, int a, int b, bool) {
+    if (since > 0 && !w.touched_since(a, since) && !w.touched_since(b, since)) return;
+    const double l = w.length(a, b);
+    if (keep(l)) out.push_back({l, std::min(a, b), std::max(a, b), t, i});
+  });
   return out;
 }
 
@@ -92,19 +100,14 @@ struct EdgeStats {
 
 EdgeStats edge_stats(const WorkMesh& w, double scale) {
   EdgeStats s;
-  for (int t = 0; t < w.n_triangle_slots(); ++t) {
-    if (!w.alive(t)) continue;
-    for (int i = 0; i < 3; ++i) {
-      const int n = w.nb[t][i];
-      if (n >= 0 && n / 3 < t) continue;
-      const double l = scale * w.length(w.v[t][(i + 1) % 3], w.v[t][(i + 2) % 3]);
-      ++s.n;
-      s.unit += l >= kShortEdge && l <= kLongEdge;
-      s.far += l < 0.5 * kShortEdge || l > 2 * kLongEdge;
-      s.min = std::min(s.min, l);
-      s.max = std::max(s.max, l);
-    }
-  }
+  for_each_edge(w, [&](int, int, int a, int b, bool) {
+    const double l = scale * w.length(a, b);
+    ++s.n;
+    s.unit += l >= kShortEdge && l <= kLongEdge;
+    s.far += l < 0.5 * kShortEdge || l > 2 * kLongEdge;
+    s.min = std::min(s.min, l);
+    s.max = std::max(s.max, l);
+  });
   return s;
 }
 
@@ -113,11 +116,9 @@ EdgeStats edge_stats(const WorkMesh& w, double scale) {
 /// boundary included: 2C/√3 + L_∂/2 (`expected_vertices_with_boundary`).
 double work_expected_vertices(const WorkMesh& w, double scale) {
   double boundary = 0;
-  for (int t = 0; t < w.n_triangle_slots(); ++t) {
-    if (!w.alive(t)) continue;
-    for (int i = 0; i < 3; ++i)
-      if (w.nb[t][i] < 0) boundary += w.length(w.v[t][(i + 1) % 3], w.v[t][(i + 2) % 3]);
-  }
+  for_each_edge(w, [&](int, int, int a, int b, bool on_boundary) {
+    if (on_boundary) boundary += w.length(a, b);
+  });
   return expected_vertices(work_complexity(w)) / scale + 0.5 * boundary / std::sqrt(scale);
 }
 
@@ -314,6 +315,10 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
   bool unrealisable = false;
   auto wp = std::make_unique<WorkMesh>(input, field);
   detail::OpStats done;  // operations of the working meshes already replaced
+  auto retire = [&done](const WorkMesh& w) {
+    done.splits += w.stats.splits, done.collapses += w.stats.collapses;
+    done.flips += w.stats.flips, done.moves += w.stats.moves;
+  };
   long last_changes = -1;
   int ordered_at = wp->n_live_vertices();
   double asked = 0;  // 2C/√3 on the working mesh
@@ -330,8 +335,7 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
     Mesh tmp = w.to_mesh();
     detail::VertexMetric carried = w.live_metric();
     carried.renumber(reorder_for_locality(tmp));
-    done.splits += w.stats.splits, done.collapses += w.stats.collapses;
-    done.flips += w.stats.flips, done.moves += w.stats.moves;
+    retire(w);
     wp = std::make_unique<WorkMesh>(tmp, field, &carried);
     if (asked > wp->n_live_vertices() && asked < 0.5 * max_vertices)
       wp->reserve(static_cast<int>(1.1 * asked) + 1000);
@@ -411,8 +415,7 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
     detail::VertexMetric carried = w.live_metric();
     AcvtOptions relax = options.acvt;
     relax.iterations = 5;
-    done.splits += w.stats.splits, done.collapses += w.stats.collapses;
-    done.flips += w.stats.flips, done.moves += w.stats.moves;
+    retire(w);
     detail::optimize_acvt_unchecked(tmp, field, relax, &carried);
     wp = std::make_unique<WorkMesh>(tmp, field, &carried);
     WorkMesh& r = *wp;
@@ -429,10 +432,8 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
                                       ns, " splits"));
   }
   WorkMesh& w = *wp;
-  rep.splits = done.splits + w.stats.splits;
-  rep.collapses = done.collapses + w.stats.collapses;
-  rep.flips = done.flips + w.stats.flips;
-  rep.moves = done.moves + w.stats.moves;
+  retire(w);
+  rep.splits = done.splits, rep.collapses = done.collapses, rep.flips = done.flips, rep.moves = done.moves;
   // The edge lengths in the user's metric: the working metric is the
   // field times the density correction, lengths scale by its square root.
   const double to_user = 1 / std::sqrt(options.density_correction);
