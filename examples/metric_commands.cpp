@@ -160,20 +160,23 @@ int run_remesh(const RemeshArgs& a) {
   o.acvt.method = a.method == "lloyd" ? AcvtMethod::Lloyd : AcvtMethod::Lbfgs;
   if (!a.quiet && ::isatty(2))
     o.progress = [](const std::string& s) { std::fprintf(stderr, "\r\033[K%s", s.c_str()), std::fflush(stderr); };
+  // --vertices N: exactly N vertices. A unit mesh has 2C/√3 vertices plus
+  // boundary and corner effects (+18 % at 1,000 vertices): when the result
+  // is more than 5 % off, the scale is corrected by the achieved count and
+  // the input remeshed again (from the result, the band of unit lengths
+  // would hide a change of a few %), at most 3 times; within 5 %, the
+  // remesher splits its longest or collapses its shortest edges to N.
+  const int target = a.vertices > 0 ? static_cast<int>(std::lround(a.vertices)) : 0;
+  o.exact_vertices = target;
   RemeshReport r;
   Mesh out = remesh(input, *field, o, &r);
-  // --vertices: a unit mesh has 2C/√3 vertices plus boundary and corner
-  // effects (+18 % at 1,000 vertices). Correct the scale by the achieved
-  // count and remesh again from the input (from the result, the band of
-  // unit lengths would hide a change of a few %), at most 3 times, until
-  // within 2 %.
   int corrections = 0;
-  if (a.vertices > 0) {
+  long count_adjustment = r.count_adjustment;
+  if (target > 0) {
     double alpha = 1;
-    const double time_s = r.time_s, acvt_s = r.acvt_time_s;
-    double total = time_s, total_acvt = acvt_s;
+    double total = r.time_s, total_acvt = r.acvt_time_s;
     const bool realisable = r.message.rfind("the metric cannot be realised", 0) != 0;
-    while (realisable && corrections < 3 && std::abs(out.n_vertices() / a.vertices - 1) > 0.02) {
+    while (realisable && corrections < 3 && out.n_vertices() != target) {
       alpha *= a.vertices / out.n_vertices();
       const auto scaled = std::make_shared<ScaledField>(field, alpha);
       RemeshReport again;
@@ -184,9 +187,20 @@ int run_remesh(const RemeshArgs& a) {
       r = again;
       ++corrections;
     }
+    if (alpha != 1) field = std::make_shared<ScaledField>(field, alpha);
+    count_adjustment = r.count_adjustment;
+    if (realisable && out.n_vertices() != target) {  // still more than 5 % off: adjust all the way
+      RemeshReport exact;
+      match_vertex_count(out, *field, target, o, &exact);
+      total += exact.time_s;
+      count_adjustment += exact.count_adjustment;
+      if (exact.status == RemeshStatus::Degraded && r.status == RemeshStatus::Converged) {
+        r.status = RemeshStatus::Degraded;
+        r.message = exact.message;
+      }
+    }
     r.time_s = total;
     r.acvt_time_s = total_acvt;
-    if (alpha != 1) field = std::make_shared<ScaledField>(field, alpha);
   }
   if (o.progress) std::fprintf(stderr, "\r\033[K");
   const Metric m = sample(*field, out);
@@ -213,6 +227,7 @@ int run_remesh(const RemeshArgs& a) {
   j["acvt_s"] = r.acvt_time_s;
   j["passes"] = r.passes;
   j["count_corrections"] = corrections;
+  j["count_adjustment"] = count_adjustment;
   j["splits"] = r.splits;
   j["collapses"] = r.collapses;
   j["flips"] = r.flips;

@@ -300,6 +300,60 @@ private:
   double a_;
 };
 
+/// Splits the longest edges (deficit) or collapses the shortest (excess)
+/// of `w` until it has `target` vertices, each round taking edges whose
+/// endpoints the round has not touched yet (the changes spread over the
+/// mesh instead of piling up where the extreme edges are); later rounds
+/// allow any edge.
+/// Returns the signed change of the vertex count.
+long adjust_count(WorkMesh& w, int target) {
+  const int start = w.n_live_vertices();
+  for (int round = 0; round < 6 && w.n_live_vertices() != target; ++round) {
+    const bool add = w.n_live_vertices() < target;
+    const int since = ++w.epoch;
+    const bool spread = round < 3;
+    auto edges = collect_edges(w, [](double) { return true; });
+    // Longest (shortest) first; ties in mesh order: deterministic.
+    std::stable_sort(edges.begin(), edges.end(), [add](const EdgeRef& x, const EdgeRef& y) {
+      return add ? x.length > y.length : x.length < y.length;
+    });
+    for (const auto& e : edges) {
+      if (w.n_live_vertices() == target) break;
+      if (w.vdead[e.a] || w.vdead[e.b]) continue;
+      if (spread && (w.touched_since(e.a, since) || w.touched_since(e.b, since))) continue;
+      if (add) {
+        int t = e.t, i = e.i;
+        const int x = w.v[t][(i + 1) % 3], y = w.v[t][(i + 2) % 3];
+        const bool same = w.alive(t) && std::min(x, y) == e.a && std::max(x, y) == e.b;
+        if (!same && !w.find_edge(e.a, e.b, t, i)) continue;
+        w.split(t, i);
+      } else {
+        int t, i;
+        if (!w.find_edge(e.a, e.b, t, i)) continue;
+        // Removing a vertex of a unit mesh leaves edges longer than √2:
+        // allow 2 (the optimisation or the smoothing shortens them).
+        const double max_length = 2.0;
+        const bool a_first = static_cast<int>(w.kind[e.a]) <= static_cast<int>(w.kind[e.b]);
+        const int x = a_first ? e.a : e.b, y = a_first ? e.b : e.a;
+        if (!w.collapse(x, y, max_length, 0.3)) w.collapse(y, x, max_length, 0.3);
+      }
+    }
+  }
+  return w.n_live_vertices() - start;
+}
+
+/// `adjust_count`, then flips and smoothing of what it changed. Returns
+/// the signed change of the vertex count.
+long match_count(WorkMesh& w, int target, int sweeps) {
+  const int first = w.epoch + 1;
+  const long change = adjust_count(w, target);
+  if (change == 0) return 0;
+  w.flip_sweeps(8, first);
+  smooth_pass(w, std::max(1, sweeps), 2.0, first);
+  w.flip_sweeps(8, first);
+  return change;
+}
+
 }  // namespace
 
 Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOptions& options, RemeshReport* report) {
@@ -431,15 +485,25 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
                                       static_cast<long>(expected), " expected, ", nc, " + ", nc2, " collapses, ",
                                       ns, " splits"));
   }
-  WorkMesh& w = *wp;
-  retire(w);
-  rep.splits = done.splits, rep.collapses = done.collapses, rep.flips = done.flips, rep.moves = done.moves;
   // The edge lengths in the user's metric: the working metric is the
   // field times the density correction, lengths scale by its square root.
   const double to_user = 1 / std::sqrt(options.density_correction);
   const bool optimise = options.acvt.iterations > 0 && !unrealisable;
+  // Exactly the count asked, when the passes ended close to it.
+  const auto match_exact = [&](WorkMesh& x) {
+    const int n = x.n_live_vertices(), target = options.exact_vertices;
+    if (target < 3 || unrealisable || std::abs(n - target) > options.exact_tolerance * target) return;
+    rep.count_adjustment += match_count(x, target, options.smoothing_sweeps);
+  };
+  // Before the optimisation, which spreads the change over the mesh (the
+  // halves of a split edge are short, the edges round a collapse long);
+  // again after its clean-up, for the few vertices that changes.
+  WorkMesh& w = *wp;
+  match_exact(w);
   EdgeStats lengths;
   if (!optimise) lengths = edge_stats(w, to_user);
+  retire(w);
+  rep.splits = done.splits, rep.collapses = done.collapses, rep.flips = done.flips, rep.moves = done.moves;
   Mesh out = w.to_mesh();
   detail::VertexMetric carried = w.live_metric();
   wp.reset();
@@ -453,12 +517,14 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
     // Clean-up after the optimisation: the few edges it stretched or shrank
     // past the unit range, and the vertices of its worst triangles.
     WorkMesh c(out, field, &carried);
-    const long ns = split_pass(c), nc = collapse_pass(c);
+    split_pass(c);
+    collapse_pass(c);
     c.flip_sweeps(8);
     smooth_pass(c, 3, 0.6);
     c.flip_sweeps(8);
-    rep.splits += ns;
-    rep.collapses += nc;
+    match_exact(c);
+    rep.splits += c.stats.splits;
+    rep.collapses += c.stats.collapses;
     rep.flips += c.stats.flips;
     rep.moves += c.stats.moves;
     lengths = edge_stats(c, to_user);
@@ -466,7 +532,7 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
     // The mesh was renumbered before the optimisation (which moves vertices
     // by fractions of an edge); the clean-up appends its few new vertices
     // and triangles at the end: renumber again only when they are many.
-    if (ns + nc > out.n_vertices() / 100) reorder_for_locality(out);
+    if (c.stats.splits + c.stats.collapses > out.n_vertices() / 100) reorder_for_locality(out);
   }
   rep.acvt_time_s = std::chrono::duration<double>(Clock::now() - acvt_start).count();
   const auto check = out.check();
@@ -484,6 +550,34 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
   rep.time_s = std::chrono::duration<double>(Clock::now() - start).count();
   if (report) *report = rep;
   return out;
+}
+
+int match_vertex_count(Mesh& mesh, const MetricField& metric, int target, const RemeshOptions& options,
+                       RemeshReport* report) {
+  const auto start = Clock::now();
+  COADAPT_CHECK(target >= 3, "match_vertex_count: target ", target, " below 3 vertices");
+  COADAPT_CHECK(options.density_correction > 0.5 && options.density_correction <= 2,
+                "match_vertex_count: density correction ", options.density_correction, " outside (0.5, 2]");
+  mesh.validate("match_vertex_count input");
+  RemeshReport rep;
+  if (mesh.n_vertices() != target) {
+    const Scaled field(metric, options.density_correction);
+    WorkMesh w(mesh, field);
+    rep.count_adjustment = match_count(w, target, options.smoothing_sweeps);
+    rep.splits = w.stats.splits, rep.collapses = w.stats.collapses;
+    rep.flips = w.stats.flips, rep.moves = w.stats.moves;
+    mesh = w.to_mesh();
+    const auto check = mesh.check();
+    COADAPT_VERIFY(check.ok, "match_vertex_count produced an invalid mesh: ", check.message);
+    if (mesh.n_vertices() != target) {
+      rep.status = RemeshStatus::Degraded;
+      rep.message = detail::concat(mesh.n_vertices(), " vertices for the ", target,
+                                   " asked: no more valid splits or collapses");
+    }
+  }
+  rep.time_s = std::chrono::duration<double>(Clock::now() - start).count();
+  if (report) *report = rep;
+  return mesh.n_vertices();
 }
 
 long delaunay_reconnect(Mesh& mesh, const MetricField& metric, int max_sweeps) {

@@ -143,9 +143,12 @@ TEST(Driver, RemeshAndQuality) {
   // A target vertex count.
   const Outcome t = run_coadapt(dir, "remesh --mesh in.mesh" + size + " --vertices 3000 --out t.mesh --json t.json --quiet");
   ASSERT_EQ(t.status, 0) << t.err;
-  const int n = nlohmann::json::parse(slurp(dir / "t.json"))["n_vertices"];
-  EXPECT_GE(n, 2850);
-  EXPECT_LE(n, 3150);
+  const auto jt = nlohmann::json::parse(slurp(dir / "t.json"));
+  EXPECT_EQ(jt["n_vertices"].get<int>(), 3000) << "exactly the count asked";
+  EXPECT_EQ(read_medit_mesh((dir / "t.mesh").string()).n_vertices(), 3000);
+  EXPECT_NE(jt["count_adjustment"].get<int>(), 0);
+  EXPECT_GE(jt["unit_edge_fraction"].get<double>(), 0.99);
+  EXPECT_EQ(jt["status"], "converged");
   // A tensor .sol metric on the input mesh: written by coadapt, read back.
   const Mesh in = read_medit_mesh((dir / "in.mesh").string());
   VertexField f{3, {}};

@@ -40,13 +40,10 @@ int run_case(const fs::path& dir, const Case& c) {
     const auto j = nlohmann::json::parse(slurp(dir / (c.name + ".json")));
     EXPECT_EQ(j["inverted"], 0);
     EXPECT_EQ(j["n_vertices"].get<int>(), m.n_vertices());
-    // The count (remesh corrects the scale from the achieved count): ±5 %
-    // from 10² vertices on, ±20 % below.
-    if (c.vertices >= 10) {
-      const double tol = c.vertices >= 100 ? 0.05 : 0.2;
-      EXPECT_GE(m.n_vertices(), (1 - tol) * c.vertices) << c.name;
-      EXPECT_LE(m.n_vertices(), (1 + tol) * c.vertices) << c.name;
-    }
+    // The count: exactly the one asked (remesh corrects the scale from the
+    // achieved count, then splits or collapses the last few %), unless the
+    // metric could not be realised (status 2).
+    if (c.vertices >= 10 && r.status == 0) EXPECT_EQ(m.n_vertices(), std::lround(c.vertices)) << c.name;
   }
   return r.status;
 }

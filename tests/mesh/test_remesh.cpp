@@ -119,6 +119,72 @@ TEST(Remesh, Deterministic) {
   EXPECT_EQ(a.edges, b.edges);
 }
 
+// A target count (BENCHMARKS.md: "exactly the requested count when a target
+// complexity is given"): within 5 % the remesher splits or collapses to it
+// before the optimisation, which spreads the change; the unit-mesh targets
+// still hold, markers and corners survive, the result is deterministic.
+TEST(Remesh, ExactVertexCount) {
+  const Mesh input = structured_rectangle(10, 10);
+  const auto field = circle(1.5e-3, 0.025);
+  RemeshReport free_report;
+  const Mesh free = remesh(input, field, {}, &free_report);
+  const int n0 = free.n_vertices();
+  for (const double f : {0.96, 0.99, 1.01, 1.04}) {
+    RemeshOptions o;
+    o.exact_vertices = static_cast<int>(std::lround(f * n0));
+    RemeshReport r;
+    const Mesh m = remesh(input, field, o, &r);
+    ASSERT_TRUE(m.check().ok) << m.check().message;
+    EXPECT_EQ(m.n_vertices(), o.exact_vertices) << "factor " << f;
+    EXPECT_EQ(r.status, RemeshStatus::Converged) << r.message;
+    EXPECT_NE(r.count_adjustment, 0);
+    EXPECT_EQ(f > 1, r.count_adjustment > 0);
+    const auto q = measure(m, sample(field, m));
+    EXPECT_GE(q.unit_edge_fraction, 0.99) << "factor " << f;
+    EXPECT_GE(q.quality_mean, 0.96) << "factor " << f;
+    EXPECT_GE(q.quality_min, 0.4) << "factor " << f;
+    EXPECT_EQ(q.inverted, 0);
+    EXPECT_NEAR(m.area(), 1.0, 1e-12);
+    EXPECT_EQ(std::set<int>(m.edge_markers.begin(), m.edge_markers.end()), (std::set<int>{1, 2, 3, 4}));
+    if (f == 1.04) {
+      const Mesh again = remesh(input, field, o);
+      EXPECT_EQ(again.points, m.points);
+      EXPECT_EQ(again.triangles, m.triangles);
+    }
+  }
+  // Beyond the tolerance the count is left alone (the caller rescales).
+  RemeshOptions far;
+  far.exact_vertices = static_cast<int>(1.2 * n0);
+  RemeshReport r;
+  EXPECT_EQ(remesh(input, field, far, &r).n_vertices(), n0);
+  EXPECT_EQ(r.count_adjustment, 0);
+}
+
+// The same adjustment on any valid mesh, all the way to the count asked.
+TEST(Remesh, MatchVertexCountOnAGivenMesh) {
+  const Mesh input = structured_rectangle(10, 10);
+  const auto field = linear2d(3e-3, 0.05);
+  const Mesh base = remesh(input, field);
+  for (const double f : {0.9, 1.1}) {
+    Mesh m = base;
+    const int target = static_cast<int>(std::lround(f * base.n_vertices()));
+    RemeshReport r;
+    EXPECT_EQ(match_vertex_count(m, field, target, {}, &r), target);
+    ASSERT_TRUE(m.check().ok) << m.check().message;
+    EXPECT_EQ(m.n_vertices(), target);
+    EXPECT_EQ(r.count_adjustment, target - base.n_vertices());
+    EXPECT_EQ(r.status, RemeshStatus::Converged);
+    const auto q = measure(m, sample(field, m));
+    EXPECT_EQ(q.inverted, 0);
+    EXPECT_GE(q.quality_min, 0.3) << "factor " << f;
+    EXPECT_GE(q.unit_edge_fraction, 0.9) << "factor " << f;
+    EXPECT_NEAR(m.area(), 1.0, 1e-12);
+  }
+  Mesh tiny = base;
+  EXPECT_THROW(match_vertex_count(tiny, field, 2), InputError);
+  EXPECT_EQ(tiny.n_vertices(), base.n_vertices()) << "refused before any change";
+}
+
 TEST(Remesh, BackgroundMetricFromVertices) {
   // The same linear-2d metric given at the vertices of a fine background mesh.
   const Mesh bg = structured_rectangle(60, 60);

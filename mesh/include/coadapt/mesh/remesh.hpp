@@ -76,6 +76,13 @@ struct RemeshOptions {
   /// Vertex count at which the remesher stops with an `InputError` (a metric
   /// asking for more than memory holds); 0: `vertex_budget(kRemeshBytesPerVertex)`.
   double max_vertices = 0;
+  /// Exactly this many vertices (0: off): when the mesh ends within
+  /// `exact_tolerance` of it, the longest edges are split or the shortest
+  /// collapsed to reach it (`match_vertex_count`); further off, the count is
+  /// left as it is (the caller rescales the metric and remeshes: adjusting
+  /// more than a few % costs quality).
+  int exact_vertices = 0;
+  double exact_tolerance = 0.05;
   /// Called with a one-line status at each pass.
   std::function<void(const std::string&)> progress;
 };
@@ -85,6 +92,7 @@ struct RemeshReport {
   std::string message;        ///< what was not reached, when Degraded
   int passes = 0;
   long splits = 0, collapses = 0, flips = 0, moves = 0;
+  long count_adjustment = 0;  ///< vertices added (> 0) or removed by `exact_vertices`
   double time_s = 0, acvt_time_s = 0;
   AcvtReport acvt;
 };
@@ -100,6 +108,18 @@ struct RemeshReport {
 /// complexity asks for), the best mesh is returned with status Degraded.
 Mesh remesh(const Mesh& mesh, const MetricField& metric, const RemeshOptions& options = {},
             RemeshReport* report = nullptr);
+
+/// Brings `mesh`, a unit mesh of `metric` (from `remesh`), to exactly
+/// `target` vertices: splits its longest edges or collapses its shortest
+/// ones (spread over the mesh: an edge whose endpoint an earlier change of
+/// the same round touched waits for the next round), then flips and
+/// smooths what changed. Meant for counts within a few % of the mesh's
+/// (`remesh` on a metric scaled to the target lands within 2–5 %); every
+/// operation keeps the mesh valid (exact orientation), the result is
+/// validated. Returns the achieved count: `target` unless no valid split
+/// or collapse was left (then the report's status is Degraded, with why).
+int match_vertex_count(Mesh& mesh, const MetricField& metric, int target, const RemeshOptions& options = {},
+                       RemeshReport* report = nullptr);
 
 /// Reconnects `mesh` by Delaunay flips in `metric` (the interior edges that
 /// carry no marker; vertices stay) to a fixed point, at most `max_sweeps`
