@@ -160,6 +160,12 @@ StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& opti
       const BackgroundMetric background(previous_mesh, M);
       RemeshOptions ro;
       ro.acvt.iterations = coadapt ? shape.acvt_iterations : file.adaptation.acvt_iterations;
+      // Exactly the target when the count ends close to it (both loops: the
+      // comparison is then at equal vertex counts).
+      if (file.adaptation.exact_count_tolerance > 0) {
+        ro.exact_vertices = static_cast<int>(std::lround(target));
+        ro.exact_tolerance = file.adaptation.exact_count_tolerance;
+      }
       RemeshReport rr;
       mesh = remesh(previous_unit_mesh ? *previous_unit_mesh : previous_mesh, background, ro, &rr);
       if (coadapt && shape.k_delaunay) {
@@ -172,7 +178,8 @@ StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& opti
         unit_mesh = mesh;
         rec.coadaptation["k_delaunay_flips"] = static_cast<double>(delaunay_reconnect(mesh, k_inverse));
       }
-      const double measured_excess = mesh.n_vertices() / asked - 1;
+      // The remesher's own count, before the adjustment to the target.
+      const double measured_excess = (mesh.n_vertices() - rr.count_adjustment) / asked - 1;
       excess_estimate = last_asked > 0 ? 0.5 * (expected_excess + measured_excess) : measured_excess;
       last_asked = asked;
       mesh_s = seconds_since(t);

@@ -134,6 +134,10 @@ const std::vector<Entry>& entries() {
     add({"Adaptation", "acvt iterations", "10", Kind::Integer, 0, 1000, nullptr,
          "ACVT (L-BFGS) iterations after remeshing each cycle",
          bind(&PF::adaptation, &AdaptationOptions::acvt_iterations)});
+    add({"Adaptation", "exact count tolerance", "0.08", Kind::Double, 0, 0.25, nullptr,
+         "when a cycle's mesh ends within this share of its target count, split or collapse edges to exactly "
+         "the target (0: counts as they come)",
+         bind(&PF::adaptation, &AdaptationOptions::exact_count_tolerance)});
     // Co-adaptation
     add({"Co-adaptation", "enabled", "true", Kind::Bool, 0, 0, nullptr,
          "feed solver cost back into the mesh (false: error-driven metric only)",

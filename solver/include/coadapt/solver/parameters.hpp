@@ -31,6 +31,9 @@ struct AdaptationOptions {
   std::string estimator = "zz";
   std::string gradient_recovery = "ppr";
   int acvt_iterations = 10;
+  /// Each cycle's mesh has exactly the target count when the remesher ends
+  /// within this share of it (0: counts as they come).
+  double exact_count_tolerance = 0.08;
 };
 struct CoadaptationOptions {
   bool enabled = true;
