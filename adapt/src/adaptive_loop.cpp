@@ -180,6 +180,7 @@ StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& opti
       }
       // The remesher's own count, before the adjustment to the target.
       const double measured_excess = (mesh.n_vertices() - rr.count_adjustment) / asked - 1;
+      rec.coadaptation["count_adjustment"] = static_cast<double>(rr.count_adjustment);
       excess_estimate = last_asked > 0 ? 0.5 * (expected_excess + measured_excess) : measured_excess;
       last_asked = asked;
       mesh_s = seconds_since(t);
