@@ -485,6 +485,16 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
                                       static_cast<long>(expected), " expected, ", nc, " + ", nc2, " collapses, ",
                                       ns, " splits"));
   }
+  // Still more than 5 % too dense: small meshes (from 30 expected vertices;
+  // the rounds start at 400), or rounds whose splits put the structure back.
+  // Collapse to the expected count directly (spread over the mesh), unless
+  // a count was asked for (below).
+  if (!unrealisable && options.exact_vertices == 0) {
+    WorkMesh& w = *wp;
+    const double expected = work_expected_vertices(w, options.density_correction);
+    if (expected >= 30 && w.n_live_vertices() > 1.05 * expected)
+      match_count(w, static_cast<int>(std::lround(expected)), options.smoothing_sweeps);
+  }
   // The edge lengths in the user's metric: the working metric is the
   // field times the density correction, lengths scale by its square root.
   const double to_user = 1 / std::sqrt(options.density_correction);

@@ -54,6 +54,25 @@ TEST(Remesh, ConstantMetricOnAStructuredStartGivesTheExpectedCount) {
   EXPECT_EQ(q.inverted, 0);
 }
 
+// The same below the coarsening rounds' 400 vertices: the dense structured
+// configuration (quality 0.866, up to +25 % at h = 0.15) is collapsed to the
+// expected count directly; the clean-up after the ACVT may add a few back.
+TEST(Remesh, SmallConstantMetricMeshIsNotLeftDense) {
+  for (const double h : {0.2, 0.15, 0.1, 0.07}) {
+    const Mesh input = structured_rectangle(4, 4);
+    const AnalyticMetric field([h](const Point2&) { return isotropic(h); });
+    const Mesh m = remesh(input, field, {});
+    ASSERT_TRUE(m.check().ok) << m.check().message;
+    const double expected = expected_vertices_with_boundary(input, sample(field, input));
+    EXPECT_LE(m.n_vertices(), 1.08 * expected) << "h = " << h;
+    EXPECT_GE(m.n_vertices(), 0.95 * expected) << "h = " << h;
+    const auto q = measure(m, sample(field, m));
+    EXPECT_GE(q.quality_mean, 0.93) << "h = " << h;
+    EXPECT_GE(q.unit_edge_fraction, 0.95) << "h = " << h;
+    EXPECT_EQ(q.inverted, 0);
+  }
+}
+
 TEST(Remesh, Linear2dFromStructuredMesh) {
   const Mesh input = structured_rectangle(20, 20);
   const auto field = linear2d(1.5e-3, 0.025);
