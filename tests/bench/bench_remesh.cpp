@@ -16,7 +16,10 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <filesystem>
 
@@ -125,6 +128,7 @@ int main(int argc, char** argv) {
     cases.push_back({"circle", 1e-4, 3e-3});
   }
   std::string out = "[\n";
+  std::map<std::string, std::vector<std::pair<double, double>>> scaling;  // metric -> (triangles, seconds)
   std::printf("%-10s %8s %7s | %9s %9s %6s | %6s %6s %6s | %6s %6s %5s %3s | %7s %7s %9s\n", "metric", "h0", "H",
               "vertices", "2C/sqrt3", "dev%", "unit", "l_min", "l_max", "q_mean", "q_min", "<0.3", "inv", "time_s",
               "acvt_s", "tri/s");
@@ -155,6 +159,7 @@ int main(int argc, char** argv) {
                 q.edge_length_min, q.edge_length_max, q.quality_mean, q.quality_min, q.quality_below_0_3, q.inverted,
                 r.time_s, r.acvt_time_s, q.n_triangles / r.time_s);
     std::fflush(stdout);
+    scaling[c.name].push_back({static_cast<double>(q.n_triangles), r.time_s});
     MetricMeshQuality fq;
     double fs_time = -1;
     if (freefem && run_freefem(c, lin, expected, field, fq, fs_time)) {
@@ -178,6 +183,21 @@ int main(int argc, char** argv) {
     out += &c == &cases.back() ? "\n" : ",\n";
   }
   out += "]\n";
+  // Growth with size: the least-squares slope s of log(time) against
+  // log(triangles) (s = 1: linear), and the throughput of the largest size
+  // over the smallest's.
+  for (const auto& [name, pts] : scaling) {
+    if (pts.size() < 2) continue;
+    double mx = 0, my = 0;
+    for (const auto& [n, t] : pts) mx += std::log(n), my += std::log(t);
+    mx /= pts.size(), my /= pts.size();
+    double sxy = 0, sxx = 0;
+    for (const auto& [n, t] : pts) sxy += (std::log(n) - mx) * (std::log(t) - my), sxx += std::pow(std::log(n) - mx, 2);
+    const auto& a = pts.front();
+    const auto& b = pts.back();
+    std::printf("%s: time ~ triangles^%.3f over %.0f .. %.0f triangles; throughput largest / smallest %.2f\n",
+                name.c_str(), sxy / sxx, a.first, b.first, (b.first / b.second) / (a.first / a.second));
+  }
   if (!json.empty()) std::ofstream(json) << out;
   return 0;
 }
