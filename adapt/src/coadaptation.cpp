@@ -45,6 +45,7 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
   n["diffusion_anisotropy"] = diffusion_anisotropy_;
 
   std::vector<std::string> actions;
+  const bool first = last_iterations_ < 0;  // the initial mesh's solve
   // The trend counts only when the AMG settings did not change in between.
   const bool same_amg = last_amg_ && last_amg_->strong_threshold == amg_.strong_threshold &&
                         last_amg_->aggressive_levels == amg_.aggressive_levels &&
@@ -92,6 +93,28 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
     actions.push_back("maximum principle violated at " + std::to_string(obs.bound_violations) +
                       " vertices: K-Delaunay connectivity (vertices from the error metric, Delaunay in K^-1)");
   }
+  // Feed-forward on the initial mesh: an anisotropic operator that its
+  // mesh leaves unaligned (positive off-diagonals in more than a quarter of
+  // the rows) makes AMG slower with every refinement (smooth-aniso: 13 → 36
+  // iterations over 7 cycles); align from the first adapted mesh instead
+  // of waiting for the iterations to show it. Undone by the error guard
+  // like any alignment step.
+  bool aligned_ahead = false;
+  if (first && !shape_.k_delaunay && !alignment_rejected_ && violation_share > 0.25 &&
+      diffusion_anisotropy_ > 8 && shape_.alignment < 1) {
+    const double before = shape_.alignment;
+    shape_.alignment = 1;
+    last_alignment_step_ = 1 - before;
+    last_tightened_mesh_ = true;
+    aligned_ahead = true;
+    actions.push_back("M-matrix violations in " + fmt(100 * violation_share) + " % of rows, diffusion anisotropy " +
+                      fmt(diffusion_anisotropy_) + ": K^-1 alignment " + fmt(before) +
+                      " -> 1 before the iterations grow");
+    if (amg_.strong_threshold < 0.5) {
+      actions.push_back("anisotropic operator: AMG strong threshold " + fmt(amg_.strong_threshold) + " -> 0.5");
+      amg_.strong_threshold = 0.5;
+    }
+  }
   std::string verdict;
   if (slow) {
     verdict = !obs.converged ? "not converged"
@@ -101,7 +124,7 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
                   : "slow trend (" + std::to_string(obs.iterations) + " its, growing; target " +
                         std::to_string(target_) + ")";
     bool mesh_step = false;
-    if (!guard && !alignment_rejected_ && !shape_.k_delaunay && violation_share > 0.005 &&
+    if (!aligned_ahead && !guard && !alignment_rejected_ && !shape_.k_delaunay && violation_share > 0.005 &&
         diffusion_anisotropy_ > 1.5 && shape_.alignment < 1) {
       const double before = shape_.alignment;
       shape_.alignment = std::min(1.0, before + (violation_share > 0.25 ? 1.0 : 0.5));
@@ -111,7 +134,7 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
       mesh_step = true;
     }
     const double tightened = std::max(4.0, std::min(shape_.max_anisotropy, obs.mesh_anisotropy_max) / 2);
-    if (over && !guard && !mesh_step && obs.mesh_anisotropy_max > 8 && shape_.max_anisotropy > 4 &&
+    if (over && !aligned_ahead && !guard && !mesh_step && obs.mesh_anisotropy_max > 8 && shape_.max_anisotropy > 4 &&
         tightened >= anisotropy_floor_) {
       const double before = shape_.max_anisotropy;
       shape_.max_anisotropy = tightened;
@@ -120,7 +143,7 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
                         fmt(shape_.max_anisotropy));
       mesh_step = true;
     }
-    last_tightened_mesh_ = mesh_step;
+    last_tightened_mesh_ = mesh_step || aligned_ahead;
     if (amg_.aggressive_levels > 0) {
       amg_.aggressive_levels = 0;
       // Hysteresis: not again in this run once it was over the target (a

@@ -96,8 +96,12 @@ std::string to_markdown(const StudyReport& r) {
         << fmt("%.3f", c.times.total_s) << " |\n";
   }
   out << "\nrates (least-squares slope vs n_dofs, all cycles): L2 "
-      << fmt("%.3f", study_rate(r, "error_L2")) << ", H1 " << fmt("%.3f", study_rate(r, "error_H1"))
-      << "\n";
+      << fmt("%.3f", study_rate(r, "error_L2")) << ", H1 " << fmt("%.3f", study_rate(r, "error_H1"));
+  // An adaptive study: cycle 0 is the initial mesh, the others are adapted.
+  if (r.command != "solve" && r.cycles.size() >= 3)
+    out << "; from cycle 1 (the adapted meshes): L2 " << fmt("%.3f", study_rate(r, "error_L2", 1)) << ", H1 "
+        << fmt("%.3f", study_rate(r, "error_H1", 1));
+  out << "\n";
   bool decisions = false;
   for (const auto& c : r.cycles) decisions = decisions || (!c.decision.empty() && c.decision != "error-only");
   if (decisions) {
@@ -230,6 +234,9 @@ std::string to_json(const StudyReport& r, const std::string& version) {
   doc["cycles"] = cycles;
   doc["rates"] = {{"error_L2", num(study_rate(r, "error_L2"))},
                   {"error_H1", num(study_rate(r, "error_H1"))}};
+  if (r.command != "solve" && r.cycles.size() >= 3)
+    doc["rates_adapted"] = {{"error_L2", num(study_rate(r, "error_L2", 1))},
+                            {"error_H1", num(study_rate(r, "error_H1", 1))}};
   return doc.dump(2) + "\n";
 }
 

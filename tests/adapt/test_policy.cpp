@@ -92,6 +92,45 @@ TEST(Policy, TrendTriggersBeforeTheTargetIsExceeded) {
   EXPECT_DOUBLE_EQ(p.shape().alignment, 1.0);
 }
 
+// Feed-forward on the initial mesh: positive off-diagonals in more than a
+// quarter of the rows of an anisotropic operator align the first adapted
+// mesh already, while the iterations are still on target.
+TEST(Policy, UnalignedAnisotropicOperatorOnTheInitialMeshAlignsAhead) {
+  CoadaptationPolicy p(file_with(), 1000.0);
+  const auto d = p.update(observe(13, 0.147, 721));
+  EXPECT_NE(d.text.find("on target"), std::string::npos) << d.text;
+  EXPECT_NE(d.text.find("K^-1 alignment 0 -> 1 before the iterations grow"), std::string::npos) << d.text;
+  EXPECT_DOUBLE_EQ(p.shape().alignment, 1.0);
+  EXPECT_DOUBLE_EQ(p.amg().strong_threshold, 0.5);
+  EXPECT_DOUBLE_EQ(d.numbers.at("alignment"), 1.0);
+  const auto d2 = p.update(observe(8, 0.05, 600));
+  EXPECT_EQ(d2.text.find("alignment"), std::string::npos) << d2.text;
+  // Only on the initial mesh: later cycles wait for the iterations.
+  CoadaptationPolicy q(file_with(), 1000.0);
+  q.update(observe(13, 0.147, 0));
+  q.update(observe(13, 0.147, 900));
+  EXPECT_DOUBLE_EQ(q.shape().alignment, 0.0);
+  // Not for isotropic diffusion, nor for a quarter of the rows or fewer.
+  CoadaptationPolicy r(file_with(), 1.0);
+  r.update(observe(13, 0.147, 900));
+  EXPECT_DOUBLE_EQ(r.shape().alignment, 0.0);
+  CoadaptationPolicy s(file_with(), 1000.0);
+  s.update(observe(13, 0.147, 250));
+  EXPECT_DOUBLE_EQ(s.shape().alignment, 0.0);
+  // The error guard undoes it like any alignment step.
+  CoadaptationPolicy g(file_with(), 1000.0);
+  auto o = observe(13, 0.147, 721);
+  o.estimate = 1e-3;
+  g.update(o);
+  ASSERT_DOUBLE_EQ(g.shape().alignment, 1.0);
+  auto o2 = observe(8, 0.05, 600);
+  o2.n_dofs = 2000;
+  o2.estimate = 1e-3;
+  const auto dg = g.update(o2);
+  EXPECT_NE(dg.text.find("error guard"), std::string::npos) << dg.text;
+  EXPECT_DOUBLE_EQ(g.shape().alignment, 0.0);
+}
+
 TEST(Policy, ErrorGuardUndoesAMeshTighteningThatCostAccuracy) {
   CoadaptationPolicy p(file_with(), 1000.0);
   auto o = observe(30, 0.46, 900);

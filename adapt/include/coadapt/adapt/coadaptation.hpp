@@ -16,6 +16,17 @@
 ///   as large) — a trend alone triggers only step 1 and the AMG step;
 /// - *fast* when it needed at most T/2 iterations and ρ ≤ ρ*².
 ///
+/// Initial mesh — feed-forward: when more than a quarter of the stiffness
+/// rows of cycle 0 have positive off-diagonal entries and K is anisotropic
+/// (ratio > 8), set w = 1 and the strong threshold to 0.5 at once, slow or
+/// not: an operator its mesh leaves unaligned makes AMG slower with every
+/// refinement (smooth-aniso, error-only: 13 → 36 iterations over 7 cycles),
+/// and waiting for the iterations to show it costs the cycles until then
+/// (smooth-aniso used to align at cycle 3; its H¹ error jumped 2.8× there
+/// and the rates over the adapted cycles were −0.75 / −0.12, now −1.0 /
+/// −0.5 with 8–14 iterations on every cycle). The error guard undoes it like
+/// any alignment step.
+///
 /// Slow cycle — tighten, in this order, each step once per cycle:
 /// 1. M-matrix: when more than 0.5 % of the stiffness rows have positive
 ///    off-diagonal entries and K is anisotropic, raise the K⁻¹ alignment
