@@ -135,6 +135,7 @@ int run_adapt(ProblemFile file, const StudyArgs& a, const std::string& command) 
     quiet.write_cycle_files = false;
     progress("warm-up");
     run_adaptive_study(warm, quiet);
+    release_free_memory();
   }
   StudyReport report = run_adaptive_study(file, options);
   report.command = command;
@@ -145,6 +146,7 @@ int run_adapt(ProblemFile file, const StudyArgs& a, const std::string& command) 
     for (auto& [key, value] : error_only.entries)
       if (key == "Co-adaptation/enabled") value = "false";
     options.output_dir = (fs::path(a.output) / "error-only").string();
+    release_free_memory();  // both loops start from the same heap
     reference = run_adaptive_study(error_only, options);
     reference.command = command;
   }

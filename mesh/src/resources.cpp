@@ -24,6 +24,12 @@ void tune_allocator() {
 #endif
 }
 
+void release_free_memory() {
+#if defined(__GLIBC__)
+  ::malloc_trim(0);
+#endif
+}
+
 double available_memory_bytes() {
   double bytes = 0;
   std::ifstream meminfo("/proc/meminfo");

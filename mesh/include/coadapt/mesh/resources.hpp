@@ -33,6 +33,12 @@ void check_vertex_budget(double vertices, double bytes_per_vertex, const std::st
 /// Process-wide: the executables call it first thing; a no-op elsewhere.
 void tune_allocator();
 
+/// Returns the allocator's free memory to the system (glibc `malloc_trim`;
+/// a no-op elsewhere). Run before each of two loops that are timed against
+/// each other: with `tune_allocator` the first keeps its heap, and the
+/// second would reuse memory the first paid the page faults for.
+void release_free_memory();
+
 /// Bytes per vertex of `coadapt remesh` with ACVT: measured peak 359 MB at
 /// 299k vertices (≈ 0.85 KiB each beyond the libraries), rounded up.
 inline constexpr double kRemeshBytesPerVertex = 1536;
