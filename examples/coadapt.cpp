@@ -125,12 +125,13 @@ int run_adapt(ProblemFile file, const StudyArgs& a, const std::string& command) 
   options.output_dir = a.output;
   options.progress = [&](const std::string& s) { progress(s); };
   if (compare) {
-    // Warm-up, untimed and discarded: cycle 0 once, so that the libraries'
-    // one-time start-up (deal.II's finite-element tables, Hypre's first
-    // set-up, first-touch memory: ≈ 30 ms, a tenth of smooth-aniso's
-    // cumulative solve time) is not charged to whichever loop runs first.
+    // Warm-up, untimed and discarded: cycles 0 and 1 once, so that the
+    // libraries' one-time start-up (deal.II's finite-element tables,
+    // Hypre's first set-up, first-touch memory: ≈ 30 ms, a tenth of
+    // smooth-aniso's cumulative solve time) is not charged to whichever
+    // loop runs first.
     ProblemFile warm = file;
-    warm.adaptation.cycles = 1;
+    warm.adaptation.cycles = 2;  // cycle 1: the metric and the remesher too
     StudyOptions quiet;
     quiet.write_cycle_files = false;
     progress("warm-up");

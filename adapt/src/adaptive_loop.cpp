@@ -204,16 +204,19 @@ StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& opti
     LinearSolverOptions so = file.solver;
     if (coadapt) {
       so.amg = policy.amg();
-      if (file.coadaptation.warm_start && k > 0) {
-        const PointLocator locator(previous_mesh);
-        int hint = -1;
-        const auto& values = previous_u.vertex_values;
-        fe.set_initial_guess([&](const Point2& p) { return locator.interpolate(values, p, hint); });
-      }
     }
     progress(k, detail::concat("solve (", fe.n_dofs(), " dofs)"));
+    // The initial guess is part of the solve's cost (counted in solve_s).
+    t = Clock::now();
+    if (coadapt && file.coadaptation.warm_start && k > 0) {
+      const PointLocator locator(previous_mesh);
+      int hint = -1;
+      const auto& values = previous_u.vertex_values;
+      fe.set_initial_guess([&](const Point2& p) { return locator.interpolate(values, p, hint); });
+    }
+    const double guess_s = seconds_since(t);
     rec.solver = fe.solve(so);
-    rec.times.solve_s = rec.solver.setup_s + rec.solver.solve_s;
+    rec.times.solve_s = guess_s + rec.solver.setup_s + rec.solver.solve_s;
 
     // Diagnostics on the same matrix (not counted as work).
     const CsrMatrix& A = fe.matrix();

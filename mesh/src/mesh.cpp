@@ -286,16 +286,49 @@ PointLocator::PointLocator(const Mesh& mesh) : mesh_(mesh) {
       neighbor_[half[k].t][half[k].i] = half[k + 1].t;
       neighbor_[half[k + 1].t][half[k + 1].i] = half[k].t;
     }
+  // Bucket grid of the triangle centroids, about two triangles per cell.
+  const int nt = mesh_.n_triangles();
+  if (nt == 0) return;
+  double x1 = -INFINITY, y1 = -INFINITY;
+  x0_ = y0_ = INFINITY;
+  for (const auto& p : mesh_.points) {
+    x0_ = std::min(x0_, p[0]), y0_ = std::min(y0_, p[1]);
+    x1 = std::max(x1, p[0]), y1 = std::max(y1, p[1]);
+  }
+  const int g = std::max(1, static_cast<int>(std::sqrt(0.5 * nt)));
+  gx_ = gy_ = g;
+  cell_x_ = std::max(1e-300, (x1 - x0_) / g), cell_y_ = std::max(1e-300, (y1 - y0_) / g);
+  grid_.assign(static_cast<std::size_t>(g) * g, -1);
+  for (int t = 0; t < nt; ++t) {
+    const auto& tri = mesh_.triangles[t];
+    const double cx = (mesh_.points[tri[0]][0] + mesh_.points[tri[1]][0] + mesh_.points[tri[2]][0]) / 3;
+    const double cy = (mesh_.points[tri[0]][1] + mesh_.points[tri[1]][1] + mesh_.points[tri[2]][1]) / 3;
+    const int i = std::clamp(static_cast<int>((cx - x0_) / cell_x_), 0, gx_ - 1);
+    const int j = std::clamp(static_cast<int>((cy - y0_) / cell_y_), 0, gy_ - 1);
+    grid_[static_cast<std::size_t>(j) * gx_ + i] = t;
+  }
 }
 
-PointLocation PointLocator::locate(const Point2& p, int hint) const {
-  const int nt = mesh_.n_triangles();
-  COADAPT_CHECK(nt > 0, "point location in an empty mesh");
-  int t = (hint >= 0 && hint < nt) ? hint : 0;
+int PointLocator::near(const Point2& p) const {
+  if (grid_.empty()) return 0;
+  const double fx = (p[0] - x0_) / cell_x_, fy = (p[1] - y0_) / cell_y_;
+  const int i = std::isfinite(fx) ? std::clamp(static_cast<int>(fx), 0, gx_ - 1) : 0;
+  const int j = std::isfinite(fy) ? std::clamp(static_cast<int>(fy), 0, gy_ - 1) : 0;
+  for (int r = 0; r < std::max(gx_, gy_); ++r)  // rings of cells around (i, j)
+    for (int b = std::max(0, j - r); b <= std::min(gy_ - 1, j + r); ++b)
+      for (int a = std::max(0, i - r); a <= std::min(gx_ - 1, i + r); ++a) {
+        if (std::max(std::abs(a - i), std::abs(b - j)) != r) continue;
+        const int t = grid_[static_cast<std::size_t>(b) * gx_ + a];
+        if (t >= 0) return t;
+      }
+  return 0;
+}
+
+bool PointLocator::walk(const Point2& p, int& t) const {
   // Visibility walk with a rotating start edge (avoids cycles in non-Delaunay
-  // meshes); bounded, then an exhaustive search as the last resort.
+  // meshes); bounded.
+  const int nt = mesh_.n_triangles();
   const int max_steps = 64 + 4 * static_cast<int>(std::sqrt(static_cast<double>(nt)));
-  bool found = false;
   for (int step = 0; step < max_steps; ++step) {
     const auto& tri = mesh_.triangles[t];
     int next = -2;
@@ -308,12 +341,26 @@ PointLocation PointLocator::locate(const Point2& p, int hint) const {
         break;
       }
     }
-    if (next == -2) {
-      found = true;
-      break;
-    }
-    if (next == -1) break;  // outside, across a boundary edge
+    if (next == -2) return true;
+    if (next == -1) return false;  // outside, across a boundary edge
     t = next;
+  }
+  return false;
+}
+
+PointLocation PointLocator::locate(const Point2& p, int hint) const {
+  const int nt = mesh_.n_triangles();
+  COADAPT_CHECK(nt > 0, "point location in an empty mesh");
+  int t = (hint >= 0 && hint < nt) ? hint : 0;
+  bool found = walk(p, t);
+  if (!found) {
+    // The walk left the mesh (a hole or a re-entrant corner in between):
+    // again from a triangle near the point.
+    int s = near(p);
+    if (walk(p, s)) {
+      t = s;
+      found = true;
+    }
   }
   auto violation = [&](int s) {
     const auto& tri = mesh_.triangles[s];

@@ -287,12 +287,38 @@ NodalField FeProblem::nodal_field() const {
 void FeProblem::set_initial_guess(const std::function<double(const Point2&)>& f) {
   auto& d = *impl_;
   COADAPT_VERIFY(d.assembled, "assemble() first");
-  ScalarFunction g(f);
-  Vector<double> v(d.dof.n_dofs());
-  VectorTools::interpolate(d.mapping, d.dof, g, v);
+  // f once per degree of freedom at its support point (the vertices; for P2
+  // also the edge midpoints: straight edges), the vertices in mesh order (a
+  // locality order: point location by walking from the previous point is
+  // short). VectorTools::interpolate evaluated f at every cell's support
+  // points through FEValues: 6× per vertex, and the whole warm start cost
+  // as much as the AMG solve it shortened (smooth-aniso, 32k vertices).
+  const auto invalid = numbers::invalid_dof_index;
+  const int nv = d.mesh.n_vertices();
+  std::vector<types::global_dof_index> vertex_dof(nv, invalid);
+  for (const auto& cell : d.dof.active_cell_iterators())
+    for (const auto v : cell->vertex_indices()) vertex_dof[cell->vertex_index(v)] = cell->vertex_dof_index(v, 0);
+  std::vector<double> v(d.dof.n_dofs(), 0.0);
+  for (int a = 0; a < nv; ++a) {
+    COADAPT_VERIFY(vertex_dof[a] != invalid, "vertex ", a, " without a degree of freedom");
+    v[vertex_dof[a]] = f(d.mesh.points[a]);
+  }
+  if (d.fe.degree == 2) {
+    std::vector<char> done(d.dof.n_dofs(), 0);
+    for (const auto& cell : d.dof.active_cell_iterators())
+      for (const auto e : cell->face_indices()) {
+        const auto face = cell->face(e);
+        const auto k = face->dof_index(0);
+        if (done[k]) continue;
+        done[k] = 1;
+        const auto& p = d.mesh.points[face->vertex_index(0)];
+        const auto& q = d.mesh.points[face->vertex_index(1)];
+        v[k] = f({0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1])});
+      }
+  }
   for (const auto& line : d.constraints.get_lines())
     if (line.entries.empty()) v[line.index] = line.inhomogeneity;
-  d.solution.assign(v.begin(), v.end());
+  d.solution = std::move(v);
 }
 
 ErrorNorms FeProblem::errors() const {

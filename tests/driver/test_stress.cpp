@@ -43,7 +43,9 @@ int run_case(const fs::path& dir, const Case& c) {
     // The count: exactly the one asked (remesh corrects the scale from the
     // achieved count, then splits or collapses the last few %), unless the
     // metric could not be realised (status 2).
-    if (c.vertices >= 10 && r.status == 0) EXPECT_EQ(m.n_vertices(), std::lround(c.vertices)) << c.name;
+    if (c.vertices >= 10 && r.status == 0) {
+      EXPECT_EQ(m.n_vertices(), std::lround(c.vertices)) << c.name;
+    }
   }
   return r.status;
 }

@@ -88,6 +88,36 @@ TEST(FePatch, P2ReproducesQuadratic) {
   EXPECT_GT(p1.errors().L2, 1e-4);
 }
 
+// The warm start: the exact solution, in the FE space (linear for P1,
+// quadratic for P2), as the initial guess leaves nothing to iterate on; the
+// guess is the function at every degree of freedom (vertices, P2 edge midpoints).
+TEST(FePatch, InitialGuessOfAnFeFunctionNeedsNoIterations) {
+  const Mesh mesh = triangulate(Domain::lshape(), {0.1});
+  for (const int degree : {1, 2}) {
+    ProblemSpec s;
+    s.diffusion = "2; 0.5; 1";
+    s.exact_solution = degree == 1 ? "1 + 2*x - 3*y" : "x^2 + x*y - 0.5*y^2 + x - 1";
+    s.rhs = degree == 1 ? "0" : "-4";
+    const Problem problem(s);
+    const auto exact = [&](const Point2& p) {
+      const double x = p[0], y = p[1];
+      return degree == 1 ? 1 + 2 * x - 3 * y : x * x + x * y - 0.5 * y * y + x - 1;
+    };
+    FeProblem cold(mesh, problem, {degree});
+    cold.assemble();
+    const SolveReport rc = cold.solve(LinearSolverOptions{});
+    ASSERT_TRUE(rc.converged());
+    EXPECT_GT(rc.iterations, 3) << "P" << degree;
+    FeProblem warm(mesh, problem, {degree});
+    warm.assemble();
+    warm.set_initial_guess(exact);
+    const SolveReport rw = warm.solve(LinearSolverOptions{});
+    ASSERT_TRUE(rw.converged());
+    EXPECT_LE(rw.iterations, 1) << "P" << degree;
+    EXPECT_LT(warm.errors().H1, 1e-9) << "P" << degree;
+  }
+}
+
 TEST(FePatch, StiffnessMatrixProperties) {
   // Pure Neumann, no reaction: constants are in the null space (libigl's test).
   const Mesh mesh = triangulate(Domain::lshape(), {0.2});

@@ -105,10 +105,13 @@ struct PointLocation {
 };
 
 /// Point location in a mesh by a visibility walk (exact orientation tests,
-/// rotating start edge, bounded) from a hint, falling back to the triangle
-/// of least barycentric violation. Query points in a spatially coherent order
-/// (e.g. the vertices of a Hilbert-ordered mesh) and pass the previous
-/// triangle as the hint: each query is then O(1) on average.
+/// rotating start edge, bounded) from a hint; when the walk leaves the mesh
+/// (a hole or a re-entrant boundary between the hint and the point), a second
+/// walk from a triangle near the point (a bucket grid of triangle
+/// centroids); last, the triangle of least barycentric violation. Query
+/// points in a spatially coherent order (e.g. the vertices of a
+/// Hilbert-ordered mesh) and pass the previous triangle as the hint: each
+/// query is then O(1) on average.
 class PointLocator {
 public:
   /// Copies the mesh and builds the triangle adjacency.
@@ -120,8 +123,16 @@ public:
   double interpolate(const std::vector<double>& vertex_values, const Point2& p, int& hint) const;
 
 private:
+  /// Walks from t towards p; true with t the triangle holding p.
+  bool walk(const Point2& p, int& t) const;
+  /// A triangle whose centroid is in p's grid cell or the nearest non-empty one.
+  int near(const Point2& p) const;
+
   Mesh mesh_;
   std::vector<std::array<int, 3>> neighbor_;  ///< triangle across the edge opposite vertex i, -1 at the boundary
+  std::vector<int> grid_;                     ///< per cell, a triangle with its centroid there (-1: none)
+  int gx_ = 0, gy_ = 0;
+  double x0_ = 0, y0_ = 0, cell_x_ = 1, cell_y_ = 1;
 };
 
 /// Unique undirected edges of the mesh, each as (min, max) vertex index,
