@@ -185,8 +185,13 @@ StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& opti
       last_asked = asked;
       mesh_s = seconds_since(t);
       remesh_note = rr.status == RemeshStatus::Degraded ? rr.message : "";
+      // The mesh against its metric: reported by both loops, needed by the
+      // co-adapted one (the policy's minimum quality), whose mesh time
+      // counts it.
+      const auto t_measure = Clock::now();
       const Metric on_mesh = sample(background, mesh);
       metric_quality = measure(mesh, on_mesh);
+      if (coadapt) mesh_s += seconds_since(t_measure);
       cell_quality_metric = metric_qualities(mesh, on_mesh);
       previous_metric = on_mesh;
     }
@@ -220,7 +225,9 @@ StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& opti
 
     // Diagnostics on the same matrix (not counted as work).
     const CsrMatrix& A = fe.matrix();
+    const auto t_count = Clock::now();
     const int pos_rows = rows_with_positive_offdiagonal(A);
+    const double count_s = seconds_since(t_count);
     rec.coadaptation["positive_offdiagonal"] = A.count_positive_offdiagonal();
     rec.coadaptation["positive_offdiagonal_rows"] = pos_rows;
     if (file.coadaptation.cg_diagnostic_iterations > 0 && file.solver.type == SolverType::AmgPcg) {
@@ -282,7 +289,14 @@ StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& opti
         rec.coadaptation["bound_violations"] = violations;
       }
     }
+    // The element anisotropy (the policy's) and the M-matrix rows counted
+    // above: work of the co-adapted loop.
+    const auto t_quality = Clock::now();
     const QualityStats q = euclidean_quality(mesh);
+    if (coadapt) {
+      rec.times.estimate_s += seconds_since(t_quality) + count_s;
+      rec.times.total_s = rec.times.mesh_s + rec.times.assemble_s + rec.times.solve_s + rec.times.estimate_s;
+    }
     rec.mesh_quality.quality_min = q.quality_min;
     rec.mesh_quality.quality_mean = q.quality_mean;
     rec.mesh_quality.anisotropy_max = q.anisotropy_max;
