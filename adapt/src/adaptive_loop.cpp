@@ -112,6 +112,7 @@ StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& opti
   std::vector<double> cell_quality_metric;
   std::optional<MetricMeshQuality> metric_quality;
   std::string remesh_note;
+  double remesher_quality_min = 1;  // of the last remeshed mesh (1: the initial mesh)
   Metric previous_metric;
   std::vector<Tensor2> previous_Q;  // error model of the previous solution
   // Vertex-count feedback: the remesher's excess over the count it was
@@ -185,13 +186,12 @@ StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& opti
       last_asked = asked;
       mesh_s = seconds_since(t);
       remesh_note = rr.status == RemeshStatus::Degraded ? rr.message : "";
-      // The mesh against its metric: reported by both loops, needed by the
-      // co-adapted one (the policy's minimum quality), whose mesh time
-      // counts it.
-      const auto t_measure = Clock::now();
+      // The policy's minimum metric quality: the remesher's own (in mesh_s).
+      remesher_quality_min = rr.quality_min;
+      // The mesh against its metric, sampled again: reports and pictures
+      // (not counted in either loop).
       const Metric on_mesh = sample(background, mesh);
       metric_quality = measure(mesh, on_mesh);
-      if (coadapt) mesh_s += seconds_since(t_measure);
       cell_quality_metric = metric_qualities(mesh, on_mesh);
       previous_metric = on_mesh;
     }
@@ -315,7 +315,7 @@ StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& opti
       obs.n_rows = A.n_rows;
       obs.positive_offdiagonal_rows = pos_rows;
       obs.mesh_anisotropy_max = q.anisotropy_max;
-      obs.metric_quality_min = metric_quality ? metric_quality->quality_min : 1.0;
+      obs.metric_quality_min = remesher_quality_min;
       obs.estimate = norm == ErrorNorm::H1 ? res.total : res_l2.total;
       obs.n_dofs = rec.n_dofs;
       if (const auto it = rec.coadaptation.find("bound_violations"); it != rec.coadaptation.end())

@@ -510,8 +510,17 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
   // again after its clean-up, for the few vertices that changes.
   WorkMesh& w = *wp;
   match_exact(w);
+  const auto quality_min = [](const WorkMesh& x) {
+    double q = INFINITY;
+    for (int t = 0; t < x.n_triangle_slots(); ++t)
+      if (x.alive(t)) q = std::min(q, x.quality(t));
+    return std::isfinite(q) ? q : 0.0;
+  };
   EdgeStats lengths;
-  if (!optimise) lengths = edge_stats(w, to_user);
+  if (!optimise) {
+    lengths = edge_stats(w, to_user);
+    rep.quality_min = quality_min(w);
+  }
   retire(w);
   rep.splits = done.splits, rep.collapses = done.collapses, rep.flips = done.flips, rep.moves = done.moves;
   Mesh out = w.to_mesh();
@@ -538,6 +547,7 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
     rep.flips += c.stats.flips;
     rep.moves += c.stats.moves;
     lengths = edge_stats(c, to_user);
+    rep.quality_min = quality_min(c);
     out = c.to_mesh();
     // The mesh was renumbered before the optimisation (which moves vertices
     // by fractions of an edge); the clean-up appends its few new vertices

@@ -93,6 +93,10 @@ struct RemeshReport {
   int passes = 0;
   long splits = 0, collapses = 0, flips = 0, moves = 0;
   long count_adjustment = 0;  ///< vertices added (> 0) or removed by `exact_vertices`
+  /// Smallest metric quality of the result, with the metric at its vertices
+  /// as the remesher holds it (no sampling; `measure` gives the same up to
+  /// the metric's interpolation between the vertices).
+  double quality_min = 0;
   double time_s = 0, acvt_time_s = 0;
   AcvtReport acvt;
 };
