@@ -171,7 +171,7 @@ int run_remesh(const RemeshArgs& a) {
   RemeshReport r;
   Mesh out = remesh(input, *field, o, &r);
   int corrections = 0;
-  long count_adjustment = r.count_adjustment;
+  long count_adjustment = 0;
   if (target > 0) {
     double alpha = 1;
     double total = r.time_s, total_acvt = r.acvt_time_s;

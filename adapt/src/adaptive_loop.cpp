@@ -262,7 +262,6 @@ StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& opti
     rec.estimate = use_zz ? zz.total : res.total;
     rec.coadaptation["estimate_zz"] = zz.total;
     rec.coadaptation["estimate_residual"] = res.total;
-    rec.times.total_s = rec.times.mesh_s + rec.times.assemble_s + rec.times.solve_s + rec.times.estimate_s;
 
     std::vector<double> cell_error;
     if (problem.has_exact_solution()) {
@@ -293,10 +292,8 @@ StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& opti
     // above: work of the co-adapted loop.
     const auto t_quality = Clock::now();
     const QualityStats q = euclidean_quality(mesh);
-    if (coadapt) {
-      rec.times.estimate_s += seconds_since(t_quality) + count_s;
-      rec.times.total_s = rec.times.mesh_s + rec.times.assemble_s + rec.times.solve_s + rec.times.estimate_s;
-    }
+    if (coadapt) rec.times.estimate_s += seconds_since(t_quality) + count_s;
+    rec.times.total_s = rec.times.mesh_s + rec.times.assemble_s + rec.times.solve_s + rec.times.estimate_s;
     rec.mesh_quality.quality_min = q.quality_min;
     rec.mesh_quality.quality_mean = q.quality_mean;
     rec.mesh_quality.anisotropy_max = q.anisotropy_max;

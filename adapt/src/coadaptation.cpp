@@ -45,6 +45,11 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
   n["diffusion_anisotropy"] = diffusion_anisotropy_;
 
   std::vector<std::string> actions;
+  // Anisotropic operator: strength threshold 0.5 (rule 3; measured in the header).
+  const auto raise_threshold = [&] {
+    actions.push_back("anisotropic operator: AMG strong threshold " + fmt(amg_.strong_threshold) + " -> 0.5");
+    amg_.strong_threshold = 0.5;
+  };
   const bool first = last_iterations_ < 0;  // the initial mesh's solve
   // The trend counts only when the AMG settings did not change in between.
   const bool same_amg = last_amg_ && last_amg_->strong_threshold == amg_.strong_threshold &&
@@ -110,10 +115,7 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
     actions.push_back("M-matrix violations in " + fmt(100 * violation_share) + " % of rows, diffusion anisotropy " +
                       fmt(diffusion_anisotropy_) + ": K^-1 alignment " + fmt(before) +
                       " -> 1 before the iterations grow");
-    if (amg_.strong_threshold < 0.5) {
-      actions.push_back("anisotropic operator: AMG strong threshold " + fmt(amg_.strong_threshold) + " -> 0.5");
-      amg_.strong_threshold = 0.5;
-    }
+    if (amg_.strong_threshold < 0.5) raise_threshold();
   }
   std::string verdict;
   if (slow) {
@@ -151,9 +153,7 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
       aggressive_failed_ = aggressive_failed_ || over;
       actions.push_back("AMG aggressive coarsening off");
     } else if (diffusion_anisotropy_ > 8 && amg_.strong_threshold < 0.5) {
-      const double before = amg_.strong_threshold;
-      amg_.strong_threshold = 0.5;
-      actions.push_back("anisotropic operator: AMG strong threshold " + fmt(before) + " -> 0.5");
+      raise_threshold();
     } else if (over && amg_.sweeps < 2) {
       amg_.sweeps = 2;
       actions.push_back("AMG smoother sweeps 1 -> 2");

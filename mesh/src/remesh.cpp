@@ -448,11 +448,13 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
   // many as the excess and evenly over the mesh, then pass as usual.
   // (Measured against the count of the field itself, without the density
   // correction: equilateral unit meshes have it; 5 % more starts it.)
+  double expected_now = -1;  // the expected count of the current mesh (-1: not known)
   for (int round = 0, before = 0; round < 3 && !unrealisable; ++round) {
     WorkMesh& w = *wp;
     if (round > 0 && w.n_live_vertices() > 0.99 * before) break;  // no longer moving
     before = w.n_live_vertices();
     const double expected = work_expected_vertices(w, options.density_correction);
+    expected_now = expected;
     // Below 400 vertices the boundary and the corners make the count less
     // predictable than 5 %.
     if (expected < 400 || w.n_live_vertices() <= (round == 0 ? 1.05 : 1.02) * expected) break;
@@ -480,6 +482,7 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
     smooth_pass(r, options.smoothing_sweeps, 2.0, current);
     r.flip_sweeps(8, current);
     rep.passes += 2;
+    expected_now = -1;
     if (options.progress)
       options.progress(detail::concat("coarsening pass: ", r.n_live_vertices(), " vertices for ",
                                       static_cast<long>(expected), " expected, ", nc, " + ", nc2, " collapses, ",
@@ -491,7 +494,8 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
   // a count was asked for (below).
   if (!unrealisable && options.exact_vertices == 0) {
     WorkMesh& w = *wp;
-    const double expected = work_expected_vertices(w, options.density_correction);
+    const double expected =
+        expected_now >= 0 ? expected_now : work_expected_vertices(w, options.density_correction);
     if (expected >= 30 && w.n_live_vertices() > 1.05 * expected)
       match_count(w, static_cast<int>(std::lround(expected)), options.smoothing_sweeps);
   }

@@ -253,13 +253,25 @@ void FeProblem::set_solution(const std::vector<double>& x) {
 
 const std::vector<double>& FeProblem::solution() const { return impl_->solution; }
 
+namespace {
+/// The degree of freedom at each mesh vertex (deal.II keeps coadapt's vertex numbering).
+std::vector<types::global_dof_index> vertex_dofs(const DoFHandler<2>& dof, int n_vertices) {
+  std::vector<types::global_dof_index> out(n_vertices, numbers::invalid_dof_index);
+  for (const auto& cell : dof.active_cell_iterators())
+    for (const auto v : cell->vertex_indices()) out[cell->vertex_index(v)] = cell->vertex_dof_index(v, 0);
+  return out;
+}
+}  // namespace
+
 std::vector<double> FeProblem::vertex_values() const {
   const auto& d = *impl_;
   COADAPT_VERIFY(d.solution_vec.size() == d.dof.n_dofs(), "solve() first");
-  std::vector<double> out(d.mesh.n_vertices(), 0.0);
-  for (const auto& cell : d.dof.active_cell_iterators())
-    for (const auto v : cell->vertex_indices())
-      out[cell->vertex_index(v)] = d.solution_vec[cell->vertex_dof_index(v, 0)];
+  const auto dofs = vertex_dofs(d.dof, d.mesh.n_vertices());
+  std::vector<double> out(dofs.size());
+  for (std::size_t a = 0; a < dofs.size(); ++a) {
+    COADAPT_VERIFY(dofs[a] != numbers::invalid_dof_index, "vertex ", a, " without a degree of freedom");
+    out[a] = d.solution_vec[dofs[a]];
+  }
   return out;
 }
 
@@ -293,14 +305,11 @@ void FeProblem::set_initial_guess(const std::function<double(const Point2&)>& f)
   // short). VectorTools::interpolate evaluated f at every cell's support
   // points through FEValues: 6× per vertex, and the whole warm start cost
   // as much as the AMG solve it shortened (smooth-aniso, 32k vertices).
-  const auto invalid = numbers::invalid_dof_index;
   const int nv = d.mesh.n_vertices();
-  std::vector<types::global_dof_index> vertex_dof(nv, invalid);
-  for (const auto& cell : d.dof.active_cell_iterators())
-    for (const auto v : cell->vertex_indices()) vertex_dof[cell->vertex_index(v)] = cell->vertex_dof_index(v, 0);
+  const auto vertex_dof = vertex_dofs(d.dof, nv);
   std::vector<double> v(d.dof.n_dofs(), 0.0);
   for (int a = 0; a < nv; ++a) {
-    COADAPT_VERIFY(vertex_dof[a] != invalid, "vertex ", a, " without a degree of freedom");
+    COADAPT_VERIFY(vertex_dof[a] != numbers::invalid_dof_index, "vertex ", a, " without a degree of freedom");
     v[vertex_dof[a]] = f(d.mesh.points[a]);
   }
   if (d.fe.degree == 2) {
