@@ -24,20 +24,21 @@ bool on_collinear_segment(const Point2& a, const Point2& b, const Point2& c) {
 }  // namespace
 
 void Domain::validate(const std::string& what) const {
+  const int base = first_number;
   const int nv = static_cast<int>(vertices.size());
   const int ns = static_cast<int>(segments.size());
   COADAPT_CHECK(nv >= 3, what, ": a domain needs at least 3 vertices, it has ", nv);
   COADAPT_CHECK(ns >= 3, what, ": a domain needs at least 3 segments, it has ", ns);
   for (int v = 0; v < nv; ++v)
     COADAPT_CHECK(std::isfinite(vertices[v][0]) && std::isfinite(vertices[v][1]), what,
-                  ": vertex ", v, " has a non-finite coordinate");
+                  ": vertex ", v + base, " has a non-finite coordinate");
   for (int s = 0; s < ns; ++s) {
     const auto& sg = segments[s];
-    COADAPT_CHECK(sg.a >= 0 && sg.a < nv && sg.b >= 0 && sg.b < nv, what, ": segment ", s,
-                  " references vertex ", (sg.a >= 0 && sg.a < nv) ? sg.b : sg.a,
-                  " outside [0, ", nv, ")");
-    COADAPT_CHECK(sg.a != sg.b, what, ": segment ", s, " has zero length (both ends vertex ",
-                  sg.a, ")");
+    COADAPT_CHECK(sg.a >= 0 && sg.a < nv && sg.b >= 0 && sg.b < nv, what, ": segment ", s + base,
+                  " references vertex ", ((sg.a >= 0 && sg.a < nv) ? sg.b : sg.a) + base,
+                  " outside [", base, ", ", nv + base, ")");
+    COADAPT_CHECK(sg.a != sg.b, what, ": segment ", s + base,
+                  " has zero length (both ends vertex ", sg.a + base, ")");
   }
   // Duplicate points.
   {
@@ -47,7 +48,7 @@ void Domain::validate(const std::string& what) const {
               [&](int i, int j) { return vertices[i] < vertices[j] || (vertices[i] == vertices[j] && i < j); });
     for (int i = 1; i < nv; ++i)
       COADAPT_CHECK(vertices[order[i]] != vertices[order[i - 1]], what, ": vertices ",
-                    order[i - 1], " and ", order[i], " coincide at ", pt(vertices[order[i]]));
+                    order[i - 1] + base, " and ", order[i] + base, " coincide at ", pt(vertices[order[i]]));
   }
   // Duplicate segments.
   {
@@ -57,9 +58,9 @@ void Domain::validate(const std::string& what) const {
                  s};
     std::sort(keys.begin(), keys.end());
     for (int i = 1; i < ns; ++i)
-      COADAPT_CHECK(keys[i].first != keys[i - 1].first, what, ": segments ", keys[i - 1].second,
-                    " and ", keys[i].second, " are duplicates (vertices ", keys[i].first.first,
-                    ", ", keys[i].first.second, ")");
+      COADAPT_CHECK(keys[i].first != keys[i - 1].first, what, ": segments ", keys[i - 1].second + base,
+                    " and ", keys[i].second + base, " are duplicates (vertices ",
+                    keys[i].first.first + base, ", ", keys[i].first.second + base, ")");
   }
   // Dangling segments / unclosed boundary.
   {
@@ -70,7 +71,7 @@ void Domain::validate(const std::string& what) const {
       last[segments[s].a] = last[segments[s].b] = s;
     }
     for (int v = 0; v < nv; ++v)
-      COADAPT_CHECK(degree[v] != 1, what, ": segment ", last[v], " ends at vertex ", v, " ",
+      COADAPT_CHECK(degree[v] != 1, what, ": segment ", last[v] + base, " ends at vertex ", v + base, " ",
                     pt(vertices[v]),
                     " where no other segment continues it (dangling segment: the boundary "
                     "is not closed)");
@@ -99,8 +100,8 @@ void Domain::validate(const std::string& what) const {
         const Point2& u = vertices[segments[t].b];
         if (std::max(r[1], u[1]) < ymin || std::min(r[1], u[1]) > ymax) continue;
         const auto fail = [&](const char* how) {
-          throw InputError(detail::concat(what, ": segments ", std::min(s, t), " and ",
-                                          std::max(s, t), " ", how, " (", pt(p), "-", pt(q),
+          throw InputError(detail::concat(what, ": segments ", std::min(s, t) + base, " and ",
+                                          std::max(s, t) + base, " ", how, " (", pt(p), "-", pt(q),
                                           " and ", pt(r), "-", pt(u), ")"));
         };
         const int sa = segments[s].a, sb = segments[s].b, ta = segments[t].a,
@@ -130,8 +131,34 @@ void Domain::validate(const std::string& what) const {
       }
     }
   }
+  // Free vertices (on no segment) lying on a segment: the triangulation would
+  // split the segment there, and the segment would not be one boundary edge
+  // chain any more. Refused like a touching segment.
+  {
+    std::vector<char> used(nv, 0);
+    for (const auto& sg : segments) used[sg.a] = used[sg.b] = 1;
+    std::vector<int> free_vertices;
+    for (int v = 0; v < nv; ++v)
+      if (!used[v]) free_vertices.push_back(v);
+    std::sort(free_vertices.begin(), free_vertices.end(), [&](int i, int j) {
+      return vertices[i][0] < vertices[j][0] || (vertices[i][0] == vertices[j][0] && i < j);
+    });
+    for (int s = 0; s < ns; ++s) {
+      const Point2& p = vertices[segments[s].a];
+      const Point2& q = vertices[segments[s].b];
+      const double x0 = std::min(p[0], q[0]), x1 = std::max(p[0], q[0]);
+      auto it = std::lower_bound(free_vertices.begin(), free_vertices.end(), x0,
+                                 [&](int v, double x) { return vertices[v][0] < x; });
+      for (; it != free_vertices.end() && vertices[*it][0] <= x1; ++it) {
+        const Point2& r = vertices[*it];
+        COADAPT_CHECK(!(orient2d(p, q, r) == 0 && on_collinear_segment(p, q, r)), what,
+                      ": vertex ", *it + base, " ", pt(r), " lies on segment ", s + base, " (", pt(p), "-",
+                      pt(q), ") but is not one of its ends (split the segment at the vertex)");
+      }
+    }
+  }
   for (std::size_t h = 0; h < holes.size(); ++h)
-    COADAPT_CHECK(std::isfinite(holes[h][0]) && std::isfinite(holes[h][1]), what, ": hole ", h,
+    COADAPT_CHECK(std::isfinite(holes[h][0]) && std::isfinite(holes[h][1]), what, ": hole ", h + base,
                   " has a non-finite coordinate");
 }
 
@@ -280,6 +307,7 @@ Domain read_poly(const std::string& path) {
     }
   }
   COADAPT_CHECK(in.done(), in.where(), "unexpected trailing data '", in.peek(), "'");
+  d.first_number = base;
   d.validate(path);
   return d;
 }

@@ -109,14 +109,16 @@ Mesh triangulate(const Domain& domain, const TriangulateOptions& options) {
   for (std::size_t h = 0; h < domain.holes.size(); ++h) {
     const auto& p = domain.holes[h];
     const FH f = cdt.locate(K::Point_2(p[0], p[1]));
-    COADAPT_CHECK(f != FH() && !cdt.is_infinite(f) && !f->info().outer, "hole ", h, " seed ",
+    COADAPT_CHECK(f != FH() && !cdt.is_infinite(f) && !f->info().outer, "hole ",
+                  static_cast<int>(h) + domain.first_number, " seed ",
                   pt(p), " lies outside the domain");
     seeds.emplace_back(p[0], p[1]);
   }
   for (std::size_t r = 0; r < domain.regions.size(); ++r) {
     const auto& p = domain.regions[r].seed;
     const FH f = cdt.locate(K::Point_2(p[0], p[1]));
-    COADAPT_CHECK(f != FH() && !cdt.is_infinite(f) && !f->info().outer, "region ", r, " seed ",
+    COADAPT_CHECK(f != FH() && !cdt.is_infinite(f) && !f->info().outer, "region ",
+                  static_cast<int>(r) + domain.first_number, " seed ",
                   pt(p), " lies outside the domain");
   }
 

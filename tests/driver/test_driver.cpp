@@ -237,12 +237,14 @@ TEST(Driver, PlanarGraphFaultsAreNamed) {
     return s;
   };
   const std::vector<std::tuple<std::string, std::string, std::string>> cases = {
-      {"cross", poly({{0, 0}, {1, 1}, {1, 0}, {0, 1}}, ring), "segments 0 and 2 cross ((0, 0)-(1, 1) and (1, 0)-(0, 1))"},
-      {"overlap", poly(with(sq, {{0.5, 0}}), plus(ring, {{1, 5}, {5, 2}})), "segments 0 and 4 overlap"},
-      {"duplicate", poly(with(sq, {{1, 1}}), plus(ring, {{3, 5}})), "vertices 2 and 4 coincide at (1, 1)"},
-      {"dangling", poly(with(sq, {{0.5, 0.5}}), plus(ring, {{1, 5}})), "segment 4 ends at vertex 4 (0.5, 0.5) where no other segment continues it (dangling segment"},
+      {"cross", poly({{0, 0}, {1, 1}, {1, 0}, {0, 1}}, ring), "segments 1 and 3 cross ((0, 0)-(1, 1) and (1, 0)-(0, 1))"},
+      {"overlap", poly(with(sq, {{0.5, 0}}), plus(ring, {{1, 5}, {5, 2}})), "segments 1 and 5 overlap"},
+      {"duplicate", poly(with(sq, {{1, 1}}), plus(ring, {{3, 5}})), "vertices 3 and 5 coincide at (1, 1)"},
+      {"dangling", poly(with(sq, {{0.5, 0.5}}), plus(ring, {{1, 5}})), "segment 5 ends at vertex 5 (0.5, 0.5) where no other segment continues it (dangling segment"},
       {"unclosed", poly(sq, {{1, 2}, {2, 3}, {3, 4}}), "the boundary is not closed"},
-      {"hole", poly(sq, ring, {{2, 2}}), "': hole 0 seed (2, 2) lies outside the domain"},
+      {"hole", poly(sq, ring, {{2, 2}}), "': hole 1 seed (2, 2) lies outside the domain"},
+      // A vertex on no segment, on the interior of segment 2 (the file numbers from 1).
+      {"onsegment", poly(with(sq, {{1, 0.25}}), ring), "vertex 5 (1, 0.25) lies on segment 2 ((1, 0)-(1, 1)) but is not one of its ends"},
   };
   for (const auto& [name, text, needle] : cases) {
     test::write_text(dir / (name + ".poly"), text);

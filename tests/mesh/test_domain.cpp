@@ -150,6 +150,21 @@ TEST(Domain, RejectsBrokenGraphs) {
   overlap.segments.push_back({5, 0, 1});
   EXPECT_INPUT_ERROR(overlap.validate(), "segments");
 
+  // A free vertex (on no segment) on a segment's interior: triangulating would
+  // split the segment there (fuzzing found the boundary walk failing on it).
+  Domain on_segment = Domain::rectangle(0, 1, 0, 1);
+  on_segment.vertices.push_back({1, 0.25});
+  EXPECT_INPUT_ERROR(on_segment.validate(), "vertex 4 (1, 0.25) lies on segment 1");
+  on_segment.first_number = 1;
+  EXPECT_INPUT_ERROR(on_segment.validate(), "vertex 5 (1, 0.25) lies on segment 2");
+  // Free vertices elsewhere (inside, on a segment's line beyond its end) are fine.
+  Domain free_ok = Domain::rectangle(0, 1, 0, 1);
+  free_ok.vertices.push_back({0.5, 0.5});
+  free_ok.vertices.push_back({1, 1.5});
+  free_ok.validate();
+  const Mesh free_mesh = triangulate(free_ok, {0.3});
+  EXPECT_TRUE(free_mesh.check().ok) << free_mesh.check().message;
+
   Domain zero = Domain::rectangle(0, 1, 0, 1);
   zero.segments.push_back({1, 1, 1});
   EXPECT_INPUT_ERROR(zero.validate(), "zero length");

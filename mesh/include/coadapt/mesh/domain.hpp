@@ -34,13 +34,17 @@ struct Domain {
   std::vector<Segment> segments;
   std::vector<Point2> holes;
   std::vector<RegionSeed> regions;
+  /// The number of the first vertex, segment, hole and region in messages:
+  /// the source file's own numbering (a .poly file numbers from 0 or 1).
+  int first_number = 0;
 
   /// Checks the graph: index ranges, finite coordinates, duplicate points,
   /// zero-length or duplicate segments, segments that cross or overlap (exact
   /// predicates), dangling segments (a vertex on one segment), unclosed
   /// boundaries (odd segment degree), and holes or region seeds outside the
   /// domain. Throws `coadapt::InputError` naming the fault; `what` names the
-  /// domain (a file name) in the message.
+  /// domain (a file name) in the message, which numbers from `first_number`.
+  /// Also refused: a vertex on no segment lying on a segment's interior.
   void validate(const std::string& what = "domain") const;
 
   /// Axis-aligned rectangle [x0,x1]×[y0,y1]. Markers: 1 bottom, 2 right, 3 top, 4 left.
