@@ -138,19 +138,23 @@ int run_adapt(ProblemFile file, const StudyArgs& a, const std::string& command) 
     run_adaptive_study(warm, quiet);
     release_free_memory();
   }
-  StudyReport report = run_adaptive_study(file, options);
-  report.command = command;
-  StudyReport reference;
+  StudyReport report, reference;
   if (compare) {
+    // Both loops in one pass, cycle by cycle (run_adaptive_comparison): the
+    // time ratios are of cycles measured moments apart.
     ProblemFile error_only = file;
     error_only.coadaptation.enabled = false;
     for (auto& [key, value] : error_only.entries)
       if (key == "Co-adaptation/enabled") value = "false";
-    options.output_dir = (fs::path(a.output) / "error-only").string();
-    release_free_memory();  // both loops start from the same heap
-    reference = run_adaptive_study(error_only, options);
+    StudyOptions reference_options = options;
+    reference_options.output_dir = (fs::path(a.output) / "error-only").string();
+    std::tie(report, reference) = run_adaptive_comparison(file, options, error_only, reference_options);
     reference.command = command;
+    options.output_dir = reference_options.output_dir;
+  } else {
+    report = run_adaptive_study(file, options);
   }
+  report.command = command;
   progress.finish();
   if (root) {
     write_report_files(report, a.output, a.json);

@@ -68,41 +68,59 @@ int rows_with_positive_offdiagonal(const CsrMatrix& A) {
 
 }  // namespace
 
-StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& options) {
-  namespace fs = std::filesystem;
-  const bool writer = mpi_rank() == 0;
-  const bool coadapt = file.coadaptation.enabled;
-  const Problem problem(file.problem);
-  const auto bounds = parse_bounds(file.problem.solution_bounds);
-  const ErrorNorm norm = parse_error_norm(file.adaptation.norm);
-  const HessianRecovery hessian = parse_hessian_recovery(file.adaptation.hessian_recovery);
-  const GradientRecovery gradient = parse_gradient_recovery(file.adaptation.gradient_recovery);
-  const int degree = file.discretization.degree;
-  {
+// One run of the loop, a cycle at a time (see AdaptiveRun).
+struct AdaptiveRun::State {
+  State(const ProblemFile& f, const StudyOptions& o)
+      : file(f),
+        options(o),
+        writer(mpi_rank() == 0),
+        coadapt(f.coadaptation.enabled),
+        problem(f.problem),
+        bounds(parse_bounds(f.problem.solution_bounds)),
+        norm(parse_error_norm(f.adaptation.norm)),
+        hessian(parse_hessian_recovery(f.adaptation.hessian_recovery)),
+        gradient(parse_gradient_recovery(f.adaptation.gradient_recovery)),
+        degree(f.discretization.degree),
+        n(f.adaptation.cycles) {
     const double last = file.adaptation.initial_complexity *
                         std::pow(file.adaptation.complexity_growth, file.adaptation.cycles - 1);
     check_vertex_budget(last, solve_bytes_per_vertex(degree),
-                        (file.path.empty() ? std::string("problem") : file.path) + ": Adaptation: the last cycle's target (initial complexity × complexity "
-                                    "growth^(cycles−1))");
+                        (file.path.empty() ? std::string("problem") : file.path) +
+                            ": Adaptation: the last cycle's target (initial complexity × complexity "
+                            "growth^(cycles−1))");
+    report.command = "adapt";
+    report.problem = file.path.empty() ? "(embedded)" : file.path;
+    report.parameters = file.entries;
+    const auto t = Clock::now();
+    progress(0, "initial mesh");
+    mesh = initial_mesh(file);
+    mesh_s = seconds_since(t);
+    problem.check_markers(mesh);
+    policy = std::make_unique<CoadaptationPolicy>(file, diffusion_anisotropy(problem, mesh));
   }
 
-  StudyReport report;
-  report.command = "adapt";
-  report.problem = file.path.empty() ? "(embedded)" : file.path;
-  report.parameters = file.entries;
-
-  const int n = file.adaptation.cycles;
-  auto progress = [&](int k, const std::string& phase) {
+  void progress(int k, const std::string& phase) const {
     if (options.progress)
       options.progress(detail::concat(coadapt ? "" : "error-only ", "cycle ", k + 1, "/", n, ": ", phase));
-  };
-  auto t = Clock::now();
-  progress(0, "initial mesh");
-  Mesh mesh = initial_mesh(file);
-  double mesh_s = seconds_since(t);
-  problem.check_markers(mesh);
-  CoadaptationPolicy policy(file, diffusion_anisotropy(problem, mesh));
+  }
+  void cycle(int k);
 
+  const ProblemFile file;
+  const StudyOptions options;
+  const bool writer;
+  const bool coadapt;
+  const Problem problem;
+  const std::optional<std::array<double, 2>> bounds;
+  const ErrorNorm norm;
+  const HessianRecovery hessian;
+  const GradientRecovery gradient;
+  const int degree;
+  const int n;
+  int next = 0;  // the next cycle
+  StudyReport report;
+  Mesh mesh;
+  double mesh_s = 0;
+  std::unique_ptr<CoadaptationPolicy> policy;
   Mesh previous_mesh;
   // K-Delaunay mode: the remesher's mesh before the K⁻¹ reconnection (same
   // vertices as `mesh`), the next remesh's start: it is a unit mesh of the
@@ -125,240 +143,286 @@ StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& opti
   // like a boundary effect; the metric is normalised to the target
   // divided by 1 + estimate.
   double last_asked = 0, excess_estimate = 0;
+};
 
-  for (int k = 0; k < n; ++k) {
-    CycleRecord rec;
-    rec.cycle = k;
-    if (k > 0) {
-      // The next mesh from the previous solution.
-      t = Clock::now();
-      const double target = file.adaptation.initial_complexity * std::pow(file.adaptation.complexity_growth, k - 1);
-      progress(k, detail::concat("metric (", static_cast<long>(target), " vertices)"));
-      Metric M = lp_shape(previous_Q, degree, norm);
-      const ShapeTargets& shape = policy.shape();
-      const double a_max = coadapt ? std::min(shape.max_anisotropy, file.adaptation.max_anisotropy)
-                                   : file.adaptation.max_anisotropy;
-      const double expected_excess =
-          last_asked > 0 ? std::clamp(excess_estimate * std::sqrt(last_asked / target), -0.3, 0.5) : 0.0;
-      const double asked = target / (1 + expected_excess);
-      const auto normalise = [&] {
-        normalise_to_vertices(previous_mesh, M, asked, file.adaptation.h_min, file.adaptation.h_max, a_max);
-      };
+void AdaptiveRun::State::cycle(int k) {
+  namespace fs = std::filesystem;
+  CoadaptationPolicy& policy = *this->policy;
+  CycleRecord rec;
+  rec.cycle = k;
+  auto t = Clock::now();
+  if (k > 0) {
+    // The next mesh from the previous solution.
+    t = Clock::now();
+    const double target = file.adaptation.initial_complexity * std::pow(file.adaptation.complexity_growth, k - 1);
+    progress(k, detail::concat("metric (", static_cast<long>(target), " vertices)"));
+    Metric M = lp_shape(previous_Q, degree, norm);
+    const ShapeTargets& shape = policy.shape();
+    const double a_max = coadapt ? std::min(shape.max_anisotropy, file.adaptation.max_anisotropy)
+                                 : file.adaptation.max_anisotropy;
+    const double expected_excess =
+        last_asked > 0 ? std::clamp(excess_estimate * std::sqrt(last_asked / target), -0.3, 0.5) : 0.0;
+    const double asked = target / (1 + expected_excess);
+    const auto normalise = [&] {
+      normalise_to_vertices(previous_mesh, M, asked, file.adaptation.h_min, file.adaptation.h_max, a_max);
+    };
+    normalise();
+    // K-Delaunay mode: the vertices follow the error metric alone, the
+    // connectivity comes from K⁻¹ (after the remesh, below).
+    if (coadapt && shape.alignment > 0 && !shape.k_delaunay) {
+      intersect_diffusion_alignment(previous_mesh, M, problem, shape.alignment, a_max);
       normalise();
-      // K-Delaunay mode: the vertices follow the error metric alone, the
-      // connectivity comes from K⁻¹ (after the remesh, below).
-      if (coadapt && shape.alignment > 0 && !shape.k_delaunay) {
-        intersect_diffusion_alignment(previous_mesh, M, problem, shape.alignment, a_max);
-        normalise();
-      }
-      if (file.adaptation.gradation > 1) {
-        gradate(previous_mesh, M, file.adaptation.gradation);
-        normalise();
-      }
-      rec.coadaptation["target_vertices"] = target;
-      rec.coadaptation["asked_vertices"] = asked;
-      progress(k, "remesh");
-      const BackgroundMetric background(previous_mesh, M);
-      RemeshOptions ro;
-      ro.acvt.iterations = coadapt ? shape.acvt_iterations : file.adaptation.acvt_iterations;
-      // Exactly the target when the count ends close to it (both loops: the
-      // comparison is then at equal vertex counts).
-      if (file.adaptation.exact_count_tolerance > 0) {
-        ro.exact_vertices = static_cast<int>(std::lround(target));
-        ro.exact_tolerance = file.adaptation.exact_count_tolerance;
-      }
-      RemeshReport rr;
-      mesh = remesh(previous_unit_mesh ? *previous_unit_mesh : previous_mesh, background, ro, &rr);
-      if (coadapt && shape.k_delaunay) {
-        // Delaunay in K⁻¹: the P1 stiffness matrix is an M-matrix (exactly
-        // for a constant K), hence the discrete maximum principle.
-        const AnalyticMetric k_inverse([&](const Point2& p) {
-          const auto K = problem.diffusion(p);
-          return inverse(Tensor2{K[0], K[1], K[2]});
-        });
-        unit_mesh = mesh;
-        rec.coadaptation["k_delaunay_flips"] = static_cast<double>(delaunay_reconnect(mesh, k_inverse));
-      }
-      // The remesher's own count, before the adjustment to the target.
-      const double measured_excess = (mesh.n_vertices() - rr.count_adjustment) / asked - 1;
-      rec.coadaptation["count_adjustment"] = static_cast<double>(rr.count_adjustment);
-      excess_estimate = last_asked > 0 ? 0.5 * (expected_excess + measured_excess) : measured_excess;
-      last_asked = asked;
-      mesh_s = seconds_since(t);
-      remesh_note = rr.status == RemeshStatus::Degraded ? rr.message : "";
-      // The policy's minimum metric quality: the remesher's own (in mesh_s).
-      remesher_quality_min = rr.quality_min;
-      // The mesh against its metric, sampled again: reports and pictures
-      // (not counted in either loop).
-      const Metric on_mesh = sample(background, mesh);
-      metric_quality = measure(mesh, on_mesh);
-      cell_quality_metric = metric_qualities(mesh, on_mesh);
-      previous_metric = on_mesh;
     }
-    rec.n_vertices = mesh.n_vertices();
-    rec.n_cells = mesh.n_triangles();
-    rec.times.mesh_s = mesh_s;
-
-    progress(k, detail::concat("assemble (", mesh.n_triangles(), " triangles)"));
-    t = Clock::now();
-    FeProblem fe(mesh, problem, {degree});
-    fe.assemble();
-    rec.times.assemble_s = seconds_since(t);
-    rec.n_dofs = fe.n_dofs();
-
-    LinearSolverOptions so = file.solver;
-    if (coadapt) {
-      so.amg = policy.amg();
+    if (file.adaptation.gradation > 1) {
+      gradate(previous_mesh, M, file.adaptation.gradation);
+      normalise();
     }
-    progress(k, detail::concat("solve (", fe.n_dofs(), " dofs)"));
-    // The initial guess is part of the solve's cost (counted in solve_s).
-    t = Clock::now();
-    if (coadapt && file.coadaptation.warm_start && k > 0) {
-      const PointLocator locator(previous_mesh);
-      int hint = -1;
-      const auto& values = previous_u.vertex_values;
-      fe.set_initial_guess([&](const Point2& p) { return locator.interpolate(values, p, hint); });
+    rec.coadaptation["target_vertices"] = target;
+    rec.coadaptation["asked_vertices"] = asked;
+    progress(k, "remesh");
+    const BackgroundMetric background(previous_mesh, M);
+    RemeshOptions ro;
+    ro.acvt.iterations = coadapt ? shape.acvt_iterations : file.adaptation.acvt_iterations;
+    // Exactly the target when the count ends close to it (both loops: the
+    // comparison is then at equal vertex counts).
+    if (file.adaptation.exact_count_tolerance > 0) {
+      ro.exact_vertices = static_cast<int>(std::lround(target));
+      ro.exact_tolerance = file.adaptation.exact_count_tolerance;
     }
-    const double guess_s = seconds_since(t);
-    rec.solver = fe.solve(so);
-    rec.times.solve_s = guess_s + rec.solver.setup_s + rec.solver.solve_s;
-
-    // Diagnostics on the same matrix (not counted as work).
-    const CsrMatrix& A = fe.matrix();
-    const auto t_count = Clock::now();
-    const int pos_rows = rows_with_positive_offdiagonal(A);
-    const double count_s = seconds_since(t_count);
-    rec.coadaptation["positive_offdiagonal"] = A.count_positive_offdiagonal();
-    rec.coadaptation["positive_offdiagonal_rows"] = pos_rows;
-    if (file.coadaptation.cg_diagnostic_iterations > 0 && file.solver.type == SolverType::AmgPcg) {
-      progress(k, "CG-Jacobi diagnostic");
-      LinearSolverOptions cg;
-      cg.type = SolverType::CgJacobi;
-      cg.tolerance = file.solver.tolerance;
-      cg.max_iterations = file.coadaptation.cg_diagnostic_iterations;
-      std::vector<double> x;
-      const SolveReport r = solve_linear(A, fe.rhs(), x, cg);
-      rec.coadaptation["cg_jacobi_iterations"] = r.iterations;
-      rec.coadaptation["cg_jacobi_converged"] = r.converged() ? 1 : 0;
-      rec.coadaptation["cg_jacobi_convergence_factor"] = r.convergence_factor;
+    RemeshReport rr;
+    mesh = remesh(previous_unit_mesh ? *previous_unit_mesh : previous_mesh, background, ro, &rr);
+    if (coadapt && shape.k_delaunay) {
+      // Delaunay in K⁻¹: the P1 stiffness matrix is an M-matrix (exactly
+      // for a constant K), hence the discrete maximum principle.
+      const AnalyticMetric k_inverse([&](const Point2& p) {
+        const auto K = problem.diffusion(p);
+        return inverse(Tensor2{K[0], K[1], K[2]});
+      });
+      unit_mesh = mesh;
+      rec.coadaptation["k_delaunay_flips"] = static_cast<double>(delaunay_reconnect(mesh, k_inverse));
     }
-
-    // Estimation (counted as work: the loop needs it).
-    progress(k, "estimate");
-    t = Clock::now();
-    const NodalField u = fe.nodal_field();
-    const MeshTopology topo(mesh);
-    const ErrorEstimate zz = zz_estimate(topo, u, gradient);
-    const ErrorEstimate res = residual_estimate(topo, u, problem);
-    const ErrorEstimate zz_energy = zz_estimate(topo, u, gradient, &problem);
-    rec.coadaptation["estimate_zz_energy"] = zz_energy.total;
-    const ErrorEstimate res_l2 = residual_estimate_L2(mesh, res);
-    rec.coadaptation["estimate_residual_L2"] = res_l2.total;
-    std::vector<Tensor2> Q = error_model(topo, u, hessian);
-    const ErrorEstimate interp = interpolation_estimate(mesh, Q, degree);
-    rec.times.estimate_s = seconds_since(t);
-    rec.coadaptation["estimate_interpolation_L2"] = interp.total;
-    const bool use_zz = file.adaptation.estimator == "zz";
-    rec.estimate = use_zz ? zz.total : res.total;
-    rec.coadaptation["estimate_zz"] = zz.total;
-    rec.coadaptation["estimate_residual"] = res.total;
-
-    std::vector<double> cell_error;
-    if (problem.has_exact_solution()) {
-      progress(k, "errors");
-      const ErrorNorms e = fe.errors();
-      rec.error_L2 = e.L2;
-      rec.error_H1 = e.H1;
-      if (e.H1 > 0) rec.effectivity = *rec.estimate / e.H1;
-      rec.coadaptation["effectivity_zz"] = e.H1 > 0 ? zz.total / e.H1 : 0.0;
-      rec.coadaptation["effectivity_residual"] = e.H1 > 0 ? res.total / e.H1 : 0.0;
-      cell_error.resize(e.cell_H1_squared.size());
-      for (std::size_t i = 0; i < cell_error.size(); ++i) cell_error[i] = std::sqrt(e.cell_H1_squared[i]);
-    }
-    {
-      const auto& vv = u.vertex_values;
-      const double lo = *std::min_element(vv.begin(), vv.end()), hi = *std::max_element(vv.begin(), vv.end());
-      rec.coadaptation["u_h_min"] = lo;
-      rec.coadaptation["u_h_max"] = hi;
-      if (bounds) {
-        const double tol = 1e-9 * std::max(1.0, std::abs((*bounds)[1] - (*bounds)[0]));
-        int violations = 0;
-        for (double v : vv)
-          if (v < (*bounds)[0] - tol || v > (*bounds)[1] + tol) ++violations;
-        rec.coadaptation["bound_violations"] = violations;
-      }
-    }
-    // The element anisotropy (the policy's) and the M-matrix rows counted
-    // above: work of the co-adapted loop.
-    const auto t_quality = Clock::now();
-    const QualityStats q = euclidean_quality(mesh);
-    if (coadapt) rec.times.estimate_s += seconds_since(t_quality) + count_s;
-    rec.times.total_s = rec.times.mesh_s + rec.times.assemble_s + rec.times.solve_s + rec.times.estimate_s;
-    rec.mesh_quality.quality_min = q.quality_min;
-    rec.mesh_quality.quality_mean = q.quality_mean;
-    rec.mesh_quality.anisotropy_max = q.anisotropy_max;
-    rec.mesh_quality.max_angle_deg = q.max_angle_deg;
-    if (metric_quality) {
-      rec.mesh_quality.unit_edge_fraction = metric_quality->unit_edge_fraction;
-      rec.coadaptation["metric_quality_min"] = metric_quality->quality_min;
-      rec.coadaptation["metric_quality_mean"] = metric_quality->quality_mean;
-    }
-
-    if (coadapt) {
-      SolverObservation obs;
-      obs.iterations = rec.solver.iterations;
-      obs.convergence_factor = rec.solver.convergence_factor;
-      obs.converged = rec.solver.converged();
-      obs.n_rows = A.n_rows;
-      obs.positive_offdiagonal_rows = pos_rows;
-      obs.mesh_anisotropy_max = q.anisotropy_max;
-      obs.metric_quality_min = remesher_quality_min;
-      obs.estimate = norm == ErrorNorm::H1 ? res.total : res_l2.total;
-      obs.n_dofs = rec.n_dofs;
-      if (const auto it = rec.coadaptation.find("bound_violations"); it != rec.coadaptation.end())
-        obs.bound_violations = static_cast<int>(it->second);
-      PolicyDecision d = file.coadaptation.feedback ? policy.update(obs) : PolicyDecision{"feedback off: keep", {}};
-      rec.decision = d.text;
-      for (const auto& [key, value] : d.numbers) rec.coadaptation[key] = value;
-    } else {
-      rec.decision = "error-only";
-    }
-    if (!remesh_note.empty()) rec.decision += "; remesher: " + remesh_note;
-
-    if (writer && options.write_cycle_files) {
-      progress(k, "write");
-      const fs::path dir(options.output_dir);
-      const std::string stem = "cycle-" + std::to_string(k);
-      write_medit_mesh(mesh, (dir / (stem + ".mesh")).string());
-      write_medit_sol({1, u.vertex_values}, (dir / (stem + ".sol")).string());
-      const auto quality = triangle_qualities(mesh);
-      if (file.output.vtu) {
-        std::map<std::string, std::vector<double>> fields{{"quality", quality}};
-        std::vector<double> eta(zz.cell_squared.size());
-        for (std::size_t i = 0; i < eta.size(); ++i) eta[i] = std::sqrt(zz.cell_squared[i]);
-        fields["error_indicator"] = eta;
-        if (!cell_quality_metric.empty()) fields["metric_quality"] = cell_quality_metric;
-        if (!cell_error.empty()) fields["error_H1"] = cell_error;
-        fe.write_vtu((dir / (stem + ".vtu")).string(), fields);
-      }
-      if (file.output.plots) {
-        const std::string svg = mesh_svg(mesh, cell_quality_metric.empty() ? quality : cell_quality_metric);
-        write_file_atomically((dir / ("mesh-" + std::to_string(k) + ".svg")).string(),
-                              [&](std::ostream& o) { o << svg; });
-      }
-    }
-    report.cycles.push_back(std::move(rec));
-    previous_mesh = mesh;
-    previous_unit_mesh = std::move(unit_mesh);
-    unit_mesh.reset();
-    previous_u = u;
-    previous_Q = std::move(Q);
+    // The remesher's own count, before the adjustment to the target.
+    const double measured_excess = (mesh.n_vertices() - rr.count_adjustment) / asked - 1;
+    rec.coadaptation["count_adjustment"] = static_cast<double>(rr.count_adjustment);
+    excess_estimate = last_asked > 0 ? 0.5 * (expected_excess + measured_excess) : measured_excess;
+    last_asked = asked;
+    mesh_s = seconds_since(t);
+    remesh_note = rr.status == RemeshStatus::Degraded ? rr.message : "";
+    // The policy's minimum metric quality: the remesher's own (in mesh_s).
+    remesher_quality_min = rr.quality_min;
+    // The mesh against its metric, sampled again: reports and pictures
+    // (not counted in either loop).
+    const Metric on_mesh = sample(background, mesh);
+    metric_quality = measure(mesh, on_mesh);
+    cell_quality_metric = metric_qualities(mesh, on_mesh);
+    previous_metric = on_mesh;
   }
-  if (writer && options.write_cycle_files && file.output.plots) {
-    const std::string svg = convergence_svg(report, degree);
-    write_plot(svg, (fs::path(options.output_dir) / "convergence.svg").string());
+  rec.n_vertices = mesh.n_vertices();
+  rec.n_cells = mesh.n_triangles();
+  rec.times.mesh_s = mesh_s;
+
+  progress(k, detail::concat("assemble (", mesh.n_triangles(), " triangles)"));
+  t = Clock::now();
+  FeProblem fe(mesh, problem, {degree});
+  fe.assemble();
+  rec.times.assemble_s = seconds_since(t);
+  rec.n_dofs = fe.n_dofs();
+
+  LinearSolverOptions so = file.solver;
+  if (coadapt) {
+    so.amg = policy.amg();
   }
-  return report;
+  progress(k, detail::concat("solve (", fe.n_dofs(), " dofs)"));
+  // The initial guess is part of the solve's cost (counted in solve_s).
+  t = Clock::now();
+  if (coadapt && file.coadaptation.warm_start && k > 0) {
+    const PointLocator locator(previous_mesh);
+    int hint = -1;
+    const auto& values = previous_u.vertex_values;
+    fe.set_initial_guess([&](const Point2& p) { return locator.interpolate(values, p, hint); });
+  }
+  const double guess_s = seconds_since(t);
+  rec.solver = fe.solve(so);
+  rec.times.solve_s = guess_s + rec.solver.setup_s + rec.solver.solve_s;
+
+  // Diagnostics on the same matrix (not counted as work).
+  const CsrMatrix& A = fe.matrix();
+  const auto t_count = Clock::now();
+  const int pos_rows = rows_with_positive_offdiagonal(A);
+  const double count_s = seconds_since(t_count);
+  rec.coadaptation["positive_offdiagonal"] = A.count_positive_offdiagonal();
+  rec.coadaptation["positive_offdiagonal_rows"] = pos_rows;
+  if (file.coadaptation.cg_diagnostic_iterations > 0 && file.solver.type == SolverType::AmgPcg) {
+    progress(k, "CG-Jacobi diagnostic");
+    LinearSolverOptions cg;
+    cg.type = SolverType::CgJacobi;
+    cg.tolerance = file.solver.tolerance;
+    cg.max_iterations = file.coadaptation.cg_diagnostic_iterations;
+    std::vector<double> x;
+    const SolveReport r = solve_linear(A, fe.rhs(), x, cg);
+    rec.coadaptation["cg_jacobi_iterations"] = r.iterations;
+    rec.coadaptation["cg_jacobi_converged"] = r.converged() ? 1 : 0;
+    rec.coadaptation["cg_jacobi_convergence_factor"] = r.convergence_factor;
+  }
+
+  // Estimation (counted as work: the loop needs it).
+  progress(k, "estimate");
+  t = Clock::now();
+  const NodalField u = fe.nodal_field();
+  const MeshTopology topo(mesh);
+  const ErrorEstimate zz = zz_estimate(topo, u, gradient);
+  const ErrorEstimate res = residual_estimate(topo, u, problem);
+  const ErrorEstimate zz_energy = zz_estimate(topo, u, gradient, &problem);
+  rec.coadaptation["estimate_zz_energy"] = zz_energy.total;
+  const ErrorEstimate res_l2 = residual_estimate_L2(mesh, res);
+  rec.coadaptation["estimate_residual_L2"] = res_l2.total;
+  std::vector<Tensor2> Q = error_model(topo, u, hessian);
+  const ErrorEstimate interp = interpolation_estimate(mesh, Q, degree);
+  rec.times.estimate_s = seconds_since(t);
+  rec.coadaptation["estimate_interpolation_L2"] = interp.total;
+  const bool use_zz = file.adaptation.estimator == "zz";
+  rec.estimate = use_zz ? zz.total : res.total;
+  rec.coadaptation["estimate_zz"] = zz.total;
+  rec.coadaptation["estimate_residual"] = res.total;
+
+  std::vector<double> cell_error;
+  if (problem.has_exact_solution()) {
+    progress(k, "errors");
+    const ErrorNorms e = fe.errors();
+    rec.error_L2 = e.L2;
+    rec.error_H1 = e.H1;
+    if (e.H1 > 0) rec.effectivity = *rec.estimate / e.H1;
+    rec.coadaptation["effectivity_zz"] = e.H1 > 0 ? zz.total / e.H1 : 0.0;
+    rec.coadaptation["effectivity_residual"] = e.H1 > 0 ? res.total / e.H1 : 0.0;
+    cell_error.resize(e.cell_H1_squared.size());
+    for (std::size_t i = 0; i < cell_error.size(); ++i) cell_error[i] = std::sqrt(e.cell_H1_squared[i]);
+  }
+  {
+    const auto& vv = u.vertex_values;
+    const double lo = *std::min_element(vv.begin(), vv.end()), hi = *std::max_element(vv.begin(), vv.end());
+    rec.coadaptation["u_h_min"] = lo;
+    rec.coadaptation["u_h_max"] = hi;
+    if (bounds) {
+      const double tol = 1e-9 * std::max(1.0, std::abs((*bounds)[1] - (*bounds)[0]));
+      int violations = 0;
+      for (double v : vv)
+        if (v < (*bounds)[0] - tol || v > (*bounds)[1] + tol) ++violations;
+      rec.coadaptation["bound_violations"] = violations;
+    }
+  }
+  // The element anisotropy (the policy's) and the M-matrix rows counted
+  // above: work of the co-adapted loop.
+  const auto t_quality = Clock::now();
+  const QualityStats q = euclidean_quality(mesh);
+  if (coadapt) rec.times.estimate_s += seconds_since(t_quality) + count_s;
+  rec.times.total_s = rec.times.mesh_s + rec.times.assemble_s + rec.times.solve_s + rec.times.estimate_s;
+  rec.mesh_quality.quality_min = q.quality_min;
+  rec.mesh_quality.quality_mean = q.quality_mean;
+  rec.mesh_quality.anisotropy_max = q.anisotropy_max;
+  rec.mesh_quality.max_angle_deg = q.max_angle_deg;
+  if (metric_quality) {
+    rec.mesh_quality.unit_edge_fraction = metric_quality->unit_edge_fraction;
+    rec.coadaptation["metric_quality_min"] = metric_quality->quality_min;
+    rec.coadaptation["metric_quality_mean"] = metric_quality->quality_mean;
+  }
+
+  if (coadapt) {
+    SolverObservation obs;
+    obs.iterations = rec.solver.iterations;
+    obs.convergence_factor = rec.solver.convergence_factor;
+    obs.converged = rec.solver.converged();
+    obs.n_rows = A.n_rows;
+    obs.positive_offdiagonal_rows = pos_rows;
+    obs.mesh_anisotropy_max = q.anisotropy_max;
+    obs.metric_quality_min = remesher_quality_min;
+    obs.estimate = norm == ErrorNorm::H1 ? res.total : res_l2.total;
+    obs.n_dofs = rec.n_dofs;
+    if (const auto it = rec.coadaptation.find("bound_violations"); it != rec.coadaptation.end())
+      obs.bound_violations = static_cast<int>(it->second);
+    PolicyDecision d = file.coadaptation.feedback ? policy.update(obs) : PolicyDecision{"feedback off: keep", {}};
+    rec.decision = d.text;
+    for (const auto& [key, value] : d.numbers) rec.coadaptation[key] = value;
+  } else {
+    rec.decision = "error-only";
+  }
+  if (!remesh_note.empty()) rec.decision += "; remesher: " + remesh_note;
+
+  if (writer && options.write_cycle_files) {
+    progress(k, "write");
+    const fs::path dir(options.output_dir);
+    const std::string stem = "cycle-" + std::to_string(k);
+    write_medit_mesh(mesh, (dir / (stem + ".mesh")).string());
+    write_medit_sol({1, u.vertex_values}, (dir / (stem + ".sol")).string());
+    const auto quality = triangle_qualities(mesh);
+    if (file.output.vtu) {
+      std::map<std::string, std::vector<double>> fields{{"quality", quality}};
+      std::vector<double> eta(zz.cell_squared.size());
+      for (std::size_t i = 0; i < eta.size(); ++i) eta[i] = std::sqrt(zz.cell_squared[i]);
+      fields["error_indicator"] = eta;
+      if (!cell_quality_metric.empty()) fields["metric_quality"] = cell_quality_metric;
+      if (!cell_error.empty()) fields["error_H1"] = cell_error;
+      fe.write_vtu((dir / (stem + ".vtu")).string(), fields);
+    }
+    if (file.output.plots) {
+      const std::string svg = mesh_svg(mesh, cell_quality_metric.empty() ? quality : cell_quality_metric);
+      write_file_atomically((dir / ("mesh-" + std::to_string(k) + ".svg")).string(),
+                            [&](std::ostream& o) { o << svg; });
+    }
+  }
+  report.cycles.push_back(std::move(rec));
+  previous_mesh = mesh;
+  previous_unit_mesh = std::move(unit_mesh);
+  unit_mesh.reset();
+  previous_u = u;
+  previous_Q = std::move(Q);
+
+}
+
+AdaptiveRun::AdaptiveRun(const ProblemFile& file, const StudyOptions& options)
+    : state_(std::make_unique<State>(file, options)) {}
+AdaptiveRun::~AdaptiveRun() = default;
+AdaptiveRun::AdaptiveRun(AdaptiveRun&&) noexcept = default;
+AdaptiveRun& AdaptiveRun::operator=(AdaptiveRun&&) noexcept = default;
+
+bool AdaptiveRun::done() const { return state_->next >= state_->n; }
+
+void AdaptiveRun::step() {
+  COADAPT_VERIFY(!done(), "AdaptiveRun::step after the last cycle");
+  state_->cycle(state_->next);
+  ++state_->next;
+}
+
+StudyReport AdaptiveRun::finish() {
+  namespace fs = std::filesystem;
+  State& s = *state_;
+  if (s.writer && s.options.write_cycle_files && s.file.output.plots) {
+    const std::string svg = convergence_svg(s.report, s.degree);
+    write_plot(svg, (fs::path(s.options.output_dir) / "convergence.svg").string());
+  }
+  return std::move(s.report);
+}
+
+StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& options) {
+  AdaptiveRun run(file, options);
+  while (!run.done()) run.step();
+  return run.finish();
+}
+
+std::pair<StudyReport, StudyReport> run_adaptive_comparison(const ProblemFile& first,
+                                                            const StudyOptions& first_options,
+                                                            const ProblemFile& second,
+                                                            const StudyOptions& second_options) {
+  AdaptiveRun a(first, first_options);
+  AdaptiveRun b(second, second_options);
+  for (int k = 0; !a.done() || !b.done(); ++k) {
+    // Alternate which loop goes first: neither is always the one that runs
+    // on a cold cache after the other's cycle.
+    AdaptiveRun& x = k % 2 == 0 ? a : b;
+    AdaptiveRun& y = k % 2 == 0 ? b : a;
+    if (!x.done()) x.step();
+    if (!y.done()) y.step();
+  }
+  return {a.finish(), b.finish()};
 }
 
 }  // namespace coadapt

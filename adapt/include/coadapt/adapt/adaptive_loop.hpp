@@ -15,6 +15,9 @@
 #include "coadapt/adapt/study.hpp"
 #include "coadapt/solver/parameters.hpp"
 
+#include <memory>
+#include <utility>
+
 namespace coadapt {
 
 /// Runs the loop with `file.coadaptation.enabled` deciding between the
@@ -22,5 +25,38 @@ namespace coadapt {
 /// (their status is in the cycle's record); a remesher that cannot reach the
 /// metric keeps its best valid mesh and the cycle's decision says so.
 StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& options);
+
+/// The same loop a cycle at a time: `run_adaptive_study` is
+/// `while (!run.done()) run.step(); return run.finish();`.
+class AdaptiveRun {
+public:
+  /// Checks the problem and the memory budget, builds the initial mesh
+  /// (cycle 0's mesh time).
+  AdaptiveRun(const ProblemFile& file, const StudyOptions& options);
+  ~AdaptiveRun();
+  AdaptiveRun(AdaptiveRun&&) noexcept;
+  AdaptiveRun& operator=(AdaptiveRun&&) noexcept;
+
+  /// Whether every cycle has run.
+  bool done() const;
+  /// Runs the next cycle (its files are written when the options say so).
+  void step();
+  /// Writes convergence.svg (when asked) and hands over the report.
+  StudyReport finish();
+
+private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
+/// Two loops (the co-adapted and the error-only one) interleaved cycle by
+/// cycle, the first one first on even cycles and second on odd ones: the
+/// machine's speed drifts by tens of per cent over seconds on shared hosts,
+/// so the time ratios compare cycles measured moments apart, not one loop
+/// measured a minute after the other.
+std::pair<StudyReport, StudyReport> run_adaptive_comparison(const ProblemFile& first,
+                                                            const StudyOptions& first_options,
+                                                            const ProblemFile& second,
+                                                            const StudyOptions& second_options);
 
 }  // namespace coadapt
