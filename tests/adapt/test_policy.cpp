@@ -250,6 +250,32 @@ TEST(Loop, DmpAnisoCoadaptedKeepsTheMaximumPrincipleAndErrorOnlyDoesNot) {
   EXPECT_LE(*co.cycles.back().estimate, 1.25 * *eo.cycles.back().estimate);
 }
 
+// adapt --compare interleaves the two loops cycle by cycle: they share no
+// state, so each gives what it gives alone.
+TEST(Loop, InterleavedComparisonEqualsSeparateRuns) {
+  const std::vector<std::string> sets{"Adaptation/cycles=4", "Adaptation/initial complexity=300"};
+  auto eo_sets = sets;
+  eo_sets.push_back("Co-adaptation/enabled=false");
+  const ProblemFile co = suite_problem("smooth-aniso", sets), eo = suite_problem("smooth-aniso", eo_sets);
+  StudyOptions o;
+  o.write_cycle_files = false;
+  auto untimed = [](StudyReport r) {
+    for (auto& c : r.cycles) {
+      c.times = {};
+      c.solver.setup_s = c.solver.solve_s = 0;
+    }
+    return to_csv(r);
+  };
+  const auto [co_i, eo_i] = run_adaptive_comparison(co, o, eo, o);
+  const std::string co_csv = untimed(run_adaptive_study(co, o)), eo_csv = untimed(run_adaptive_study(eo, o));
+  EXPECT_EQ(untimed(co_i), co_csv);
+  EXPECT_EQ(untimed(eo_i), eo_csv);
+  EXPECT_NE(co_csv, eo_csv);  // the co-adapted loop does differ
+  ASSERT_EQ(co_i.cycles.size(), 4u);
+  ASSERT_EQ(eo_i.cycles.size(), 4u);
+  EXPECT_EQ(eo_i.cycles[2].decision, "error-only");
+}
+
 TEST(Loop, SameInputGivesIdenticalTablesAndMeshes) {
   const ProblemFile f = suite_problem("smooth-aniso", {"Adaptation/cycles=4", "Adaptation/initial complexity=300"});
   std::string csv[2], mesh[2];
