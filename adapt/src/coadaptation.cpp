@@ -7,6 +7,9 @@
 namespace coadapt {
 
 namespace {
+// BoomerAMG's strength threshold for an anisotropic K (rule 3 in the header).
+constexpr double kAnisotropicThreshold = 0.5;
+
 std::string fmt(double x) {
   std::ostringstream o;
   o.precision(3);
@@ -45,10 +48,11 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
   n["diffusion_anisotropy"] = diffusion_anisotropy_;
 
   std::vector<std::string> actions;
-  // Anisotropic operator: strength threshold 0.5 (rule 3; measured in the header).
+  // Anisotropic operator: a higher strength threshold (rule 3; measured in the header).
   const auto raise_threshold = [&] {
-    actions.push_back("anisotropic operator: AMG strong threshold " + fmt(amg_.strong_threshold) + " -> 0.5");
-    amg_.strong_threshold = 0.5;
+    actions.push_back("anisotropic operator: AMG strong threshold " + fmt(amg_.strong_threshold) + " -> " +
+                      fmt(kAnisotropicThreshold));
+    amg_.strong_threshold = kAnisotropicThreshold;
   };
   const bool first = last_iterations_ < 0;  // the initial mesh's solve
   // The trend counts only when the AMG settings did not change in between.
@@ -115,7 +119,7 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
     actions.push_back("M-matrix violations in " + fmt(100 * violation_share) + " % of rows, diffusion anisotropy " +
                       fmt(diffusion_anisotropy_) + ": K^-1 alignment " + fmt(before) +
                       " -> 1 before the iterations grow");
-    if (amg_.strong_threshold < 0.5) raise_threshold();
+    if (amg_.strong_threshold < kAnisotropicThreshold) raise_threshold();
   }
   std::string verdict;
   if (slow) {
@@ -152,7 +156,7 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
       // trend alone is a forecast: a later fast cycle may try it again).
       aggressive_failed_ = aggressive_failed_ || over;
       actions.push_back("AMG aggressive coarsening off");
-    } else if (diffusion_anisotropy_ > 8 && amg_.strong_threshold < 0.5) {
+    } else if (diffusion_anisotropy_ > 8 && amg_.strong_threshold < kAnisotropicThreshold) {
       raise_threshold();
     } else if (over && amg_.sweeps < 2) {
       amg_.sweeps = 2;
