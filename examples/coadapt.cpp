@@ -139,6 +139,7 @@ int run_adapt(ProblemFile file, const StudyArgs& a, const std::string& command) 
     release_free_memory();
   }
   StudyReport report, reference;
+  const std::string reference_dir = (fs::path(a.output) / "error-only").string();
   if (compare) {
     // Both loops in one pass, cycle by cycle (run_adaptive_comparison): the
     // time ratios are of cycles measured moments apart.
@@ -147,10 +148,9 @@ int run_adapt(ProblemFile file, const StudyArgs& a, const std::string& command) 
     for (auto& [key, value] : error_only.entries)
       if (key == "Co-adaptation/enabled") value = "false";
     StudyOptions reference_options = options;
-    reference_options.output_dir = (fs::path(a.output) / "error-only").string();
+    reference_options.output_dir = reference_dir;
     std::tie(report, reference) = run_adaptive_comparison(file, options, error_only, reference_options);
     reference.command = command;
-    options.output_dir = reference_options.output_dir;
   } else {
     report = run_adaptive_study(file, options);
   }
@@ -160,7 +160,7 @@ int run_adapt(ProblemFile file, const StudyArgs& a, const std::string& command) 
     write_report_files(report, a.output, a.json);
     std::cout << to_markdown(report) << std::flush;
     if (compare) {
-      write_report_files(reference, options.output_dir);
+      write_report_files(reference, reference_dir);
       const std::string cmp = comparison_markdown(report, reference);
       write_file_atomically((fs::path(a.output) / "comparison.md").string(), [&](std::ostream& o) { o << cmp; });
       if (file.output.plots) {

@@ -352,16 +352,6 @@ PointLocation PointLocator::locate(const Point2& p, int hint) const {
   const int nt = mesh_.n_triangles();
   COADAPT_CHECK(nt > 0, "point location in an empty mesh");
   int t = (hint >= 0 && hint < nt) ? hint : 0;
-  bool found = walk(p, t);
-  if (!found) {
-    // The walk left the mesh (a hole or a re-entrant corner in between):
-    // again from a triangle near the point.
-    int s = near(p);
-    if (walk(p, s)) {
-      t = s;
-      found = true;
-    }
-  }
   auto violation = [&](int s) {
     const auto& tri = mesh_.triangles[s];
     const double A = signed_area(mesh_.points[tri[0]], mesh_.points[tri[1]], mesh_.points[tri[2]]);
@@ -370,20 +360,27 @@ PointLocation PointLocator::locate(const Point2& p, int hint) const {
       v += std::max(0.0, -signed_area(mesh_.points[tri[(i + 1) % 3]], mesh_.points[tri[(i + 2) % 3]], p) / A);
     return v;
   };
+  bool found = walk(p, t);
+  if (!found) {
+    // The walk left the mesh: at a boundary point a rounding error outside
+    // (the triangle it left is the one), or across a hole or a re-entrant
+    // corner in between: again from a triangle near the point.
+    int s = near(p);
+    if (walk(p, s) || violation(s) < violation(t)) t = s;
+    found = violation(t) <= 1e-9;
+  }
   if (!found) {
     // Outside or lost: take the triangle whose barycentric violation is smallest.
     double best_v = violation(t);
-    if (best_v > 1e-9) {
-      int best = t;
-      for (int s = 0; s < nt; ++s) {
-        const double v = violation(s);
-        if (v < best_v) {
-          best_v = v;
-          best = s;
-        }
+    int best = t;
+    for (int s = 0; s < nt; ++s) {
+      const double v = violation(s);
+      if (v < best_v) {
+        best_v = v;
+        best = s;
       }
-      t = best;
     }
+    t = best;
   }
   PointLocation loc;
   loc.triangle = t;
