@@ -36,6 +36,8 @@ coadapt_test(test_mesh mesh/test_mesh.cpp mesh/test_domain.cpp mesh/test_medit.c
 target_include_directories(test_mesh PRIVATE ${PROJECT_SOURCE_DIR}/mesh/src)
 target_include_directories(test_mesh SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
 target_compile_definitions(test_mesh PRIVATE COADAPT_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+# GMP (a CGAL dependency): exact rationals, the reference of the orientation filter test.
+target_link_libraries(test_mesh PRIVATE gmp)
 coadapt_test(test_solver solver/test_problem_file.cpp solver/test_fe.cpp solver/test_linear_solver.cpp)
 coadapt_test(test_adapt adapt/test_recovery.cpp adapt/test_policy.cpp)
 # Convergence-table regression (own main: --update-expected).

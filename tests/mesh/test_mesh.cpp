@@ -1,8 +1,10 @@
 // Mesh invariants: validate() catches every kind of broken mesh, and uniform
 // refinement keeps a valid mesh valid.
+#include <gmp.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 #include <set>
 
 #include "coadapt/mesh/domain.hpp"
@@ -139,6 +141,67 @@ TEST(Quality, EquilateralAndDegenerate) {
   // Stretched by 10 along x: anisotropy 10.
   EXPECT_NEAR(triangle_anisotropy({0, 0}, {10, 0}, {5, s}), 10.0, 1e-9);
   EXPECT_LE(triangle_quality({0, 0}, {0, 1}, {1, 0}), 0.0);  // clockwise
+}
+
+// orient2d's floating-point filter (Shewchuk's first stage) against exact
+// rational arithmetic (GMP; a double converts to a rational exactly). The
+// points span three orders of magnitude, so the differences round and the
+// naive determinant has the wrong sign in about 1.5 % of the cases (a
+// filter bound too small by a factor 10^14 fails ≈ 3000 of them).
+TEST(Predicates, FilteredOrientationAgreesWithExactArithmetic) {
+  auto exact = [](const Point2& a, const Point2& b, const Point2& c) {
+    mpq_t x[6], l, r;
+    for (auto& v : x) mpq_init(v);
+    mpq_init(l);
+    mpq_init(r);
+    const double in[6] = {a[0], a[1], b[0], b[1], c[0], c[1]};
+    for (int i = 0; i < 6; ++i) mpq_set_d(x[i], in[i]);
+    mpq_sub(x[0], x[0], x[4]);  // a0 - c0
+    mpq_sub(x[3], x[3], x[5]);  // b1 - c1
+    mpq_sub(x[1], x[1], x[5]);  // a1 - c1
+    mpq_sub(x[2], x[2], x[4]);  // b0 - c0
+    mpq_mul(l, x[0], x[3]);
+    mpq_mul(r, x[1], x[2]);
+    const int s = mpq_cmp(l, r);
+    for (auto& v : x) mpq_clear(v);
+    mpq_clear(l);
+    mpq_clear(r);
+    return s > 0 ? 1 : s < 0 ? -1 : 0;
+  };
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int naive_flips = 0;
+  for (int k = 0; k < 100000; ++k) {
+    const double scale = std::pow(10.0, -3 * u(rng));
+    const Point2 p{scale * u(rng), scale * u(rng)}, q{3 * u(rng), 3 * u(rng)};
+    // A point on the segment pq, rounded, then moved by up to two ulps.
+    const double t = u(rng);
+    Point2 r{p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])};
+    for (int c = 0; c < 2; ++c)
+      for (int s = static_cast<int>(rng() % 3); s > 0; --s) r[c] = std::nextafter(r[c], (rng() & 1) ? 9.0 : -1.0);
+    const int e = exact(p, q, r);
+    const double naive = (p[0] - r[0]) * (q[1] - r[1]) - (p[1] - r[1]) * (q[0] - r[0]);
+    naive_flips += e != 0 && (naive > 0 ? 1 : naive < 0 ? -1 : 0) == -e;
+    ASSERT_EQ(orient2d(p, q, r), e) << k;
+    ASSERT_EQ(orient2d(q, r, p), e) << k;
+    ASSERT_EQ(orient2d(q, p, r), -e) << k;
+  }
+  EXPECT_GT(naive_flips, 500);  // the cases the filter must hand on
+  // Exactly collinear: grid points (multiples of 2^-10) and a point at a
+  // quarter of their distance, all exact.
+  for (int k = 0; k < 20000; ++k) {
+    auto grid = [&] { return 1 + static_cast<double>(rng() % 1024) / 1024; };
+    const Point2 p{grid(), grid()}, q{grid(), grid()};
+    const double t = static_cast<double>(1 + rng() % 3) / 4;
+    const Point2 r{p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])};
+    ASSERT_EQ(exact(p, q, r), 0);
+    ASSERT_EQ(orient2d(p, q, r), 0) << k;
+    ASSERT_EQ(orient2d(r, p, q), 0) << k;
+  }
+  // Beyond the filter's range: exact arithmetic decides.
+  EXPECT_EQ(orient2d({1e-200, 1e-200}, {2e-200, 2e-200}, {3e-200, 3e-200}), 0);
+  EXPECT_EQ(orient2d({1e-200, 0}, {0, 1e-200}, {1e-200, 1e-200}), -1);  // clockwise, products underflow
+  EXPECT_EQ(orient2d({1e200, 0}, {0, 1e200}, {-1e200, 1e200}), 1);     // products overflow
 }
 
 TEST(Predicates, ExactOrientationOfNearlyCollinearPoints) {
