@@ -236,7 +236,10 @@ void AdaptiveRun::State::cycle(int k) {
   // The initial guess is part of the solve's cost (counted in solve_s).
   t = Clock::now();
   if (coadapt && file.coadaptation.warm_start && k > 0) {
-    const PointLocator locator(previous_mesh);
+    // K-Delaunay mode: located in the unit mesh of the same vertices (the
+    // same nodal values, a triangulation shaped by the error metric, not
+    // stretched by K⁻¹: shorter walks); a piecewise-linear guess either way.
+    const PointLocator locator(previous_unit_mesh ? *previous_unit_mesh : previous_mesh);
     int hint = -1;
     const auto& values = previous_u.vertex_values;
     fe.set_initial_guess([&](const Point2& p) { return locator.interpolate(values, p, hint); });
