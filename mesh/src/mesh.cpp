@@ -267,27 +267,38 @@ Mesh refine_uniform(const Mesh& mesh) {
 }
 
 PointLocator::PointLocator(const Mesh& mesh) : mesh_(mesh) {
-  struct H {
-    std::uint64_t key;
-    int t, i;
-  };
-  std::vector<H> half;
-  half.reserve(3 * mesh_.triangles.size());
-  for (int t = 0; t < mesh_.n_triangles(); ++t)
-    for (int i = 0; i < 3; ++i) {
-      const auto a = static_cast<std::uint64_t>(mesh_.triangles[t][(i + 1) % 3]);
-      const auto b = static_cast<std::uint64_t>(mesh_.triangles[t][(i + 2) % 3]);
-      half.push_back({(std::min(a, b) << 32) | std::max(a, b), t, i});
-    }
-  std::sort(half.begin(), half.end(), [](const H& x, const H& y) { return x.key < y.key; });
+  // Adjacency from the vertex–triangle incidence (counting sort, linear):
+  // the neighbour across edge i of t is the other triangle at vertex
+  // v[i+1] that also has v[i+2].
+  const int nt = mesh_.n_triangles(), nv = mesh_.n_vertices();
+  std::vector<int> start(static_cast<std::size_t>(nv) + 1, 0), incident(3 * static_cast<std::size_t>(nt));
+  for (const auto& tri : mesh_.triangles)
+    for (const int v : tri) ++start[v + 1];
+  for (int v = 0; v < nv; ++v) start[v + 1] += start[v];
+  {
+    std::vector<int> fill(start.begin(), start.end() - 1);
+    for (int t = 0; t < nt; ++t)
+      for (const int v : mesh_.triangles[t]) incident[fill[v]++] = t;
+  }
   neighbor_.assign(mesh_.triangles.size(), {-1, -1, -1});
-  for (std::size_t k = 0; k + 1 < half.size(); ++k)
-    if (half[k].key == half[k + 1].key) {
-      neighbor_[half[k].t][half[k].i] = half[k + 1].t;
-      neighbor_[half[k + 1].t][half[k + 1].i] = half[k].t;
+  for (int t = 0; t < nt; ++t) {
+    const auto& tri = mesh_.triangles[t];
+    for (int i = 0; i < 3; ++i) {
+      if (neighbor_[t][i] != -1) continue;
+      const int a = tri[(i + 1) % 3], b = tri[(i + 2) % 3];
+      for (int k = start[a]; k < start[a + 1]; ++k) {
+        const int s = incident[k];
+        const auto& o = mesh_.triangles[s];
+        if (s == t || (o[0] != b && o[1] != b && o[2] != b)) continue;
+        const int j = o[0] != a && o[0] != b ? 0 : o[1] != a && o[1] != b ? 1 : 2;  // opposite (a, b)
+        neighbor_[t][i] = s;
+        neighbor_[s][j] = t;
+        break;
+      }
     }
-  // Bucket grid of the triangle centroids, about two triangles per cell.
-  const int nt = mesh_.n_triangles();
+  }
+  // Bucket grid of the triangle centroids, about two triangles per cell
+  // (counting sort: every triangle of a cell).
   if (nt == 0) return;
   double x1 = -INFINITY, y1 = -INFINITY;
   x0_ = y0_ = INFINITY;
@@ -298,30 +309,57 @@ PointLocator::PointLocator(const Mesh& mesh) : mesh_(mesh) {
   const int g = std::max(1, static_cast<int>(std::sqrt(0.5 * nt)));
   gx_ = gy_ = g;
   cell_x_ = std::max(1e-300, (x1 - x0_) / g), cell_y_ = std::max(1e-300, (y1 - y0_) / g);
-  grid_.assign(static_cast<std::size_t>(g) * g, -1);
+  std::vector<int> cell_of(nt);
+  cell_start_.assign(static_cast<std::size_t>(g) * g + 1, 0);
   for (int t = 0; t < nt; ++t) {
     const auto& tri = mesh_.triangles[t];
     const double cx = (mesh_.points[tri[0]][0] + mesh_.points[tri[1]][0] + mesh_.points[tri[2]][0]) / 3;
     const double cy = (mesh_.points[tri[0]][1] + mesh_.points[tri[1]][1] + mesh_.points[tri[2]][1]) / 3;
     const int i = std::clamp(static_cast<int>((cx - x0_) / cell_x_), 0, gx_ - 1);
     const int j = std::clamp(static_cast<int>((cy - y0_) / cell_y_), 0, gy_ - 1);
-    grid_[static_cast<std::size_t>(j) * gx_ + i] = t;
+    cell_of[t] = j * gx_ + i;
+    ++cell_start_[cell_of[t] + 1];
   }
+  for (std::size_t c = 1; c < cell_start_.size(); ++c) cell_start_[c] += cell_start_[c - 1];
+  cell_tris_.resize(nt);
+  std::vector<int> fill(cell_start_.begin(), cell_start_.end() - 1);
+  for (int t = 0; t < nt; ++t) cell_tris_[fill[cell_of[t]]++] = t;
+}
+
+double PointLocator::violation(int t, const Point2& p) const {
+  const auto& tri = mesh_.triangles[t];
+  const double A = signed_area(mesh_.points[tri[0]], mesh_.points[tri[1]], mesh_.points[tri[2]]);
+  double v = 0;
+  for (int i = 0; i < 3; ++i)
+    v += std::max(0.0, -signed_area(mesh_.points[tri[(i + 1) % 3]], mesh_.points[tri[(i + 2) % 3]], p) / A);
+  return v;
 }
 
 int PointLocator::near(const Point2& p) const {
-  if (grid_.empty()) return 0;
+  if (cell_tris_.empty()) return 0;
   const double fx = (p[0] - x0_) / cell_x_, fy = (p[1] - y0_) / cell_y_;
   const int i = std::isfinite(fx) ? std::clamp(static_cast<int>(fx), 0, gx_ - 1) : 0;
   const int j = std::isfinite(fy) ? std::clamp(static_cast<int>(fy), 0, gy_ - 1) : 0;
-  for (int r = 0; r < std::max(gx_, gy_); ++r)  // rings of cells around (i, j)
+  // The ring of cells at distance r around (i, j), from r = 0 until one
+  // holds triangles, and one ring more (a triangle holding p may have its
+  // centroid a cell further): the triangle of least violation among them.
+  int best = -1, found_ring = -1;
+  double best_v = INFINITY;
+  for (int r = 0; r < std::max(gx_, gy_) && (found_ring < 0 || r <= found_ring + 1); ++r) {
     for (int b = std::max(0, j - r); b <= std::min(gy_ - 1, j + r); ++b)
       for (int a = std::max(0, i - r); a <= std::min(gx_ - 1, i + r); ++a) {
         if (std::max(std::abs(a - i), std::abs(b - j)) != r) continue;
-        const int t = grid_[static_cast<std::size_t>(b) * gx_ + a];
-        if (t >= 0) return t;
+        const std::size_t c = static_cast<std::size_t>(b) * gx_ + a;
+        for (int k = cell_start_[c]; k < cell_start_[c + 1]; ++k) {
+          const int t = cell_tris_[k];
+          const double v = violation(t, p);
+          if (v < best_v) best_v = v, best = t;
+          if (v == 0) return t;
+        }
       }
-  return 0;
+    if (best >= 0 && found_ring < 0) found_ring = r;
+  }
+  return best >= 0 ? best : 0;
 }
 
 bool PointLocator::walk(const Point2& p, int& t) const {
@@ -329,11 +367,13 @@ bool PointLocator::walk(const Point2& p, int& t) const {
   // meshes); bounded.
   const int nt = mesh_.n_triangles();
   const int max_steps = 64 + 4 * static_cast<int>(std::sqrt(static_cast<double>(nt)));
+  int from = -1;  // the triangle the walk came from: p is on its side of their edge
   for (int step = 0; step < max_steps; ++step) {
     const auto& tri = mesh_.triangles[t];
     int next = -2;
     for (int k = 0; k < 3; ++k) {
       const int i = (k + step) % 3;
+      if (neighbor_[t][i] == from && from >= 0) continue;  // (the same exact test, reversed)
       const auto& a = mesh_.points[tri[(i + 1) % 3]];
       const auto& b = mesh_.points[tri[(i + 2) % 3]];
       if (orient2d(a, b, p) < 0) {
@@ -343,6 +383,7 @@ bool PointLocator::walk(const Point2& p, int& t) const {
     }
     if (next == -2) return true;
     if (next == -1) return false;  // outside, across a boundary edge
+    from = t;
     t = next;
   }
   return false;
@@ -352,21 +393,16 @@ PointLocation PointLocator::locate(const Point2& p, int hint) const {
   const int nt = mesh_.n_triangles();
   COADAPT_CHECK(nt > 0, "point location in an empty mesh");
   int t = (hint >= 0 && hint < nt) ? hint : 0;
-  auto violation = [&](int s) {
-    const auto& tri = mesh_.triangles[s];
-    const double A = signed_area(mesh_.points[tri[0]], mesh_.points[tri[1]], mesh_.points[tri[2]]);
-    double v = 0;
-    for (int i = 0; i < 3; ++i)
-      v += std::max(0.0, -signed_area(mesh_.points[tri[(i + 1) % 3]], mesh_.points[tri[(i + 2) % 3]], p) / A);
-    return v;
-  };
+  auto violation = [&](int s) { return this->violation(s, p); };
   bool found = walk(p, t);
   if (!found) {
     // The walk left the mesh: at a boundary point a rounding error outside
     // (the triangle it left is the one), or across a hole or a re-entrant
-    // corner in between: again from a triangle near the point.
+    // corner in between: the triangles with centroids near the point (the
+    // one holding it, or the nearest to it), and a walk from there.
     int s = near(p);
-    if (walk(p, s) || violation(s) < violation(t)) t = s;
+    if (violation(s) > 0 && !walk(p, s) && violation(s) >= violation(t)) s = t;
+    t = s;
     found = violation(t) <= 1e-9;
   }
   if (!found) {

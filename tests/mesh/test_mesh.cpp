@@ -217,3 +217,58 @@ TEST(Predicates, ExactOrientationOfNearlyCollinearPoints) {
   EXPECT_EQ(incircle({0, 0}, {1, 0}, {0, 1}, {0.5, 0.5}), 1);
   EXPECT_EQ(incircle({0, 0}, {1, 0}, {0, 1}, {2, 2}), -1);
 }
+
+// Point location across holes and re-entrant corners: every query point of
+// the domain is found in a triangle that holds it (exact orientation), from
+// any hint, and points on the boundary or a rounding error outside it are
+// projected onto the nearest triangle (a linear function is interpolated
+// exactly either way).
+TEST(PointLocator, FindsEveryPointAcrossHolesAndCorners) {
+  for (const Domain& d : {Domain::rectangle_with_hole(0, 1, 0, 1, 4.0 / 9, 5.0 / 9, 4.0 / 9, 5.0 / 9), Domain::lshape()}) {
+    const Mesh m = triangulate(d, {0.03});
+    ASSERT_TRUE(m.check().ok);
+    const PointLocator loc(m);
+    std::vector<double> f(m.n_vertices());
+    for (int v = 0; v < m.n_vertices(); ++v) f[v] = 1 + 2 * m.points[v][0] - 3 * m.points[v][1];
+    auto holds = [&](int t, const Point2& p) {
+      const auto& tri = m.triangles[t];
+      for (int i = 0; i < 3; ++i)
+        if (orient2d(m.points[tri[(i + 1) % 3]], m.points[tri[(i + 2) % 3]], p) < 0) return false;
+      return true;
+    };
+    std::mt19937 rng(3);
+    std::uniform_int_distribution<int> pick(0, m.n_triangles() - 1);
+    std::uniform_real_distribution<double> u(0, 1);
+    int hint = 0;
+    for (int k = 0; k < 4000; ++k) {
+      // A point inside a random triangle, located from the previous point's
+      // triangle (usually across the hole or the corner).
+      const auto& tri = m.triangles[pick(rng)];
+      double a = u(rng), b = u(rng);
+      if (a + b > 1) a = 1 - a, b = 1 - b;
+      const Point2 p{m.points[tri[0]][0] + a * (m.points[tri[1]][0] - m.points[tri[0]][0]) +
+                         b * (m.points[tri[2]][0] - m.points[tri[0]][0]),
+                     m.points[tri[0]][1] + a * (m.points[tri[1]][1] - m.points[tri[0]][1]) +
+                         b * (m.points[tri[2]][1] - m.points[tri[0]][1])};
+      const PointLocation l = loc.locate(p, hint);
+      ASSERT_TRUE(holds(l.triangle, p)) << k;
+      hint = l.triangle;
+    }
+    // Boundary vertices, moved outwards by about a rounding error, from a far hint.
+    for (int v = 0; v < m.n_vertices(); ++v) {
+      if (m.vertex_kinds[v] == VertexKind::Interior) continue;
+      const Point2 p{m.points[v][0] * (1 + 1e-15) + 1e-17, m.points[v][1] * (1 + 1e-15) + 1e-17};
+      int h = pick(rng);
+      const double value = loc.interpolate(f, p, h);
+      EXPECT_NEAR(value, 1 + 2 * p[0] - 3 * p[1], 1e-12) << v;
+    }
+    // Far outside: the nearest triangle, weights still a convex combination.
+    const PointLocation far = loc.locate({5, 5}, 0);
+    double sum = 0;
+    for (const double w : far.weights) {
+      EXPECT_GE(w, 0);
+      sum += w;
+    }
+    EXPECT_NEAR(sum, 1, 1e-14);
+  }
+}

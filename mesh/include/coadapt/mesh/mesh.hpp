@@ -106,9 +106,10 @@ struct PointLocation {
 
 /// Point location in a mesh by a visibility walk (exact orientation tests,
 /// rotating start edge, bounded) from a hint; when the walk leaves the mesh
-/// (a hole or a re-entrant boundary between the hint and the point), a second
-/// walk from a triangle near the point (a bucket grid of triangle
-/// centroids); last, the triangle of least barycentric violation. Query
+/// (a hole or a re-entrant boundary between the hint and the point), the
+/// triangles near the point (a bucket grid of triangle centroids) and a
+/// second walk from the nearest; last, the triangle of least barycentric
+/// violation of all. Query
 /// points in a spatially coherent order (e.g. the vertices of a
 /// Hilbert-ordered mesh) and pass the previous triangle as the hint: each
 /// query is then O(1) on average.
@@ -125,12 +126,16 @@ public:
 private:
   /// Walks from t towards p; true with t the triangle holding p.
   bool walk(const Point2& p, int& t) const;
-  /// A triangle whose centroid is in p's grid cell or the nearest non-empty one.
+  /// The triangle holding p, or else the one of least barycentric violation,
+  /// among those with centroids in p's grid cell or the nearest non-empty
+  /// ring of cells and the ring beyond.
   int near(const Point2& p) const;
+  /// Sum of the negative barycentric coordinates of p in t (0: inside).
+  double violation(int t, const Point2& p) const;
 
   Mesh mesh_;
   std::vector<std::array<int, 3>> neighbor_;  ///< triangle across the edge opposite vertex i, -1 at the boundary
-  std::vector<int> grid_;                     ///< per cell, a triangle with its centroid there (-1: none)
+  std::vector<int> cell_start_, cell_tris_;   ///< per grid cell, the triangles with their centroid there (CSR)
   int gx_ = 0, gy_ = 0;
   double x0_ = 0, y0_ = 0, cell_x_ = 1, cell_y_ = 1;
 };
