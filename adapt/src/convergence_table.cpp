@@ -147,8 +147,17 @@ std::string comparison_markdown(const StudyReport& co, const StudyReport& eo) {
     if (a.error_L2 && b.error_L2)
       out << "; error co-adapted / error-only: L2 " << fmt("%.3f", *a.error_L2 / *b.error_L2) << ", H1 "
           << fmt("%.3f", *a.error_H1 / *b.error_H1);
-    else if (a.estimate && b.estimate)
+    else if (a.estimate && b.estimate) {
       out << "; estimate co-adapted / error-only " << fmt("%.3f", *a.estimate / *b.estimate);
+      // Without an exact solution the estimators can disagree (a smoothed
+      // gradient misses the oscillations of a solution that violates the
+      // maximum principle, a residual does not): the others beside it.
+      const auto ea = num(a, "estimate_zz_energy"), eb = num(b, "estimate_zz_energy");
+      const auto ra = num(a, "estimate_residual"), rb = num(b, "estimate_residual");
+      if (ea && eb && *eb > 0) out << " (energy-norm ZZ " << fmt("%.3f", *ea / *eb);
+      if (ra && rb && *rb > 0) out << (ea && eb && *eb > 0 ? ", " : " (") << "residual " << fmt("%.3f", *ra / *rb);
+      if ((ea && eb && *eb > 0) || (ra && rb && *rb > 0)) out << ")";
+    }
     const auto va = num(a, "bound_violations"), vb = num(b, "bound_violations");
     if (va && vb) out << "; vertices outside the solution bounds: " << *va << " / " << *vb;
     out << "\n";
