@@ -230,11 +230,15 @@ Mesh structured_rectangle(int nx, int ny, double x0, double x1, double y0, doubl
 namespace {
 
 /// Reads the vertex block of a .node or .poly file.
-void read_vertex_block(detail::TokenReader& in, long long n, Domain& d, int& base) {
+void read_vertex_block(detail::TokenReader& in, long long n, int count_line, Domain& d, int& base) {
   const long long dim = in.next_int_in("dimension", 2, 2);
   (void)dim;
   const long long n_attr = in.next_int_in("attribute count", 0, 1000);
   const long long n_mark = in.next_int_in("boundary marker flag", 0, 1);
+  // Bounded by the data left in the file: a corrupt count fails here
+  // instead of allocating (fuzzing: 99999998 vertices announced, 8 given).
+  COADAPT_CHECK(static_cast<std::size_t>(n) * static_cast<std::size_t>(3 + n_attr + n_mark) <= in.remaining(),
+                in.path(), ":", count_line, ": ", n, " vertices announced, but the file ends before them");
   d.vertices.resize(static_cast<std::size_t>(n));
   for (long long i = 0; i < n; ++i) {
     const long long id = in.next_int("vertex number");
@@ -258,6 +262,7 @@ Domain read_poly(const std::string& path) {
   detail::TokenReader in(path);
   Domain d;
   int base = 0;
+  const int nv_line = in.line();
   const long long nv = in.next_int_in("vertex count", 0, 100000000);
   if (nv == 0) {
     // Vertices live in the .node file of the same name.
@@ -266,14 +271,18 @@ Domain read_poly(const std::string& path) {
     in.next_int("boundary marker flag");
     const auto node = std::filesystem::path(path).replace_extension(".node").string();
     detail::TokenReader nin(node);
+    const int n_line = nin.line();
     const long long n = nin.next_int_in("vertex count", 3, 100000000);
-    read_vertex_block(nin, n, d, base);
+    read_vertex_block(nin, n, n_line, d, base);
   } else {
-    read_vertex_block(in, nv, d, base);
+    read_vertex_block(in, nv, nv_line, d, base);
   }
   const int n_vertices = static_cast<int>(d.vertices.size());
+  const int ns_line = in.line();
   const long long ns = in.next_int_in("segment count", 0, 100000000);
   const long long seg_marks = in.next_int_in("segment marker flag", 0, 1);
+  COADAPT_CHECK(static_cast<std::size_t>(ns) * static_cast<std::size_t>(3 + seg_marks) <= in.remaining(), path, ":",
+                ns_line, ": ", ns, " segments announced, but the file ends before them");
   d.segments.resize(static_cast<std::size_t>(ns));
   for (long long s = 0; s < ns; ++s) {
     const long long id = in.next_int("segment number");
@@ -287,7 +296,10 @@ Domain read_poly(const std::string& path) {
     // Triangle's convention: marker 0 means "no marker"; coadapt needs one.
     if (d.segments[s].marker == 0) d.segments[s].marker = 1;
   }
+  const int nh_line = in.line();
   const long long nh = in.next_int_in("hole count", 0, 100000000);
+  COADAPT_CHECK(static_cast<std::size_t>(nh) * 3 <= in.remaining(), path, ":", nh_line, ": ", nh,
+                " holes announced, but the file ends before them");
   for (long long h = 0; h < nh; ++h) {
     in.next_int("hole number");
     const double x = in.next_double("hole x");
@@ -295,7 +307,10 @@ Domain read_poly(const std::string& path) {
     d.holes.push_back({x, y});
   }
   if (!in.done()) {
+    const int nr_line = in.line();
     const long long nr = in.next_int_in("region count", 0, 100000000);
+    COADAPT_CHECK(static_cast<std::size_t>(nr) * 5 <= in.remaining(), path, ":", nr_line, ": ", nr,
+                  " regions announced, but the file ends before them");
     for (long long r = 0; r < nr; ++r) {
       in.next_int("region number");
       RegionSeed seed;

@@ -242,7 +242,21 @@ TEST(Poly, NodeFileAndErrorsWithLines) {
   const auto range = test::write_text(dir / "d.poly", "3 2 0 0\n0 0 0\n1 1 0\n2 0 1\n3 0\n0 0 1\n1 1 7\n2 2 0\n0\n");
   EXPECT_INPUT_ERROR(read_poly(range), "d.poly:7: segment endpoint = 7 outside [0, 2]");
   const auto truncated = test::write_text(dir / "e.poly", "3 2 0 0\n0 0 0\n1 1 0\n");
-  EXPECT_INPUT_ERROR(read_poly(truncated), "unexpected end of file");
+  EXPECT_INPUT_ERROR(read_poly(truncated), "e.poly:1: 3 vertices announced, but the file ends before them");
+  // Counts beyond the data left fail before anything is allocated (fuzzing:
+  // 99999998 vertices announced with 8 given took 1.6 GB first).
+  const std::string square = "4 2 0 0\n0 0 0\n1 1 0\n2 1 1\n3 0 1\n";
+  const auto many = test::write_text(dir / "f.poly", "99999998 2 0 1\n0 0 0 1\n1 1 0 1\n");
+  EXPECT_INPUT_ERROR(read_poly(many), "f.poly:1: 99999998 vertices announced, but the file ends before them");
+  const auto segments = test::write_text(dir / "g.poly", square + "90000000 0\n0 0 1\n");
+  EXPECT_INPUT_ERROR(read_poly(segments), "g.poly:6: 90000000 segments announced, but the file ends before them");
+  const auto ring = square + "4 0\n0 0 1\n1 1 2\n2 2 3\n3 3 0\n";
+  const auto holes = test::write_text(dir / "h.poly", ring + "5000000\n0 0.5 0.5\n");
+  EXPECT_INPUT_ERROR(read_poly(holes), "h.poly:11: 5000000 holes announced, but the file ends before them");
+  const auto regions = test::write_text(dir / "i.poly", ring + "0\n7000000\n0 0.5 0.5 1 -1\n");
+  EXPECT_INPUT_ERROR(read_poly(regions), "i.poly:12: 7000000 regions announced, but the file ends before them");
+  EXPECT_NEAR(triangulate(read_poly(test::write_text(dir / "j.poly", ring + "0\n1\n0 0.5 0.5 1 -1\n")), {0.3}).area(), 1.0,
+              1e-12);
 }
 
 TEST(Poly, OutOfRangeNumbersAreRejected) {
@@ -252,6 +266,6 @@ TEST(Poly, OutOfRangeNumbersAreRejected) {
   EXPECT_INPUT_ERROR(coadapt::read_poly(coadapt::test::write_text(dir / "a.poly", head + "1\n1 0.5 0.5 2e34 -1\n")),
                      "a.poly:13: regional attribute 2e+34 is not an integer of at most 2^31 - 1 in size");
   EXPECT_INPUT_ERROR(coadapt::read_poly(coadapt::test::write_text(dir / "b.poly", "4 2 0 1\n1 0 0 1\n2 1 0 1\n3 1 1 1\n4 0 1 1\n"
-                                                                                    "4 1\n1 1 2 99999999999\n")),
+                                                                                    "4 1\n1 1 2 99999999999\n2 2 3 1\n3 3 4 1\n4 4 1 1\n0\n")),
                      "b.poly:7: segment marker = 99999999999 outside");
 }
