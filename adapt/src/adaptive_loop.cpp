@@ -153,7 +153,6 @@ void AdaptiveRun::State::cycle(int k) {
   auto t = Clock::now();
   if (k > 0) {
     // The next mesh from the previous solution.
-    t = Clock::now();
     const double target = file.adaptation.initial_complexity * std::pow(file.adaptation.complexity_growth, k - 1);
     progress(k, detail::concat("metric (", static_cast<long>(target), " vertices)"));
     Metric M = lp_shape(previous_Q, degree, norm);
