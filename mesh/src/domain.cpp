@@ -229,16 +229,21 @@ Mesh structured_rectangle(int nx, int ny, double x0, double x1, double y0, doubl
 
 namespace {
 
+/// Checks that `n` entries of `tokens_each` tokens fit in what is left of
+/// the file (a corrupt count fails here instead of allocating; fuzzing:
+/// 99999998 vertices announced, 8 given); `line` is the count's line.
+void check_announced(const detail::TokenReader& in, long long n, long long tokens_each, int line, const char* what) {
+  COADAPT_CHECK(static_cast<std::size_t>(n) * static_cast<std::size_t>(tokens_each) <= in.remaining(), in.path(), ":",
+                line, ": ", n, " ", what, " announced, but the file ends before them");
+}
+
 /// Reads the vertex block of a .node or .poly file.
 void read_vertex_block(detail::TokenReader& in, long long n, int count_line, Domain& d, int& base) {
   const long long dim = in.next_int_in("dimension", 2, 2);
   (void)dim;
   const long long n_attr = in.next_int_in("attribute count", 0, 1000);
   const long long n_mark = in.next_int_in("boundary marker flag", 0, 1);
-  // Bounded by the data left in the file: a corrupt count fails here
-  // instead of allocating (fuzzing: 99999998 vertices announced, 8 given).
-  COADAPT_CHECK(static_cast<std::size_t>(n) * static_cast<std::size_t>(3 + n_attr + n_mark) <= in.remaining(),
-                in.path(), ":", count_line, ": ", n, " vertices announced, but the file ends before them");
+  check_announced(in, n, 3 + n_attr + n_mark, count_line, "vertices");
   d.vertices.resize(static_cast<std::size_t>(n));
   for (long long i = 0; i < n; ++i) {
     const long long id = in.next_int("vertex number");
@@ -281,8 +286,7 @@ Domain read_poly(const std::string& path) {
   const int ns_line = in.line();
   const long long ns = in.next_int_in("segment count", 0, 100000000);
   const long long seg_marks = in.next_int_in("segment marker flag", 0, 1);
-  COADAPT_CHECK(static_cast<std::size_t>(ns) * static_cast<std::size_t>(3 + seg_marks) <= in.remaining(), path, ":",
-                ns_line, ": ", ns, " segments announced, but the file ends before them");
+  check_announced(in, ns, 3 + seg_marks, ns_line, "segments");
   d.segments.resize(static_cast<std::size_t>(ns));
   for (long long s = 0; s < ns; ++s) {
     const long long id = in.next_int("segment number");
@@ -298,8 +302,7 @@ Domain read_poly(const std::string& path) {
   }
   const int nh_line = in.line();
   const long long nh = in.next_int_in("hole count", 0, 100000000);
-  COADAPT_CHECK(static_cast<std::size_t>(nh) * 3 <= in.remaining(), path, ":", nh_line, ": ", nh,
-                " holes announced, but the file ends before them");
+  check_announced(in, nh, 3, nh_line, "holes");
   for (long long h = 0; h < nh; ++h) {
     in.next_int("hole number");
     const double x = in.next_double("hole x");
@@ -309,8 +312,7 @@ Domain read_poly(const std::string& path) {
   if (!in.done()) {
     const int nr_line = in.line();
     const long long nr = in.next_int_in("region count", 0, 100000000);
-    COADAPT_CHECK(static_cast<std::size_t>(nr) * 5 <= in.remaining(), path, ":", nr_line, ": ", nr,
-                  " regions announced, but the file ends before them");
+    check_announced(in, nr, 5, nr_line, "regions");
     for (long long r = 0; r < nr; ++r) {
       in.next_int("region number");
       RegionSeed seed;
