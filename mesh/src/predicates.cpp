@@ -3,8 +3,6 @@
 // uncertain, so they cost little more than the floating-point formulas.
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
-#include <cmath>
-
 #include "coadapt/mesh/mesh.hpp"
 #include "coadapt/mesh/volume_mesh.hpp"
 
@@ -18,22 +16,6 @@ inline Kernel::Point_3 to_cgal(const Point3& p) { return Kernel::Point_3(p[0], p
 }  // namespace
 
 int orient2d(const Point2& a, const Point2& b, const Point2& c) {
-  // Shewchuk's first filter stage: the floating-point determinant, whose
-  // sign is certain when it exceeds (3 + 16ε)ε times the sum of the two
-  // products' magnitudes (no overflow, no underflow: checked by the range of
-  // that sum; NaN compares false). Most calls end here; the rest go to
-  // CGAL's filtered exact predicate. Same sign convention: CGAL's
-  // orientation(a, b, c) is the sign of (b − a) × (c − a).
-  const double left = (a[0] - c[0]) * (b[1] - c[1]);
-  const double right = (a[1] - c[1]) * (b[0] - c[0]);
-  const double det = left - right;
-  const double sum = std::abs(left) + std::abs(right);
-  constexpr double kErrorBound = 3.3306690738754716e-16;  // (3 + 16ε)ε, ε = 2^-53
-  if (sum > 1e-150 && sum < 1e150) {
-    const double bound = kErrorBound * sum;
-    if (det > bound) return 1;
-    if (-det > bound) return -1;
-  }
   return static_cast<int>(CGAL::orientation(to_cgal(a), to_cgal(b), to_cgal(c)));
 }
 

@@ -143,12 +143,11 @@ TEST(Quality, EquilateralAndDegenerate) {
   EXPECT_LE(triangle_quality({0, 0}, {0, 1}, {1, 0}), 0.0);  // clockwise
 }
 
-// orient2d's floating-point filter (Shewchuk's first stage) against exact
-// rational arithmetic (GMP; a double converts to a rational exactly). The
-// points span three orders of magnitude, so the differences round and the
-// naive determinant has the wrong sign in about 1.5 % of the cases (a
-// filter bound too small by a factor 10^14 fails ≈ 3000 of them).
-TEST(Predicates, FilteredOrientationAgreesWithExactArithmetic) {
+// orient2d against exact rational arithmetic (GMP; a double converts to a
+// rational exactly). The points span three orders of magnitude, so the
+// differences round and the naive floating-point determinant has the wrong
+// sign in about 1.5 % of the cases: a predicate that trusted it would fail.
+TEST(Predicates, OrientationAgreesWithExactArithmetic) {
   auto exact = [](const Point2& a, const Point2& b, const Point2& c) {
     mpq_t x[6], l, r;
     for (auto& v : x) mpq_init(v);
@@ -186,7 +185,7 @@ TEST(Predicates, FilteredOrientationAgreesWithExactArithmetic) {
     ASSERT_EQ(orient2d(q, r, p), e) << k;
     ASSERT_EQ(orient2d(q, p, r), -e) << k;
   }
-  EXPECT_GT(naive_flips, 500);  // the cases the filter must hand on
+  EXPECT_GT(naive_flips, 500);  // the cases floating point gets wrong
   // Exactly collinear: grid points (multiples of 2^-10) and a point at a
   // quarter of their distance, all exact.
   for (int k = 0; k < 20000; ++k) {
@@ -198,7 +197,7 @@ TEST(Predicates, FilteredOrientationAgreesWithExactArithmetic) {
     ASSERT_EQ(orient2d(p, q, r), 0) << k;
     ASSERT_EQ(orient2d(r, p, q), 0) << k;
   }
-  // Beyond the filter's range: exact arithmetic decides.
+  // Products that underflow or overflow.
   EXPECT_EQ(orient2d({1e-200, 1e-200}, {2e-200, 2e-200}, {3e-200, 3e-200}), 0);
   EXPECT_EQ(orient2d({1e-200, 0}, {0, 1e-200}, {1e-200, 1e-200}), -1);  // clockwise, products underflow
   EXPECT_EQ(orient2d({1e200, 0}, {0, 1e200}, {-1e200, 1e200}), 1);     // products overflow
