@@ -293,6 +293,7 @@ void AdaptiveRun::State::cycle(int k) {
     const ErrorNorms e = fe.errors();
     rec.error_L2 = e.L2;
     rec.error_H1 = e.H1;
+    rec.error_energy = e.energy;
     if (e.H1 > 0) rec.effectivity = *rec.estimate / e.H1;
     rec.coadaptation["effectivity_zz"] = e.H1 > 0 ? zz.total / e.H1 : 0.0;
     rec.coadaptation["effectivity_residual"] = e.H1 > 0 ? res.total / e.H1 : 0.0;
@@ -338,6 +339,7 @@ void AdaptiveRun::State::cycle(int k) {
     obs.mesh_anisotropy_max = q.anisotropy_max;
     obs.metric_quality_min = remesher_quality_min;
     obs.estimate = norm == ErrorNorm::H1 ? res.total : res_l2.total;
+    if (norm == ErrorNorm::H1) obs.estimate_zz_energy = zz_energy.total;
     obs.n_dofs = rec.n_dofs;
     if (const auto it = rec.coadaptation.find("bound_violations"); it != rec.coadaptation.end())
       obs.bound_violations = static_cast<int>(it->second);

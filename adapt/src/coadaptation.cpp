@@ -70,17 +70,31 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
                     obs.convergence_factor <= rho_target * rho_target;
 
   // Error guard: the estimate scaled by the optimal rate, η N^{p/2}.
-  std::optional<double> scaled;
-  if (obs.estimate && obs.n_dofs > 0) scaled = *obs.estimate * std::pow(obs.n_dofs, 0.5 * guard_order_);
+  // Every estimate given counts: the largest growth decides.
+  const auto scale = [&](const std::optional<double>& eta) -> std::optional<double> {
+    if (!eta || obs.n_dofs <= 0) return std::nullopt;
+    return *eta * std::pow(obs.n_dofs, 0.5 * guard_order_);
+  };
+  const std::optional<double> scaled = scale(obs.estimate), scaled_zz = scale(obs.estimate_zz_energy);
+  double growth = 0;
+  if (last_tightened_mesh_) {
+    if (scaled && last_scaled_estimate_) {
+      n["scaled_estimate_ratio"] = *scaled / *last_scaled_estimate_;
+      growth = std::max(growth, *scaled / *last_scaled_estimate_);
+    }
+    if (scaled_zz && last_scaled_zz_energy_) {
+      n["scaled_zz_energy_ratio"] = *scaled_zz / *last_scaled_zz_energy_;
+      growth = std::max(growth, *scaled_zz / *last_scaled_zz_energy_);
+    }
+  }
   bool guard = false;
-  if (scaled && last_scaled_estimate_ && last_tightened_mesh_ && *scaled > 1.10 * *last_scaled_estimate_) {
+  if (growth > 1.10) {
     guard = true;
-    n["scaled_estimate_ratio"] = *scaled / *last_scaled_estimate_;
     if (last_alignment_step_ > 0) {
       shape_.alignment = std::max(0.0, shape_.alignment - last_alignment_step_);
       alignment_rejected_ = true;
-      actions.push_back("error guard (eta N^{r/2} grew " + fmt(*scaled / *last_scaled_estimate_) +
-                        "x): alignment back to " + fmt(shape_.alignment) + " (not raised again)");
+      actions.push_back("error guard (eta N^{r/2} grew " + fmt(growth) + "x): alignment back to " +
+                        fmt(shape_.alignment) + " (not raised again)");
     }
     if (last_anisotropy_step_ < 1) {
       // Half the step back (geometrically): all of it would give back the
@@ -184,6 +198,7 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
     verdict = "on target (" + std::to_string(obs.iterations) + " its, rho " + fmt(obs.convergence_factor) + ")";
   }
   if (scaled) last_scaled_estimate_ = scaled;
+  if (scaled_zz) last_scaled_zz_energy_ = scaled_zz;
 
   d.text = verdict + (actions.empty() ? ": keep" : ": ");
   for (std::size_t i = 0; i < actions.size(); ++i) d.text += (i ? "; " : "") + actions[i];

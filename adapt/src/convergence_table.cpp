@@ -33,6 +33,7 @@ namespace {
 std::optional<double> column(const CycleRecord& c, const std::string& name) {
   if (name == "error_L2") return c.error_L2;
   if (name == "error_H1") return c.error_H1;
+  if (name == "error_energy") return c.error_energy;
   COADAPT_VERIFY(false, "unknown column ", name);
   return std::nullopt;
 }
@@ -77,18 +78,35 @@ double study_rate(const StudyReport& report, const std::string& name, int first)
   return convergence_rate(x, y);
 }
 
+namespace {
+
+/// True when some cycle's energy-norm error is not its H1 error (K ≠ I):
+/// only then do the tables carry it.
+bool energy_differs(const StudyReport& r) {
+  for (const auto& c : r.cycles)
+    if (c.error_energy && c.error_H1 && std::abs(*c.error_energy - *c.error_H1) > 1e-9 * *c.error_H1) return true;
+  return false;
+}
+
+}  // namespace
+
 std::string to_markdown(const StudyReport& r) {
   std::ostringstream out;
-  out << "| cycle | vertices | cells | dofs | L2 error | rate | H1 error | rate | estimate | "
-         "effectivity | solver | its | conv. factor | rel. residual | setup s | solve s | "
+  const bool energy = energy_differs(r);
+  out << "| cycle | vertices | cells | dofs | L2 error | rate | H1 error | rate | "
+      << (energy ? "energy error | rate | " : "")
+      << "estimate | effectivity | solver | its | conv. factor | rel. residual | setup s | solve s | "
          "total s |\n";
-  out << "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|:---|---:|---:|---:|---:|---:|---:|\n";
+  out << "|---:|---:|---:|---:|---:|---:|---:|---:|" << (energy ? "---:|---:|" : "")
+      << "---:|---:|:---|---:|---:|---:|---:|---:|---:|\n";
   for (std::size_t k = 0; k < r.cycles.size(); ++k) {
     const auto& c = r.cycles[k];
     out << "| " << c.cycle << " | " << c.n_vertices << " | " << c.n_cells << " | " << c.n_dofs
         << " | " << fmt("%.3e", c.error_L2) << " | " << fmt("%.2f", local_rate(r, k, "error_L2"))
-        << " | " << fmt("%.3e", c.error_H1) << " | " << fmt("%.2f", local_rate(r, k, "error_H1"))
-        << " | " << fmt("%.3e", c.estimate) << " | " << fmt("%.2f", c.effectivity) << " | "
+        << " | " << fmt("%.3e", c.error_H1) << " | " << fmt("%.2f", local_rate(r, k, "error_H1"));
+    if (energy)
+      out << " | " << fmt("%.3e", c.error_energy) << " | " << fmt("%.2f", local_rate(r, k, "error_energy"));
+    out << " | " << fmt("%.3e", c.estimate) << " | " << fmt("%.2f", c.effectivity) << " | "
         << to_string(c.solver.type) << (c.solver.converged() ? "" : " (" + to_string(c.solver.status) + ")")
         << " | " << c.solver.iterations << " | " << fmt("%.3f", c.solver.convergence_factor)
         << " | " << fmt("%.1e", c.solver.relative_residual) << " | "
@@ -97,10 +115,12 @@ std::string to_markdown(const StudyReport& r) {
   }
   out << "\nrates (least-squares slope vs n_dofs, all cycles): L2 "
       << fmt("%.3f", study_rate(r, "error_L2")) << ", H1 " << fmt("%.3f", study_rate(r, "error_H1"));
+  if (energy) out << ", energy " << fmt("%.3f", study_rate(r, "error_energy"));
   // An adaptive study: cycle 0 is the initial mesh, the others are adapted.
   if (r.command != "solve" && r.cycles.size() >= 3)
     out << "; from cycle 1 (the adapted meshes): L2 " << fmt("%.3f", study_rate(r, "error_L2", 1)) << ", H1 "
-        << fmt("%.3f", study_rate(r, "error_H1", 1));
+        << fmt("%.3f", study_rate(r, "error_H1", 1))
+        << (energy ? ", energy " + fmt("%.3f", study_rate(r, "error_energy", 1)) : std::string());
   out << "\n";
   bool decisions = false;
   for (const auto& c : r.cycles) decisions = decisions || (!c.decision.empty() && c.decision != "error-only");
@@ -113,10 +133,12 @@ std::string to_markdown(const StudyReport& r) {
 
 std::string comparison_markdown(const StudyReport& co, const StudyReport& eo) {
   std::ostringstream out;
-  out << "| cycle | vertices (co / err) | L2 error (co / err) | H1 error (co / err) | AMG its (co / err) | "
+  const bool energy = energy_differs(co) || energy_differs(eo);
+  out << "| cycle | vertices (co / err) | L2 error (co / err) | H1 error (co / err) | "
+      << (energy ? "energy error (co / err) | " : "") << "AMG its (co / err) | "
          "CG-Jacobi its (co / err) | M-matrix violations (co / err) | cum. solve s (co / err) | "
          "cum. total s (co / err) |\n";
-  out << "|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  out << "|---:|---:|---:|---:|" << (energy ? "---:|" : "") << "---:|---:|---:|---:|---:|\n";
   auto num = [](const CycleRecord& c, const char* key) -> std::optional<double> {
     const auto it = c.coadaptation.find(key);
     if (it == c.coadaptation.end()) return std::nullopt;
@@ -132,8 +154,9 @@ std::string comparison_markdown(const StudyReport& co, const StudyReport& eo) {
     ct += a.times.total_s;
     et += b.times.total_s;
     out << "| " << a.cycle << " | " << a.n_vertices << " / " << b.n_vertices << " | " << fmt("%.3e", a.error_L2)
-        << " / " << fmt("%.3e", b.error_L2) << " | " << fmt("%.3e", a.error_H1) << " / " << fmt("%.3e", b.error_H1)
-        << " | " << a.solver.iterations << " / " << b.solver.iterations << " | "
+        << " / " << fmt("%.3e", b.error_L2) << " | " << fmt("%.3e", a.error_H1) << " / " << fmt("%.3e", b.error_H1);
+    if (energy) out << " | " << fmt("%.3e", a.error_energy) << " / " << fmt("%.3e", b.error_energy);
+    out << " | " << a.solver.iterations << " / " << b.solver.iterations << " | "
         << fmt("%.0f", num(a, "cg_jacobi_iterations")) << " / " << fmt("%.0f", num(b, "cg_jacobi_iterations"))
         << " | " << fmt("%.0f", num(a, "positive_offdiagonal")) << " / "
         << fmt("%.0f", num(b, "positive_offdiagonal")) << " | " << fmt("%.3f", cs) << " / " << fmt("%.3f", es)
@@ -146,7 +169,10 @@ std::string comparison_markdown(const StudyReport& co, const StudyReport& eo) {
         << "x, cumulative total time = " << fmt("%.2f", et / ct) << "x";
     if (a.error_L2 && b.error_L2)
       out << "; error co-adapted / error-only: L2 " << fmt("%.3f", *a.error_L2 / *b.error_L2) << ", H1 "
-          << fmt("%.3f", *a.error_H1 / *b.error_H1);
+          << fmt("%.3f", *a.error_H1 / *b.error_H1)
+          << (energy && a.error_energy && b.error_energy
+                  ? ", energy " + fmt("%.3f", *a.error_energy / *b.error_energy)
+                  : std::string());
     else if (a.estimate && b.estimate) {
       out << "; estimate co-adapted / error-only " << fmt("%.3f", *a.estimate / *b.estimate);
       // Without an exact solution the estimators can disagree (a smoothed
@@ -168,7 +194,7 @@ std::string comparison_markdown(const StudyReport& co, const StudyReport& eo) {
 std::string to_csv(const StudyReport& r) {
   std::ostringstream out;
   out.precision(10);
-  out << "cycle,n_vertices,n_cells,n_dofs,error_L2,error_H1,estimate,effectivity,solver,"
+  out << "cycle,n_vertices,n_cells,n_dofs,error_L2,error_H1,error_energy,estimate,effectivity,solver,"
          "iterations,converged,relative_residual,convergence_factor,setup_s,solve_s,"
          "quality_min,quality_mean,anisotropy_max,max_angle_deg,mesh_s,assemble_s,"
          "estimate_s,total_s,decision\n";
@@ -181,7 +207,7 @@ std::string to_csv(const StudyReport& r) {
   };
   for (const auto& c : r.cycles) {
     out << c.cycle << ',' << c.n_vertices << ',' << c.n_cells << ',' << c.n_dofs << ','
-        << o(c.error_L2) << ',' << o(c.error_H1) << ',' << o(c.estimate) << ','
+        << o(c.error_L2) << ',' << o(c.error_H1) << ',' << o(c.error_energy) << ',' << o(c.estimate) << ','
         << o(c.effectivity) << ',' << to_string(c.solver.type) << ',' << c.solver.iterations
         << ',' << (c.solver.converged() ? "true" : "false") << ',' << c.solver.relative_residual
         << ',' << c.solver.convergence_factor << ',' << c.solver.setup_s << ','
@@ -211,6 +237,7 @@ std::string to_json(const StudyReport& r, const std::string& version) {
     j["n_dofs"] = c.n_dofs;
     j["error_L2"] = opt(c.error_L2);
     j["error_H1"] = opt(c.error_H1);
+    j["error_energy"] = opt(c.error_energy);
     j["estimate"] = opt(c.estimate);
     j["effectivity"] = opt(c.effectivity);
     json s;
@@ -242,10 +269,12 @@ std::string to_json(const StudyReport& r, const std::string& version) {
   }
   doc["cycles"] = cycles;
   doc["rates"] = {{"error_L2", num(study_rate(r, "error_L2"))},
-                  {"error_H1", num(study_rate(r, "error_H1"))}};
+                  {"error_H1", num(study_rate(r, "error_H1"))},
+                  {"error_energy", num(study_rate(r, "error_energy"))}};
   if (r.command != "solve" && r.cycles.size() >= 3)
     doc["rates_adapted"] = {{"error_L2", num(study_rate(r, "error_L2", 1))},
-                            {"error_H1", num(study_rate(r, "error_H1", 1))}};
+                            {"error_H1", num(study_rate(r, "error_H1", 1))},
+                            {"error_energy", num(study_rate(r, "error_energy", 1))}};
   return doc.dump(2) + "\n";
 }
 

@@ -103,6 +103,7 @@ StudyReport run_uniform_study(const ProblemFile& file, const StudyOptions& optio
       const ErrorNorms e = fe.errors();
       rec.error_L2 = e.L2;
       rec.error_H1 = e.H1;
+    rec.error_energy = e.energy;
       cell_error.resize(e.cell_H1_squared.size());
       for (std::size_t i = 0; i < cell_error.size(); ++i) cell_error[i] = std::sqrt(e.cell_H1_squared[i]);
       rec.coadaptation["error_integration_s"] = seconds_since(t);

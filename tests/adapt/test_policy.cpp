@@ -156,6 +156,36 @@ TEST(Policy, ErrorGuardUndoesAMeshTighteningThatCostAccuracy) {
   EXPECT_EQ(p.amg().sweeps, 2) << d3.text;
 }
 
+// H1 norm: the guard also watches the energy-norm ZZ estimate. The residual
+// estimate overestimates the energy error of unaligned anisotropic meshes,
+// so it can fall on an alignment that made the error worse (smooth-aniso:
+// residual η N^{1/2} 8.1 -> 3.8, energy-norm ZZ 2.3 -> 4.2, exact 2.3 -> 3.9).
+TEST(Policy, ErrorGuardWatchesEveryEstimateGiven) {
+  CoadaptationPolicy p(file_with({"Adaptation/norm=H1"}), 1000.0);
+  auto o = observe(13, 0.147, 721);
+  o.estimate = 0.49;
+  o.estimate_zz_energy = 0.14;
+  p.update(o);
+  ASSERT_DOUBLE_EQ(p.shape().alignment, 1.0);
+  auto o2 = observe(8, 0.05, 600);
+  o2.n_dofs = 2000;
+  o2.estimate = 0.49 / 4;             // the residual: better
+  o2.estimate_zz_energy = 0.14 * 1.3;  // ZZ: 1.3·√2 worse, scaled
+  const auto d = p.update(o2);
+  EXPECT_NE(d.text.find("error guard"), std::string::npos) << d.text;
+  EXPECT_DOUBLE_EQ(p.shape().alignment, 0.0);
+  EXPECT_NEAR(d.numbers.at("scaled_estimate_ratio"), std::sqrt(2.0) / 4, 1e-12);
+  EXPECT_NEAR(d.numbers.at("scaled_zz_energy_ratio"), 1.3 * std::sqrt(2.0), 1e-12);
+  // Both within 10 %: the alignment stays.
+  CoadaptationPolicy q(file_with({"Adaptation/norm=H1"}), 1000.0);
+  q.update(o);
+  auto o3 = o2;
+  o3.estimate_zz_energy = 0.14 / std::sqrt(2.0) * 1.05;
+  const auto d3 = q.update(o3);
+  EXPECT_EQ(d3.text.find("error guard"), std::string::npos) << d3.text;
+  EXPECT_DOUBLE_EQ(q.shape().alignment, 1.0);
+}
+
 TEST(Policy, ErrorGuardSetsAFloorUnderTheAnisotropyCap) {
   CoadaptationPolicy p(file_with({"Adaptation/max anisotropy=100"}), 1.0);
   auto o = observe(30, 0.46, 0, 100);

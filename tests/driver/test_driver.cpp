@@ -30,7 +30,7 @@ TEST(Driver, SolveWritesEverythingInterfaceMdLists) {
   EXPECT_EQ(j["command"], "solve");
   ASSERT_EQ(j["cycles"].size(), 3u);
   const auto& c = j["cycles"][2];
-  for (const char* k : {"cycle", "n_vertices", "n_cells", "n_dofs", "error_L2", "error_H1", "estimate",
+  for (const char* k : {"cycle", "n_vertices", "n_cells", "n_dofs", "error_L2", "error_H1", "error_energy", "estimate",
                         "effectivity", "solver", "mesh_quality", "times", "coadaptation"})
     EXPECT_TRUE(c.contains(k)) << k;
   EXPECT_EQ(c["solver"]["type"], "amg-pcg");

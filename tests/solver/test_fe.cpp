@@ -187,6 +187,37 @@ TEST(FeRates, LshapeSingularRateUnderUniformRefinement) {
   EXPECT_NEAR(study_rate(r, "error_H1", 1), -1.0 / 3.0, 0.03);
 }
 
+// The energy-norm error ‖K^{1/2}∇(u − u_h)‖ is the H¹ seminorm error for
+// K = I, √c times it for K = c·I, and between √λ_min and √λ_max times it
+// for an anisotropic K.
+TEST(FeErrors, EnergyNormWeightsTheGradientErrorByK) {
+  const Mesh mesh = triangulate(Domain::lshape(), {0.1});
+  auto errors = [&](const std::string& k, const std::string& rhs) {
+    ProblemSpec s;
+    s.diffusion = k;
+    s.rhs = rhs;
+    s.exact_solution = "sin(pi*x)*sin(pi*y)";
+    s.exact_gradient = "pi*cos(pi*x)*sin(pi*y); pi*sin(pi*x)*cos(pi*y)";
+    const Problem problem(s);
+    FeProblem fe(mesh, problem, {1});
+    fe.assemble();
+    EXPECT_TRUE(fe.solve(direct()).converged());
+    return fe.errors();
+  };
+  const ErrorNorms one = errors("1", "2*pi^2*sin(pi*x)*sin(pi*y)");
+  EXPECT_GT(one.H1, 1e-3);
+  EXPECT_NEAR(one.energy, one.H1, 1e-12 * one.H1);
+  const ErrorNorms four = errors("4", "8*pi^2*sin(pi*x)*sin(pi*y)");
+  EXPECT_NEAR(four.energy, 2 * four.H1, 1e-12 * four.H1);
+  EXPECT_NEAR(four.H1, one.H1, 1e-9 * one.H1);  // the same u_h: K scales the system
+  // K = (2, 0.5; 0.5, 1): eigenvalues (3 ± √2)/2.
+  const ErrorNorms aniso =
+      errors("2; 0.5; 1", "pi^2*3*sin(pi*x)*sin(pi*y) - 2*pi^2*0.5*cos(pi*x)*cos(pi*y)");
+  const double lmin = (3 - std::sqrt(2.0)) / 2, lmax = (3 + std::sqrt(2.0)) / 2;
+  EXPECT_GT(aniso.energy, std::sqrt(lmin) * aniso.H1 * (1 + 1e-3));
+  EXPECT_LT(aniso.energy, std::sqrt(lmax) * aniso.H1 * (1 - 1e-3));
+}
+
 TEST(FeProblem, RejectsBadInput) {
   const Mesh mesh = triangulate(Domain::rectangle(0, 1, 0, 1), {0.5});
   ProblemSpec s;

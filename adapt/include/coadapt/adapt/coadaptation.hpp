@@ -69,8 +69,12 @@
 ///
 /// Error guard: the residual estimate in the adaptation norm (L2: h_min-
 /// weighted, H1/energy: Kunert's; reliable where the interpolation model and
-/// ZZ miss the pollution of unaligned anisotropic diffusion), scaled by the optimal rate (η N^{r/2}, r = p + 1 for L2, p for H1),
-/// must not grow by more than 10 % from one cycle to the next after a
+/// ZZ miss the pollution of unaligned anisotropic diffusion) and, for H1,
+/// also the energy-norm ZZ estimate (the residual overestimates the energy
+/// error of unaligned meshes: smooth-aniso's error-only meshes 4×, its
+/// aligned ones 0.95×, so alone it welcomed an alignment that doubled the
+/// energy error), each scaled by the optimal rate (η N^{r/2}, r = p + 1 for
+/// L2, p for H1), must not grow by more than 10 % from one cycle to the next after a
 /// tightening of the mesh targets; when it does, that tightening is undone
 /// (a_max doubled, w lowered by 0.5) and the decision says so.
 ///
@@ -97,6 +101,12 @@ struct SolverObservation {
   double mesh_anisotropy_max = 1;       ///< largest element anisotropy (Euclidean)
   double metric_quality_min = 1;        ///< smallest element quality in the metric (1 when unknown)
   std::optional<double> estimate;       ///< error estimate η in the norm of the metric (L2: residual L2; H1: residual)
+  /// H1 norm: also the energy-norm ZZ estimate. The guard watches both: the
+  /// residual overestimates the energy error of unaligned anisotropic meshes
+  /// (smooth-aniso's error-only meshes 4×, aligned ones 0.95×), so alone it
+  /// took a K⁻¹ alignment that doubled the energy error for an improvement;
+  /// ZZ misses the oscillations of a solution that breaks the maximum principle.
+  std::optional<double> estimate_zz_energy;
   int n_dofs = 0;
 };
 
@@ -131,7 +141,7 @@ private:
   int degree_;
   ShapeTargets shape_;
   AmgOptions amg_;
-  std::optional<double> last_scaled_estimate_;
+  std::optional<double> last_scaled_estimate_, last_scaled_zz_energy_;
   bool last_tightened_mesh_ = false;
   int guard_order_ = 1;  ///< rate exponent r of the guard: η N^{r/2}
   int last_iterations_ = -1;

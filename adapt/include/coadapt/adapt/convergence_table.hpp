@@ -28,6 +28,7 @@ struct CycleRecord {
   int cycle = 0;
   int n_vertices = 0, n_cells = 0, n_dofs = 0;
   std::optional<double> error_L2, error_H1;     ///< when an exact solution is known
+  std::optional<double> error_energy;           ///< ‖K^{1/2}∇(u − u_h)‖, likewise
   std::optional<double> estimate, effectivity;  ///< when an estimator ran
   SolveReport solver;
   MeshQualityRecord mesh_quality;

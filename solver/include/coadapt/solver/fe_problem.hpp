@@ -23,6 +23,10 @@ struct FeOptions {
 struct ErrorNorms {
   double L2 = 0;  ///< ‖u − u_h‖_{L²(Ω)}
   double H1 = 0;  ///< |u − u_h|_{H¹(Ω)} (seminorm)
+  /// ‖K^{1/2}∇(u − u_h)‖_{L²(Ω)}, the energy norm of the diffusion operator
+  /// (equal to H1 when K = I): the norm in which the Galerkin solution is
+  /// best, and the one that K-aligned meshes trade the H¹ seminorm for.
+  double energy = 0;
   /// Per triangle: squared L² and squared H¹-seminorm error contributions.
   std::vector<double> cell_L2_squared, cell_H1_squared;
 };
