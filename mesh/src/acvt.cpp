@@ -383,20 +383,56 @@ void lbfgs(Acvt& s, const AcvtOptions& o, AcvtReport& r, Clock::time_point start
   gradient(g);
   std::vector<Point2> base(w.n_vertex_slots());
   for (int it = 0; it < o.iterations; ++it) {
-    // Two-loop recursion.
+    // Two-loop recursion. Memory-bound at 10⁶ vertices: each update of q
+    // is fused with the dot product the next step needs (the same sums in
+    // the same order, so the same result as separate passes).
     q = g;
-    std::vector<double> alpha(S.size());
-    for (int k = static_cast<int>(S.size()) - 1; k >= 0; --k) {
-      alpha[k] = rho[k] * dot(S[k], q);
-      for (int j = 0; j < n; ++j) q[j] -= alpha[k] * Y[k][j];
+    const int m = static_cast<int>(S.size());
+    std::vector<double> alpha(m);
+    if (m > 0) alpha[m - 1] = rho[m - 1] * dot(S[m - 1], q);
+    for (int k = m - 1; k >= 0; --k) {
+      const double a = alpha[k];
+      const double* y = Y[k].data();
+      if (k > 0) {
+        const double* sn = S[k - 1].data();
+        double next = 0;
+        for (int j = 0; j < n; ++j) {
+          q[j] -= a * y[j];
+          next += sn[j] * q[j];
+        }
+        alpha[k - 1] = rho[k - 1] * next;
+      } else {
+        for (int j = 0; j < n; ++j) q[j] -= a * y[j];
+      }
     }
     precondition(q);
-    for (std::size_t k = 0; k < S.size(); ++k) {
-      const double beta = rho[k] * dot(Y[k], q);
-      for (int j = 0; j < n; ++j) q[j] += (alpha[k] - beta) * S[k][j];
+    double beta = m > 0 ? rho[0] * dot(Y[0], q) : 0.0;
+    double slope = 0;
+    for (int k = 0; k < m; ++k) {
+      const double c = alpha[k] - beta;
+      const double* sk = S[k].data();
+      if (k + 1 < m) {
+        const double* yn = Y[k + 1].data();
+        double next = 0;
+        for (int j = 0; j < n; ++j) {
+          q[j] += c * sk[j];
+          next += yn[j] * q[j];
+        }
+        beta = rho[k + 1] * next;
+      } else {
+        for (int j = 0; j < n; ++j) {
+          q[j] += c * sk[j];
+          d[j] = -q[j];
+          slope += g[j] * d[j];
+        }
+      }
     }
-    for (int j = 0; j < n; ++j) d[j] = -q[j];
-    double slope = dot(g, d);
+    if (m == 0) {
+      for (int j = 0; j < n; ++j) {
+        d[j] = -q[j];
+        slope += g[j] * d[j];
+      }
+    }
     if (!(slope < 0)) {  // not a descent direction: restart from the Lloyd step
       S.clear();
       Y.clear();
