@@ -124,6 +124,13 @@ double work_expected_vertices(const WorkMesh& w, double scale) {
 
 /// More vertices than this factor times 2C/√3 (plus 2000): no unit mesh exists.
 constexpr double kUnrealisableFactor = 8;
+// From 10⁴ vertices on, the passes stop when fewer than 1/kCleanupShare of
+// the vertices changed: the last passes (0.9 % down to 0.1 % changes at 10⁶
+// vertices) each cost a sizeable share of a growth pass, and the clean-up
+// after the ACVT treats the same edges anyway. Measured on bench_remesh
+// --sizes all: 1000 → 100 saves 5 % at 1.5M triangles (three alternating
+// runs each), edge lengths and qualities within ±0.001.
+constexpr long kCleanupShare = 100;
 
 long split_pass(WorkMesh& w, double max_vertices = 1e300, int since = 0) {
   auto edges = collect_edges(w, [](double l) { return l > kLongEdge; }, since);
@@ -433,11 +440,12 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
       options.progress(detail::concat("remesh pass ", pass + 1, ": ", w.n_live_vertices(), " vertices, ", ns,
                                       " splits, ", nc, " collapses"));
     // Converged, or a handful of splits and collapses undoing each other;
-    // from 10⁴ vertices on, fewer than 0.1 % changes (the clean-up after the
-    // ACVT optimisation takes care of the rest).
+    // from 10⁴ vertices on, fewer than 1 % changes (kCleanupShare: the
+    // clean-up after the ACVT optimisation takes care of the rest).
     const long changes = ns + nc;
     if (changes == 0) break;
-    if (changes <= w.n_live_vertices() / 1000 && (changes >= last_changes || w.n_live_vertices() >= 10000)) break;
+    if (changes <= w.n_live_vertices() / 1000 && changes >= last_changes) break;
+    if (w.n_live_vertices() >= 10000 && changes <= w.n_live_vertices() / kCleanupShare) break;
     last_changes = changes;
   }
   // Too dense for its metric: every edge in the unit range, but short on
