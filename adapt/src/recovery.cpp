@@ -40,6 +40,48 @@ MeshTopology::MeshTopology(const Mesh& mesh) : mesh_(mesh) {
       const auto it = std::lower_bound(edges_.begin(), edges_.end(), key);
       tri_edges_[t][i] = static_cast<int>(it - edges_.begin());
     }
+  // Sides: flood fill across the edges that are not interior marked edges.
+  std::vector<char> cut(edges_.size(), 0);
+  bool any_cut = false;
+  for (std::size_t e = 0; e < mesh.edges.size(); ++e) {
+    std::array<int, 2> key = mesh.edges[e];
+    if (key[0] > key[1]) std::swap(key[0], key[1]);
+    const auto it = std::lower_bound(edges_.begin(), edges_.end(), key);
+    if (it != edges_.end() && *it == key) cut[it - edges_.begin()] = 1;
+  }
+  std::vector<std::array<int, 2>> edge_tris(edges_.size(), {-1, -1});
+  for (int t = 0; t < nt; ++t)
+    for (int i = 0; i < 3; ++i) {
+      auto& et = edge_tris[tri_edges_[t][i]];
+      (et[0] < 0 ? et[0] : et[1]) = t;
+    }
+  for (std::size_t e = 0; e < edges_.size(); ++e) {
+    if (edge_tris[e][1] < 0) cut[e] = 0;  // a boundary edge separates nothing
+    any_cut = any_cut || cut[e];
+  }
+  if (!any_cut) return;
+  side_.assign(nt, -1);
+  n_sides_ = 0;
+  std::vector<int> stack;
+  for (int s = 0; s < nt; ++s) {
+    if (side_[s] >= 0) continue;
+    side_[s] = n_sides_;
+    stack.assign(1, s);
+    while (!stack.empty()) {
+      const int t = stack.back();
+      stack.pop_back();
+      for (int i = 0; i < 3; ++i) {
+        const int e = tri_edges_[t][i];
+        if (cut[e]) continue;
+        const int n = edge_tris[e][0] == t ? edge_tris[e][1] : edge_tris[e][0];
+        if (n >= 0 && side_[n] < 0) {
+          side_[n] = n_sides_;
+          stack.push_back(n);
+        }
+      }
+    }
+    ++n_sides_;
+  }
 }
 
 namespace {
@@ -123,7 +165,8 @@ public:
     tmark_.assign(topo.mesh().n_triangles(), -1);
     if (u.degree == 2) emark_.assign(topo.edges().size(), -1);
   }
-  void collect(int v, int rings, std::vector<Point2>& x, std::vector<double>& f) {
+  /// With side ≥ 0, only that side's triangles (a one-sided patch at an interface).
+  void collect(int v, int rings, std::vector<Point2>& x, std::vector<double>& f, int side = -1) {
     ++stamp_;
     x.clear();
     f.clear();
@@ -135,7 +178,7 @@ public:
       std::vector<int> next;
       for (int w : frontier_)
         for (const int* t = topo_.triangles_begin(w); t != topo_.triangles_end(w); ++t) {
-          if (tmark_[*t] == stamp_) continue;
+          if (tmark_[*t] == stamp_ || (side >= 0 && topo_.side(*t) != side)) continue;
           tmark_[*t] = stamp_;
           tris_.push_back(*t);
           for (int z : mesh.triangles[*t])
@@ -223,9 +266,9 @@ LocalFit fit(const Point2& centre, const std::vector<Point2>& x, const std::vect
 // The fit of degree `degree` at vertex v on the smallest patch (from
 // `first_ring` rings, at most 4) with at least `min_nodes` nodes and full rank.
 LocalFit vertex_fit(PatchCollector& patches, const Mesh& mesh, int v, int degree, int first_ring, int min_nodes,
-                    std::vector<Point2>& x, std::vector<double>& f) {
+                    std::vector<Point2>& x, std::vector<double>& f, int side = -1) {
   for (int rings = first_ring; rings <= 4; ++rings) {
-    patches.collect(v, rings, x, f);
+    patches.collect(v, rings, x, f, side);
     if (static_cast<int>(x.size()) < min_nodes) continue;
     LocalFit lf = fit(mesh.points[v], x, f, degree);
     if (lf.ok) return lf;
@@ -403,9 +446,29 @@ std::vector<Tensor2> recover_hessian(const MeshTopology& topo, const NodalField&
     std::vector<double> f;
     const int degree = u.degree + 1;
     const int first = u.degree == 1 ? 2 : 1;
+    std::vector<int> sides;
     for (int v = 0; v < nv; ++v) {
-      const LocalFit lf = vertex_fit(patches, mesh, v, degree, first, degree == 2 ? 12 : 16, x, f);
-      if (lf.ok) H[v] = lf.hessian();
+      if (topo.n_sides() == 1) {
+        const LocalFit lf = vertex_fit(patches, mesh, v, degree, first, degree == 2 ? 12 : 16, x, f);
+        if (lf.ok) H[v] = lf.hessian();
+        continue;
+      }
+      // Interfaces: u's gradient jumps across them (a kink the interface-
+      // conforming mesh represents exactly), so a patch across one sees a
+      // curvature that is not there. Fit each side on its own; an interface
+      // vertex keeps the side with the largest curvature.
+      sides.clear();
+      for (const int* t = topo.triangles_begin(v); t != topo.triangles_end(v); ++t)
+        if (std::find(sides.begin(), sides.end(), topo.side(*t)) == sides.end()) sides.push_back(topo.side(*t));
+      std::sort(sides.begin(), sides.end());
+      double largest = -1;
+      for (const int sd : sides) {
+        const LocalFit lf = vertex_fit(patches, mesh, v, degree, first, degree == 2 ? 12 : 16, x, f, sd);
+        if (!lf.ok) continue;
+        const Tensor2 h = lf.hessian();
+        const double size = std::max(std::abs(eigen(h).lambda1), std::abs(eigen(h).lambda2));
+        if (size > largest) largest = size, H[v] = h;
+      }
     }
     return H;
   }

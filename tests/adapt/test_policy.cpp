@@ -11,6 +11,8 @@
 #include "coadapt/adapt/adaptive_loop.hpp"
 #include "coadapt/adapt/coadaptation.hpp"
 #include "coadapt/adapt/convergence_table.hpp"
+#include "coadapt/adapt/recovery.hpp"
+#include "coadapt/mesh/io.hpp"
 #include "coadapt/solver/parameters.hpp"
 #include "test_util.hpp"
 
@@ -327,4 +329,43 @@ TEST(Loop, SameInputGivesIdenticalTablesAndMeshes) {
   EXPECT_EQ(csv[0], csv[1]);
   EXPECT_FALSE(mesh[0].empty());
   EXPECT_EQ(mesh[0], mesh[1]);
+}
+
+// Mitchell's Kellogg problem (examples/problems/kellogg.prm): a piecewise
+// coefficient (x·y > 0 ? R : 1) on a .poly domain whose axes are interface
+// segments. Every adapted mesh keeps the interfaces (marker 5, on the axes,
+// total length 4), the refinement goes to the singular point, and the
+// errors fall. (Its optimal rates need element sizes near N^-5 at the
+// origin, many more cycles than a test affords.)
+TEST(Loop, KelloggKeepsItsInterfacesAndRefinesAtTheSingularity) {
+  const ProblemFile f = suite_problem("kellogg", {"Adaptation/cycles=5"});
+  StudyOptions o;
+  o.output_dir = test::temp_dir().string();
+  const StudyReport r = run_adaptive_study(f, o);
+  ASSERT_EQ(r.cycles.size(), 5u);
+  double r_min_initial = 0;
+  for (std::size_t k = 0; k < r.cycles.size(); ++k) {
+    const Mesh m = read_mesh((std::filesystem::path(o.output_dir) / ("cycle-" + std::to_string(k) + ".mesh")).string());
+    double length = 0;
+    for (std::size_t e = 0; e < m.edges.size(); ++e) {
+      if (m.edge_markers[e] != 5) continue;
+      const Point2& a = m.points[m.edges[e][0]];
+      const Point2& b = m.points[m.edges[e][1]];
+      EXPECT_TRUE((a[0] == 0 && b[0] == 0) || (a[1] == 0 && b[1] == 0)) << "cycle " << k << " edge " << e;
+      length += std::hypot(b[0] - a[0], b[1] - a[1]);
+    }
+    EXPECT_NEAR(length, 4.0, 1e-12) << "cycle " << k;
+    EXPECT_EQ(MeshTopology(m).n_sides(), 4) << "cycle " << k;
+    if (k > 0) {
+      EXPECT_LT(*r.cycles[k].error_energy, *r.cycles[k - 1].error_energy) << "cycle " << k;
+      EXPECT_LT(*r.cycles[k].error_L2, *r.cycles[k - 1].error_L2) << "cycle " << k;
+    }
+    double r_min = INFINITY;
+    for (const auto& p : m.points)
+      if (p[0] != 0 || p[1] != 0) r_min = std::min(r_min, std::hypot(p[0], p[1]));
+    if (k == 0) r_min_initial = r_min;
+    if (k + 1 == r.cycles.size()) EXPECT_LT(r_min, r_min_initial / 50);  // measured: 0.2 -> 0.0013
+  }
+  EXPECT_LE(study_rate(r, "error_energy", 1), -0.2);
+  EXPECT_LE(study_rate(r, "error_L2", 1), -0.4);
 }

@@ -54,6 +54,46 @@ TEST(Recovery, LeastSquaresHessianIsExactForQuadratics) {
   }
 }
 
+// Interfaces (interior marked edges) cut the recovery patches: a kink along
+// one, which the conforming P1 space holds exactly, has no curvature on
+// either side; a patch across it would see one (and refine along it).
+TEST(Recovery, InterfacesCutTheHessianPatches) {
+  Domain d;
+  d.vertices = {{0, 0}, {0.5, 0}, {1, 0}, {1, 1}, {0.5, 1}, {0, 1}};
+  d.segments = {{0, 1, 1}, {1, 2, 1}, {2, 3, 2}, {3, 4, 3}, {4, 5, 3}, {5, 0, 4}, {1, 4, 7}};
+  TriangulateOptions o;
+  o.max_edge = 0.08;
+  const Mesh m = triangulate(d, o);
+  const MeshTopology topo(m);
+  ASSERT_EQ(topo.n_sides(), 2);
+  const auto centroid_x = [&](int t) {
+    const auto& tri = m.triangles[t];
+    return (m.points[tri[0]][0] + m.points[tri[1]][0] + m.points[tri[2]][0]) / 3;
+  };
+  const int left = centroid_x(0) < 0.5 ? topo.side(0) : 1 - topo.side(0);
+  for (int t = 0; t < m.n_triangles(); ++t) EXPECT_EQ(topo.side(t) == left, centroid_x(t) < 0.5) << t;
+  // u = |x − 0.5| + 2x²: curvature 4 in x on both sides, a kink between them.
+  const auto f = [](double x, double y) { return std::abs(x - 0.5) + 2 * x * x + 0 * y; };
+  const auto H = recover_hessian(topo, nodal(topo, 1, f), HessianRecovery::LeastSquares);
+  double worst = 0;
+  for (const auto& h : H) worst = std::max({worst, std::abs(h.m11 - 4), std::abs(h.m12), std::abs(h.m22)});
+  EXPECT_LT(worst, 1e-8);
+  // The same mesh without its interface: one side, and the kink looks like
+  // a curvature of order 1/h next to x = 0.5.
+  Mesh plain = m;
+  plain.edges.clear();
+  plain.edge_markers.clear();
+  for (std::size_t e = 0; e < m.edges.size(); ++e)
+    if (m.edge_markers[e] != 7) plain.edges.push_back(m.edges[e]), plain.edge_markers.push_back(m.edge_markers[e]);
+  const MeshTopology one(plain);
+  EXPECT_EQ(one.n_sides(), 1);
+  const auto H1 = recover_hessian(one, nodal(one, 1, f), HessianRecovery::LeastSquares);
+  double near = 0;
+  for (int v = 0; v < plain.n_vertices(); ++v)
+    if (std::abs(plain.points[v][0] - 0.5) < 1e-12) near = std::max(near, std::abs(H1[v].m11 - 4));
+  EXPECT_GT(near, 1.0);
+}
+
 TEST(Recovery, L2ProjectionHessianIsCloseInTheInterior) {
   // Double projection is not consistent on unstructured meshes (its error
   // does not vanish with h; measured 0.09 and 0.14 here): it is the cheap

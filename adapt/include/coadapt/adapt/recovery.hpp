@@ -44,9 +44,16 @@ public:
   /// from vertex i to vertex (i + 1) % 3.
   int triangle_edge(int t, int i) const { return tri_edges_[t][i]; }
   const std::vector<std::array<int, 2>>& edges() const { return edges_; }
+  /// Side of triangle t: the pieces the interior marked edges (interfaces,
+  /// across which a piecewise coefficient may jump and u's gradient with it)
+  /// cut the mesh into, numbered from 0; one side without interfaces.
+  int side(int t) const { return side_.empty() ? 0 : side_[t]; }
+  int n_sides() const { return n_sides_; }
 
 private:
   const Mesh& mesh_;
+  std::vector<int> side_;
+  int n_sides_ = 1;
   std::vector<int> vt_offset_, vt_index_;
   std::vector<std::array<int, 3>> tri_edges_;
   std::vector<std::array<int, 2>> edges_;
