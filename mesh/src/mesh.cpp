@@ -25,19 +25,28 @@ struct HalfEdge {
 };
 
 /// All half-edges sorted by undirected key (then by triangle: deterministic).
+/// Linear time: a counting sort by the key's lower vertex (stable, so the
+/// triangles stay in order), then the few half-edges of each vertex by key.
+/// (A comparison sort of 4.6M half-edges was most of the final check of a
+/// 1.5M-triangle remesh.) The vertices must be in range (checked first).
 std::vector<HalfEdge> sorted_half_edges(const Mesh& mesh) {
-  std::vector<HalfEdge> half;
-  half.reserve(3 * mesh.triangles.size());
+  const int nv = mesh.n_vertices();
+  std::vector<int> start(nv + 1, 0);
+  for (const auto& tri : mesh.triangles)
+    for (int i = 0; i < 3; ++i) ++start[std::min(tri[i], tri[(i + 1) % 3]) + 1];
+  for (int v = 0; v < nv; ++v) start[v + 1] += start[v];
+  std::vector<HalfEdge> half(3 * mesh.triangles.size());
+  std::vector<int> fill(start.begin(), start.end() - 1);
   for (int t = 0; t < mesh.n_triangles(); ++t) {
     const auto& tri = mesh.triangles[t];
     for (int i = 0; i < 3; ++i) {
       const int a = tri[i], b = tri[(i + 1) % 3];
-      half.push_back({edge_key(a, b), a, b, t});
+      half[fill[std::min(a, b)]++] = {edge_key(a, b), a, b, t};
     }
   }
-  std::sort(half.begin(), half.end(), [](const HalfEdge& x, const HalfEdge& y) {
-    return x.key != y.key ? x.key < y.key : x.tri < y.tri;
-  });
+  for (int v = 0; v < nv; ++v)
+    std::stable_sort(half.begin() + start[v], half.begin() + start[v + 1],
+                     [](const HalfEdge& x, const HalfEdge& y) { return x.key < y.key; });
   return half;
 }
 
@@ -88,21 +97,8 @@ MeshCheck Mesh::check() const {
   for (int v = 0; v < nv; ++v)
     if (!used[v]) return fail(detail::concat("vertex ", v, " is not used by any triangle"));
 
-  // Duplicated triangles: same vertex set.
-  {
-    std::vector<std::pair<std::array<int, 3>, int>> sorted(triangles.size());
-    for (int t = 0; t < n_triangles(); ++t) {
-      auto s = triangles[t];
-      std::sort(s.begin(), s.end());
-      sorted[t] = {s, t};
-    }
-    std::sort(sorted.begin(), sorted.end());
-    for (std::size_t i = 1; i < sorted.size(); ++i)
-      if (sorted[i].first == sorted[i - 1].first)
-        return fail(detail::concat("triangles ", sorted[i - 1].second, " and ",
-                                   sorted[i].second, " are duplicates"));
-  }
-
+  // Duplicated triangles (same vertex set) are caught below: positively
+  // oriented both, they traverse their edges in the same direction.
   // Conformity and boundary edges.
   const auto half = sorted_half_edges(*this);
   std::vector<std::uint64_t> boundary_keys;
@@ -113,6 +109,13 @@ MeshCheck Mesh::check() const {
     if (count > 2)
       return fail(detail::concat("edge (", half[i].from, ", ", half[i].to, ") is shared by ",
                                  count, " triangles (non-manifold)"));
+    if (count == 2 && half[i].from == half[i + 1].from) {
+      auto a = triangles[half[i].tri], b = triangles[half[i + 1].tri];
+      std::sort(a.begin(), a.end());
+      std::sort(b.begin(), b.end());
+      if (a == b)
+        return fail(detail::concat("triangles ", half[i].tri, " and ", half[i + 1].tri, " are duplicates"));
+    }
     if (count == 2 && half[i].from == half[i + 1].from)
       return fail(detail::concat("triangles ", half[i].tri, " and ", half[i + 1].tri,
                                  " traverse edge (", half[i].from, ", ", half[i].to,
