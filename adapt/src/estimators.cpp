@@ -52,15 +52,33 @@ ErrorEstimate zz_estimate(const MeshTopology& topo, const NodalField& u, Gradien
                       {G[0].begin() + mesh.n_vertices(), G[0].end()}};
   const NodalField gy{u.degree, {G[1].begin(), G[1].begin() + mesh.n_vertices()},
                       {G[1].begin() + mesh.n_vertices(), G[1].end()}};
+  // At interfaces each side's triangles see their side's recovered gradient
+  // (a patch across the jump averages two different gradients).
+  const SidedGradients sided = recover_sided_gradients(topo, u, method);
   std::vector<double> cell(mesh.n_triangles(), 0.0);
   for (int t = 0; t < mesh.n_triangles(); ++t) {
     const auto& tri = mesh.triangles[t];
     const double area = signed_area(mesh.points[tri[0]], mesh.points[tri[1]], mesh.points[tri[2]]);
+    std::array<std::array<double, 2>, 3> own{};  // P1 with a one-sided vertex: the vertex gradients here
+    bool one_sided = false;
+    if (!sided.empty())
+      for (int i = 0; i < 3; ++i) {
+        const auto it = sided.find({tri[i], topo.side(t)});
+        one_sided = one_sided || it != sided.end();
+        own[i] = it != sided.end() ? it->second : std::array<double, 2>{gx.vertex_values[tri[i]], gy.vertex_values[tri[i]]};
+      }
     double s = 0;
     for (const auto& q : triangle_quadrature_degree5()) {
       const auto g = field_gradient(topo, u, t, q.b);
-      const double ex = field_value(topo, gx, t, q.b) - g[0];
-      const double ey = field_value(topo, gy, t, q.b) - g[1];
+      double rx = 0, ry = 0;
+      if (one_sided) {
+        for (int i = 0; i < 3; ++i) rx += q.b[i] * own[i][0], ry += q.b[i] * own[i][1];
+      } else {
+        rx = field_value(topo, gx, t, q.b);
+        ry = field_value(topo, gy, t, q.b);
+      }
+      const double ex = rx - g[0];
+      const double ey = ry - g[1];
       if (problem) {
         const auto K = problem->diffusion(at(mesh, t, q.b));
         s += q.w * (K[0] * ex * ex + 2 * K[1] * ex * ey + K[2] * ey * ey);

@@ -368,7 +368,17 @@ std::array<std::vector<double>, 2> recover_gradient(const MeshTopology& topo, co
     std::vector<LocalFit> fits(u.degree == 2 ? nv : 0);
     for (int v = 0; v < nv; ++v) {
       const int first = mesh.vertex_kinds[v] == VertexKind::Interior ? 1 : 2;
-      LocalFit lf = vertex_fit(patches, mesh, v, degree, first, degree == 2 ? 7 : 12, x, f);
+      // With interfaces, a vertex of one side fits on that side alone (its
+      // enlarged patch would reach across); interface vertices keep the
+      // whole patch here, their one-sided values come from
+      // recover_sided_gradients.
+      int side = -1;
+      if (topo.n_sides() > 1) {
+        side = topo.side(*topo.triangles_begin(v));
+        for (const int* t = topo.triangles_begin(v); t != topo.triangles_end(v); ++t)
+          if (topo.side(*t) != side) side = -1;
+      }
+      LocalFit lf = vertex_fit(patches, mesh, v, degree, first, degree == 2 ? 7 : 12, x, f, side);
       if (!lf.ok) continue;  // keep the averaged value
       const auto gv = lf.gradient(mesh.points[v]);
       g[0][v] = gv[0];
@@ -431,6 +441,29 @@ std::array<std::vector<double>, 2> recover_gradient(const MeshTopology& topo, co
     g[1].insert(g[1].end(), ge[1].begin(), ge[1].end());
   }
   return g;
+}
+
+SidedGradients recover_sided_gradients(const MeshTopology& topo, const NodalField& u, GradientRecovery method) {
+  SidedGradients out;
+  if (topo.n_sides() == 1 || method != GradientRecovery::Ppr || u.degree != 1) return out;
+  check_field(topo, u);
+  const Mesh& mesh = topo.mesh();
+  PatchCollector patches(topo, u);
+  std::vector<Point2> x;
+  std::vector<double> f;
+  std::vector<int> sides;
+  for (int v = 0; v < mesh.n_vertices(); ++v) {
+    sides.clear();
+    for (const int* t = topo.triangles_begin(v); t != topo.triangles_end(v); ++t)
+      if (std::find(sides.begin(), sides.end(), topo.side(*t)) == sides.end()) sides.push_back(topo.side(*t));
+    if (sides.size() < 2) continue;
+    for (const int sd : sides) {
+      // One-sided, like a boundary vertex's patch: from two rings.
+      const LocalFit lf = vertex_fit(patches, mesh, v, 2, 2, 12, x, f, sd);
+      if (lf.ok) out[{v, sd}] = lf.gradient(mesh.points[v]);
+    }
+  }
+  return out;
 }
 
 std::vector<Tensor2> recover_hessian(const MeshTopology& topo, const NodalField& u, HessianRecovery method) {

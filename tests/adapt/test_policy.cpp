@@ -364,7 +364,9 @@ TEST(Loop, KelloggKeepsItsInterfacesAndRefinesAtTheSingularity) {
     for (const auto& p : m.points)
       if (p[0] != 0 || p[1] != 0) r_min = std::min(r_min, std::hypot(p[0], p[1]));
     if (k == 0) r_min_initial = r_min;
-    if (k + 1 == r.cycles.size()) EXPECT_LT(r_min, r_min_initial / 50);  // measured: 0.2 -> 0.0013
+    if (k + 1 == r.cycles.size()) {
+      EXPECT_LT(r_min, r_min_initial / 50);  // measured: 0.2 -> 0.0013
+    }
   }
   EXPECT_LE(study_rate(r, "error_energy", 1), -0.2);
   EXPECT_LE(study_rate(r, "error_L2", 1), -0.4);

@@ -186,6 +186,32 @@ TEST(Estimators, ZzVanishesWhereRecoveryIsExactAndConvergesOtherwise) {
   }
 }
 
+// At an interface the ZZ estimate uses each side's own recovered gradient:
+// a kinked piecewise-linear u (exact in the conforming P1 space) has a zero
+// estimate; averaged across the kink it had one of order √h.
+TEST(Estimators, ZzIsOneSidedAtInterfaces) {
+  Domain d;
+  d.vertices = {{0, 0}, {0.5, 0}, {1, 0}, {1, 1}, {0.5, 1}, {0, 1}};
+  d.segments = {{0, 1, 1}, {1, 2, 1}, {2, 3, 2}, {3, 4, 3}, {4, 5, 3}, {5, 0, 4}, {1, 4, 7}};
+  TriangulateOptions o;
+  o.max_edge = 0.08;
+  const Mesh m = triangulate(d, o);
+  const MeshTopology topo(m);
+  const auto f = [](double x, double y) { return 3 * std::abs(x - 0.5) + y; };
+  const NodalField u = nodal(topo, 1, f);
+  EXPECT_LT(zz_estimate(topo, u, GradientRecovery::Ppr).total, 1e-10);
+  std::size_t on_interface = 0;
+  for (const auto& p : m.points) on_interface += p[0] == 0.5;
+  EXPECT_EQ(recover_sided_gradients(topo, u, GradientRecovery::Ppr).size(), 2 * on_interface);
+  Mesh plain = m;
+  plain.edges.clear();
+  plain.edge_markers.clear();
+  for (std::size_t e = 0; e < m.edges.size(); ++e)
+    if (m.edge_markers[e] != 7) plain.edges.push_back(m.edges[e]), plain.edge_markers.push_back(m.edge_markers[e]);
+  const MeshTopology one(plain);
+  EXPECT_GT(zz_estimate(one, nodal(one, 1, f), GradientRecovery::Ppr).total, 0.1);
+}
+
 TEST(Estimators, ResidualEstimateOfTheExactDiscreteLinearSolutionIsZero) {
   // u = 1 + 2x − y solves −Δu = 0 and is in P1: no residual, no jumps.
   const Mesh mesh = cdt_mesh(0.1);

@@ -7,6 +7,8 @@
 
 #include <array>
 #include <string>
+#include <map>
+#include <utility>
 #include <vector>
 
 #include "coadapt/mesh/mesh.hpp"
@@ -72,6 +74,12 @@ Tensor2 field_hessian(const MeshTopology& topo, const NodalField& u, int t);
 /// `Averaging` a P2 field gets its element gradients averaged at the nodes).
 std::array<std::vector<double>, 2> recover_gradient(const MeshTopology& topo, const NodalField& u,
                                                     GradientRecovery method);
+
+/// One-sided recovered gradients at the vertices of more than one side
+/// (interfaces, where u's gradient jumps): (vertex, side) → gradient of the
+/// fit on that side's patch alone. P1 with PPR; empty otherwise.
+using SidedGradients = std::map<std::pair<int, int>, std::array<double, 2>>;
+SidedGradients recover_sided_gradients(const MeshTopology& topo, const NodalField& u, GradientRecovery method);
 
 /// Recovered Hessian at each vertex (symmetric, possibly indefinite).
 std::vector<Tensor2> recover_hessian(const MeshTopology& topo, const NodalField& u, HessianRecovery method);
