@@ -84,6 +84,13 @@ MeshTopology::MeshTopology(const Mesh& mesh) : mesh_(mesh) {
   }
 }
 
+void MeshTopology::vertex_sides(int v, std::vector<int>& out) const {
+  out.clear();
+  for (const int* t = triangles_begin(v); t != triangles_end(v); ++t)
+    if (std::find(out.begin(), out.end(), side(*t)) == out.end()) out.push_back(side(*t));
+  std::sort(out.begin(), out.end());
+}
+
 namespace {
 
 struct TriangleGeometry {
@@ -366,6 +373,7 @@ std::array<std::vector<double>, 2> recover_gradient(const MeshTopology& topo, co
     std::vector<double> f;
     const int degree = u.degree + 1;
     std::vector<LocalFit> fits(u.degree == 2 ? nv : 0);
+    std::vector<int> sides;
     for (int v = 0; v < nv; ++v) {
       const int first = mesh.vertex_kinds[v] == VertexKind::Interior ? 1 : 2;
       // With interfaces, a vertex of one side fits on that side alone (its
@@ -374,9 +382,8 @@ std::array<std::vector<double>, 2> recover_gradient(const MeshTopology& topo, co
       // recover_sided_gradients.
       int side = -1;
       if (topo.n_sides() > 1) {
-        side = topo.side(*topo.triangles_begin(v));
-        for (const int* t = topo.triangles_begin(v); t != topo.triangles_end(v); ++t)
-          if (topo.side(*t) != side) side = -1;
+        topo.vertex_sides(v, sides);
+        if (sides.size() == 1) side = sides[0];
       }
       LocalFit lf = vertex_fit(patches, mesh, v, degree, first, degree == 2 ? 7 : 12, x, f, side);
       if (!lf.ok) continue;  // keep the averaged value
@@ -453,9 +460,7 @@ SidedGradients recover_sided_gradients(const MeshTopology& topo, const NodalFiel
   std::vector<double> f;
   std::vector<int> sides;
   for (int v = 0; v < mesh.n_vertices(); ++v) {
-    sides.clear();
-    for (const int* t = topo.triangles_begin(v); t != topo.triangles_end(v); ++t)
-      if (std::find(sides.begin(), sides.end(), topo.side(*t)) == sides.end()) sides.push_back(topo.side(*t));
+    topo.vertex_sides(v, sides);
     if (sides.size() < 2) continue;
     for (const int sd : sides) {
       // One-sided, like a boundary vertex's patch: from two rings.
@@ -490,16 +495,14 @@ std::vector<Tensor2> recover_hessian(const MeshTopology& topo, const NodalField&
       // conforming mesh represents exactly), so a patch across one sees a
       // curvature that is not there. Fit each side on its own; an interface
       // vertex keeps the side with the largest curvature.
-      sides.clear();
-      for (const int* t = topo.triangles_begin(v); t != topo.triangles_end(v); ++t)
-        if (std::find(sides.begin(), sides.end(), topo.side(*t)) == sides.end()) sides.push_back(topo.side(*t));
-      std::sort(sides.begin(), sides.end());
+      topo.vertex_sides(v, sides);
       double largest = -1;
       for (const int sd : sides) {
         const LocalFit lf = vertex_fit(patches, mesh, v, degree, first, degree == 2 ? 12 : 16, x, f, sd);
         if (!lf.ok) continue;
         const Tensor2 h = lf.hessian();
-        const double size = std::max(std::abs(eigen(h).lambda1), std::abs(eigen(h).lambda2));
+        const EigenDecomposition e = eigen(h);
+        const double size = std::max(std::abs(e.lambda1), std::abs(e.lambda2));
         if (size > largest) largest = size, H[v] = h;
       }
     }

@@ -345,7 +345,6 @@ ErrorNorms FeProblem::errors() const {
   out.cell_L2_squared.assign(d.tria.n_active_cells(), 0.0);
   out.cell_H1_squared.assign(d.tria.n_active_cells(), 0.0);
   double l2 = 0, h1 = 0, en = 0;
-  const bool isotropic = d.problem.diffusion_isotropic();
   for (const auto& cell : d.dof.active_cell_iterators()) {
     fv.reinit(cell);
     fv.get_function_values(d.solution_vec, values);
@@ -358,12 +357,8 @@ ErrorNorms FeProblem::errors() const {
       const double ex = g[0] - grads[q][0], ey = g[1] - grads[q][1];
       cl2 += e * e * fv.JxW(q);
       ch1 += (ex * ex + ey * ey) * fv.JxW(q);
-      if (isotropic) {
-        en += d.problem.diffusion(x)[0] * (ex * ex + ey * ey) * fv.JxW(q);
-      } else {
-        const auto K = d.problem.diffusion(x);
-        en += (K[0] * ex * ex + 2 * K[1] * ex * ey + K[2] * ey * ey) * fv.JxW(q);
-      }
+      const auto K = d.problem.diffusion(x);
+      en += (K[0] * ex * ex + 2 * K[1] * ex * ey + K[2] * ey * ey) * fv.JxW(q);
     }
     out.cell_L2_squared[cell->active_cell_index()] = cl2;
     out.cell_H1_squared[cell->active_cell_index()] = ch1;

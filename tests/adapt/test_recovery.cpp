@@ -39,6 +39,26 @@ NodalField nodal(const MeshTopology& topo, int degree, F f) {
   return u;
 }
 
+// The unit square cut by the interface x = 0.5 (marker 7) into two sides.
+Mesh interface_mesh() {
+  Domain d;
+  d.vertices = {{0, 0}, {0.5, 0}, {1, 0}, {1, 1}, {0.5, 1}, {0, 1}};
+  d.segments = {{0, 1, 1}, {1, 2, 1}, {2, 3, 2}, {3, 4, 3}, {4, 5, 3}, {5, 0, 4}, {1, 4, 7}};
+  TriangulateOptions o;
+  o.max_edge = 0.08;
+  return triangulate(d, o);
+}
+
+// The same mesh with the edges of one marker no longer marked.
+Mesh without_marker(const Mesh& m, int marker) {
+  Mesh plain = m;
+  plain.edges.clear();
+  plain.edge_markers.clear();
+  for (std::size_t e = 0; e < m.edges.size(); ++e)
+    if (m.edge_markers[e] != marker) plain.edges.push_back(m.edges[e]), plain.edge_markers.push_back(m.edge_markers[e]);
+  return plain;
+}
+
 }  // namespace
 
 TEST(Recovery, LeastSquaresHessianIsExactForQuadratics) {
@@ -58,12 +78,7 @@ TEST(Recovery, LeastSquaresHessianIsExactForQuadratics) {
 // one, which the conforming P1 space holds exactly, has no curvature on
 // either side; a patch across it would see one (and refine along it).
 TEST(Recovery, InterfacesCutTheHessianPatches) {
-  Domain d;
-  d.vertices = {{0, 0}, {0.5, 0}, {1, 0}, {1, 1}, {0.5, 1}, {0, 1}};
-  d.segments = {{0, 1, 1}, {1, 2, 1}, {2, 3, 2}, {3, 4, 3}, {4, 5, 3}, {5, 0, 4}, {1, 4, 7}};
-  TriangulateOptions o;
-  o.max_edge = 0.08;
-  const Mesh m = triangulate(d, o);
+  const Mesh m = interface_mesh();
   const MeshTopology topo(m);
   ASSERT_EQ(topo.n_sides(), 2);
   const auto centroid_x = [&](int t) {
@@ -80,11 +95,7 @@ TEST(Recovery, InterfacesCutTheHessianPatches) {
   EXPECT_LT(worst, 1e-8);
   // The same mesh without its interface: one side, and the kink looks like
   // a curvature of order 1/h next to x = 0.5.
-  Mesh plain = m;
-  plain.edges.clear();
-  plain.edge_markers.clear();
-  for (std::size_t e = 0; e < m.edges.size(); ++e)
-    if (m.edge_markers[e] != 7) plain.edges.push_back(m.edges[e]), plain.edge_markers.push_back(m.edge_markers[e]);
+  const Mesh plain = without_marker(m, 7);
   const MeshTopology one(plain);
   EXPECT_EQ(one.n_sides(), 1);
   const auto H1 = recover_hessian(one, nodal(one, 1, f), HessianRecovery::LeastSquares);
@@ -190,12 +201,7 @@ TEST(Estimators, ZzVanishesWhereRecoveryIsExactAndConvergesOtherwise) {
 // a kinked piecewise-linear u (exact in the conforming P1 space) has a zero
 // estimate; averaged across the kink it had one of order √h.
 TEST(Estimators, ZzIsOneSidedAtInterfaces) {
-  Domain d;
-  d.vertices = {{0, 0}, {0.5, 0}, {1, 0}, {1, 1}, {0.5, 1}, {0, 1}};
-  d.segments = {{0, 1, 1}, {1, 2, 1}, {2, 3, 2}, {3, 4, 3}, {4, 5, 3}, {5, 0, 4}, {1, 4, 7}};
-  TriangulateOptions o;
-  o.max_edge = 0.08;
-  const Mesh m = triangulate(d, o);
+  const Mesh m = interface_mesh();
   const MeshTopology topo(m);
   const auto f = [](double x, double y) { return 3 * std::abs(x - 0.5) + y; };
   const NodalField u = nodal(topo, 1, f);
@@ -203,11 +209,7 @@ TEST(Estimators, ZzIsOneSidedAtInterfaces) {
   std::size_t on_interface = 0;
   for (const auto& p : m.points) on_interface += p[0] == 0.5;
   EXPECT_EQ(recover_sided_gradients(topo, u, GradientRecovery::Ppr).size(), 2 * on_interface);
-  Mesh plain = m;
-  plain.edges.clear();
-  plain.edge_markers.clear();
-  for (std::size_t e = 0; e < m.edges.size(); ++e)
-    if (m.edge_markers[e] != 7) plain.edges.push_back(m.edges[e]), plain.edge_markers.push_back(m.edge_markers[e]);
+  const Mesh plain = without_marker(m, 7);
   const MeshTopology one(plain);
   EXPECT_GT(zz_estimate(one, nodal(one, 1, f), GradientRecovery::Ppr).total, 0.1);
 }

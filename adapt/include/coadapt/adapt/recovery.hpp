@@ -51,6 +51,8 @@ public:
   /// cut the mesh into, numbered from 0; one side without interfaces.
   int side(int t) const { return side_.empty() ? 0 : side_[t]; }
   int n_sides() const { return n_sides_; }
+  /// The sides of vertex v's triangles, ascending (one entry except at interfaces).
+  void vertex_sides(int v, std::vector<int>& out) const;
 
 private:
   const Mesh& mesh_;
