@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <sstream>
 
 #include "coadapt/adapt/coadaptation.hpp"
@@ -37,6 +38,31 @@ double diffusion_anisotropy(const Problem& problem, const Mesh& mesh) {
   return a;
 }
 
+// Balanced stopping: c with ‖e‖ ≤ ‖e‖_A / c in the adaptation norm, for
+// every e of the FE space that vanishes where u is prescribed (0: no such
+// bound). ‖e‖_A² ≥ k_min |e|²_H1 (k_min the smallest eigenvalue of K at the
+// vertices; a reaction term only adds); with Dirichlet conditions on the
+// whole boundary, |e|²_H1 ≥ λ₁ ‖e‖²_L2 with λ₁ ≥ π²(1/W² + 1/H²), the first
+// Dirichlet eigenvalue of the bounding box W × H (domain monotonicity).
+double stopping_factor(const Problem& problem, const Mesh& mesh, ErrorNorm norm) {
+  if (norm == ErrorNorm::Linf) return 0;
+  double k_min = std::numeric_limits<double>::infinity();
+  double x0 = k_min, x1 = -k_min, y0 = k_min, y1 = -k_min;
+  for (const auto& p : mesh.points) {
+    const auto K = problem.diffusion(p);
+    k_min = std::min(k_min, eigen(Tensor2{K[0], K[1], K[2]}).lambda2);
+    x0 = std::min(x0, p[0]), x1 = std::max(x1, p[0]), y0 = std::min(y0, p[1]), y1 = std::max(y1, p[1]);
+  }
+  if (!(k_min > 0)) return 0;
+  if (norm == ErrorNorm::H1) return std::sqrt(k_min);
+  const auto& spec = problem.spec();
+  const bool dirichlet_everywhere =
+      spec.dirichlet_markers == "all" && spec.neumann_markers.find_first_not_of(" \t") == std::string::npos;
+  if (!dirichlet_everywhere || !(x1 > x0) || !(y1 > y0)) return 0;
+  const double pi2 = M_PI * M_PI;
+  return std::sqrt(k_min * pi2 * (1 / ((x1 - x0) * (x1 - x0)) + 1 / ((y1 - y0) * (y1 - y0))));
+}
+
 // "lo, hi" of Problem/solution bounds, or none.
 std::optional<std::array<double, 2>> parse_bounds(const std::string& text) {
   if (text.find_first_not_of(" \t") == std::string::npos) return std::nullopt;
@@ -48,6 +74,14 @@ std::optional<std::array<double, 2>> parse_bounds(const std::string& text) {
   if (!(in >> lo >> hi) || (in >> rest) || !(lo <= hi))
     throw InputError(detail::concat("Problem/solution bounds = '", text, "': expected 'lo, hi' with lo <= hi"));
   return std::array<double, 2>{lo, hi};
+}
+
+// Values outside [lo, hi] beyond round-off (1e-9 of the range, at least 1e-9).
+int count_bound_violations(const std::vector<double>& values, const std::array<double, 2>& bounds) {
+  const double tol = 1e-9 * std::max(1.0, std::abs(bounds[1] - bounds[0]));
+  return static_cast<int>(std::count_if(values.begin(), values.end(), [&](double v) {
+    return v < bounds[0] - tol || v > bounds[1] + tol;
+  }));
 }
 
 // Rows of A with a positive off-diagonal entry (M-matrix violations).
@@ -143,6 +177,10 @@ struct AdaptiveRun::State {
   // like a boundary effect; the metric is normalised to the target
   // divided by 1 + estimate.
   double last_asked = 0, excess_estimate = 0;
+  // Balanced stopping: the previous cycle's smallest estimate in the
+  // adaptation norm and its dof count.
+  double last_estimate = 0;
+  int last_n_dofs = 0;
 };
 
 void AdaptiveRun::State::cycle(int k) {
@@ -243,9 +281,41 @@ void AdaptiveRun::State::cycle(int k) {
     const auto& values = previous_u.vertex_values;
     fe.set_initial_guess([&](const Point2& p) { return locator.interpolate(values, p, hint); });
   }
+  // Balanced stopping (the solver listens to the estimator): an algebraic
+  // error of `share` × the discretization error the previous cycle's
+  // estimate predicts at this size (optimal rate r: η N^{r/2} constant).
+  const double share = file.coadaptation.stopping_share;
+  const int rate_order = norm == ErrorNorm::H1 ? degree : degree + 1;
+  const double c_stop = coadapt && share > 0 && so.type == SolverType::AmgPcg && last_estimate > 0
+                            ? stopping_factor(problem, mesh, norm)
+                            : 0.0;
+  if (c_stop > 0) {
+    const double predicted =
+        last_estimate * std::pow(static_cast<double>(last_n_dofs) / fe.n_dofs(), 0.5 * rate_order);
+    so.energy_tolerance = share * predicted * c_stop;
+    rec.coadaptation["stopping_predicted_estimate"] = predicted;
+    rec.coadaptation["stopping_energy_tolerance"] = so.energy_tolerance;
+  }
   const double guess_s = seconds_since(t);
   rec.solver = fe.solve(so);
   rec.times.solve_s = guess_s + rec.solver.setup_s + rec.solver.solve_s;
+  // The discrete maximum principle holds for the discrete solution, not for
+  // every iterate: a balanced stop that leaves Problem/solution bounds
+  // solves on to Solver/tolerance (counted in solve_s).
+  if (bounds && rec.solver.stopped_on_energy && count_bound_violations(fe.vertex_values(), *bounds) > 0) {
+    progress(k, "solve on (bounds)");
+    t = Clock::now();
+    LinearSolverOptions full = so;
+    full.energy_tolerance = 0;
+    const SolveReport more = fe.solve(full);
+    rec.times.solve_s += seconds_since(t);
+    rec.solver.iterations += more.iterations;
+    rec.solver.status = more.status;
+    rec.solver.relative_residual = more.relative_residual;
+    rec.solver.energy_error_estimate = more.energy_error_estimate;
+    rec.solver.stopped_on_energy = false;
+    rec.coadaptation["stopping_bounds_resolves"] = 1;
+  }
 
   // Diagnostics on the same matrix (not counted as work).
   const CsrMatrix& A = fe.matrix();
@@ -270,17 +340,61 @@ void AdaptiveRun::State::cycle(int k) {
   // Estimation (counted as work: the loop needs it).
   progress(k, "estimate");
   t = Clock::now();
-  const NodalField u = fe.nodal_field();
-  const MeshTopology topo(mesh);
-  const ErrorEstimate zz = zz_estimate(topo, u, gradient);
-  const ErrorEstimate res = residual_estimate(topo, u, problem);
-  const ErrorEstimate zz_energy = zz_estimate(topo, u, gradient, &problem);
-  rec.coadaptation["estimate_zz_energy"] = zz_energy.total;
-  const ErrorEstimate res_l2 = residual_estimate_L2(mesh, res);
-  rec.coadaptation["estimate_residual_L2"] = res_l2.total;
-  std::vector<Tensor2> Q = error_model(topo, u, hessian);
-  const ErrorEstimate interp = interpolation_estimate(mesh, Q, degree);
+  NodalField u;
+  std::optional<MeshTopology> topo_storage;
+  ErrorEstimate zz, res, zz_energy, res_l2, interp;
+  std::vector<Tensor2> Q;
+  const auto estimate = [&] {
+    u = fe.nodal_field();
+    const MeshTopology& topo = topo_storage ? *topo_storage : topo_storage.emplace(mesh);
+    zz = zz_estimate(topo, u, gradient);
+    res = residual_estimate(topo, u, problem);
+    zz_energy = zz_estimate(topo, u, gradient, &problem);
+    res_l2 = residual_estimate_L2(mesh, res);
+    Q = error_model(topo, u, hessian);
+    interp = interpolation_estimate(mesh, Q, degree);
+  };
+  estimate();
+  // The smallest estimate in the adaptation norm (the balanced stop's
+  // reference: an underestimate only makes it stricter).
+  const auto smallest_estimate = [&] {
+    return norm == ErrorNorm::H1 ? std::min(zz.total, res.total) : std::min(res_l2.total, interp.total);
+  };
   rec.times.estimate_s = seconds_since(t);
+  if (c_stop > 0 && rec.solver.energy_error_estimate >= 0) {
+    // The check after the fact: against this cycle's own estimate. Off by
+    // more than twice the share (the prediction was optimistic): solve on
+    // from here to the share of the estimate now known, and estimate again.
+    const double eta = smallest_estimate();
+    double realised = rec.solver.energy_error_estimate / c_stop / eta;
+    if (rec.solver.stopped_on_energy && realised > 2 * share) {
+      progress(k, "solve on (balanced stop)");
+      rec.coadaptation["stopping_share_before_resolve"] = realised;
+      t = Clock::now();
+      LinearSolverOptions again = so;
+      again.energy_tolerance = share * eta * c_stop;
+      const SolveReport more = fe.solve(again);
+      rec.times.solve_s += seconds_since(t);
+      rec.solver.iterations += more.iterations;
+      rec.solver.status = more.status;
+      rec.solver.relative_residual = more.relative_residual;
+      rec.solver.energy_error_estimate = more.energy_error_estimate;
+      rec.solver.stopped_on_energy = more.stopped_on_energy;
+      rec.solver.asymptotic_factor = more.asymptotic_factor;
+      rec.coadaptation["stopping_resolves"] = 1;
+      t = Clock::now();
+      estimate();
+      rec.times.estimate_s += seconds_since(t);
+      realised = more.energy_error_estimate >= 0 ? more.energy_error_estimate / c_stop / smallest_estimate() : 0.0;
+    }
+    rec.coadaptation["stopping_share"] = realised;
+  }
+  if (share > 0) {
+    last_estimate = smallest_estimate();
+    last_n_dofs = rec.n_dofs;
+  }
+  rec.coadaptation["estimate_zz_energy"] = zz_energy.total;
+  rec.coadaptation["estimate_residual_L2"] = res_l2.total;
   rec.coadaptation["estimate_interpolation_L2"] = interp.total;
   const bool use_zz = file.adaptation.estimator == "zz";
   rec.estimate = use_zz ? zz.total : res.total;
@@ -306,11 +420,7 @@ void AdaptiveRun::State::cycle(int k) {
     rec.coadaptation["u_h_min"] = lo;
     rec.coadaptation["u_h_max"] = hi;
     if (bounds) {
-      const double tol = 1e-9 * std::max(1.0, std::abs((*bounds)[1] - (*bounds)[0]));
-      int violations = 0;
-      for (double v : vv)
-        if (v < (*bounds)[0] - tol || v > (*bounds)[1] + tol) ++violations;
-      rec.coadaptation["bound_violations"] = violations;
+      rec.coadaptation["bound_violations"] = count_bound_violations(vv, *bounds);
     }
   }
   // The element anisotropy (the policy's) and the M-matrix rows counted
@@ -333,6 +443,17 @@ void AdaptiveRun::State::cycle(int k) {
     SolverObservation obs;
     obs.iterations = rec.solver.iterations;
     obs.convergence_factor = rec.solver.convergence_factor;
+    // A balanced stop ended short of Solver/tolerance: the policy judges the
+    // iterations the full solve would have taken, extrapolated at the last
+    // iterations' rate, and the factor that count implies.
+    const double tol = file.solver.tolerance;
+    const double rho = rec.solver.asymptotic_factor;
+    if (rec.solver.stopped_on_energy && rec.solver.relative_residual > tol && rho > 0 && rho < 1) {
+      obs.iterations = rec.solver.iterations +
+                       static_cast<int>(std::ceil(std::log(tol / rec.solver.relative_residual) / std::log(rho)));
+      obs.convergence_factor = std::pow(tol, 1.0 / obs.iterations);
+    }
+    rec.coadaptation["iterations_to_tolerance"] = obs.iterations;
     obs.converged = rec.solver.converged();
     obs.n_rows = A.n_rows;
     obs.positive_offdiagonal_rows = pos_rows;

@@ -247,6 +247,10 @@ std::string to_json(const StudyReport& r, const std::string& version) {
     s["converged"] = c.solver.converged();
     s["relative_residual"] = num(c.solver.relative_residual);
     s["convergence_factor"] = num(c.solver.convergence_factor);
+    // Balanced stopping (co-adapted AMG-PCG): which criterion ended the
+    // iterations, and the estimated algebraic error ‖x* − x‖_A.
+    s["stopped_on"] = c.solver.stopped_on_energy ? "energy" : "tolerance";
+    s["energy_error_estimate"] = c.solver.energy_error_estimate >= 0 ? json(c.solver.energy_error_estimate) : json();
     s["setup_s"] = c.solver.setup_s;
     s["solve_s"] = c.solver.solve_s;
     json sp = json::object();

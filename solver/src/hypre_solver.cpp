@@ -4,10 +4,13 @@
 #include <HYPRE.h>
 #include <HYPRE_krylov.h>
 #include <HYPRE_parcsr_ls.h>
+#include <_hypre_parcsr_mv.h>  // HYPRE_ParVectorAxpy (not in HYPRE_parcsr_mv.h)
 #include <mpi.h>
 
 #include <chrono>
 #include <cmath>
+#include <utility>
+#include <vector>
 
 #include "coadapt/mesh/error.hpp"
 #include "coadapt/solver/mpi.hpp"
@@ -66,6 +69,87 @@ struct Solvers {
     if (amg) HYPRE_BoomerAMGDestroy(amg);
   }
 };
+
+/// PCG with BoomerAMG, written out because Hypre's PCG exposes no step
+/// sizes: the energy-norm estimate of `LinearSolverOptions::energy_tolerance`
+/// needs s_j = α_j (r_j, z_j) = ‖x_{j+1} − x_j‖²_A of every step. The
+/// iteration is Hypre's (the same preconditioner call, z cleared first).
+void pcg_with_energy_estimate(HYPRE_ParCSRMatrix A, HYPRE_ParVector b, HYPRE_ParVector x, HYPRE_Solver amg,
+                              MPI_Comm comm, int ilower, int iupper, const LinearSolverOptions& options,
+                              SolveReport& report) {
+  IJVector ir, iz, ip, iq;
+  HYPRE_ParVector r = nullptr, z = nullptr, p = nullptr, q = nullptr;
+  for (auto [v, out] : {std::pair{&ir, &r}, std::pair{&iz, &z}, std::pair{&ip, &p}, std::pair{&iq, &q}}) {
+    HYPRE_IJVectorCreate(comm, ilower, iupper, &v->v);
+    HYPRE_IJVectorSetObjectType(v->v, HYPRE_PARCSR);
+    HYPRE_IJVectorInitialize(v->v);
+    HYPRE_IJVectorAssemble(v->v);
+    HYPRE_IJVectorGetObject(v->v, reinterpret_cast<void**>(out));
+  }
+  const auto precondition = [&] {  // z = B r
+    HYPRE_ParVectorSetConstantValues(z, 0.0);
+    HYPRE_BoomerAMGSolve(amg, A, r, z);
+  };
+  const auto dot = [](HYPRE_ParVector u, HYPRE_ParVector v) {
+    HYPRE_Real d = 0;
+    HYPRE_ParVectorInnerProd(u, v, &d);
+    return static_cast<double>(d);
+  };
+  // r = b − A x
+  HYPRE_ParVectorCopy(b, r);
+  HYPRE_ParCSRMatrixMatvec(-1.0, A, x, 1.0, r);
+  const double b_norm = std::sqrt(dot(b, b));
+  std::vector<double> r_norm{std::sqrt(dot(r, r))};
+  precondition();
+  HYPRE_ParVectorCopy(z, p);
+  double gamma = dot(r, z);
+  std::vector<double> step;  // s_j
+  // ‖x* − x_m‖_A from the last steps (−1: not enough of them or no decay).
+  const auto energy_estimate = [&]() -> double {
+    const std::size_t m = step.size();
+    if (m < 3 || step[m - 2] <= 0 || step[m - 3] <= 0) return -1;
+    const double q2 = std::max(step[m - 1] / step[m - 2], step[m - 2] / step[m - 3]);
+    if (!(q2 < 0.9)) return -1;
+    return std::sqrt(step[m - 1] * q2 / (1 - q2));
+  };
+  report.status = SolveStatus::NotConverged;
+  for (int it = 0;; ++it) {
+    if (r_norm.back() <= options.tolerance * b_norm) {
+      report.status = SolveStatus::Converged;
+      break;
+    }
+    const double e = energy_estimate();
+    if (e >= 0 && e <= options.energy_tolerance) {
+      report.status = SolveStatus::Converged;
+      report.stopped_on_energy = true;
+      break;
+    }
+    if (it >= options.max_iterations) break;
+    HYPRE_ParCSRMatrixMatvec(1.0, A, p, 0.0, q);
+    const double pq = dot(p, q);
+    if (!(pq > 0) || !(gamma > 0) || !std::isfinite(gamma)) {
+      report.status = SolveStatus::Breakdown;
+      break;
+    }
+    const double alpha = gamma / pq;
+    HYPRE_ParVectorAxpy(alpha, p, x);
+    HYPRE_ParVectorAxpy(-alpha, q, r);
+    step.push_back(alpha * gamma);
+    r_norm.push_back(std::sqrt(dot(r, r)));
+    precondition();
+    const double gamma_next = dot(r, z);
+    HYPRE_ParVectorScale(gamma_next / gamma, p);
+    HYPRE_ParVectorAxpy(1.0, z, p);
+    gamma = gamma_next;
+  }
+  const int its = static_cast<int>(step.size());
+  report.iterations = its;
+  const double rel = b_norm > 0 ? r_norm.back() / b_norm : 0.0;
+  report.convergence_factor = its > 0 ? std::pow(rel, 1.0 / its) : 0.0;
+  if (its >= 2 && r_norm[its - 2] > 0) report.asymptotic_factor = std::sqrt(r_norm[its] / r_norm[its - 2]);
+  report.energy_error_estimate = energy_estimate();
+  if (report.status != SolveStatus::Breakdown && !std::isfinite(rel)) report.status = SolveStatus::Breakdown;
+}
 
 }  // namespace
 
@@ -140,35 +224,43 @@ void solve_hypre_amg_pcg(const CsrMatrix& A, const std::vector<double>& b, std::
   HYPRE_BoomerAMGSetMaxIter(s.amg, 1);
   HYPRE_BoomerAMGSetPrintLevel(s.amg, 0);
 
-  HYPRE_ParCSRPCGCreate(comm, &s.pcg);
-  HYPRE_PCGSetTol(s.pcg, options.tolerance);
-  HYPRE_PCGSetMaxIter(s.pcg, options.max_iterations);
-  HYPRE_PCGSetTwoNorm(s.pcg, 1);
-  HYPRE_PCGSetPrintLevel(s.pcg, 0);
-  HYPRE_PCGSetLogging(s.pcg, 1);
-  HYPRE_PCGSetPrecond(s.pcg, reinterpret_cast<HYPRE_PtrToSolverFcn>(HYPRE_BoomerAMGSolve),
-                      reinterpret_cast<HYPRE_PtrToSolverFcn>(HYPRE_BoomerAMGSetup), s.amg);
-  HYPRE_ParCSRPCGSetup(s.pcg, parcsr, pb, px);
-  report.setup_s = seconds_since(t_setup);
+  if (options.energy_tolerance > 0) {
+    HYPRE_BoomerAMGSetup(s.amg, parcsr, pb, px);
+    report.setup_s = seconds_since(t_setup);
+    const auto t_solve = Clock::now();
+    pcg_with_energy_estimate(parcsr, pb, px, s.amg, comm, ilower, iupper, options, report);
+    report.solve_s = seconds_since(t_solve);
+  } else {
+    HYPRE_ParCSRPCGCreate(comm, &s.pcg);
+    HYPRE_PCGSetTol(s.pcg, options.tolerance);
+    HYPRE_PCGSetMaxIter(s.pcg, options.max_iterations);
+    HYPRE_PCGSetTwoNorm(s.pcg, 1);
+    HYPRE_PCGSetPrintLevel(s.pcg, 0);
+    HYPRE_PCGSetLogging(s.pcg, 1);
+    HYPRE_PCGSetPrecond(s.pcg, reinterpret_cast<HYPRE_PtrToSolverFcn>(HYPRE_BoomerAMGSolve),
+                        reinterpret_cast<HYPRE_PtrToSolverFcn>(HYPRE_BoomerAMGSetup), s.amg);
+    HYPRE_ParCSRPCGSetup(s.pcg, parcsr, pb, px);
+    report.setup_s = seconds_since(t_setup);
 
-  const auto t_solve = Clock::now();
-  HYPRE_ParCSRPCGSolve(s.pcg, parcsr, pb, px);
-  const int hypre_error = HYPRE_GetError();
-  HYPRE_ClearAllErrors();
-  report.solve_s = seconds_since(t_solve);
+    const auto t_solve = Clock::now();
+    HYPRE_ParCSRPCGSolve(s.pcg, parcsr, pb, px);
+    const int hypre_error = HYPRE_GetError();
+    HYPRE_ClearAllErrors();
+    report.solve_s = seconds_since(t_solve);
 
-  HYPRE_Int its = 0;
-  HYPRE_Real rel = 0;
-  HYPRE_PCGGetNumIterations(s.pcg, &its);
-  HYPRE_PCGGetFinalRelativeResidualNorm(s.pcg, &rel);
-  report.iterations = its;
-  report.convergence_factor = its > 0 ? std::pow(rel, 1.0 / its) : 0.0;
-  if (!std::isfinite(rel))
-    report.status = SolveStatus::Breakdown;
-  else if (rel > options.tolerance || (hypre_error & HYPRE_ERROR_CONV))
-    report.status = SolveStatus::NotConverged;
-  else
-    report.status = SolveStatus::Converged;
+    HYPRE_Int its = 0;
+    HYPRE_Real rel = 0;
+    HYPRE_PCGGetNumIterations(s.pcg, &its);
+    HYPRE_PCGGetFinalRelativeResidualNorm(s.pcg, &rel);
+    report.iterations = its;
+    report.convergence_factor = its > 0 ? std::pow(rel, 1.0 / its) : 0.0;
+    if (!std::isfinite(rel))
+      report.status = SolveStatus::Breakdown;
+    else if (rel > options.tolerance || (hypre_error & HYPRE_ERROR_CONV))
+      report.status = SolveStatus::NotConverged;
+    else
+      report.status = SolveStatus::Converged;
+  }
 
   // Gather the solution onto every rank.
   std::vector<double> local(n_local);

@@ -66,6 +66,8 @@ SolveReport solve_linear(const CsrMatrix& A, const std::vector<double>& b, std::
                 b.size(), " entries for ", A.n_rows, " rows");
   COADAPT_CHECK(options.tolerance > 0 && options.max_iterations > 0,
                 "linear solver: tolerance and max iterations must be positive");
+  COADAPT_CHECK(options.energy_tolerance >= 0 && std::isfinite(options.energy_tolerance),
+                "linear solver: energy tolerance must be finite and >= 0, not ", options.energy_tolerance);
   if (static_cast<int>(x.size()) != A.n_rows) x.assign(A.n_rows, 0.0);
 
   SolveReport report;
@@ -112,6 +114,8 @@ SolveReport solve_linear(const CsrMatrix& A, const std::vector<double>& b, std::
   if (!std::isfinite(report.relative_residual)) report.status = SolveStatus::Breakdown;
   report.parameters["tolerance"] = detail::concat(options.tolerance);
   report.parameters["max_iterations"] = std::to_string(options.max_iterations);
+  if (options.energy_tolerance > 0 && options.type == SolverType::AmgPcg)
+    report.parameters["energy_tolerance"] = detail::concat(options.energy_tolerance);
   return report;
 }
 

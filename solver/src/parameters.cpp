@@ -160,6 +160,11 @@ const std::vector<Entry>& entries() {
     add({"Co-adaptation", "warm start", "true", Kind::Bool, 0, 0, nullptr,
          "start the solver from the previous cycle's solution (nested iteration)",
          bind(&PF::coadaptation, &CoadaptationOptions::warm_start)});
+    add({"Co-adaptation", "stopping share", "0.001", Kind::Double, 0, 1, nullptr,
+         "balanced stopping: end each AMG-PCG solve once the algebraic error (estimated in the energy norm, "
+         "bounded in the adaptation norm) is at most this share of the discretization error predicted from the "
+         "previous cycle (0: solve to Solver/tolerance)",
+         bind(&PF::coadaptation, &CoadaptationOptions::stopping_share)});
     add({"Co-adaptation", "cg diagnostic iterations", "3000", Kind::Integer, 0, 10000000, nullptr,
          "iteration limit of the CG-Jacobi diagnostic solve on each cycle's matrix (0: skip it)",
          bind(&PF::coadaptation, &CoadaptationOptions::cg_diagnostic_iterations)});

@@ -371,3 +371,46 @@ TEST(Loop, KelloggKeepsItsInterfacesAndRefinesAtTheSingularity) {
   EXPECT_LE(study_rate(r, "error_energy", 1), -0.2);
   EXPECT_LE(study_rate(r, "error_L2", 1), -0.4);
 }
+
+// Balanced stopping: the co-adapted loop's AMG-PCG solves end at an
+// algebraic error of Co-adaptation/stopping share × the predicted
+// discretization error, not at Solver/tolerance.
+TEST(Loop, BalancedStoppingSavesIterationsAndKeepsTheError) {
+  StudyOptions o;
+  o.write_cycle_files = false;
+  const std::vector<std::string> sets{"Adaptation/cycles=5", "Adaptation/initial complexity=300"};
+  for (const std::string name : {"poisson", "smooth-aniso"}) {
+    auto full_sets = sets;
+    full_sets.push_back("Co-adaptation/stopping share=0");
+    const StudyReport balanced = run_adaptive_study(suite_problem(name, sets), o);
+    const StudyReport full = run_adaptive_study(suite_problem(name, full_sets), o);
+    ASSERT_EQ(balanced.cycles.size(), full.cycles.size());
+    // Cycle 1 is the same mesh and matrix in both (cycle 0 has no
+    // prediction and solves to the tolerance): the balanced stop's own
+    // effect on the error, and the policy's extrapolated count.
+    const auto& b1 = balanced.cycles[1];
+    const auto& f1 = full.cycles[1];
+    ASSERT_EQ(b1.n_vertices, f1.n_vertices) << name;
+    EXPECT_TRUE(b1.solver.stopped_on_energy) << name;
+    EXPECT_LT(b1.solver.iterations, f1.solver.iterations) << name;
+    EXPECT_GT(b1.solver.relative_residual, 1e3 * f1.solver.relative_residual) << name;
+    EXPECT_NEAR(*b1.error_L2, *f1.error_L2, 1e-3 * *f1.error_L2) << name;
+    EXPECT_NEAR(*b1.error_H1, *f1.error_H1, 1e-3 * *f1.error_H1) << name;
+    EXPECT_NEAR(b1.coadaptation.at("iterations_to_tolerance"), f1.solver.iterations, 2) << name;
+    int its_balanced = 0, its_full = 0;
+    for (std::size_t k = 1; k < balanced.cycles.size(); ++k) {
+      const auto& c = balanced.cycles[k];
+      its_balanced += c.solver.iterations;
+      its_full += full.cycles[k].solver.iterations;
+      // The check after the fact holds on every cycle: the algebraic error's
+      // bound is at most twice the share of this cycle's estimate.
+      ASSERT_TRUE(c.coadaptation.count("stopping_share")) << name << " cycle " << k;
+      EXPECT_LE(c.coadaptation.at("stopping_share"), 2 * 0.001) << name << " cycle " << k;
+      EXPECT_GT(c.coadaptation.at("stopping_energy_tolerance"), 0) << name << " cycle " << k;
+    }
+    EXPECT_LE(its_balanced, 0.75 * its_full) << name;
+    EXPECT_NEAR(*balanced.cycles.back().error_L2, *full.cycles.back().error_L2,
+                0.1 * *full.cycles.back().error_L2)
+        << name;
+  }
+}

@@ -124,3 +124,73 @@ TEST(LinearSolver, ZeroRightHandSideAndNaN) {
   EXPECT_EQ(r.status, SolveStatus::Breakdown);
   EXPECT_INPUT_ERROR(solve_linear(A, {1}, x, {}), "right-hand side has 1 entries for 2 rows");
 }
+
+namespace {
+double energy_norm(const CsrMatrix& A, const std::vector<double>& a, const std::vector<double>& b) {
+  std::vector<double> e(a.size()), Ae;
+  for (std::size_t i = 0; i < a.size(); ++i) e[i] = a[i] - b[i];
+  A.multiply(e, Ae);
+  double s = 0;
+  for (std::size_t i = 0; i < e.size(); ++i) s += e[i] * Ae[i];
+  return std::sqrt(std::max(0.0, s));
+}
+}  // namespace
+
+TEST(LinearSolver, EnergyToleranceStopsAtTheAlgebraicErrorItEstimates) {
+  // Rotated anisotropic diffusion (smooth-aniso's K): a hard case for the
+  // estimate's geometric tail.
+  ProblemSpec s;
+  s.constants = "e=1e-2, c=cos(pi/6), n=sin(pi/6)";
+  s.diffusion = "c^2+e*n^2; (1-e)*n*c; n^2+e*c^2";
+  s.rhs = "1 + x*y";
+  const Problem problem(s);
+  const Mesh mesh = refine_uniform(refine_uniform(triangulate(Domain::rectangle(0, 1, 0, 1), {0.05})));
+  FeProblem fe(mesh, problem, {1});
+  fe.assemble();
+  const CsrMatrix& A = fe.matrix();
+  LinearSolverOptions o;
+  o.tolerance = 1e-14;
+  std::vector<double> exact;
+  ASSERT_TRUE(solve_linear(A, fe.rhs(), exact, o).converged());
+  const double scale = energy_norm(A, exact, std::vector<double>(exact.size(), 0.0));
+
+  // Without an energy stop the written-out PCG is Hypre's: the same
+  // iterations to the same residual tolerance.
+  o.tolerance = 1e-10;
+  std::vector<double> x_hypre, x_own;
+  const SolveReport hypre = solve_linear(A, fe.rhs(), x_hypre, o);
+  o.energy_tolerance = 1e-300;
+  const SolveReport own = solve_linear(A, fe.rhs(), x_own, o);
+  ASSERT_TRUE(hypre.converged());
+  ASSERT_TRUE(own.converged());
+  EXPECT_FALSE(own.stopped_on_energy);
+  EXPECT_NEAR(own.iterations, hypre.iterations, 1);
+  EXPECT_LT(max_diff(x_own, x_hypre), 1e-8);
+  EXPECT_EQ(own.parameters.at("energy_tolerance"), "1e-300");
+
+  int last_iterations = 0;
+  for (const double relative : {1e-2, 1e-4, 1e-6, 1e-8}) {
+    o.tolerance = 1e-14;
+    o.energy_tolerance = relative * scale;
+    std::vector<double> x;
+    const SolveReport r = solve_linear(A, fe.rhs(), x, o);
+    ASSERT_TRUE(r.converged()) << relative;
+    EXPECT_TRUE(r.stopped_on_energy) << relative;
+    const double error = energy_norm(A, exact, x);
+    // It stops where it says: the true algebraic error is below the
+    // tolerance and the estimate is within a factor 2 of it (measured: 0.95-1.07).
+    EXPECT_LE(error, o.energy_tolerance) << relative;
+    EXPECT_LE(r.energy_error_estimate, o.energy_tolerance) << relative;
+    EXPECT_GT(r.energy_error_estimate, error / 2) << relative;
+    EXPECT_LT(r.energy_error_estimate, 2 * error) << relative;
+    EXPECT_GT(r.asymptotic_factor, 0.0);
+    EXPECT_LT(r.asymptotic_factor, 1.0);
+    EXPECT_GT(r.iterations, last_iterations) << relative;
+    last_iterations = r.iterations;
+  }
+  EXPECT_LT(last_iterations, hypre.iterations + 3);
+
+  o.energy_tolerance = NAN;
+  std::vector<double> x;
+  EXPECT_INPUT_ERROR(solve_linear(A, fe.rhs(), x, o), "energy tolerance must be finite and >= 0");
+}

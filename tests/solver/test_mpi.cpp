@@ -37,4 +37,31 @@ TEST(Mpi, TwoRanksEqualOneRank) {
   }
   EXPECT_LT(diff, 1e-10 * norm);
   EXPECT_LE(r2.iterations, 20);
+
+  // The written-out PCG of the balanced stop (its inner products and
+  // matrix-vector products are Hypre's distributed ones) stops where it
+  // says on 2 ranks as on 1 (their AMG hierarchies differ, so do the
+  // iterates): the true algebraic error, against the 1e-13 solution, is
+  // below the tolerance and within a factor 2 of the estimate.
+  const auto energy_error = [&](const std::vector<double>& x) {
+    std::vector<double> e(x.size()), Ae;
+    for (std::size_t i = 0; i < x.size(); ++i) e[i] = x[i] - x1[i];
+    fe.matrix().multiply(e, Ae);
+    double s = 0;
+    for (std::size_t i = 0; i < e.size(); ++i) s += e[i] * Ae[i];
+    return std::sqrt(std::max(0.0, s));
+  };
+  o.energy_tolerance = 1e-6;
+  for (const bool distributed : {true, false}) {
+    o.distributed = distributed;
+    std::vector<double> x;
+    const SolveReport r = solve_linear(fe.matrix(), fe.rhs(), x, o);
+    ASSERT_TRUE(r.converged()) << distributed;
+    EXPECT_TRUE(r.stopped_on_energy) << distributed;
+    EXPECT_LT(r.iterations, r2.iterations) << distributed;
+    const double error = energy_error(x);
+    EXPECT_LE(error, o.energy_tolerance) << distributed;
+    EXPECT_GT(r.energy_error_estimate, error / 2) << distributed;
+    EXPECT_LT(r.energy_error_estimate, 2 * error) << distributed;
+  }
 }

@@ -46,6 +46,14 @@ struct LinearSolverOptions {
   SolverType type = SolverType::AmgPcg;
   double tolerance = 1e-10;  ///< relative residual ‖b − Ax‖₂ / ‖b‖₂
   int max_iterations = 2000;
+  /// AMG-PCG: also stop once the estimated algebraic error in the energy
+  /// norm, ‖x* − x‖_A, is at most this (0: off; the other solvers ignore it).
+  /// The estimate sums CG's steps, ‖x_{j+1} − x_j‖²_A = α_j (r_j, z_j), whose
+  /// tail is ‖x* − x_m‖²_A (Hestenes–Stiefel; Strakoš & Tichý 2002), and
+  /// extrapolates the tail from the steps' measured decay q²:
+  /// ‖x* − x_m‖²_A ≈ s_{m−1} q² / (1 − q²), q² the larger of the last two
+  /// step ratios (three steps at least; no energy stop while q² > 0.9).
+  double energy_tolerance = 0;
   AmgOptions amg;
   /// AMG: solve on all MPI ranks (true) or on this rank alone (false).
   bool distributed = true;
@@ -60,7 +68,14 @@ struct SolveReport {
   SolveStatus status = SolveStatus::Converged;
   int iterations = 0;
   double relative_residual = 0;   ///< true ‖b − Ax‖₂ / ‖b‖₂ after the solve
-  double convergence_factor = 0;  ///< (r_k / r_0)^(1/k) of the solver's residuals
+  double convergence_factor = 0;  ///< (‖r_k‖ / ‖b‖)^(1/k) of the solver's residuals
+  /// The last iterations' factor (‖r_k‖ / ‖r_{k−2}‖)^(1/2) (AMG-PCG with an
+  /// energy tolerance; else 0): the rate at which the iterations would go on.
+  double asymptotic_factor = 0;
+  /// Estimated ‖x* − x‖_A of the returned x (AMG-PCG with an energy
+  /// tolerance and at least three iterations; else −1).
+  double energy_error_estimate = -1;
+  bool stopped_on_energy = false;  ///< the energy tolerance, not the residual's, ended the iterations
   double setup_s = 0;             ///< preconditioner set-up (AMG hierarchy, IC, factorisation)
   double solve_s = 0;             ///< iterations
   std::map<std::string, std::string> parameters;  ///< the settings used
