@@ -299,23 +299,28 @@ void AdaptiveRun::State::cycle(int k) {
   const double guess_s = seconds_since(t);
   rec.solver = fe.solve(so);
   rec.times.solve_s = guess_s + rec.solver.setup_s + rec.solver.solve_s;
-  // The discrete maximum principle holds for the discrete solution, not for
-  // every iterate: a balanced stop that leaves Problem/solution bounds
-  // solves on to Solver/tolerance (counted in solve_s).
-  if (bounds && rec.solver.stopped_on_energy && count_bound_violations(fe.vertex_values(), *bounds) > 0) {
-    progress(k, "solve on (bounds)");
-    t = Clock::now();
-    LinearSolverOptions full = so;
-    full.energy_tolerance = 0;
-    const SolveReport more = fe.solve(full);
-    rec.times.solve_s += seconds_since(t);
+  // A balanced stop solved on from where it ended, to `energy_tolerance`
+  // (0: to Solver/tolerance); counted in solve_s, its iterations added.
+  const auto solve_on = [&](double energy_tolerance, const char* why, const char* key) {
+    progress(k, detail::concat("solve on (", why, ")"));
+    const auto t_on = Clock::now();
+    LinearSolverOptions on = so;
+    on.energy_tolerance = energy_tolerance;
+    const SolveReport more = fe.solve(on);
+    rec.times.solve_s += seconds_since(t_on);
     rec.solver.iterations += more.iterations;
     rec.solver.status = more.status;
     rec.solver.relative_residual = more.relative_residual;
     rec.solver.energy_error_estimate = more.energy_error_estimate;
-    rec.solver.stopped_on_energy = false;
-    rec.coadaptation["stopping_bounds_resolves"] = 1;
-  }
+    rec.solver.stopped_on_energy = more.stopped_on_energy;
+    rec.solver.asymptotic_factor = more.asymptotic_factor;
+    rec.coadaptation[key] = 1;
+  };
+  // The discrete maximum principle holds for the discrete solution, not for
+  // every iterate: a balanced stop that leaves Problem/solution bounds
+  // solves on to Solver/tolerance.
+  if (bounds && rec.solver.stopped_on_energy && count_bound_violations(fe.vertex_values(), *bounds) > 0)
+    solve_on(0, "bounds", "stopping_bounds_resolves");
 
   // Diagnostics on the same matrix (not counted as work).
   const CsrMatrix& A = fe.matrix();
@@ -368,24 +373,13 @@ void AdaptiveRun::State::cycle(int k) {
     const double eta = smallest_estimate();
     double realised = rec.solver.energy_error_estimate / c_stop / eta;
     if (rec.solver.stopped_on_energy && realised > 2 * share) {
-      progress(k, "solve on (balanced stop)");
       rec.coadaptation["stopping_share_before_resolve"] = realised;
-      t = Clock::now();
-      LinearSolverOptions again = so;
-      again.energy_tolerance = share * eta * c_stop;
-      const SolveReport more = fe.solve(again);
-      rec.times.solve_s += seconds_since(t);
-      rec.solver.iterations += more.iterations;
-      rec.solver.status = more.status;
-      rec.solver.relative_residual = more.relative_residual;
-      rec.solver.energy_error_estimate = more.energy_error_estimate;
-      rec.solver.stopped_on_energy = more.stopped_on_energy;
-      rec.solver.asymptotic_factor = more.asymptotic_factor;
-      rec.coadaptation["stopping_resolves"] = 1;
+      solve_on(share * eta * c_stop, "balanced stop", "stopping_resolves");
       t = Clock::now();
       estimate();
       rec.times.estimate_s += seconds_since(t);
-      realised = more.energy_error_estimate >= 0 ? more.energy_error_estimate / c_stop / smallest_estimate() : 0.0;
+      const double e = rec.solver.energy_error_estimate;
+      realised = e >= 0 ? e / c_stop / smallest_estimate() : 0.0;
     }
     rec.coadaptation["stopping_share"] = realised;
   }

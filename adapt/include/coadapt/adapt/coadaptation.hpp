@@ -79,7 +79,16 @@
 /// (a_max doubled, w lowered by 0.5) and the decision says so.
 ///
 /// Solver side also: with `Co-adaptation/warm start` the solve starts from the
-/// previous cycle's solution interpolated on the new mesh (nested iteration).
+/// previous cycle's solution interpolated on the new mesh (nested iteration),
+/// and with `Co-adaptation/stopping share` s > 0 (balanced stopping, in the
+/// loop: adaptive_loop.cpp) it ends once the algebraic error is s × the
+/// discretization error predicted from the previous cycle. Such a solve ends
+/// short of Solver/tolerance: the loop then hands this policy the iteration
+/// count extrapolated to the tolerance at the last iterations' rate (and
+/// the factor tol^{1/count}), so that T and ρ* keep their meaning. Measured
+/// on 42 full solves of six suite problems, stopped early at every
+/// iteration from the third: the extrapolation is off by +0.03 iterations
+/// on average, 0.36 in absolute value (−2 to +4).
 
 #include <map>
 #include <optional>
