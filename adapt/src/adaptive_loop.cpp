@@ -447,6 +447,8 @@ void AdaptiveRun::State::cycle(int k) {
                        static_cast<int>(std::ceil(std::log(tol / rec.solver.relative_residual) / std::log(rho)));
       obs.convergence_factor = std::pow(tol, 1.0 / obs.iterations);
     }
+    obs.balanced = rec.solver.stopped_on_energy;
+    obs.iterations_done = rec.solver.iterations;
     rec.coadaptation["iterations_to_tolerance"] = obs.iterations;
     obs.converged = rec.solver.converged();
     obs.n_rows = A.n_rows;

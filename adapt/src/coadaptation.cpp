@@ -48,6 +48,11 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
   n["diffusion_anisotropy"] = diffusion_anisotropy_;
 
   std::vector<std::string> actions;
+  // Rule 5 applies only where the observed mesh makes the operator look
+  // isotropic to AMG in its own frame (K⁻¹-aligned or K-Delaunay elements,
+  // or elements of anisotropy ≤ 8): on internal-layer's stretched elements
+  // under an isotropic K one level took 6 → 29 iterations.
+  const bool amg_sees_isotropic = shape_.k_delaunay || shape_.alignment >= 1 || obs.mesh_anisotropy_max <= 8;
   // Anisotropic operator: a higher strength threshold (rule 3; measured in the header).
   const auto raise_threshold = [&] {
     actions.push_back("anisotropic operator: AMG strong threshold " + fmt(amg_.strong_threshold) + " -> " +
@@ -136,7 +141,29 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
     if (amg_.strong_threshold < kAnisotropicThreshold) raise_threshold();
   }
   std::string verdict;
-  if (slow) {
+  // Rule 5: balanced stop with aggressive coarsening for the set-up.
+  const int aggressive_limit = std::max(target_, 4 * target_ / 3);
+  // Whichever rule switched it on: a balanced stop's count with aggressive
+  // coarsening is judged on the iterations done.
+  const bool setup_rule_on = obs.balanced && amg_.aggressive_levels > 0 && amg_sees_isotropic;
+  n["iterations_done"] = obs.balanced ? obs.iterations_done : obs.iterations;
+  if (setup_rule_on) {
+    const int done = obs.iterations_done;
+    n["aggressive_iteration_limit"] = aggressive_limit;
+    // The trend as in rule 3: the growth from the last cycle, continued one
+    // cycle, must stay within the limit (the next mesh is twice as large).
+    const bool growing = last_done_ >= 0 && done + (done - last_done_) > aggressive_limit;
+    if (!obs.converged || done > aggressive_limit || growing) {
+      verdict = "slow with aggressive coarsening (" + std::to_string(done) + " its done" +
+                (done > aggressive_limit ? " > " : ", growing; limit ") + std::to_string(aggressive_limit) + ")";
+      amg_.aggressive_levels = 0;
+      aggressive_failed_ = true;
+      actions.push_back("AMG aggressive coarsening off (not again in this run)");
+    } else {
+      verdict = "on target with aggressive coarsening (" + std::to_string(done) + " its done <= " +
+                std::to_string(aggressive_limit) + ")";
+    }
+  } else if (slow) {
     verdict = !obs.converged ? "not converged"
               : (obs.iterations > target_ || obs.convergence_factor > rho_target)
                   ? "slow (" + std::to_string(obs.iterations) + " its, rho " + fmt(obs.convergence_factor) +
@@ -197,6 +224,13 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
   } else {
     verdict = "on target (" + std::to_string(obs.iterations) + " its, rho " + fmt(obs.convergence_factor) + ")";
   }
+  if (!setup_rule_on && !slow && obs.balanced && !aggressive_failed_ && amg_.aggressive_levels == 0 &&
+      amg_.sweeps == 1 && amg_sees_isotropic && 2 * obs.iterations_done <= aggressive_limit) {
+    amg_.aggressive_levels = 1;
+    actions.push_back("balanced stop after " + std::to_string(obs.iterations_done) +
+                      " its: AMG aggressive coarsening on 1 level (halves the set-up)");
+  }
+  last_done_ = obs.balanced ? obs.iterations_done : obs.iterations;
   if (scaled) last_scaled_estimate_ = scaled;
   if (scaled_zz) last_scaled_zz_energy_ = scaled_zz;
 

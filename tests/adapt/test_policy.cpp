@@ -221,6 +221,48 @@ TEST(Policy, MaximumPrincipleViolationSwitchesToKDelaunay) {
   EXPECT_DOUBLE_EQ(d.numbers.at("bound_violations"), 7);
 }
 
+TEST(Policy, BalancedStopsSwitchOnAggressiveCoarseningAndJudgeItOnTheIterationsDone) {
+  const auto balanced = [](int done, int extrapolated, double aniso) {
+    auto o = observe(extrapolated, std::pow(1e-10, 1.0 / extrapolated), 0, aniso);
+    o.balanced = true;
+    o.iterations_done = done;
+    return o;
+  };
+  // K⁻¹-aligned (w = 1) elements of anisotropy 30: the operator looks
+  // isotropic to AMG.
+  CoadaptationPolicy p(file_with({"Co-adaptation/initial alignment=1"}), 1000.0);
+  const auto on = p.update(balanced(5, 9, 30));
+  EXPECT_EQ(p.amg().aggressive_levels, 1) << on.text;
+  EXPECT_NE(on.text.find("balanced stop after 5 its: AMG aggressive coarsening on"), std::string::npos) << on.text;
+  const double a_max = p.shape().max_anisotropy;
+  // Its counts, extrapolated to the tolerance, double (30 > T = 15): judged
+  // on the 12 done instead, and no mesh step.
+  const auto kept = p.update(balanced(12, 30, 30));
+  EXPECT_NE(kept.text.find("on target with aggressive coarsening (12 its done <= 20)"), std::string::npos)
+      << kept.text;
+  EXPECT_EQ(p.amg().aggressive_levels, 1);
+  EXPECT_DOUBLE_EQ(p.shape().max_anisotropy, a_max);
+  EXPECT_DOUBLE_EQ(p.shape().alignment, 1.0);
+  EXPECT_DOUBLE_EQ(kept.numbers.at("iterations_done"), 12);
+  // 12 → 17 would reach 22 next cycle: off before it does, not again.
+  const auto off = p.update(balanced(17, 40, 30));
+  EXPECT_NE(off.text.find("slow with aggressive coarsening (17 its done, growing; limit 20)"), std::string::npos)
+      << off.text;
+  EXPECT_EQ(p.amg().aggressive_levels, 0);
+  EXPECT_DOUBLE_EQ(p.shape().max_anisotropy, a_max) << "the count was aggressive coarsening's: no mesh step";
+  p.update(balanced(5, 9, 30));
+  EXPECT_EQ(p.amg().aggressive_levels, 0) << "failed once: not again";
+
+  // Stretched elements under an isotropic K (internal-layer): not switched on.
+  CoadaptationPolicy q(file_with(), 1.0);
+  const auto d = q.update(balanced(5, 9, 40));
+  EXPECT_EQ(q.amg().aggressive_levels, 0) << d.text;
+  // Nor without a balanced stop (a full solve's 9 iterations).
+  CoadaptationPolicy r(file_with({"Co-adaptation/initial alignment=1"}), 1000.0);
+  r.update(observe(9, std::pow(1e-10, 1.0 / 9), 0, 30));
+  EXPECT_EQ(r.amg().aggressive_levels, 0);
+}
+
 namespace {
 ProblemFile suite_problem(const std::string& name, std::vector<std::string> sets) {
   sets.push_back("Output/vtu=false");

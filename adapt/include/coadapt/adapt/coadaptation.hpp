@@ -61,6 +61,25 @@
 /// 4. Minimum quality: when the mesh's metric quality minimum is below
 ///    `Co-adaptation/min quality`, double the ACVT iterations (to 40).
 ///
+/// Balanced stop — set-up (rule 5): when a solve ended on the balanced stop
+/// after at most L/2 iterations (L = 4T/3, 20 for T = 15), on a cycle that
+/// is not slow, switch on one level of aggressive coarsening: the stop
+/// needs few iterations, so BoomerAMG's set-up is most of the solve, and
+/// aggressive coarsening halves it (smooth-aniso's final co-adapted mesh,
+/// zero initial guess, best of 7: set-up 0.048 → 0.023 s, an iteration
+/// 5.3 → 2.3 ms, 17 → 35 iterations to 1e-10, so the iterations to a given
+/// error cost about the same). While it is on (by this rule or by the fast
+/// rule below) and the solves end on the balanced stop, the counts are its doing:
+/// the cycle is judged on the iterations done against L alone (no mesh
+/// step, no other AMG step); over L, or growing past L by the trend of
+/// rule 3, it goes off for the rest of the run. All of this only where the
+/// operator looks isotropic to AMG in the observed mesh's frame (K⁻¹-aligned
+/// or K-Delaunay elements, or element anisotropy ≤ 8); elsewhere the cycle
+/// is judged as before (internal-layer's stretched elements under an
+/// isotropic K took 6 → 29 iterations with it, and judged on the iterations
+/// done its anisotropy cap was never tightened).
+/// The decisions use counts only, never times (determinism).
+///
 /// Fast cycle — relax (cheaper meshes and hierarchies): double a_max (up to
 /// `Adaptation/max anisotropy`); one level of aggressive coarsening (cheaper
 /// AMG set-up, about twice the iterations) unless it failed before (over
@@ -117,6 +136,11 @@ struct SolverObservation {
   /// ZZ misses the oscillations of a solution that breaks the maximum principle.
   std::optional<double> estimate_zz_energy;
   int n_dofs = 0;
+  /// The solve ended on the balanced stop: `iterations` and
+  /// `convergence_factor` are then extrapolated to Solver/tolerance, and
+  /// `iterations_done` is what it took.
+  bool balanced = false;
+  int iterations_done = 0;
 };
 
 /// Element-shape targets for the next metric.
@@ -156,6 +180,7 @@ private:
   int last_iterations_ = -1;
   std::optional<AmgOptions> last_amg_;
   bool aggressive_failed_ = false;
+  int last_done_ = -1;                 ///< the iterations the last solve did
   /// The error guard took an alignment step back: not again in this run
   /// (retrying it made variable-aniso flip between aligned and unaligned
   /// meshes every cycle, and its vertex counts scatter by ±10 %).
