@@ -366,7 +366,7 @@ void AdaptiveRun::State::cycle(int k) {
     return norm == ErrorNorm::H1 ? std::min(zz.total, res.total) : std::min(res_l2.total, interp.total);
   };
   rec.times.estimate_s = seconds_since(t);
-  if (c_stop > 0 && rec.solver.energy_error_estimate >= 0) {
+  if (c_stop > 0 && rec.solver.energy_error_estimate >= 0 && smallest_estimate() > 0) {
     // The check after the fact: against this cycle's own estimate. Off by
     // more than twice the share (the prediction was optimistic): solve on
     // from here to the share of the estimate now known, and estimate again.
@@ -378,8 +378,8 @@ void AdaptiveRun::State::cycle(int k) {
       t = Clock::now();
       estimate();
       rec.times.estimate_s += seconds_since(t);
-      const double e = rec.solver.energy_error_estimate;
-      realised = e >= 0 ? e / c_stop / smallest_estimate() : 0.0;
+      const double e = rec.solver.energy_error_estimate, eta_again = smallest_estimate();
+      realised = e >= 0 && eta_again > 0 ? e / c_stop / eta_again : 0.0;
     }
     rec.coadaptation["stopping_share"] = realised;
   }
