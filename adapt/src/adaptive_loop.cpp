@@ -319,8 +319,12 @@ void AdaptiveRun::State::cycle(int k) {
   // The discrete maximum principle holds for the discrete solution, not for
   // every iterate: a balanced stop that leaves Problem/solution bounds
   // solves on to Solver/tolerance.
-  if (bounds && rec.solver.stopped_on_energy && count_bound_violations(fe.vertex_values(), *bounds) > 0)
-    solve_on(0, "bounds", "stopping_bounds_resolves");
+  if (bounds && rec.solver.stopped_on_energy) {
+    const auto t_check = Clock::now();
+    const bool outside = count_bound_violations(fe.vertex_values(), *bounds) > 0;
+    rec.times.solve_s += seconds_since(t_check);  // the stop's own check: the co-adapted loop's work
+    if (outside) solve_on(0, "bounds", "stopping_bounds_resolves");
+  }
 
   // Diagnostics on the same matrix (not counted as work).
   const CsrMatrix& A = fe.matrix();
