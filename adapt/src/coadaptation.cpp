@@ -146,9 +146,9 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
   // Whichever rule switched it on: a balanced stop's count with aggressive
   // coarsening is judged on the iterations done.
   const bool setup_rule_on = obs.balanced && amg_.aggressive_levels > 0 && amg_sees_isotropic;
-  n["iterations_done"] = obs.balanced ? obs.iterations_done : obs.iterations;
+  const int done = obs.balanced ? obs.iterations_done : obs.iterations;
+  n["iterations_done"] = done;
   if (setup_rule_on) {
-    const int done = obs.iterations_done;
     n["aggressive_iteration_limit"] = aggressive_limit;
     // The trend as in rule 3: the growth from the last cycle, continued one
     // cycle, must stay within the limit (the next mesh is twice as large).
@@ -225,12 +225,12 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
     verdict = "on target (" + std::to_string(obs.iterations) + " its, rho " + fmt(obs.convergence_factor) + ")";
   }
   if (!setup_rule_on && !slow && obs.balanced && !aggressive_failed_ && amg_.aggressive_levels == 0 &&
-      amg_.sweeps == 1 && amg_sees_isotropic && 2 * obs.iterations_done <= aggressive_limit) {
+      amg_.sweeps == 1 && amg_sees_isotropic && 2 * done <= aggressive_limit) {
     amg_.aggressive_levels = 1;
     actions.push_back("balanced stop after " + std::to_string(obs.iterations_done) +
                       " its: AMG aggressive coarsening on 1 level (halves the set-up)");
   }
-  last_done_ = obs.balanced ? obs.iterations_done : obs.iterations;
+  last_done_ = done;
   if (scaled) last_scaled_estimate_ = scaled;
   if (scaled_zz) last_scaled_zz_energy_ = scaled_zz;
 

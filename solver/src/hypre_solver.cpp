@@ -61,6 +61,12 @@ struct IJVector {
   ~IJVector() {
     if (v) HYPRE_IJVectorDestroy(v);
   }
+  /// Creates and initialises the rows [ilower, iupper] of a ParCSR vector.
+  void create(MPI_Comm comm, int ilower, int iupper) {
+    HYPRE_IJVectorCreate(comm, ilower, iupper, &v);
+    HYPRE_IJVectorSetObjectType(v, HYPRE_PARCSR);
+    HYPRE_IJVectorInitialize(v);
+  }
 };
 struct Solvers {
   HYPRE_Solver pcg = nullptr, amg = nullptr;
@@ -80,9 +86,7 @@ void pcg_with_energy_estimate(HYPRE_ParCSRMatrix A, HYPRE_ParVector b, HYPRE_Par
   IJVector ir, iz, ip, iq;
   HYPRE_ParVector r = nullptr, z = nullptr, p = nullptr, q = nullptr;
   for (auto [v, out] : {std::pair{&ir, &r}, std::pair{&iz, &z}, std::pair{&ip, &p}, std::pair{&iq, &q}}) {
-    HYPRE_IJVectorCreate(comm, ilower, iupper, &v->v);
-    HYPRE_IJVectorSetObjectType(v->v, HYPRE_PARCSR);
-    HYPRE_IJVectorInitialize(v->v);
+    v->create(comm, ilower, iupper);
     HYPRE_IJVectorAssemble(v->v);
     HYPRE_IJVectorGetObject(v->v, reinterpret_cast<void**>(out));
   }
@@ -197,11 +201,8 @@ void solve_hypre_amg_pcg(const CsrMatrix& A, const std::vector<double>& b, std::
   IJVector ib, ix;
   std::vector<HYPRE_Int> rows(n_local);
   for (int i = 0; i < n_local; ++i) rows[i] = ilower + i;
-  for (auto* v : {&ib, &ix}) {
-    HYPRE_IJVectorCreate(comm, ilower, iupper, &v->v);
-    HYPRE_IJVectorSetObjectType(v->v, HYPRE_PARCSR);
-    HYPRE_IJVectorInitialize(v->v);
-  }
+  ib.create(comm, ilower, iupper);
+  ix.create(comm, ilower, iupper);
   HYPRE_IJVectorSetValues(ib.v, n_local, rows.data(), b.data() + ilower);
   HYPRE_IJVectorSetValues(ix.v, n_local, rows.data(), x.data() + ilower);
   HYPRE_IJVectorAssemble(ib.v);
