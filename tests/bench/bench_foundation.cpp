@@ -5,6 +5,7 @@
 //   bench_foundation [--h 0.0063] [--refinements 2] [--repeat 2] [--json FILE]
 //
 // Prints a table and a JSON object; it asserts nothing (benchmarks are not tests).
+#include <algorithm>
 #include <HYPRE.h>
 #include <HYPRE_krylov.h>
 #include <HYPRE_parcsr_ls.h>
@@ -137,9 +138,15 @@ int main(int argc, char** argv) {
   options.tolerance = 1e-10;
   double best_coadapt = 1e300, best_raw = 1e300, c_setup = 0, c_solve = 0, r_setup = 0, r_solve = 0;
   int c_its = 0, r_its = 0;
-  // Alternate which one runs first: the first run in a process pays for page faults.
-  for (int k = 0; k < 2 * repeat; ++k) {
-    if ((k % 2 == 0) == (k / 2 % 2 == 0)) {
+  // coadapt's written-out PCG (the balanced stop's; its energy stop off
+  // here, so it runs to the same residual tolerance): per-iteration cost
+  // against Hypre's PCG.
+  double best_own = 1e300, o_setup = 0, o_solve = 0;
+  int o_its = 0;
+  // Rotate which one runs first: the first run in a process pays for page faults.
+  for (int k = 0; k < 3 * repeat; ++k) {
+    const int which = (k + k / 3) % 3;
+    if (which == 0) {
       const RawResult raw = raw_hypre(fe.matrix(), fe.rhs(), options.tolerance);
       if (raw.setup_s + raw.solve_s < best_raw) {
         best_raw = raw.setup_s + raw.solve_s;
@@ -148,13 +155,16 @@ int main(int argc, char** argv) {
         r_its = raw.iterations;
       }
     } else {
+      LinearSolverOptions o = options;
+      if (which == 2) o.energy_tolerance = 1e-300;
       std::vector<double> x;
-      const SolveReport rep = solve_linear(fe.matrix(), fe.rhs(), x, options);
-      if (rep.setup_s + rep.solve_s < best_coadapt) {
-        best_coadapt = rep.setup_s + rep.solve_s;
-        c_setup = rep.setup_s;
-        c_solve = rep.solve_s;
-        c_its = rep.iterations;
+      const SolveReport rep = solve_linear(fe.matrix(), fe.rhs(), x, o);
+      double& best = which == 1 ? best_coadapt : best_own;
+      if (rep.setup_s + rep.solve_s < best) {
+        best = rep.setup_s + rep.solve_s;
+        (which == 1 ? c_setup : o_setup) = rep.setup_s;
+        (which == 1 ? c_solve : o_solve) = rep.solve_s;
+        (which == 1 ? c_its : o_its) = rep.iterations;
       }
     }
   }
@@ -175,15 +185,18 @@ int main(int argc, char** argv) {
     std::printf("  AMG-PCG to 1e-10, raw Hypre: setup %.3f s + solve %.3f s, %d iterations\n", r_setup, r_solve, r_its);
     std::printf("  ratio coadapt / raw Hypre (setup+solve, best of %d): %.3f (target <= 1.2)\n", repeat,
                 best_coadapt / best_raw);
+    std::printf("  written-out PCG (balanced stop's, energy stop off): setup %.3f s + solve %.3f s, %d iterations; "
+                "per iteration / Hypre PCG's: %.3f\n",
+                o_setup, o_solve, o_its, (o_solve / std::max(1, o_its)) / (c_solve / std::max(1, c_its)));
     std::printf("  error integration (L2 + H1, Witherden-Vincent, degree 2p+3) %.3f s: L2 %.3e, H1 %.3e\n", error_s, e.L2, e.H1);
     char buf[2048];
     std::snprintf(buf, sizeof buf,
                   "{\"n_dofs\": %d, \"n_triangles\": %d, \"cdt_s\": %.4f, \"refine_s\": %.4f, \"fe_setup_s\": %.4f, "
                   "\"assemble_s\": %.4f, \"assemble_us_per_dof\": %.4f, \"coadapt_setup_s\": %.4f, "
                   "\"coadapt_solve_s\": %.4f, \"coadapt_iterations\": %d, \"raw_setup_s\": %.4f, \"raw_solve_s\": %.4f, "
-                  "\"raw_iterations\": %d, \"ratio\": %.4f, \"error_s\": %.4f, \"error_L2\": %.4e, \"error_H1\": %.4e}\n",
+                  "\"raw_iterations\": %d, \"ratio\": %.4f, \"own_pcg_solve_s\": %.4f, \"own_pcg_iterations\": %d, \"error_s\": %.4f, \"error_L2\": %.4e, \"error_H1\": %.4e}\n",
                   n, mesh.n_triangles(), cdt_s, refine_s, fe_setup_s, assemble_s, 1e6 * assemble_s / n, c_setup,
-                  c_solve, c_its, r_setup, r_solve, r_its, best_coadapt / best_raw, error_s, e.L2, e.H1);
+                  c_solve, c_its, r_setup, r_solve, r_its, best_coadapt / best_raw, o_solve, o_its, error_s, e.L2, e.H1);
     std::printf("%s", buf);
     if (!json.empty()) std::ofstream(json) << buf;
   }
