@@ -7,6 +7,7 @@
 #include <string>
 
 #include "coadapt/mesh/metric.hpp"
+#include "coadapt/mesh/remesh.hpp"
 
 namespace coadapt {
 
@@ -17,7 +18,7 @@ struct MetricArgs {
 struct RemeshArgs {
   std::string mesh, out, json, method = "lbfgs";
   MetricArgs metric;
-  int acvt = 10;
+  int acvt = AcvtOptions{}.iterations;
   double vertices = 0;
   double hmin = 0, hmax = 0, max_anisotropy = 0, gradation = 0;  ///< 0: not given
   bool quiet = false;

@@ -131,7 +131,7 @@ const std::vector<Entry>& entries() {
     add({"Adaptation", "gradient recovery", "ppr", Kind::Selection, 0, 0, "ppr|averaging",
          "recovered gradient of the ZZ estimator: polynomial-preserving fit or ZZ patch averaging",
          bind(&PF::adaptation, &AdaptationOptions::gradient_recovery)});
-    add({"Adaptation", "acvt iterations", "10", Kind::Integer, 0, 1000, nullptr,
+    add({"Adaptation", "acvt iterations", "8", Kind::Integer, 0, 1000, nullptr,
          "ACVT (L-BFGS) iterations after remeshing each cycle",
          bind(&PF::adaptation, &AdaptationOptions::acvt_iterations)});
     add({"Adaptation", "exact count tolerance", "0.08", Kind::Double, 0, 0.25, nullptr,

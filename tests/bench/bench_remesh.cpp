@@ -97,7 +97,7 @@ bool run_freefem(const Case& c, bool lin, double expected, const AnalyticMetric&
 int main(int argc, char** argv) {
   coadapt::tune_allocator();
   std::string sizes = "all", json, method = "lbfgs", only;
-  int acvt = 10;
+  int acvt = AcvtOptions{}.iterations;
   int smooth = RemeshOptions{}.smoothing_sweeps;
   bool verbose = false;
   int repeat = 1;

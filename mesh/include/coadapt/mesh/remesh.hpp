@@ -37,7 +37,7 @@ enum class AcvtMethod { Lloyd, Lbfgs };
 /// Options of the ACVT optimisation (Du & Wang).
 struct AcvtOptions {
   AcvtMethod method = AcvtMethod::Lbfgs;
-  int iterations = 10;        ///< optimisation iterations (≥ 0)
+  int iterations = 8;         ///< optimisation iterations (≥ 0)
   /// Isotropic CVT as the special case: energy with M = I and density
   /// ρ = det M (= h⁻⁴ for M = h⁻² I, i.e. ρ = h^{−(d+2)}).
   bool isotropic = false;

@@ -30,7 +30,7 @@ struct AdaptationOptions {
   double gradation = 1.5;
   std::string estimator = "zz";
   std::string gradient_recovery = "ppr";
-  int acvt_iterations = 10;
+  int acvt_iterations = 8;
   /// Each cycle's mesh has exactly the target count when the remesher ends
   /// within this share of it (0: counts as they come).
   double exact_count_tolerance = 0.08;
