@@ -124,25 +124,30 @@ double WorkMesh::quality(int t) const {
 
 void WorkMesh::ball(int a, std::vector<int>& tris) const {
   tris.clear();
-  const int t0 = vtri[a];
+  const int t0 = vtri[a], i0 = local(t0, a);
   // Counter-clockwise from t0: all the way round for an interior vertex.
-  int t = t0;
+  // Edge j of the neighbour is the shared edge reversed, which tells where
+  // a is in it without looking: (a, ·) = (v[j+1], v[j+2]) going round
+  // counter-clockwise, (·, a) clockwise.
+  int t = t0, i = i0;
   for (;;) {
     tris.push_back(t);
-    const int n = nb[t][(local(t, a) + 1) % 3];  // across edge (v[i+2], a)
+    const int n = nb[t][(i + 1) % 3];  // across edge (v[i+2], a)
     if (n < 0) break;
     t = n / 3;
+    i = (n % 3 + 1) % 3;
     if (t == t0) return;
     if (tris.size() > 4096) throw InternalError("vertex ball does not close (corrupt mesh)");
   }
   // Open ball: the triangles clockwise from t0 to the other boundary edge
   // come first, in counter-clockwise order.
   const std::size_t ccw = tris.size();
-  t = t0;
+  t = t0, i = i0;
   for (;;) {
-    const int n = nb[t][(local(t, a) + 2) % 3];  // across edge (a, v[i+1])
+    const int n = nb[t][(i + 2) % 3];  // across edge (a, v[i+1])
     if (n < 0) break;
     t = n / 3;
+    i = (n % 3 + 2) % 3;
     tris.push_back(t);
     if (tris.size() > 4096) throw InternalError("vertex ball does not close (corrupt mesh)");
   }

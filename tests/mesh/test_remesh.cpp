@@ -304,7 +304,7 @@ TEST(Acvt, LloydEnergyNeverIncreases) {
   EXPECT_TRUE(m.check().ok);
 }
 
-TEST(Acvt, LbfgsIsAheadOfLloyd) {
+TEST(Acvt, LbfgsReachesLloydsFiftyIterationEnergyInAFraction) {
   const auto field = linear2d(1e-3, 0.02);
   RemeshOptions o;
   o.acvt.iterations = 0;
@@ -314,11 +314,17 @@ TEST(Acvt, LbfgsIsAheadOfLloyd) {
     Mesh m = unit;
     AcvtOptions a;
     a.method = k == 0 ? AcvtMethod::Lloyd : AcvtMethod::Lbfgs;
-    a.iterations = 15;
+    a.iterations = k == 0 ? 50 : 25;
     r[k] = optimize_acvt(m, field, a);
     EXPECT_TRUE(m.check().ok);
   }
   EXPECT_EQ(r[0].energy.front(), r[1].energy.front());
+  // The first L-BFGS step is the Lloyd step.
+  EXPECT_NEAR(r[1].energy[1], r[0].energy[1], 1e-12 * r[0].energy[1]);
+  std::size_t reached = 0;
+  while (reached < r[1].energy.size() && r[1].energy[reached] > r[0].energy.back()) ++reached;
+  // Measured: 11 iterations (15 without the scaling of the preconditioner).
+  EXPECT_LE(reached, 13u) << "L-BFGS energies: " << ::testing::PrintToString(r[1].energy);
   EXPECT_LT(r[1].energy.back(), r[0].energy.back());
 }
 
