@@ -9,6 +9,9 @@ namespace coadapt {
 namespace {
 // BoomerAMG's strength threshold for an anisotropic K (rule 3 in the header).
 constexpr double kAnisotropicThreshold = 0.5;
+// An iteration with two smoother sweeps per level, in iterations with one
+// (rule 3's judgement of the second sweep; measured in the header).
+constexpr double kSecondSweepCost = 1.6;
 
 std::string fmt(double x) {
   std::ostringstream o;
@@ -114,6 +117,22 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
   last_alignment_step_ = 0;
   last_anisotropy_step_ = 1;
 
+  // Rule 3's second smoother sweep, judged by its price on the first cycle
+  // that used it (whatever else changed with it: a sweep that only shares
+  // the credit is not worth its cost either).
+  if (sweeps_raised_at_ >= 0) {
+    const double priced = kSecondSweepCost * obs.iterations;
+    n["second_sweep_priced_iterations"] = priced;
+    n["second_sweep_iterations_before"] = sweeps_raised_at_;
+    if (amg_.sweeps == 2 && (!obs.converged || priced >= sweeps_raised_at_)) {
+      amg_.sweeps = 1;
+      sweeps_failed_ = true;
+      actions.push_back("second smoother sweep did not pay (" + std::to_string(obs.iterations) + " its x " +
+                        fmt(kSecondSweepCost) + " >= " + std::to_string(sweeps_raised_at_) +
+                        " before): AMG smoother sweeps 2 -> 1 (not again in this run)");
+    }
+    sweeps_raised_at_ = -1;
+  }
   n["bound_violations"] = obs.bound_violations;
   if (obs.bound_violations > 0 && diffusion_anisotropy_ > 1.5 && !shape_.k_delaunay) {
     shape_.k_delaunay = true;
@@ -199,8 +218,9 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
       actions.push_back("AMG aggressive coarsening off");
     } else if (diffusion_anisotropy_ > 8 && amg_.strong_threshold < kAnisotropicThreshold) {
       raise_threshold();
-    } else if (over && amg_.sweeps < 2) {
+    } else if (over && amg_.sweeps < 2 && !sweeps_failed_) {
       amg_.sweeps = 2;
+      sweeps_raised_at_ = obs.iterations;
       actions.push_back("AMG smoother sweeps 1 -> 2");
     }
     if (over && obs.metric_quality_min < min_quality_ && shape_.acvt_iterations < 40) {

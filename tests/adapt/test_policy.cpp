@@ -263,6 +263,33 @@ TEST(Policy, BalancedStopsSwitchOnAggressiveCoarseningAndJudgeItOnTheIterationsD
   EXPECT_EQ(r.amg().aggressive_levels, 0);
 }
 
+TEST(Policy, ASecondSmootherSweepIsJudgedByItsPriceOnTheNextCycle) {
+  const auto full = [](int its) { return observe(its, std::pow(1e-10, 1.0 / its)); };
+  // Isotropic K, elements of anisotropy 2: rule 3's last step is the sweep.
+  CoadaptationPolicy p(file_with(), 1.0);
+  const auto raised = p.update(full(20));
+  ASSERT_EQ(p.amg().sweeps, 2) << raised.text;
+  EXPECT_NE(raised.text.find("AMG smoother sweeps 1 -> 2"), std::string::npos) << raised.text;
+  // 14 iterations at 1.6 the price each are 22.4 of the 20 before: back to one.
+  const auto judged = p.update(full(14));
+  EXPECT_EQ(p.amg().sweeps, 1) << judged.text;
+  EXPECT_NE(judged.text.find("second smoother sweep did not pay (14 its x 1.6 >= 20 before)"), std::string::npos)
+      << judged.text;
+  EXPECT_DOUBLE_EQ(judged.numbers.at("second_sweep_priced_iterations"), 1.6 * 14);
+  EXPECT_DOUBLE_EQ(judged.numbers.at("second_sweep_iterations_before"), 20);
+  const auto again = p.update(full(22));
+  EXPECT_EQ(p.amg().sweeps, 1) << "failed once: not again (" << again.text << ")";
+
+  // 24 → 12 iterations (19.2 priced): it pays, and stays.
+  CoadaptationPolicy q(file_with(), 1.0);
+  q.update(full(24));
+  ASSERT_EQ(q.amg().sweeps, 2);
+  const auto kept = q.update(full(12));
+  EXPECT_EQ(q.amg().sweeps, 2) << kept.text;
+  EXPECT_EQ(kept.text.find("did not pay"), std::string::npos) << kept.text;
+  EXPECT_DOUBLE_EQ(kept.numbers.at("second_sweep_priced_iterations"), 1.6 * 12);
+}
+
 namespace {
 ProblemFile suite_problem(const std::string& name, std::vector<std::string> sets) {
   sets.push_back("Output/vtu=false");

@@ -58,6 +58,14 @@
 ///    1.34× without it), so the step is for anisotropic K only. Thresholds 0.7–0.9 take more iterations still (0.7–0.85 with
 ///    l1-Gauss–Seidel doubled them on unaligned smooth-aniso meshes); HMIS,
 ///    PMIS, Falgout and classical interpolation differ by ±10 %.
+///    The second sweep is judged on the next cycle by its price: an
+///    iteration with two sweeps of hybrid symmetric Gauss–Seidel costs
+///    ≈ 1.6 of one (measured on internal-layer's error-only meshes, 4k–32k
+///    vertices: 1.06–1.72× per iteration, for only 8–10 % fewer
+///    iterations: pointwise smoothing does little for stretched elements).
+///    When 1.6 × its iterations reach the count before it, it goes back to
+///    one sweep for the rest of the run (internal-layer: 20 → 13 iterations
+///    at twice the price per iteration, a solve cut of 0.99 in suite30).
 /// 4. Minimum quality: when the mesh's metric quality minimum is below
 ///    `Co-adaptation/min quality`, double the ACVT iterations (to 40).
 ///
@@ -189,6 +197,10 @@ private:
   /// guard restored (internal-layer went 36 → 18 → 26 → 13 → 18).
   double anisotropy_floor_ = 0;
   double last_alignment_step_ = 0, last_anisotropy_step_ = 1;
+  /// The count (to tolerance) of the cycle that raised the smoother sweeps
+  /// to two, until the next cycle judges the step (-1: none pending).
+  int sweeps_raised_at_ = -1;
+  bool sweeps_failed_ = false;  ///< the second sweep did not pay: not again
 };
 
 }  // namespace coadapt
