@@ -185,8 +185,7 @@ long collapse_pass(WorkMesh& w, int since = 0, double below = kShortEdge, long m
 /// after that epoch (the region grows by the moves of each sweep). After the
 /// first sweep, only the vertices whose ball changed since their last visit:
 /// a vertex's target and its ball's qualities depend on nothing else, so
-/// the others would do what they did (the same result, at 1.5M triangles in
-/// a third less smoothing time).
+/// the others would do what they did (the same meshes, fewer visits).
 long smooth_pass(WorkMesh& w, int sweeps, double only_below = 2.0, int since = 0) {
   long moved = 0;
   std::vector<int> ball;

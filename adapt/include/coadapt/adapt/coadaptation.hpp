@@ -156,7 +156,7 @@ struct ShapeTargets {
   double max_anisotropy = 1e4;  ///< a_max: cap of the metric's size ratio
   double alignment = 0;         ///< w ∈ [0, 1]: weight of the K⁻¹ alignment
   bool k_delaunay = false;      ///< K⁻¹-Delaunay connectivity (M-matrix, maximum principle); w unused
-  int acvt_iterations = 8;      ///< ACVT iterations of the remesher (Adaptation/acvt iterations)
+  int acvt_iterations = AcvtOptions{}.iterations;  ///< ACVT iterations of the remesher
 };
 
 struct PolicyDecision {

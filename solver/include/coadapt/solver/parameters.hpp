@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include "coadapt/mesh/remesh.hpp"
 #include "coadapt/solver/linear_solver.hpp"
 #include "coadapt/solver/problem.hpp"
 
@@ -30,7 +31,7 @@ struct AdaptationOptions {
   double gradation = 1.5;
   std::string estimator = "zz";
   std::string gradient_recovery = "ppr";
-  int acvt_iterations = 8;
+  int acvt_iterations = AcvtOptions{}.iterations;
   /// Each cycle's mesh has exactly the target count when the remesher ends
   /// within this share of it (0: counts as they come).
   double exact_count_tolerance = 0.08;
