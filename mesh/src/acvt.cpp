@@ -506,7 +506,12 @@ void lbfgs(Acvt& s, const AcvtOptions& o, AcvtReport& r, Clock::time_point start
     // generators to where the metric is small, i.e. coarsening). Then the
     // metric at the new positions, reconnection, and the regions again.
     for (const int a : mv) s.refresh_metric(a);
-    if (o.reconnect) s.reconnect();
+    // Reconnection after every lbfgs_reconnect_every-th step and the last
+    // (the regions stay a partition of the domain on any valid
+    // triangulation in between; a vertex's moves since the last flips
+    // are all tested then, its epoch kept).
+    const int every = std::max(1, o.lbfgs_reconnect_every);
+    if (o.reconnect && ((it + 1) % every == 0 || it + 1 == o.iterations)) s.reconnect();
     f_new = s.accumulate();
     gradient(g_new);
     // The correction pairs' storage is recycled: two fresh vectors of n

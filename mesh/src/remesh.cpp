@@ -131,6 +131,13 @@ constexpr double kUnrealisableFactor = 8;
 // --sizes all: 1000 → 100 saves 5 % at 1.5M triangles (three alternating
 // runs each), edge lengths and qualities within ±0.001.
 constexpr long kCleanupShare = 100;
+// A pass splitting more than 1/kGrowthShare of the vertices is followed by
+// one smoothing sweep instead of RemeshOptions::smoothing_sweeps: most of
+// what it smooths is split again by the next pass (and the ACVT ends it
+// all). Measured on bench_remesh --sizes all (two alternating runs each):
+// 7–9 % less time, quality means within ±0.001 from 10⁵ triangles on
+// (0.9636 → 0.9622 on the 18k-triangle circle), counts within the ±5 %.
+constexpr long kGrowthShare = 10;
 
 long split_pass(WorkMesh& w, double max_vertices = 1e300, int since = 0) {
   auto edges = collect_edges(w, [](double l) { return l > kLongEdge; }, since);
@@ -440,8 +447,15 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
     if (renumber_if_grown()) current = 1;
     WorkMesh& w = *wp;
     w.flip_sweeps(8, current);
-    smooth_pass(w, options.smoothing_sweeps, 2.0, current);
-    w.flip_sweeps(8, current);
+    // While the mesh still grows by more than kGrowthShare per pass, one
+    // smoothing sweep: the next pass's splits change most of it again.
+    const int sweeps = ns > w.n_live_vertices() / kGrowthShare ? std::min(1, options.smoothing_sweeps)
+                                                                : options.smoothing_sweeps;
+    // The flips have converged on what the splits and collapses changed:
+    // after the smoothing, only around what it moved (a later epoch).
+    const int smoothed = ++w.epoch;
+    smooth_pass(w, sweeps, 2.0, current);
+    w.flip_sweeps(8, smoothed);
     previous = current;
     rep.passes = pass + 1;
     if (options.progress)
@@ -495,8 +509,9 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
     const long ns = split_pass(r, max_vertices);
     const long nc2 = collapse_pass(r);
     r.flip_sweeps(8, current);
+    const int smoothed = ++r.epoch;
     smooth_pass(r, options.smoothing_sweeps, 2.0, current);
-    r.flip_sweeps(8, current);
+    r.flip_sweeps(8, smoothed);
     rep.passes += 2;
     expected_now = -1;
     if (options.progress)

@@ -37,12 +37,40 @@ struct Case {
   double h0, H;
 };
 
+// The BENCHMARKS.md metrics, in closed form (no trigonometry: the
+// remesher's time, not the metric's, is what this measures; equal to
+// from_sizes(h_r, H, atan2(dy, dx)) to round-off, checked at start-up).
 Tensor2 linear2d(const Point2& p, double h0, double H) {
-  return from_sizes(H, h0 + 2 * (H - h0) * std::abs(p[1] - 0.5), 0.0);
+  const double h = h0 + 2 * (H - h0) * std::abs(p[1] - 0.5);
+  return {1 / (H * H), 0.0, 1 / (h * h)};
 }
 Tensor2 circle(const Point2& p, double h0, double H) {
+  const double dx = p[0] - 0.5, dy = p[1] - 0.5, r2 = dx * dx + dy * dy;
+  const double hr = h0 + 2 * (H - h0) * std::abs(std::sqrt(r2) - 0.5), lt = 1 / (H * H);
+  if (!(r2 > 0)) return {1 / (hr * hr), 0.0, lt};  // the centre: θ = atan2(0, 0) = 0
+  // M = λ_t I + (λ_r − λ_t) n nᵀ, n = (dx, dy)/r.
+  const double f = (1 / (hr * hr) - lt) / r2;
+  return {lt + f * dx * dx, f * dx * dy, lt + f * dy * dy};
+}
+Tensor2 circle_reference(const Point2& p, double h0, double H) {
   const double dx = p[0] - 0.5, dy = p[1] - 0.5, r = std::hypot(dx, dy);
   return from_sizes(h0 + 2 * (H - h0) * std::abs(r - 0.5), H, std::atan2(dy, dx));
+}
+/// The closed forms against from_sizes on a grid; exits if they differ.
+void check_closed_forms() {
+  for (int i = 0; i <= 40; ++i)
+    for (int j = 0; j <= 40; ++j) {
+      const Point2 p{i / 40.0, j / 40.0};
+      const Tensor2 a = circle(p, 1e-3, 0.02), b = circle_reference(p, 1e-3, 0.02);
+      const Tensor2 c = linear2d(p, 1e-3, 0.02), d = from_sizes(0.02, 1e-3 + 2 * (0.02 - 1e-3) * std::abs(p[1] - 0.5), 0.0);
+      const double scale = std::max(b.m11, b.m22) + std::max(d.m11, d.m22);
+      const double err = std::abs(a.m11 - b.m11) + std::abs(a.m12 - b.m12) + std::abs(a.m22 - b.m22) +
+                         std::abs(c.m11 - d.m11) + std::abs(c.m12 - d.m12) + std::abs(c.m22 - d.m22);
+      if (!(err <= 1e-12 * scale)) {
+        std::fprintf(stderr, "bench_remesh: closed-form metric differs at (%g, %g) by %g\n", p[0], p[1], err);
+        std::exit(2);
+      }
+    }
 }
 
 /// Runs FreeFem++ on the case; returns false (and says why) when it cannot.
@@ -96,6 +124,7 @@ bool run_freefem(const Case& c, bool lin, double expected, const AnalyticMetric&
 
 int main(int argc, char** argv) {
   coadapt::tune_allocator();
+  check_closed_forms();
   std::string sizes = "all", json, method = "lbfgs", only;
   int acvt = AcvtOptions{}.iterations;
   int smooth = RemeshOptions{}.smoothing_sweeps;

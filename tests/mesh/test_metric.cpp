@@ -53,6 +53,27 @@ TEST(Metric, EigenRoundTripAndExtremeAnisotropy) {
   EXPECT_TRUE(is_spd(m));
 }
 
+TEST(Metric, EdgeLengthIsTheLogarithmicMeanOfTheEndpointLengths) {
+  // ℓ = (ℓp − ℓq)/ln(ℓp/ℓq) (the exact length when the size varies
+  // geometrically along the edge), also where it is evaluated by a series.
+  const Point2 p{0.2, 0.3}, q{0.5, 0.1};
+  const double ex = q[0] - p[0], ey = q[1] - p[1], e = std::hypot(ex, ey);
+  for (const double ratio : {1.0, 1 + 1e-12, 1.0001, 1.05, 1.2, 1.22, 1.2223, 1.25, 2.0, 10.0, 1e3}) {
+    for (const bool swap : {false, true}) {
+      const double hp = 0.01, hq = 0.01 / ratio;
+      const Tensor2 mp = from_sizes(hp, hp, 0), mq = from_sizes(hq, hq, 0);
+      const double lp = e / hp, lq = e / hq;
+      // (Near ratio 1 the formula cancels: the arithmetic mean, to O((ratio − 1)²).)
+      const double expected = ratio - 1 < 1e-6 ? 0.5 * (lp + lq) : (lq - lp) / std::log(lq / lp);
+      const double l = swap ? edge_length(q, p, mq, mp) : edge_length(p, q, mp, mq);
+      EXPECT_NEAR(l, expected, 1e-10 * expected) << "ratio " << ratio << (swap ? " swapped" : "");
+      EXPECT_GE(l, std::min(lp, lq));
+      EXPECT_LE(l, std::max(lp, lq));
+    }
+  }
+  EXPECT_EQ(edge_length(p, p, from_sizes(1, 1, 0), from_sizes(2, 2, 0)), 0.0);
+}
+
 TEST(Metric, SpdChecks) {
   EXPECT_TRUE(is_spd({2, 1, 2}));
   EXPECT_FALSE(is_spd({1, 2, 1}));

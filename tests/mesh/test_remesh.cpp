@@ -319,8 +319,16 @@ TEST(Acvt, LbfgsReachesLloydsFiftyIterationEnergyInAFraction) {
     EXPECT_TRUE(m.check().ok);
   }
   EXPECT_EQ(r[0].energy.front(), r[1].energy.front());
-  // The first L-BFGS step is the Lloyd step.
-  EXPECT_NEAR(r[1].energy[1], r[0].energy[1], 1e-12 * r[0].energy[1]);
+  // The first L-BFGS step is the Lloyd step (reconnected after it, as
+  // Lloyd's sweeps are, when asked to after every step).
+  {
+    Mesh m = unit;
+    AcvtOptions a;
+    a.iterations = 1;
+    a.lbfgs_reconnect_every = 1;
+    const AcvtReport one = optimize_acvt(m, field, a);
+    EXPECT_NEAR(one.energy[1], r[0].energy[1], 1e-12 * r[0].energy[1]);
+  }
   std::size_t reached = 0;
   while (reached < r[1].energy.size() && r[1].energy[reached] > r[0].energy.back()) ++reached;
   // Measured: 11 iterations (15 without the scaling of the preconditioner).

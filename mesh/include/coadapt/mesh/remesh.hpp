@@ -43,6 +43,12 @@ struct AcvtOptions {
   bool isotropic = false;
   bool reconnect = true;      ///< anisotropic Delaunay flips after each iteration (ACVDT)
   int lbfgs_memory = 7;
+  /// L-BFGS: the flips after every k-th step and after the last (Lloyd:
+  /// after every sweep). Measured on bench_acvt's 53k-vertex mesh: with 2
+  /// the energies per iteration are the same or lower than with 1 (fewer
+  /// correction pairs span a change of the triangulation), for 12 % less
+  /// ACVT time (bench_remesh --sizes all, alternating runs).
+  int lbfgs_reconnect_every = 2;
 };
 
 /// What the optimisation did: the energy before the first and after
