@@ -461,6 +461,7 @@ void AdaptiveRun::State::cycle(int k) {
     obs.metric_quality_min = remesher_quality_min;
     obs.estimate = norm == ErrorNorm::H1 ? res.total : res_l2.total;
     if (norm == ErrorNorm::H1) obs.estimate_zz_energy = zz_energy.total;
+    if (norm != ErrorNorm::H1) obs.estimate_interpolation_l2 = interp.total;
     obs.n_dofs = rec.n_dofs;
     if (const auto it = rec.coadaptation.find("bound_violations"); it != rec.coadaptation.end())
       obs.bound_violations = static_cast<int>(it->second);

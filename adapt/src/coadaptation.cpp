@@ -83,12 +83,20 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
     if (!eta || obs.n_dofs <= 0) return std::nullopt;
     return *eta * std::pow(obs.n_dofs, 0.5 * guard_order_);
   };
-  const std::optional<double> scaled = scale(obs.estimate), scaled_zz = scale(obs.estimate_zz_energy);
+  const std::optional<double> scaled = scale(obs.estimate), scaled_zz = scale(obs.estimate_zz_energy),
+                              scaled_interp = scale(obs.estimate_interpolation_l2);
   double growth = 0;
   if (last_tightened_mesh_) {
     if (scaled && last_scaled_estimate_) {
-      n["scaled_estimate_ratio"] = *scaled / *last_scaled_estimate_;
-      growth = std::max(growth, *scaled / *last_scaled_estimate_);
+      double g = *scaled / *last_scaled_estimate_;
+      n["scaled_estimate_ratio"] = g;
+      // L2: only a growth both L2 estimates show (see SolverObservation).
+      if (scaled_interp && last_scaled_interpolation_) {
+        const double gi = *scaled_interp / *last_scaled_interpolation_;
+        n["scaled_interpolation_ratio"] = gi;
+        g = std::min(g, gi);
+      }
+      growth = std::max(growth, g);
     }
     if (scaled_zz && last_scaled_zz_energy_) {
       n["scaled_zz_energy_ratio"] = *scaled_zz / *last_scaled_zz_energy_;
@@ -253,6 +261,7 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
   last_done_ = done;
   if (scaled) last_scaled_estimate_ = scaled;
   if (scaled_zz) last_scaled_zz_energy_ = scaled_zz;
+  if (scaled_interp) last_scaled_interpolation_ = scaled_interp;
 
   d.text = verdict + (actions.empty() ? ": keep" : ": ");
   for (std::size_t i = 0; i < actions.size(); ++i) d.text += (i ? "; " : "") + actions[i];

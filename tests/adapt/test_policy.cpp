@@ -211,6 +211,38 @@ TEST(Policy, ErrorGuardSetsAFloorUnderTheAnisotropyCap) {
   EXPECT_EQ(d3.text.find("element anisotropy"), std::string::npos) << d3.text;
 }
 
+// L2 norm: a growth counts only when the residual and the interpolation
+// L2 estimates both show it. Measured on smooth-aniso (initial complexity
+// 300, full solves): the cap a_max 1e4 -> 7.06 took the L2 error from
+// 2.40e-3 to 5.79e-4 at twice the dofs; the interpolation estimate followed
+// (2.27e-3 -> 5.94e-4), the residual L2 one fell only 12 % (1.48e-3 ->
+// 1.30e-3: a scaled growth of 1.75) and alone had undone the cap.
+TEST(Policy, ErrorGuardInL2NeedsBothL2EstimatesToGrow) {
+  for (const bool interpolation_grew : {false, true}) {
+    CoadaptationPolicy p(file_with({"Adaptation/max anisotropy=100"}), 1.0);
+    auto o = observe(30, 0.46, 0, 100);
+    o.n_dofs = 1200;
+    o.estimate = 1.478e-3;
+    o.estimate_interpolation_l2 = 2.267e-3;
+    p.update(o);  // a_max 100 -> 50
+    ASSERT_DOUBLE_EQ(p.shape().max_anisotropy, 50);
+    auto o2 = observe(13, 0.17, 0, 50);
+    o2.n_dofs = 2400;
+    o2.estimate = 1.297e-3;
+    o2.estimate_interpolation_l2 = interpolation_grew ? 2.267e-3 * 0.6 : 5.942e-4;
+    const auto d = p.update(o2);
+    EXPECT_NEAR(d.numbers.at("scaled_estimate_ratio"), 2 * 1.297 / 1.478, 1e-12);
+    EXPECT_NEAR(d.numbers.at("scaled_interpolation_ratio"), 2 * o2.estimate_interpolation_l2.value() / 2.267e-3, 1e-12);
+    if (interpolation_grew) {  // 1.2 and 1.75: the smaller, 1.2, is a growth
+      EXPECT_NE(d.text.find("error guard: a_max back to"), std::string::npos) << d.text;
+      EXPECT_NEAR(p.shape().max_anisotropy, 50 * std::sqrt(2.0), 1e-9);
+    } else {
+      EXPECT_EQ(d.text.find("error guard"), std::string::npos) << d.text;
+      EXPECT_DOUBLE_EQ(p.shape().max_anisotropy, 50);
+    }
+  }
+}
+
 TEST(Policy, MaximumPrincipleViolationSwitchesToKDelaunay) {
   CoadaptationPolicy p(file_with(), 1000.0);
   auto o = observe(12, 0.14);

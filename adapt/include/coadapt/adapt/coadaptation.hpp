@@ -143,6 +143,14 @@ struct SolverObservation {
   /// took a K⁻¹ alignment that doubled the energy error for an improvement;
   /// ZZ misses the oscillations of a solution that breaks the maximum principle.
   std::optional<double> estimate_zz_energy;
+  /// L2 (and Linf) norm: also the interpolation estimate ‖u − Π_h u‖ from the recovered
+  /// Hessian. The guard counts a growth only when both L2 estimates show
+  /// it: the residual L2 estimate's effectivity depends on the element
+  /// shape (smooth-aniso: 0.55 on K⁻¹-aligned meshes of anisotropy 14, 2.2
+  /// on the same problem's meshes capped at 7), so alone it read the cap's
+  /// 4× smaller L2 error as a 1.75× growth and undid it; the interpolation
+  /// estimate's effectivity stays within 0.92–1.02 on those meshes.
+  std::optional<double> estimate_interpolation_l2;
   int n_dofs = 0;
   /// The solve ended on the balanced stop: `iterations` and
   /// `convergence_factor` are then extrapolated to Solver/tolerance, and
@@ -182,7 +190,7 @@ private:
   int degree_;
   ShapeTargets shape_;
   AmgOptions amg_;
-  std::optional<double> last_scaled_estimate_, last_scaled_zz_energy_;
+  std::optional<double> last_scaled_estimate_, last_scaled_zz_energy_, last_scaled_interpolation_;
   bool last_tightened_mesh_ = false;
   int guard_order_ = 1;  ///< rate exponent r of the guard: η N^{r/2}
   int last_iterations_ = -1;
