@@ -1,9 +1,10 @@
 // Errors of P1 solutions against a reference P1 solution on a much finer mesh,
 // for problems without an exact solution (dmp-aniso):
 //
-//   reference_error REF.mesh REF.sol A.mesh A.sol [B.mesh B.sol ...]
+//   reference_error [--diffusion K11,K12,K22] REF.mesh REF.sol A.mesh A.sol [B.mesh B.sol ...]
 //
-// prints, for each solution, ‖u_ref − u_h‖_L² and |u_ref − u_h|_H¹ integrated
+// prints, for each solution, ‖u_ref − u_h‖_L² and |u_ref − u_h|_H¹ (with a
+// constant diffusion tensor K also the energy norm (∫∇e·K∇e)^½) integrated
 // over the reference mesh: per reference triangle the estimators' 7-point
 // rule (Dunavant, degree 5), each point located in the coarse mesh (a walk from the
 // previous point's triangle), so a reference triangle cut by coarse edges
@@ -42,8 +43,21 @@ struct P1Solution {
 }  // namespace
 
 int main(int argc, char** argv) {
+  double K[3] = {1, 0, 1};
+  bool energy = false;
+  if (argc > 2 && std::string(argv[1]) == "--diffusion") {
+    if (std::sscanf(argv[2], "%lf,%lf,%lf", &K[0], &K[1], &K[2]) != 3 || !(K[0] > 0) ||
+        !(K[0] * K[2] - K[1] * K[1] > 0)) {
+      std::fprintf(stderr, "reference_error: --diffusion wants K11,K12,K22 of an SPD tensor, got '%s'\n", argv[2]);
+      return 1;
+    }
+    energy = true;
+    argv += 2;
+    argc -= 2;
+  }
   if (argc < 5 || (argc - 1) % 2 != 0) {
-    std::fprintf(stderr, "usage: reference_error REF.mesh REF.sol A.mesh A.sol [B.mesh B.sol ...]\n");
+    std::fprintf(stderr,
+                 "usage: reference_error [--diffusion K11,K12,K22] REF.mesh REF.sol A.mesh A.sol [B.mesh B.sol ...]\n");
     return 1;
   }
   try {
@@ -52,7 +66,7 @@ int main(int argc, char** argv) {
     for (int k = 3; k + 1 < argc; k += 2) {
       const P1Solution h(argv[k], argv[k + 1]);
       const PointLocator locator(h.mesh);
-      double l2 = 0, h1 = 0, ref_h1 = 0;
+      double l2 = 0, h1 = 0, ref_h1 = 0, en = 0;
       int hint = -1;
       for (int t = 0; t < ref.mesh.n_triangles(); ++t) {
         const auto& tri = ref.mesh.triangles[t];
@@ -66,12 +80,15 @@ int main(int argc, char** argv) {
           const auto gr = field_gradient(ref.topo, ref.u, t, q.b);
           const auto gh = field_gradient(h.topo, h.u, loc.triangle, loc.weights);
           l2 += q.w * area * e * e;
-          h1 += q.w * area * ((gr[0] - gh[0]) * (gr[0] - gh[0]) + (gr[1] - gh[1]) * (gr[1] - gh[1]));
+          const double ex = gr[0] - gh[0], ey = gr[1] - gh[1];
+          h1 += q.w * area * (ex * ex + ey * ey);
+          en += q.w * area * (K[0] * ex * ex + 2 * K[1] * ex * ey + K[2] * ey * ey);
           ref_h1 += q.w * area * (gr[0] * gr[0] + gr[1] * gr[1]);
         }
       }
-      std::printf("%s: %d vertices  L2 %.4e  H1 %.4e  (|u_ref|_H1 %.4e)\n", argv[k], h.mesh.n_vertices(),
-                  std::sqrt(l2), std::sqrt(h1), std::sqrt(ref_h1));
+      std::printf("%s: %d vertices  L2 %.4e  H1 %.4e", argv[k], h.mesh.n_vertices(), std::sqrt(l2), std::sqrt(h1));
+      if (energy) std::printf("  energy %.4e", std::sqrt(en));
+      std::printf("  (|u_ref|_H1 %.4e)\n", std::sqrt(ref_h1));
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "reference_error: %s\n", e.what());
