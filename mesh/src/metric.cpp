@@ -122,8 +122,9 @@ double edge_length(const Point2& p, const Point2& q, const Tensor2& mp, const Te
 
 double metric_quality(const Point2& a, const Point2& b, const Point2& c, const Tensor2& ma,
                       const Tensor2& mb, const Tensor2& mc) {
-  const Tensor2 m{(ma.m11 + mb.m11 + mc.m11) / 3, (ma.m12 + mb.m12 + mc.m12) / 3,
-                  (ma.m22 + mb.m22 + mc.m22) / 3};
+  // The quality of the mean metric; it is invariant under scaling the
+  // metric, so the sum will do.
+  const Tensor2 m{ma.m11 + mb.m11 + mc.m11, ma.m12 + mb.m12 + mc.m12, ma.m22 + mb.m22 + mc.m22};
   const double s = m.quad(b[0] - a[0], b[1] - a[1]) + m.quad(c[0] - b[0], c[1] - b[1]) +
                    m.quad(a[0] - c[0], a[1] - c[1]);
   if (!(s > 0)) return 0;

@@ -401,7 +401,8 @@ bool WorkMesh::flip_if_better(int t, int i) {
   const int c = v[t][i], a = v[t][(i + 1) % 3], b = v[t][(i + 2) % 3];
   const int t2 = nb[t][i] / 3, j = nb[t][i] % 3;
   const int d = v[t2][j];
-  const Tensor2 mbar = 0.25 * (m[a] + m[b] + m[c] + m[d]);
+  // The mean metric of the quadrilateral (unscaled: the test is invariant under scaling M).
+  const Tensor2 mbar = m[a] + m[b] + m[c] + m[d];
   if (!in_circumellipse(p[c], p[a], p[b], p[d], mbar)) return false;
   if (orient2d(p[c], p[a], p[d]) <= 0 || orient2d(p[d], p[b], p[c]) <= 0) return false;
   const int nbc = nb[t][(i + 1) % 3], nca = nb[t][(i + 2) % 3];

@@ -3,7 +3,7 @@
 // time of one CGAL lloyd_optimize_mesh_2 iteration on an isotropic mesh of
 // the same size (the number DEPENDENCIES.md measured at 6.3 s per 100k).
 //
-//   bench_acvt [--h0 5e-4] [--H 8e-3] [--lloyd 50] [--lbfgs 50] [--cgal] [--json FILE]
+//   bench_acvt [--h0 5e-4] [--H 8e-3] [--lloyd 50] [--lbfgs 50] [--reconnect-every K] [--cgal] [--json FILE]
 #include <CGAL/Constrained_Delaunay_triangulation_2.h>
 #include <CGAL/Delaunay_mesh_face_base_2.h>
 #include <CGAL/Delaunay_mesh_size_criteria_2.h>
@@ -49,7 +49,7 @@ static double cgal_lloyd_iteration_seconds(int target_vertices, int& n_vertices)
 int main(int argc, char** argv) {
   coadapt::tune_allocator();
   double h0 = 5e-4, H = 8e-3;
-  int n_lloyd = 50, n_lbfgs = 50;
+  int n_lloyd = 50, n_lbfgs = 50, reconnect_every = AcvtOptions{}.lbfgs_reconnect_every;
   bool cgal = false;
   std::string json;
   for (int i = 1; i < argc; ++i) {
@@ -58,10 +58,11 @@ int main(int argc, char** argv) {
     else if (a == "--H" && i + 1 < argc) H = std::stod(argv[++i]);
     else if (a == "--lloyd" && i + 1 < argc) n_lloyd = std::stoi(argv[++i]);
     else if (a == "--lbfgs" && i + 1 < argc) n_lbfgs = std::stoi(argv[++i]);
+    else if (a == "--reconnect-every" && i + 1 < argc) reconnect_every = std::stoi(argv[++i]);
     else if (a == "--cgal") cgal = true;
     else if (a == "--json" && i + 1 < argc) json = argv[++i];
     else {
-      std::fprintf(stderr, "usage: bench_acvt [--h0 H0] [--H H] [--lloyd N] [--lbfgs N] [--cgal] [--json FILE]\n");
+      std::fprintf(stderr, "usage: bench_acvt [--h0 H0] [--H H] [--lloyd N] [--lbfgs N] [--reconnect-every K] [--cgal] [--json FILE]\n");
       return 1;
     }
   }
@@ -77,6 +78,7 @@ int main(int argc, char** argv) {
     AcvtOptions a;
     a.method = k == 0 ? AcvtMethod::Lloyd : AcvtMethod::Lbfgs;
     a.iterations = k == 0 ? n_lloyd : n_lbfgs;
+    a.lbfgs_reconnect_every = reconnect_every;
     runs[k] = optimize_acvt(m, field, a);
     const auto q = measure(m, sample(field, m));
     std::printf("  %-6s %3zu iterations %7.3f s (%.4f s/iteration, %.2f us per vertex-iteration): energy %.6e -> %.6e; "

@@ -44,10 +44,11 @@ struct AcvtOptions {
   bool reconnect = true;      ///< anisotropic Delaunay flips after each iteration (ACVDT)
   int lbfgs_memory = 7;
   /// L-BFGS: the flips after every k-th step and after the last (Lloyd:
-  /// after every sweep). Measured on bench_acvt's 53k-vertex mesh: with 2
-  /// the energies per iteration are the same or lower than with 1 (fewer
-  /// correction pairs span a change of the triangulation), for 12 % less
-  /// ACVT time (bench_remesh --sizes all, alternating runs).
+  /// after every sweep). Measured on bench_acvt's 54k-vertex mesh
+  /// (--reconnect-every 1 / 2): the energies after 8, 10, 30 and 50
+  /// iterations agree within 0.01 % (1.410051 / 1.410047e-1 after 8,
+  /// 1.391010 / 1.390964e-1 after 50), for 12 % less ACVT time
+  /// (bench_remesh --sizes all, alternating runs).
   int lbfgs_reconnect_every = 2;
 };
 
