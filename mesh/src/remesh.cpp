@@ -135,8 +135,9 @@ constexpr long kCleanupShare = 100;
 // one smoothing sweep instead of RemeshOptions::smoothing_sweeps: most of
 // what it smooths is split again by the next pass (and the ACVT ends it
 // all). Measured on bench_remesh --sizes all (two alternating runs each):
-// 7–9 % less time, quality means within ±0.001 from 10⁵ triangles on
-// (0.9636 → 0.9622 on the 18k-triangle circle), counts within the ±5 %.
+// 7–9 % less time, quality means −0.0014…+0.0023 (the 18k-triangle circle
+// 0.9636 → 0.9622, the 107k-triangle linear-2d 0.9664 → 0.9687), counts
+// within the ±5 %.
 constexpr long kGrowthShare = 10;
 
 long split_pass(WorkMesh& w, double max_vertices = 1e300, int since = 0) {
