@@ -5,8 +5,10 @@
 // region of vertex i is K clipped by the metric bisectors with K's two other
 // vertices. For K non-obtuse in M (97 % of the triangles of a unit mesh)
 // that is the quadrilateral (z_i, m_ij, c_K, m_ik), c_K the metric
-// circumcentre, whose moments have a closed form; in a constant metric it is
-// exactly the metric-space Voronoi diagram of the Delaunay triangulation.
+// circumcentre; for K obtuse, two triangles and a pentagon
+// (voronoi_regions.hpp). Both have closed-form moments; in a constant
+// metric they are exactly the metric-space Voronoi diagram of the Delaunay
+// triangulation.
 // A_i = ∫ρM, b_i = ∫ρMx and E are integrated exactly for M constant on K.
 // Lloyd moves z_i to A_i⁻¹b_i (on its segment line for boundary generators);
 // the accelerated variant is L-BFGS on E with g_i = 2(A_i z_i − b_i),
@@ -20,6 +22,7 @@
 
 #include "coadapt/mesh/error.hpp"
 #include "coadapt/mesh/remesh.hpp"
+#include "voronoi_regions.hpp"
 #include "work_mesh.hpp"
 
 namespace coadapt {
@@ -55,16 +58,24 @@ public:
     return e;
   }
 
-  /// E alone (the line search's function value): per triangle, no regions
-  /// stored; NaN as soon as a triangle is not positively oriented (exact),
-  /// in the same pass (one sweep over the triangles per trial step).
+  /// The line search's function value at trial positions: NaN as soon as
+  /// a triangle is not positively oriented (exact), in the same sweep over
+  /// the triangles. kWithRegions: also the regions' moments (as
+  /// accumulate()), for a step after which nothing changes the regions,
+  /// whose accepted trial then needs no second sweep.
+  template <bool kWithRegions>
   double energy_if_valid() {
+    if constexpr (kWithRegions) {
+      const int n = w_.n_vertex_slots();
+      A_.assign(n, Tensor2{0, 0, 0});
+      b_.assign(n, {0, 0});
+    }
     double e = 0;
     for (int t = 0; t < w_.n_triangle_slots(); ++t) {
       if (!w_.alive(t)) continue;
       const auto& x = w_.v[t];
       if (orient2d(w_.p[x[0]], w_.p[x[1]], w_.p[x[2]]) <= 0) return std::nan("");
-      e += add_shares<true>(t);
+      e += add_shares<!kWithRegions>(t);
     }
     return e;
   }
@@ -72,7 +83,7 @@ public:
   /// Adds the shares of triangle t to its vertices. Non-obtuse in M (the
   /// usual case in a near-unit mesh): vertex i's region is the quadrilateral
   /// (z_i, m_ij, c, m_ik), m the edge midpoints and c the metric circumcentre,
-  /// in closed form (below); otherwise K is clipped by the two bisectors.
+  /// in closed form (below); obtuse, the closed form of detail::obtuse_regions.
   /// Returns K's energy; kEnergyOnly: adds nothing to the vertices.
   template <bool kEnergyOnly = false>
   double add_shares(int t) {
@@ -131,15 +142,19 @@ public:
       }
       return e_total;
     }
+    // Obtuse in M at exactly one vertex o: the closed form of
+    // detail::obtuse_regions, else (degenerate) K clipped by the bisectors.
+    const int o = q12 < 0 ? 0 : q1 - q12 < 0 ? 1 : 2;
+    detail::RegionMoments mo[3];
+    if (!detail::obtuse_regions(*P[o], *P[(o + 1) % 3], *P[(o + 2) % 3], M, mo[o], mo[(o + 1) % 3],
+                                mo[(o + 2) % 3]))
+      for (int i = 0; i < 3; ++i) mo[i] = detail::clipped_region(*P[i], *P[(i + 1) % 3], *P[(i + 2) % 3], M);
     double e_total = 0;
     for (int i = 0; i < 3; ++i) {
-      const Point2& z = *P[i];
-      Moments mo;
-      clipped_moments(z, *P[(i + 1) % 3], *P[(i + 2) % 3], M, mo);
-      if (!(mo.a2 > 0)) continue;
-      const double e24 = M.m11 * mo.cxx24 + 2 * M.m12 * mo.cxy24 + M.m22 * mo.cyy24;
+      if (!(mo[i].a2 > 0)) continue;
+      const double e24 = mo[i].energy24(M);
       if constexpr (kEnergyOnly) e_total += (rho / 24) * e24;
-      else e_total += commit(x[i], z, M, rho, mo.a2, mo.sx6, mo.sy6, e24);
+      else e_total += commit(x[i], *P[i], M, rho, mo[i].a2, mo[i].sx6, mo[i].sy6, e24);
     }
     return e_total;
   }
@@ -157,52 +172,6 @@ public:
     b_[a][0] += rho * (M.m11 * fx + M.m12 * fy);
     b_[a][1] += rho * (M.m12 * fx + M.m22 * fy);
     return e;
-  }
-
-  /// Area, first and second moments about the generator (y − z) of a
-  /// region, accumulated unscaled: area = a2/2, ∫(y−z) = s6/6, ∫(y−z)(y−z)ᵀ = c24/24.
-  struct Moments {
-    double a2 = 0, sx6 = 0, sy6 = 0, cxx24 = 0, cxy24 = 0, cyy24 = 0;
-    /// Adds triangle (0, a, b) in coordinates relative to the generator.
-    void add(double ax, double ay, double bx, double by) {
-      const double d = ax * by - ay * bx;  // twice its area
-      const double cx = ax + bx, cy = ay + by;
-      a2 += d;
-      sx6 += d * cx;
-      sy6 += d * cy;
-      cxx24 += d * (ax * ax + bx * bx + cx * cx);
-      cxy24 += d * (ax * ay + bx * by + cx * cy);
-      cyy24 += d * (ay * ay + by * by + cy * cy);
-    }
-  };
-
-  /// The region of z in triangle (z, pj, pk): the triangle clipped by the
-  /// metric bisectors {y : 2 (q − z)ᵀ M y ≤ qᵀMq − zᵀMz} for q = pj, pk.
-  static void clipped_moments(const Point2& z, const Point2& pj, const Point2& pk, const Tensor2& M, Moments& mo) {
-    // In coordinates relative to z the bisector of q is 2 dᵀM y ≤ dᵀMd, d = q − z.
-    double px[8] = {0, pj[0] - z[0], pk[0] - z[0]}, py[8] = {0, pj[1] - z[1], pk[1] - z[1]};
-    double tx[8], ty[8];
-    int np = 3;
-    const double dj[2] = {pj[0] - z[0], pj[1] - z[1]}, dk[2] = {pk[0] - z[0], pk[1] - z[1]};
-    for (const double* d : {dj, dk}) {
-      const double nx = 2 * (M.m11 * d[0] + M.m12 * d[1]), ny = 2 * (M.m12 * d[0] + M.m22 * d[1]);
-      const double rhs = M.quad(d[0], d[1]);
-      int nt = 0;
-      for (int q = 0; q < np; ++q) {
-        const int r = (q + 1) % np;
-        const double fp = nx * px[q] + ny * py[q] - rhs, fq = nx * px[r] + ny * py[r] - rhs;
-        if (fp <= 0) tx[nt] = px[q], ty[nt++] = py[q];
-        if ((fp < 0) != (fq < 0) && fp != fq) {
-          const double s = fp / (fp - fq);
-          if (s > 0 && s < 1) tx[nt] = px[q] + s * (px[r] - px[q]), ty[nt++] = py[q] + s * (py[r] - py[q]);
-        }
-      }
-      np = nt;
-      for (int q = 0; q < np; ++q) px[q] = tx[q], py[q] = ty[q];
-      if (np == 0) return;
-    }
-    // The generator (the origin) stays first: fan from it.
-    for (int q = 1; q + 1 < np; ++q) mo.add(px[q] - px[0], py[q] - py[0], px[q + 1] - px[0], py[q + 1] - py[0]);
   }
 
   /// The constrained centroid of vertex a (its energy minimiser with the
@@ -464,6 +433,12 @@ void lbfgs(Acvt& s, const AcvtOptions& o, AcvtReport& r, Clock::time_point start
       if (!(slope < 0)) break;  // stationary
     }
     for (const int a : mv) base[a] = w.p[a];
+    // Reconnection after every lbfgs_reconnect_every-th step and the last
+    // (the regions stay a partition of the domain on any valid
+    // triangulation in between; a vertex's moves since the last flips
+    // are all tested then, its epoch kept).
+    const int every = std::max(1, o.lbfgs_reconnect_every);
+    const bool fixed_regions = !((it + 1) % every == 0 || it + 1 == o.iterations);
     double step = 1.0, f_new = f;
     bool accepted = false;
     for (int trial = 0; trial < 12; ++trial, step *= 0.5) {
@@ -474,7 +449,7 @@ void lbfgs(Acvt& s, const AcvtOptions& o, AcvtReport& r, Clock::time_point start
         else
           w.p[a] = {base[a][0] + step * d[first[k]] * s.dir_[a][0], base[a][1] + step * d[first[k]] * s.dir_[a][1]};
       }
-      f_new = s.energy_if_valid();
+      f_new = fixed_regions ? s.energy_if_valid<true>() : s.energy_if_valid<false>();
       if (std::isnan(f_new)) {
         ++r.rejected_moves;
         continue;
@@ -502,17 +477,16 @@ void lbfgs(Acvt& s, const AcvtOptions& o, AcvtReport& r, Clock::time_point start
     }
     r.moves += static_cast<long>(mv.size());
     // The line search holds the metric fixed (the energy whose gradient it
-    // follows; comparing energies under the moved metric would favour moving
-    // generators to where the metric is small, i.e. coarsening). Then the
-    // metric at the new positions, reconnection, and the regions again.
-    for (const int a : mv) s.refresh_metric(a);
-    // Reconnection after every lbfgs_reconnect_every-th step and the last
-    // (the regions stay a partition of the domain on any valid
-    // triangulation in between; a vertex's moves since the last flips
-    // are all tested then, its epoch kept).
-    const int every = std::max(1, o.lbfgs_reconnect_every);
-    if (o.reconnect && ((it + 1) % every == 0 || it + 1 == o.iterations)) s.reconnect();
-    f_new = s.accumulate();
+    // follows; comparing energies under the moved metric would favour
+    // moving generators to where the metric is small, i.e. coarsening), and
+    // so do the steps between reconnections: there the regions of the
+    // accepted trial are the next iterate's. At a reconnection, the metric
+    // at the new positions, the flips, and the regions again.
+    if (!fixed_regions) {
+      for (const int a : mv) s.refresh_metric(a);
+      if (o.reconnect) s.reconnect();
+      f_new = s.accumulate();
+    }
     gradient(g_new);
     // The correction pairs' storage is recycled: two fresh vectors of n
     // doubles per iteration cost page faults at 10⁶ vertices.

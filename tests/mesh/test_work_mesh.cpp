@@ -6,6 +6,7 @@
 
 #include "coadapt/mesh/domain.hpp"
 #include "test_util.hpp"
+#include "voronoi_regions.hpp"
 #include "work_mesh.hpp"
 
 using namespace coadapt;
@@ -86,4 +87,58 @@ TEST(WorkMesh, MovesNeverInvert) {
   EXPECT_GT(accepted, 0);
   EXPECT_LT(accepted, tried);  // some random moves would invert: refused
   expect_valid(w, "moves");
+}
+
+// The ACVT's closed-form regions of a triangle obtuse in M against the
+// triangle clipped by the metric bisectors, on random anisotropic metrics
+// (anisotropy up to 10⁴) and triangles obtuse at a random vertex; and the
+// three regions partition the triangle.
+TEST(VoronoiRegions, ObtuseClosedFormMatchesClipping) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1), ang(0, 3.141592653589793);
+  int tested = 0;
+  for (int trial = 0; trial < 20000 && tested < 2000; ++trial) {
+    const double th = ang(rng), l1 = std::pow(10.0, 2 * u(rng)), l2 = std::pow(10.0, 2 * u(rng));
+    const double c = std::cos(th), s = std::sin(th);
+    const Tensor2 M{l1 * c * c + l2 * s * s, (l1 - l2) * c * s, l1 * s * s + l2 * c * c};
+    Point2 P[3];
+    for (auto& p : P) p = {u(rng), u(rng)};
+    const double area2 = (P[1][0] - P[0][0]) * (P[2][1] - P[0][1]) - (P[1][1] - P[0][1]) * (P[2][0] - P[0][0]);
+    if (area2 < 1e-3) continue;  // positively oriented, not degenerate
+    for (int o = 0; o < 3; ++o) {
+      const Point2 &po = P[o], &pj = P[(o + 1) % 3], &pk = P[(o + 2) % 3];
+      detail::RegionMoments r[3];
+      if (!detail::obtuse_regions(po, pj, pk, M, r[0], r[1], r[2])) continue;
+      ++tested;
+      const Point2* z[3] = {&po, &pj, &pk};
+      double sum = 0;
+      for (int i = 0; i < 3; ++i) {
+        const auto ref = detail::clipped_region(*z[i], *z[(i + 1) % 3], *z[(i + 2) % 3], M);
+        const double scale = area2 * (1 + std::abs(M.m11) + std::abs(M.m22));
+        EXPECT_NEAR(r[i].a2, ref.a2, 1e-9 * area2) << "trial " << trial << " vertex " << i;
+        EXPECT_NEAR(r[i].sx6, ref.sx6, 1e-9 * area2 * 6) << "trial " << trial;
+        EXPECT_NEAR(r[i].sy6, ref.sy6, 1e-9 * area2 * 6) << "trial " << trial;
+        EXPECT_NEAR(r[i].energy24(M), ref.energy24(M), 1e-8 * scale * 24) << "trial " << trial;
+        EXPECT_GE(r[i].a2, 0) << "trial " << trial;
+        sum += r[i].a2;
+      }
+      EXPECT_NEAR(sum, area2, 1e-12 * area2);
+    }
+  }
+  EXPECT_GT(tested, 1000);
+}
+
+// Not obtuse at the vertex asked: nothing is written, false.
+TEST(VoronoiRegions, ObtuseClosedFormRefusesOtherTriangles) {
+  detail::RegionMoments r[3];
+  r[0].a2 = 42;
+  // Right-angled at the origin in the identity metric (dᵀMd' = 0): not obtuse.
+  EXPECT_FALSE(detail::obtuse_regions({0, 0}, {1, 0}, {0, 1}, Tensor2{}, r[0], r[1], r[2]));
+  EXPECT_EQ(r[0].a2, 42);
+  // Obtuse at the origin but negatively oriented.
+  EXPECT_FALSE(detail::obtuse_regions({0, 0}, {-1, 0.2}, {1, 0.2}, Tensor2{}, r[0], r[1], r[2]));
+  // Obtuse at the origin, positively oriented; the same triangle in a
+  // metric 100× coarser along x is acute there.
+  EXPECT_TRUE(detail::obtuse_regions({0, 0}, {1, 0.2}, {-1, 0.2}, Tensor2{}, r[0], r[1], r[2]));
+  EXPECT_FALSE(detail::obtuse_regions({0, 0}, {1, 0.2}, {-1, 0.2}, Tensor2{1e-4, 0, 1}, r[0], r[1], r[2]));
 }

@@ -43,12 +43,15 @@ struct AcvtOptions {
   bool isotropic = false;
   bool reconnect = true;      ///< anisotropic Delaunay flips after each iteration (ACVDT)
   int lbfgs_memory = 7;
-  /// L-BFGS: the flips after every k-th step and after the last (Lloyd:
-  /// after every sweep). Measured on bench_acvt's 54k-vertex mesh
-  /// (--reconnect-every 1 / 2): the energies after 8, 10, 30 and 50
-  /// iterations agree within 0.01 % (1.410051 / 1.410047e-1 after 8,
-  /// 1.391010 / 1.390964e-1 after 50), for 12 % less ACVT time
-  /// (bench_remesh --sizes all, alternating runs).
+  /// L-BFGS: the flips, and the metric sampled at the moved vertices,
+  /// after every k-th step and after the last (Lloyd: after every sweep);
+  /// the steps in between keep the regions of their line search's accepted
+  /// trial. Measured on bench_acvt's 54k-vertex mesh (--reconnect-every
+  /// 1 / 2): the energies after 8, 10, 30 and 50 iterations agree within
+  /// 0.01 % (1.410051 / 1.410054e-1 after 8, 1.391010 / 1.390958e-1 after
+  /// 50), for 12 % less ACVT time (bench_remesh --sizes all, alternating
+  /// runs) and 10 % fewer ACVT instructions (callgrind). k = 3: 0.07 %
+  /// higher after 8, q_min 0.448 against 0.492 after 30.
   int lbfgs_reconnect_every = 2;
 };
 
