@@ -226,9 +226,15 @@ void AdaptiveRun::State::cycle(int k) {
       ro.exact_vertices = static_cast<int>(std::lround(target));
       ro.exact_tolerance = file.adaptation.exact_count_tolerance;
     }
+    // K-Delaunay mode: the remesher's unit mesh of M without its ACVT;
+    // the ACVT runs after the flips to K⁻¹-Delaunay, on the connectivity
+    // the solver will use (below).
+    const bool k_connectivity = coadapt && shape.k_delaunay;
+    const int acvt_iterations = ro.acvt.iterations;
+    if (k_connectivity) ro.acvt.iterations = 0;
     RemeshReport rr;
     mesh = remesh(previous_unit_mesh ? *previous_unit_mesh : previous_mesh, background, ro, &rr);
-    if (coadapt && shape.k_delaunay) {
+    if (k_connectivity) {
       // Delaunay in K⁻¹: the P1 stiffness matrix is an M-matrix (exactly
       // for a constant K), hence the discrete maximum principle.
       const AnalyticMetric k_inverse([&](const Point2& p) {
@@ -237,6 +243,30 @@ void AdaptiveRun::State::cycle(int k) {
       });
       unit_mesh = mesh;
       rec.coadaptation["k_delaunay_flips"] = static_cast<double>(delaunay_reconnect(mesh, k_inverse));
+      // Then the ACVT of M's energy with its reconnection Delaunay in K⁻¹:
+      // the generators move to where the K⁻¹-Delaunay triangles suit M,
+      // which the remesher's ACVT (reconnecting in M) cannot see. Lloyd's
+      // sweeps: L-BFGS's curvature pairs come from an energy that the
+      // reconnection in another metric changes between steps. Measured on
+      // dmp-aniso against two 512k-vertex references (H¹ / energy / L²):
+      // - 32k vertices (8 cycles): 0.208/0.217 → 0.189/0.193, 0.358/0.327
+      //   → 0.332/0.299, 3.8/4.2e-5 → 3.2/3.5e-5; H¹ 1.06× error-only's
+      //   → 0.96× (the mean of the two). L-BFGS here: H¹ 0.197/0.201.
+      // - 27k (6 cycles from 700, growth 2.5): H¹ 0.247/0.277 → 0.227/0.257,
+      //   0.99× → 0.92× error-only's.
+      // The same mesh time (no ACVT in the remesher); AMG iterations 12 →
+      // 15. Lloyd 4 / 16 iterations: H¹ 0.193/0.198, 0.190/0.191. Exact
+      // K⁻¹-Delaunay flips last (the ACVT's flips test only around the
+      // vertices it moved far).
+      if (acvt_iterations > 0) {
+        AcvtOptions ko = ro.acvt;
+        ko.method = AcvtMethod::Lloyd;
+        ko.iterations = acvt_iterations;
+        ko.connectivity = &k_inverse;
+        optimize_acvt(mesh, background, ko);
+        rec.coadaptation["k_delaunay_flips_after_acvt"] =
+            static_cast<double>(delaunay_reconnect(mesh, k_inverse));
+      }
     }
     // The remesher's own count, before the adjustment to the target.
     const double measured_excess = (mesh.n_vertices() - rr.count_adjustment) / asked - 1;

@@ -42,6 +42,11 @@ public:
     classify();
     if (o_.isotropic)
       for (auto& m : w_.m) m = Tensor2{};  // Euclidean Delaunay reconnection
+    else if (o_.connectivity) {
+      connectivity_hint_.assign(w_.n_vertex_slots(), 0);
+      for (int a = 0; a < w_.n_vertex_slots(); ++a)
+        if (!w_.vdead[a]) w_.m[a] = o_.connectivity->at(w_.p[a], connectivity_hint_[a]);
+    }
   }
 
   /// A_i = ∫_{V_i} ρM, b_i = ∫_{V_i} ρMx and E over the Voronoi regions
@@ -219,7 +224,9 @@ public:
     if (fm_[a].quad(dx, dy) < kResampleShare * kResampleShare) return;
     fm_[a] = w_.metric_at(w_.p[a], a);
     sampled_at_[a] = w_.p[a];
-    w_.m[a] = o_.isotropic ? Tensor2{} : fm_[a];
+    w_.m[a] = o_.isotropic       ? Tensor2{}
+              : o_.connectivity ? o_.connectivity->at(w_.p[a], connectivity_hint_[a])
+                                : fm_[a];
     w_.touched[a] = w_.epoch;
   }
 
@@ -243,6 +250,7 @@ public:
   std::vector<int> movable_;                    ///< vertices that move
   std::vector<std::array<double, 2>> dir_;      ///< segment direction of boundary vertices
   std::vector<int> ball_;
+  std::vector<int> connectivity_hint_;          ///< point-location hints in o_.connectivity
 
 private:
   void classify() {

@@ -288,6 +288,50 @@ TEST(Remesh, DelaunayReconnectInKInverseMakesAnMMatrix) {
   EXPECT_LE(largest_interior_offdiagonal(iso, Tensor2{1, 0, 1}), 1e-12);
 }
 
+// The ACVT of one metric with its reconnection Delaunay in another (the
+// loop's K-Delaunay mode: generators from the error metric M, connectivity
+// from K⁻¹): the energy of M goes down, the mesh stays valid with its
+// boundary, and the connectivity stays (nearly) K⁻¹-Delaunay; reconnecting
+// in M instead would undo it.
+TEST(Acvt, ReconnectionInAnotherMetricKeepsThatConnectivity) {
+  const Mesh input = triangulate(Domain::rectangle_with_hole(0, 1, 0, 1, 0.4, 0.6, 0.4, 0.6), {0.2});
+  // Stretched along x, i.e. not aligned with K's directions (±45°).
+  const AnalyticMetric M([](const Point2& p) {
+    const double hy = 0.004 + 0.03 * std::abs(p[1] - 0.5);
+    return Tensor2{1 / (0.03 * 0.03), 0, 1 / (hy * hy)};
+  });
+  RemeshOptions o;
+  o.acvt.iterations = 0;
+  const Tensor2 K{500.5, 499.5, 500.5};
+  const AnalyticMetric k_inverse([&](const Point2&) { return inverse(K); });
+  Mesh start = remesh(input, M, o);
+  ASSERT_GT(delaunay_reconnect(start, k_inverse), start.n_triangles() / 10);
+  for (const AcvtMethod method : {AcvtMethod::Lloyd, AcvtMethod::Lbfgs}) {
+    Mesh m = start;
+    AcvtOptions a;
+    a.method = method;
+    a.iterations = 8;
+    a.connectivity = &k_inverse;
+    const auto r = optimize_acvt(m, M, a);
+    ASSERT_TRUE(m.check().ok) << m.check().message;
+    EXPECT_EQ(m.n_vertices(), start.n_vertices());
+    EXPECT_EQ(m.vertex_kinds, start.vertex_kinds);
+    EXPECT_NEAR(m.area(), start.area(), 1e-12);
+    // (Measured: 3.09 -> 1.42 Lloyd, 1.92 L-BFGS; the reconnection in K⁻¹
+    // may raise M's energy, so no monotonicity is asked.)
+    EXPECT_LT(r.energy.back(), 0.8 * r.energy.front());
+    // The ACVT's flips test only around the vertices that moved far: a
+    // few remain for the exact reconnection.
+    EXPECT_LT(delaunay_reconnect(m, k_inverse), m.n_triangles() / 50);
+    EXPECT_LE(largest_interior_offdiagonal(m, K), 1e-12);
+    // Reconnecting in M: far from K⁻¹-Delaunay.
+    Mesh own = start;
+    a.connectivity = nullptr;
+    optimize_acvt(own, M, a);
+    EXPECT_GT(delaunay_reconnect(own, k_inverse), own.n_triangles() / 10);
+  }
+}
+
 TEST(Acvt, LloydEnergyNeverIncreases) {
   const auto field = linear2d(2e-3, 0.03);
   RemeshOptions o;

@@ -42,6 +42,11 @@ struct AcvtOptions {
   /// ρ = det M (= h⁻⁴ for M = h⁻² I, i.e. ρ = h^{−(d+2)}).
   bool isotropic = false;
   bool reconnect = true;      ///< anisotropic Delaunay flips after each iteration (ACVDT)
+  /// The reconnection's flips Delaunay in this metric instead of the
+  /// optimised one (null: the optimised one); e.g. K⁻¹ for meshes whose
+  /// connectivity must stay K⁻¹-Delaunay (M-matrix) while the generators
+  /// follow the error metric.
+  const MetricField* connectivity = nullptr;
   int lbfgs_memory = 7;
   /// L-BFGS: the flips, and the metric sampled at the moved vertices,
   /// after every k-th step and after the last (Lloyd: after every sweep);
