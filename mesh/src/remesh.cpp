@@ -125,12 +125,18 @@ double work_expected_vertices(const WorkMesh& w, double scale) {
 /// More vertices than this factor times 2C/√3 (plus 2000): no unit mesh exists.
 constexpr double kUnrealisableFactor = 8;
 // From 10⁴ vertices on, the passes stop when fewer than 1/kCleanupShare of
-// the vertices changed: the last passes (0.9 % down to 0.1 % changes at 10⁶
-// vertices) each cost a sizeable share of a growth pass, and the clean-up
-// after the ACVT treats the same edges anyway. Measured on bench_remesh
-// --sizes all: 1000 → 100 saves 5 % at 1.5M triangles (three alternating
-// runs each), edge lengths and qualities within ±0.001.
-constexpr long kCleanupShare = 100;
+// the vertices changed: the last passes each cost a sizeable share of a
+// growth pass (the smoothing of the one before touched most vertices: on
+// the 174k-triangle circle, passes 6–8 with 3.6 %, 1.3 % and 0.4 % changes
+// took 0.25 s of 1.18), and the clean-up after the ACVT treats the same
+// edges anyway. Measured on bench_remesh --sizes all: 1000 → 100 saved 5 %
+// at 1.5M triangles (three alternating runs each); 100 → 25 (4 %) saves 7 %
+// of the instructions on the circles up to 174k triangles and 3.8 % on
+// linear-2d's up to 107k (callgrind), quality means −0.0009…−0.0004, unit
+// fractions −0.0001, counts +0.2…+0.3 % of 2C/√3. From 5000 vertices on
+// instead of 10⁴: the 18k-triangle circle's quality mean 0.9629 → 0.9616,
+// too close to the 0.96 target.
+constexpr long kCleanupShare = 25;
 // A pass splitting more than 1/kGrowthShare of the vertices is followed by
 // one smoothing sweep instead of RemeshOptions::smoothing_sweeps: most of
 // what it smooths is split again by the next pass (and the ACVT ends it
