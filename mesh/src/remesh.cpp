@@ -137,6 +137,11 @@ constexpr double kUnrealisableFactor = 8;
 // instead of 10⁴: the 18k-triangle circle's quality mean 0.9629 → 0.9616,
 // too close to the 0.96 target.
 constexpr long kCleanupShare = 25;
+// Below 10⁴ vertices the passes stop when fewer than 1/kTailShare of the
+// vertices changed: the 18k-triangle circle ran 5 passes of 5–13 changes
+// (their splits and collapses undoing each other). Measured: −4.9 % of its
+// instructions (callgrind), the same count, quality mean and unit fraction.
+constexpr long kTailShare = 500;
 // A pass splitting more than 1/kGrowthShare of the vertices is followed by
 // one smoothing sweep instead of RemeshOptions::smoothing_sweeps: most of
 // what it smooths is split again by the next pass (and the ACVT ends it
@@ -469,11 +474,13 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
       options.progress(detail::concat("remesh pass ", pass + 1, ": ", w.n_live_vertices(), " vertices, ", ns,
                                       " splits, ", nc, " collapses"));
     // Converged, or a handful of splits and collapses undoing each other;
-    // from 10⁴ vertices on, fewer than 1 % changes (kCleanupShare: the
+    // from 10⁴ vertices on, fewer than 4 % changes (kCleanupShare: the
     // clean-up after the ACVT optimisation takes care of the rest).
     const long changes = ns + nc;
     if (changes == 0) break;
     if (changes <= w.n_live_vertices() / 1000 && changes >= last_changes) break;
+    // Below 10⁴ vertices: fewer than 0.2 % changes (kTailShare).
+    if (changes <= w.n_live_vertices() / kTailShare) break;
     if (w.n_live_vertices() >= 10000 && changes <= w.n_live_vertices() / kCleanupShare) break;
     last_changes = changes;
   }
