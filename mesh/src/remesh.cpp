@@ -137,10 +137,12 @@ constexpr double kUnrealisableFactor = 8;
 // instead of 10⁴: the 18k-triangle circle's quality mean 0.9629 → 0.9616,
 // too close to the 0.96 target.
 constexpr long kCleanupShare = 25;
-// Below 10⁴ vertices the passes stop when fewer than 1/kTailShare of the
-// vertices changed: the 18k-triangle circle ran 5 passes of 5–13 changes
-// (their splits and collapses undoing each other). Measured: −4.9 % of its
-// instructions (callgrind), the same count, quality mean and unit fraction.
+// At any size the passes stop when fewer than 1/kTailShare of the vertices
+// changed (below 10⁴ vertices the only share rule): the 18k-triangle circle
+// ran 5 passes of 5–13 changes (their splits and collapses undoing each
+// other). Measured: −4.9 % of its instructions (callgrind), the same count,
+// quality mean and unit fraction. (It subsumes the rule before it: stop at
+// ≤ 0.1 % changes when they no longer fall.)
 constexpr long kTailShare = 500;
 // A pass splitting more than 1/kGrowthShare of the vertices is followed by
 // one smoothing sweep instead of RemeshOptions::smoothing_sweeps: most of
@@ -407,7 +409,6 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
     done.splits += w.stats.splits, done.collapses += w.stats.collapses;
     done.flips += w.stats.flips, done.moves += w.stats.moves;
   };
-  long last_changes = -1;
   int ordered_at = wp->n_live_vertices();
   double asked = 0;  // 2C/√3 on the working mesh
   // Epochs: pass k stamps what it changes with epoch k + 2 (the working
@@ -473,16 +474,14 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
     if (options.progress)
       options.progress(detail::concat("remesh pass ", pass + 1, ": ", w.n_live_vertices(), " vertices, ", ns,
                                       " splits, ", nc, " collapses"));
-    // Converged, or a handful of splits and collapses undoing each other;
-    // from 10⁴ vertices on, fewer than 4 % changes (kCleanupShare: the
-    // clean-up after the ACVT optimisation takes care of the rest).
+    // Converged, or fewer than 0.2 % changes (kTailShare: a handful of
+    // splits and collapses undoing each other); from 10⁴ vertices on, fewer
+    // than 4 % (kCleanupShare). The clean-up after the ACVT optimisation
+    // takes care of the rest.
     const long changes = ns + nc;
     if (changes == 0) break;
-    if (changes <= w.n_live_vertices() / 1000 && changes >= last_changes) break;
-    // Below 10⁴ vertices: fewer than 0.2 % changes (kTailShare).
     if (changes <= w.n_live_vertices() / kTailShare) break;
     if (w.n_live_vertices() >= 10000 && changes <= w.n_live_vertices() / kCleanupShare) break;
-    last_changes = changes;
   }
   // Too dense for its metric: every edge in the unit range, but short on
   // average. Midpoint splits of a symmetric start (a structured mesh in a
