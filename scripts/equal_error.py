@@ -15,7 +15,8 @@ def adapt_error(report):
 
 def time_to(errors, costs, target):
     """Cumulative cost (seconds, instructions) at which a loop's error first
-    reaches `target`, log-log interpolated between cycles (None if it never
+    reaches `target` from cycle 1 on (cycle 0, the initial mesh, is the same
+    in both loops), log-log interpolated between cycles (None if it never
     does)."""
     for k in range(1, len(errors)):
         if errors[k] <= target:

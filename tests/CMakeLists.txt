@@ -74,3 +74,9 @@ set_tests_properties(package.find_package_and_link PROPERTIES ENVIRONMENT "${COA
 if(COADAPT_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+
+# The equal-error interpolation of scripts/suite and scripts/suite-work.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME scripts.equal_error COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_equal_error.py)
+endif()
