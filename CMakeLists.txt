@@ -55,6 +55,7 @@ set(CMAKE_INSTALL_RPATH "${CMAKE_INSTALL_FULL_LIBDIR}")
 
 add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wall> $<$<COMPILE_LANGUAGE:CXX>:-Wextra>)
 
+add_subdirectory(common)
 add_subdirectory(mesh)
 add_subdirectory(solver)
 add_subdirectory(adapt)

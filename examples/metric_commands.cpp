@@ -2,19 +2,22 @@
 // command line (a medit .sol file on the mesh, or expressions of x and y).
 #include "metric_commands.hpp"
 
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <nlohmann/json.hpp>
 
-#include "coadapt/adapt/svg_plot.hpp"
-#include "coadapt/mesh/error.hpp"
+#include "coadapt/common/error.hpp"
+#include "coadapt/mesh/expression.hpp"
 #include "coadapt/mesh/io.hpp"
+#include "coadapt/mesh/mesh_svg.hpp"
 #include "coadapt/mesh/remesh.hpp"
 #include "coadapt/mesh/resources.hpp"
-#include "coadapt/solver/problem.hpp"
 
 namespace coadapt {
 
@@ -86,13 +89,7 @@ void write_json(const nlohmann::json& j, const std::string& path) {
 
 }  // namespace
 
-void add_metric_options(CLI::App* cmd, MetricArgs& a) {
-  cmd->add_option("--metric", a.sol, "metric at the mesh vertices: medit .sol, tensor (m11 m12 m22) or scalar size h");
-  cmd->add_option("--metric-expr", a.metric_expr, "metric \"m11; m12; m22\" as expressions of x, y");
-  cmd->add_option("--size-expr", a.size_expr, "sizes \"h1; h2; theta\": M = R(theta) diag(h1^-2, h2^-2) R(theta)^T");
-}
-
-std::shared_ptr<const MetricField> make_metric(const MetricArgs& a, const Mesh& mesh) {
+std::shared_ptr<const MetricField> make_metric(const MetricArgs& a, const Mesh& mesh, Metric* on_mesh) {
   const int given = !a.sol.empty() + !a.metric_expr.empty() + !a.size_expr.empty();
   COADAPT_CHECK(given == 1, "give exactly one of --metric FILE.sol, --metric-expr, --size-expr (", given, " given)");
   if (!a.metric_expr.empty()) return std::make_shared<ExpressionField>(a.metric_expr, false);
@@ -113,121 +110,181 @@ std::shared_ptr<const MetricField> make_metric(const MetricArgs& a, const Mesh& 
     for (int v = 0; v < f.n_vertices(); ++v) m.tensors[v] = {f.values[3 * v], f.values[3 * v + 1], f.values[3 * v + 2]};
   }
   m.validate(a.sol);
-  return std::make_shared<BackgroundMetric>(mesh, m);
+  auto field = std::make_shared<BackgroundMetric>(mesh, m);
+  if (on_mesh) *on_mesh = std::move(m);
+  return field;
 }
 
-int run_remesh(const RemeshArgs& a) {
-  const auto start = std::chrono::steady_clock::now();
-  COADAPT_CHECK(a.acvt >= 0 && a.acvt <= 100000, "--acvt ", a.acvt, " must lie in [0, 100000]");
-  COADAPT_CHECK(a.vertices >= 0 && std::isfinite(a.vertices), "--vertices ", a.vertices, " must be positive");
-  COADAPT_CHECK(a.vertices == 0 || a.vertices >= 3, "--vertices ", a.vertices, ": a mesh has at least 3 vertices");
-  COADAPT_CHECK(a.method == "lloyd" || a.method == "lbfgs", "--method '", a.method, "': lloyd | lbfgs");
-  COADAPT_CHECK(a.hmin >= 0 && a.hmax >= 0, "--hmin/--hmax must be positive (", a.hmin, ", ", a.hmax, ")");
-  COADAPT_CHECK(a.hmin == 0 || a.hmax == 0 || a.hmin <= a.hmax, "--hmin ", a.hmin, " is larger than --hmax ",
-                a.hmax);
-  COADAPT_CHECK(a.max_anisotropy == 0 || a.max_anisotropy >= 1, "--max-anisotropy ", a.max_anisotropy,
-                " must be >= 1");
-  COADAPT_CHECK(a.gradation == 0 || a.gradation > 1, "--gradation ", a.gradation, " must be > 1");
-  if (a.vertices > 0) check_vertex_budget(a.vertices, kRemeshBytesPerVertex, "--vertices");
-  const Mesh input = read_mesh(a.mesh);
-  std::shared_ptr<const MetricField> field = make_metric(a.metric, input);
-  // Check the metric on the input vertices first: a bad tensor is bad input.
-  (void)sample(*field, input);
-  // The metric on the input mesh refined until it resolves the field: its
-  // complexity (for --vertices and the memory check), and the discrete
-  // metric that bounds and gradation act on.
-  Mesh fine = input;
-  while (fine.n_triangles() < 200000) fine = refine_uniform(fine);
-  Metric discrete = sample(*field, fine);
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+/// The metric a remesh works with: the field it samples, and its discrete
+/// form on the input (refined until it resolves the field), on which the
+/// scaling, bounds and gradation act.
+struct RemeshMetric {
+  std::shared_ptr<const MetricField> field;
+  std::optional<Mesh> refined;  ///< the input refined, when it is coarser than 200k triangles
+  Metric discrete;              ///< on `refined`, else on the input
+};
+
+RemeshMetric prepare_metric(const RemeshArgs& a, const Mesh& input) {
+  RemeshMetric r;
+  Metric on_input;
+  r.field = make_metric(a.metric, input, &on_input);
+  // An expression is checked on the input vertices first: a bad tensor is bad input.
+  if (on_input.tensors.empty()) on_input = sample(*r.field, input);
+  if (input.n_triangles() < 200000) {
+    r.refined = input;
+    while (r.refined->n_triangles() < 200000) r.refined = refine_uniform(*r.refined);
+    r.discrete = sample(*r.field, *r.refined);
+  } else {
+    r.discrete = std::move(on_input);
+  }
+  const Mesh& fine = r.refined ? *r.refined : input;
   if (a.vertices > 0) {
-    const double alpha = scale_for_vertices(complexity(fine, discrete), a.vertices);
-    field = std::make_shared<ScaledField>(field, alpha);
-    for (auto& t : discrete.tensors) t = alpha * t;
+    const double alpha = scale_for_vertices(complexity(fine, r.discrete), a.vertices);
+    r.field = std::make_shared<ScaledField>(r.field, alpha);
+    for (auto& t : r.discrete.tensors) t = alpha * t;
   }
   const bool bounded = a.hmin > 0 || a.hmax > 0 || a.max_anisotropy > 0;
-  if (bounded) bound(discrete, a.hmin > 0 ? a.hmin : 1e-300, a.hmax > 0 ? a.hmax : 1e300,
-                     a.max_anisotropy > 0 ? a.max_anisotropy : 1e300);
-  if (a.gradation > 0) gradate(fine, discrete, a.gradation);
-  if (bounded || a.gradation > 0) field = std::make_shared<BackgroundMetric>(fine, discrete);
-  {
-    const double c = complexity(fine, discrete);
-    char text[160];
-    std::snprintf(text, sizeof text, "the metric (complexity %.3g; bound it with --hmin or scale it with --vertices)", c);
-    check_vertex_budget(expected_vertices(c), kRemeshBytesPerVertex, text);
+  if (bounded)
+    bound(r.discrete, a.hmin > 0 ? a.hmin : 1e-300, a.hmax > 0 ? a.hmax : 1e300,
+          a.max_anisotropy > 0 ? a.max_anisotropy : 1e300);
+  if (a.gradation > 0) gradate(fine, r.discrete, a.gradation);
+  if (bounded || a.gradation > 0) r.field = std::make_shared<BackgroundMetric>(fine, r.discrete);
+  const double c = complexity(fine, r.discrete);
+  char text[160];
+  std::snprintf(text, sizeof text, "the metric (complexity %.3g; bound it with --hmin or scale it with --vertices)",
+                c);
+  check_vertex_budget(expected_vertices(c), kRemeshBytesPerVertex, text);
+  return r;
+}
+
+/// The remesh itself; with --vertices N, exactly N vertices. A unit mesh
+/// has 2C/√3 vertices plus boundary and corner effects (+18 % at 1,000
+/// vertices): when the result is more than 5 % off, the scale is corrected
+/// by the achieved count and the input remeshed again (from the result,
+/// the band of unit lengths would hide a change of a few %), at most 3
+/// times; within 5 %, the remesher splits its longest or collapses its
+/// shortest edges to N.
+struct RemeshOutcome {
+  Mesh mesh;
+  RemeshReport report;
+  int corrections = 0;
+  long count_adjustment = 0;
+};
+
+RemeshOutcome remesh_to_target(const Mesh& input, RemeshMetric& metric, const RemeshOptions& o, double vertices) {
+  RemeshOutcome out;
+  RemeshReport& r = out.report;
+  out.mesh = remesh(input, *metric.field, o, &r);
+  const int target = o.exact_vertices;
+  if (target <= 0) return out;
+  double alpha = 1;
+  double total = r.time_s, total_acvt = r.acvt_time_s;
+  const bool realisable = r.message.rfind("the metric cannot be realised", 0) != 0;
+  while (realisable && out.corrections < 3 && out.mesh.n_vertices() != target) {
+    alpha *= vertices / out.mesh.n_vertices();
+    const auto scaled = std::make_shared<ScaledField>(metric.field, alpha);
+    RemeshReport again;
+    Mesh next = remesh(input, *scaled, o, &again);
+    total += again.time_s;
+    total_acvt += again.acvt_time_s;
+    out.mesh = std::move(next);
+    r = again;
+    ++out.corrections;
   }
+  if (alpha != 1) metric.field = std::make_shared<ScaledField>(metric.field, alpha);
+  out.count_adjustment = r.count_adjustment;
+  if (realisable && out.mesh.n_vertices() != target) {  // still more than 5 % off: adjust all the way
+    RemeshReport exact;
+    match_vertex_count(out.mesh, *metric.field, target, o, &exact);
+    total += exact.time_s;
+    out.count_adjustment += exact.count_adjustment;
+    if (exact.status == RemeshStatus::Degraded && r.status == RemeshStatus::Converged) {
+      r.status = RemeshStatus::Degraded;
+      r.message = exact.message;
+    }
+  }
+  r.time_s = total;
+  r.acvt_time_s = total_acvt;
+  return out;
+}
+
+/// The pictures asked for, beside `out`; returns their paths.
+std::vector<std::string> write_pictures(const RemeshArgs& a, const Mesh& out, const Metric& m) {
+  std::vector<std::string> written;
+  if (!a.vtu && !a.svg) return written;
+  const auto qualities = metric_qualities(out, m);
+  const std::string stem = stem_of(a.out);
+  if (a.vtu) {
+    std::vector<std::array<double, 3>> tensors(m.tensors.size());
+    std::vector<double> hmin(m.tensors.size()), hmax(m.tensors.size());
+    for (std::size_t v = 0; v < tensors.size(); ++v) {
+      const auto& t = m.tensors[v];
+      tensors[v] = {t.m11, t.m12, t.m22};
+      const auto e = eigen(t);
+      hmin[v] = 1 / std::sqrt(e.lambda1);
+      hmax[v] = 1 / std::sqrt(e.lambda2);
+    }
+    write_vtu(out, stem + ".vtu", {{"h_min", hmin}, {"h_max", hmax}}, {{"quality", qualities}},
+              {{"metric", tensors}});
+    written.push_back(stem + ".vtu");
+  }
+  if (a.svg) {
+    const std::string svg = mesh_svg(out, qualities);
+    write_file_atomically(stem + ".svg", [&](std::ostream& os) { os << svg; });
+    written.push_back(stem + ".svg");
+  }
+  return written;
+}
+
+}  // namespace
+
+int run_remesh(const RemeshArgs& a) {
+  const auto start = Clock::now();
+  // Ranges and choices are checked by the command line's validators (cli.cpp).
+  COADAPT_CHECK(a.hmin == 0 || a.hmax == 0 || a.hmin <= a.hmax, "--hmin ", a.hmin, " is larger than --hmax ",
+                a.hmax);
+  if (a.vertices > 0) check_vertex_budget(a.vertices, kRemeshBytesPerVertex, "--vertices");
+  const Mesh input = read_mesh(a.mesh);
+  const double read_s = seconds_since(start);
+  auto t = Clock::now();
+  RemeshMetric metric = prepare_metric(a, input);
+  const double metric_s = seconds_since(t);
+
   RemeshOptions o;
   o.acvt.iterations = a.acvt;
   o.acvt.method = a.method == "lloyd" ? AcvtMethod::Lloyd : AcvtMethod::Lbfgs;
   if (!a.quiet && ::isatty(2))
     o.progress = [](const std::string& s) { std::fprintf(stderr, "\r\033[K%s", s.c_str()), std::fflush(stderr); };
-  // --vertices N: exactly N vertices. A unit mesh has 2C/√3 vertices plus
-  // boundary and corner effects (+18 % at 1,000 vertices): when the result
-  // is more than 5 % off, the scale is corrected by the achieved count and
-  // the input remeshed again (from the result, the band of unit lengths
-  // would hide a change of a few %), at most 3 times; within 5 %, the
-  // remesher splits its longest or collapses its shortest edges to N.
-  const int target = a.vertices > 0 ? static_cast<int>(std::lround(a.vertices)) : 0;
-  o.exact_vertices = target;
-  RemeshReport r;
-  Mesh out = remesh(input, *field, o, &r);
-  int corrections = 0;
-  long count_adjustment = 0;
-  if (target > 0) {
-    double alpha = 1;
-    double total = r.time_s, total_acvt = r.acvt_time_s;
-    const bool realisable = r.message.rfind("the metric cannot be realised", 0) != 0;
-    while (realisable && corrections < 3 && out.n_vertices() != target) {
-      alpha *= a.vertices / out.n_vertices();
-      const auto scaled = std::make_shared<ScaledField>(field, alpha);
-      RemeshReport again;
-      Mesh next = remesh(input, *scaled, o, &again);
-      total += again.time_s;
-      total_acvt += again.acvt_time_s;
-      out = std::move(next);
-      r = again;
-      ++corrections;
-    }
-    if (alpha != 1) field = std::make_shared<ScaledField>(field, alpha);
-    count_adjustment = r.count_adjustment;
-    if (realisable && out.n_vertices() != target) {  // still more than 5 % off: adjust all the way
-      RemeshReport exact;
-      match_vertex_count(out, *field, target, o, &exact);
-      total += exact.time_s;
-      count_adjustment += exact.count_adjustment;
-      if (exact.status == RemeshStatus::Degraded && r.status == RemeshStatus::Converged) {
-        r.status = RemeshStatus::Degraded;
-        r.message = exact.message;
-      }
-    }
-    r.time_s = total;
-    r.acvt_time_s = total_acvt;
-  }
+  o.exact_vertices = a.vertices > 0 ? static_cast<int>(std::lround(a.vertices)) : 0;
+  const RemeshOutcome result = remesh_to_target(input, metric, o, a.vertices);
+  const Mesh& out = result.mesh;
+  const RemeshReport& r = result.report;
   if (o.progress) std::fprintf(stderr, "\r\033[K");
-  const Metric m = sample(*field, out);
+
+  t = Clock::now();
+  const Metric m = sample(*metric.field, out);
   const MetricMeshQuality q = measure(out, m);
-  const auto qualities = metric_qualities(out, m);
+  const double measure_s = seconds_since(t);
+  t = Clock::now();
   write_mesh(out, a.out);
-  const std::string stem = stem_of(a.out);
-  std::vector<std::array<double, 3>> tensors(m.tensors.size());
-  std::vector<double> hmin(m.tensors.size()), hmax(m.tensors.size());
-  for (std::size_t v = 0; v < tensors.size(); ++v) {
-    const auto& t = m.tensors[v];
-    tensors[v] = {t.m11, t.m12, t.m22};
-    const auto e = eigen(t);
-    hmin[v] = 1 / std::sqrt(e.lambda1);
-    hmax[v] = 1 / std::sqrt(e.lambda2);
-  }
-  write_vtu(out, stem + ".vtu", {{"h_min", hmin}, {"h_max", hmax}}, {{"quality", qualities}}, {{"metric", tensors}});
-  const std::string svg = mesh_svg(out, qualities);
-  write_file_atomically(stem + ".svg", [&](std::ostream& os) { os << svg; });
+  std::vector<std::string> outputs{a.out};
+  for (auto& p : write_pictures(a, out, m)) outputs.push_back(std::move(p));
+  const double write_s = seconds_since(t);
 
   nlohmann::json j = quality_json(q);
-  j["time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  j["time_s"] = seconds_since(start);
   j["remesh_s"] = r.time_s;
   j["acvt_s"] = r.acvt_time_s;
+  j["times"] = {{"read_s", read_s}, {"metric_s", metric_s}, {"remesh_s", r.time_s},
+                {"measure_s", measure_s}, {"write_s", write_s}};
   j["passes"] = r.passes;
-  j["count_corrections"] = corrections;
-  j["count_adjustment"] = count_adjustment;
+  j["count_corrections"] = result.corrections;
+  j["count_adjustment"] = result.count_adjustment;
   j["splits"] = r.splits;
   j["collapses"] = r.collapses;
   j["flips"] = r.flips;
@@ -236,7 +293,7 @@ int run_remesh(const RemeshArgs& a) {
   j["acvt"] = {{"method", a.method}, {"iterations", static_cast<int>(r.acvt.energy.size()) - 1},
                {"energy", r.acvt.energy}};
   j["input"] = {{"mesh", a.mesh}, {"n_vertices", input.n_vertices()}, {"n_triangles", input.n_triangles()}};
-  j["outputs"] = {a.out, stem + ".vtu", stem + ".svg"};
+  j["outputs"] = outputs;
   write_json(j, a.json);
   if (r.status != RemeshStatus::Converged) {
     std::fprintf(stderr, "coadapt: the remesher did not reach the metric (%s); the best valid mesh was written\n",
@@ -249,7 +306,7 @@ int run_remesh(const RemeshArgs& a) {
 int run_quality(const QualityArgs& a) {
   const auto start = std::chrono::steady_clock::now();
   const Mesh mesh = read_mesh(a.mesh);
-  const auto field = make_metric(a.metric, mesh);
+  const auto field = make_metric(a.metric, mesh, nullptr);
   const MetricMeshQuality q = measure(mesh, sample(*field, mesh));
   nlohmann::json j = quality_json(q);
   j["time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -1,8 +1,5 @@
 #pragma once
-// The remesh and quality commands of the coadapt driver.
-#include <CLI/CLI.hpp>
-#include <unistd.h>
-
+// The mesh commands of the coadapt driver: remesh, quality, convert.
 #include <memory>
 #include <string>
 
@@ -21,6 +18,7 @@ struct RemeshArgs {
   int acvt = AcvtOptions{}.iterations;
   double vertices = 0;
   double hmin = 0, hmax = 0, max_anisotropy = 0, gradation = 0;  ///< 0: not given
+  bool vtu = false, svg = false;  ///< pictures beside --out, only when asked
   bool quiet = false;
 };
 
@@ -33,12 +31,11 @@ struct QualityArgs {
   MetricArgs metric;
 };
 
-/// --metric / --metric-expr / --size-expr.
-void add_metric_options(CLI::App* cmd, MetricArgs& a);
-/// The metric field the options describe (exactly one must be given).
-std::shared_ptr<const MetricField> make_metric(const MetricArgs& a, const Mesh& mesh);
+/// The metric field the options describe (exactly one must be given); for a
+/// .sol file, also its tensors on `mesh` when `on_mesh` is given.
+std::shared_ptr<const MetricField> make_metric(const MetricArgs& a, const Mesh& mesh, Metric* on_mesh = nullptr);
 
-/// Exit status as in INTERFACE.md (2 when the remesher could not reach the metric).
+/// Exit status as in docs/cli.md (2 when the remesher could not reach the metric).
 int run_remesh(const RemeshArgs& a);
 int run_quality(const QualityArgs& a);
 /// `coadapt convert IN OUT`: a 2D or 3D mesh between .mesh, .msh (and .vtu out).

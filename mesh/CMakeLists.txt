@@ -6,11 +6,13 @@ find_library(GMSH_LIBRARY gmsh REQUIRED)
 add_library(coadapt_mesh
   src/acvt.cpp
   src/domain.cpp
-  src/gmsh_io.cpp
+  src/expression.cpp
+  src/gmsh_loader.cpp
   src/medit_io.cpp
   src/metric.cpp
   src/mesh.cpp
   src/mesh_files.cpp
+  src/mesh_svg.cpp
   src/predicates.cpp
   src/quality.cpp
   src/remesh.cpp
@@ -26,8 +28,26 @@ target_include_directories(coadapt_mesh PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(coadapt_mesh PUBLIC cxx_std_17)
-target_link_libraries(coadapt_mesh PRIVATE CGAL::CGAL ${GMSH_LIBRARY})
-target_include_directories(coadapt_mesh SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
+find_package(PNG REQUIRED)
+find_library(MUPARSER_LIBRARY muparser REQUIRED)
+find_path(MUPARSER_INCLUDE_DIR muParser.h REQUIRED)
+target_link_libraries(coadapt_mesh PUBLIC coadapt::common PRIVATE CGAL::CGAL ${MUPARSER_LIBRARY} PNG::PNG ${CMAKE_DL_LIBS})
+target_include_directories(coadapt_mesh SYSTEM PRIVATE ${MUPARSER_INCLUDE_DIR})
+
+# Gmsh files through a plugin loaded on first use (gmsh_io.cpp says why);
+# a static build links it in.
+if(BUILD_SHARED_LIBS)
+  add_library(coadapt_gmsh MODULE src/gmsh_io.cpp)
+  target_link_libraries(coadapt_gmsh PRIVATE coadapt_mesh ${GMSH_LIBRARY})
+  target_include_directories(coadapt_gmsh SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
+  set_target_properties(coadapt_gmsh PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_LIBRARY_OUTPUT_DIRECTORY})
+  target_compile_definitions(coadapt_mesh PRIVATE COADAPT_GMSH_PLUGIN="$<TARGET_FILE_NAME:coadapt_gmsh>")
+  install(TARGETS coadapt_gmsh LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+else()
+  target_sources(coadapt_mesh PRIVATE src/gmsh_io.cpp)
+  target_link_libraries(coadapt_mesh PRIVATE ${GMSH_LIBRARY})
+  target_include_directories(coadapt_mesh SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
+endif()
 # The remesher's small geometric helpers live in several files: let the
 # optimiser inline across them.
 include(CheckIPOSupported)

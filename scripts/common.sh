@@ -10,7 +10,7 @@ export CCACHE_BASEDIR=${CCACHE_BASEDIR:-$COADAPT_ROOT}
 # Debian 12 packages coadapt builds with (DEPENDENCIES.md).
 COADAPT_PACKAGES=(cmake ninja-build g++ ccache pkg-config
   libdeal.ii-dev libhypre-dev libcgal-dev libeigen3-dev
-  libgmsh-dev nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
+  libgmsh-dev libmuparser-dev libpng-dev nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
   openmpi-bin libopenmpi-dev librsvg2-bin python3-meshio)
 
 coadapt_ensure_packages() {

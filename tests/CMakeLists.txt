@@ -28,11 +28,14 @@ function(coadapt_test name)
     COADAPT_PROBLEMS_DIR="${PROJECT_SOURCE_DIR}/examples/problems"
     COADAPT_BINARY="$<TARGET_FILE:coadapt>")
   target_link_libraries(${name} PRIVATE coadapt_test_main coadapt::adapt GTest::gtest ${T_LIBS})
+  if(TARGET coadapt_gmsh)
+    add_dependencies(${name} coadapt_gmsh)
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "${COADAPT_TEST_ENV}" TIMEOUT ${COADAPT_TEST_TIMEOUT})
 endfunction()
 
 coadapt_test(test_mesh mesh/test_mesh.cpp mesh/test_domain.cpp mesh/test_medit.cpp mesh/test_metric.cpp
-  mesh/test_remesh.cpp mesh/test_work_mesh.cpp mesh/test_formats.cpp LIBS ${GMSH_LIBRARY})
+  mesh/test_remesh.cpp mesh/test_work_mesh.cpp mesh/test_formats.cpp mesh/test_mesh_svg.cpp LIBS ${GMSH_LIBRARY})
 target_include_directories(test_mesh PRIVATE ${PROJECT_SOURCE_DIR}/mesh/src)
 target_include_directories(test_mesh SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
 target_compile_definitions(test_mesh PRIVATE COADAPT_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

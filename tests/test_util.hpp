@@ -6,7 +6,7 @@
 #include <fstream>
 #include <string>
 
-#include "coadapt/mesh/error.hpp"
+#include "coadapt/common/error.hpp"
 
 namespace coadapt::test {
 

@@ -13,7 +13,7 @@
 #include "coadapt/adapt/error_metric.hpp"
 #include "coadapt/adapt/estimators.hpp"
 #include "coadapt/adapt/svg_plot.hpp"
-#include "coadapt/mesh/error.hpp"
+#include "coadapt/common/error.hpp"
 #include "coadapt/mesh/io.hpp"
 #include "coadapt/mesh/quality.hpp"
 #include "coadapt/mesh/remesh.hpp"

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <unordered_map>
 
-#include "coadapt/mesh/error.hpp"
+#include "coadapt/common/error.hpp"
 
 namespace coadapt {
 

@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "coadapt/mesh/error.hpp"
+#include "coadapt/common/error.hpp"
 
 namespace coadapt {
 

@@ -10,7 +10,7 @@
 
 #include "coadapt/adapt/svg_plot.hpp"
 #include "coadapt/mesh/domain.hpp"
-#include "coadapt/mesh/error.hpp"
+#include "coadapt/common/error.hpp"
 #include "coadapt/mesh/io.hpp"
 #include "coadapt/mesh/quality.hpp"
 #include "coadapt/solver/fe_problem.hpp"

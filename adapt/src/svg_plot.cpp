@@ -9,7 +9,7 @@
 #include <cstdio>
 #include <sstream>
 
-#include "coadapt/mesh/error.hpp"
+#include "coadapt/common/error.hpp"
 #include "coadapt/mesh/io.hpp"
 
 namespace coadapt {
@@ -197,52 +197,6 @@ std::string work_precision_svg(const StudyReport& co, const StudyReport& eo) {
   } else {
     o << "<text x='480' y='200' font-size='13' text-anchor='middle'>no error data</text>\n";
   }
-  o << "</svg>\n";
-  return o.str();
-}
-
-std::string mesh_svg(const Mesh& mesh, const std::vector<double>& values, int max_triangles) {
-  double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
-  for (const auto& p : mesh.points) {
-    x0 = std::min(x0, p[0]);
-    x1 = std::max(x1, p[0]);
-    y0 = std::min(y0, p[1]);
-    y1 = std::max(y1, p[1]);
-  }
-  const double size = 800, scale = size / std::max(x1 - x0, y1 - y0);
-  const double w = (x1 - x0) * scale + 20, h = (y1 - y0) * scale + 20;
-  auto X = [&](double x) { return f(10 + (x - x0) * scale); };
-  auto Y = [&](double y) { return f(10 + (y1 - y) * scale); };
-  std::ostringstream o;
-  o << "<svg xmlns='http://www.w3.org/2000/svg' width='" << f(w) << "' height='" << f(h)
-    << "'>\n<rect width='100%' height='100%' fill='white'/>\n";
-  const bool full = mesh.n_triangles() <= max_triangles;
-  if (full) {
-    const double stroke = std::min(0.6, 400.0 / std::sqrt(std::max(1, mesh.n_triangles())));
-    o << "<g stroke='#222' stroke-width='" << f(stroke) << "'>\n";
-    for (int t = 0; t < mesh.n_triangles(); ++t) {
-      const auto& tri = mesh.triangles[t];
-      std::string fill = "#eef";
-      if (static_cast<int>(values.size()) == mesh.n_triangles()) {
-        const double v = std::clamp(values[t], 0.0, 1.0);
-        char buf[32];
-        std::snprintf(buf, sizeof buf, "hsl(%d,70%%,60%%)", static_cast<int>(120 * v));
-        fill = buf;
-      }
-      o << "<polygon fill='" << fill << "' points='";
-      for (const int v : tri) o << X(mesh.points[v][0]) << ',' << Y(mesh.points[v][1]) << ' ';
-      o << "'/>\n";
-    }
-    o << "</g>\n";
-  }
-  o << "<g stroke='black' stroke-width='1.5'>\n";
-  for (const auto& e : mesh.edges)
-    o << "<line x1='" << X(mesh.points[e[0]][0]) << "' y1='" << Y(mesh.points[e[0]][1])
-      << "' x2='" << X(mesh.points[e[1]][0]) << "' y2='" << Y(mesh.points[e[1]][1]) << "'/>\n";
-  o << "</g>\n";
-  if (!full)
-    o << "<text x='20' y='30' font-size='14'>" << mesh.n_triangles()
-      << " triangles: too many to draw, boundary only</text>\n";
   o << "</svg>\n";
   return o.str();
 }

@@ -20,7 +20,7 @@
 #include <cmath>
 #include <deque>
 
-#include "coadapt/mesh/error.hpp"
+#include "coadapt/common/error.hpp"
 #include "coadapt/mesh/remesh.hpp"
 #include "voronoi_regions.hpp"
 #include "work_mesh.hpp"

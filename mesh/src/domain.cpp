@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <limits>
 
-#include "coadapt/mesh/error.hpp"
+#include "coadapt/common/error.hpp"
 #include "token_reader.hpp"
 
 namespace coadapt {

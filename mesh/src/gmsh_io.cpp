@@ -1,4 +1,7 @@
-// Gmsh .msh files through the gmsh library (libgmsh, Debian's gmsh 4.8).
+// Gmsh .msh files through the gmsh library (libgmsh, Debian's gmsh 4.8),
+// built as the plugin libcoadapt_gmsh that coadapt_mesh loads on the first
+// .msh file: libgmsh brings ≈ 90 shared libraries (OpenCASCADE, FLTK, X11),
+// a tenth of a second that no other command should pay at start-up.
 //
 // The library keeps one global model, so every use goes through `Session`:
 // it serialises access, initialises gmsh once (no terminal output, no
@@ -24,8 +27,9 @@
 #include <set>
 #include <unistd.h>
 
-#include "coadapt/mesh/error.hpp"
+#include "coadapt/common/error.hpp"
 #include "coadapt/mesh/io.hpp"
+#include "gmsh_plugin.hpp"
 #include "mesh_file_helpers.hpp"
 
 // Present when a sanitizer runtime is linked (weak: null otherwise).
@@ -406,7 +410,7 @@ std::map<std::size_t, int> used_nodes(const RawGmsh& raw, const std::set<int>& t
 
 }  // namespace
 
-int detail::gmsh_dimension(const std::string& path) {
+int gmsh_dimension(const std::string& path) {
   const RawGmsh raw = read_raw(path);
   if (has_type(raw, 4)) return 3;
   for (const auto& [tag, p] : raw.nodes)
@@ -414,7 +418,7 @@ int detail::gmsh_dimension(const std::string& path) {
   return 2;
 }
 
-Mesh read_gmsh_mesh(const std::string& path) {
+Mesh read_gmsh(const std::string& path) {
   const RawGmsh raw = read_raw(path);
   check_blocks(path, raw);
   COADAPT_CHECK(!has_type(raw, 4), path, ": a 3D mesh with tetrahedra; this command needs a 2D triangle mesh");
@@ -451,7 +455,7 @@ Mesh read_gmsh_mesh(const std::string& path) {
   return mesh;
 }
 
-VolumeMesh read_gmsh_volume_mesh(const std::string& path) {
+VolumeMesh read_gmsh_volume(const std::string& path) {
   const RawGmsh raw = read_raw(path);
   check_blocks(path, raw);
   COADAPT_CHECK(has_type(raw, 4) || has_type(raw, 2), path, ": no tetrahedra or triangles in the file");
@@ -573,7 +577,7 @@ void add_corners(const std::vector<int>& corners, std::size_t& next_element) {
 
 }  // namespace
 
-void write_gmsh_mesh(const Mesh& mesh, const std::string& path) {
+void write_gmsh(const Mesh& mesh, const std::string& path) {
   mesh.validate(path);
   check_positive(mesh.edge_markers, path, "edge marker");
   Session session;
@@ -597,7 +601,7 @@ void write_gmsh_mesh(const Mesh& mesh, const std::string& path) {
   write_model(path);
 }
 
-void write_gmsh_volume_mesh(const VolumeMesh& mesh, const std::string& path) {
+void write_gmsh_volume(const VolumeMesh& mesh, const std::string& path) {
   mesh.validate(path);
   check_positive(mesh.edge_markers, path, "edge marker");
   const bool volume = !mesh.tetrahedra.empty();
@@ -622,3 +626,9 @@ void write_gmsh_volume_mesh(const VolumeMesh& mesh, const std::string& path) {
 }
 
 }  // namespace coadapt
+
+extern "C" COADAPT_GMSH_EXPORT const coadapt::detail::GmshIo* coadapt_gmsh_io() {
+  static const coadapt::detail::GmshIo io{coadapt::gmsh_dimension, coadapt::read_gmsh, coadapt::read_gmsh_volume,
+                                          coadapt::write_gmsh, coadapt::write_gmsh_volume};
+  return &io;
+}

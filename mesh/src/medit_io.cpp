@@ -5,7 +5,7 @@
 #include <fstream>
 #include <unistd.h>
 
-#include "coadapt/mesh/error.hpp"
+#include "coadapt/common/error.hpp"
 #include "coadapt/mesh/io.hpp"
 #include "mesh_file_helpers.hpp"
 #include "token_reader.hpp"

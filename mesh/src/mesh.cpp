@@ -6,7 +6,7 @@
 #include <map>
 #include <numeric>
 
-#include "coadapt/mesh/error.hpp"
+#include "coadapt/common/error.hpp"
 
 namespace coadapt {
 

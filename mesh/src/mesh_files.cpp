@@ -2,7 +2,7 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "coadapt/mesh/error.hpp"
+#include "coadapt/common/error.hpp"
 #include "coadapt/mesh/io.hpp"
 #include "mesh_file_helpers.hpp"
 

@@ -8,7 +8,7 @@
 #include <cmath>
 #include <memory>
 
-#include "coadapt/mesh/error.hpp"
+#include "coadapt/common/error.hpp"
 #include "work_mesh.hpp"
 
 namespace coadapt {

@@ -12,7 +12,7 @@
 #include <fstream>
 #include <string>
 
-#include "coadapt/mesh/error.hpp"
+#include "coadapt/common/error.hpp"
 
 namespace coadapt {
 

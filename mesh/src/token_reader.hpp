@@ -3,6 +3,9 @@
 // Private to coadapt::mesh.
 
 #include <cerrno>
+#include <charconv>
+#include <limits>
+#include <string_view>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -10,27 +13,40 @@
 #include <string>
 #include <vector>
 
-#include "coadapt/mesh/error.hpp"
+#include "coadapt/common/error.hpp"
 
 namespace coadapt::detail {
 
 class TokenReader {
 public:
-  /// Opens `path`; `#` starts a comment to the end of the line.
+  /// Reads `path` whole; `#` starts a comment to the end of the line.
+  /// Tokens are views into that buffer (a std::string per token made
+  /// reading a 185k-vertex mesh take 0.3 s).
   explicit TokenReader(const std::string& path) : path_(path) {
-    std::ifstream in(path);
+    std::ifstream in(path, std::ios::binary);
     COADAPT_CHECK(in.good(), path, ": cannot open file for reading");
-    std::string line;
-    int number = 0;
-    while (std::getline(in, line)) {
-      ++number;
-      const auto hash = line.find('#');
-      if (hash != std::string::npos) line.erase(hash);
-      std::istringstream ls(line);
-      std::string tok;
-      while (ls >> tok) tokens_.push_back({tok, number});
+    std::ostringstream all;
+    all << in.rdbuf();
+    data_ = std::move(all).str();
+    int line = 1;
+    const char* p = data_.data();
+    const char* const end = p + data_.size();
+    while (p < end) {
+      const char c = *p;
+      if (c == '\n') {
+        ++line, ++p;
+      } else if (c == '#') {
+        while (p < end && *p != '\n') ++p;
+      } else if (c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f') {
+        ++p;
+      } else {
+        const char* b = p;
+        while (p < end && !is_space(*p) && *p != '#') ++p;
+        tokens_.push_back({static_cast<std::size_t>(b - data_.data()), static_cast<std::size_t>(p - b), line});
+      }
     }
-    last_line_ = number;
+    // The line count of std::getline: a final newline ends the last line.
+    last_line_ = data_.empty() ? 0 : (data_.back() == '\n' ? line - 1 : line);
   }
 
   bool done() const { return pos_ >= tokens_.size(); }
@@ -42,33 +58,48 @@ public:
   /// Location prefix for messages: "file:line: ".
   std::string where() const { return concat(path_, ":", line(), ": "); }
 
-  const std::string& peek() const {
+  std::string peek() const {
     COADAPT_CHECK(!done(), where(), "unexpected end of file");
-    return tokens_[pos_].text;
+    return std::string(view(tokens_[pos_]));
   }
   std::string next(const char* what) {
     COADAPT_CHECK(!done(), where(), "unexpected end of file, expected ", what);
-    return tokens_[pos_++].text;
+    return std::string(view(tokens_[pos_++]));
   }
   long long next_int(const char* what) {
-    const int l = line();
-    const std::string t = next(what);
-    char* end = nullptr;
+    COADAPT_CHECK(!done(), where(), "unexpected end of file, expected ", what);
+    const Token& tok = tokens_[pos_++];
+    const std::string_view t = view(tok);
+    long long v = 0;
+    const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
+    if (r.ec == std::errc() && r.ptr == t.data() + t.size()) return v;
+    // Forms from_chars does not take ("+3"): the C library decides.
+    const std::string text(t);
+    char* e = nullptr;
     errno = 0;
-    const long long v = std::strtoll(t.c_str(), &end, 10);
-    COADAPT_CHECK(end && *end == '\0' && errno == 0, path_, ":", l, ": expected an integer (",
-                  what, "), found '", t, "'");
+    v = std::strtoll(text.c_str(), &e, 10);
+    COADAPT_CHECK(e && *e == '\0' && errno == 0, path_, ":", tok.line, ": expected an integer (", what,
+                  "), found '", text, "'");
     return v;
   }
   double next_double(const char* what) {
-    const int l = line();
-    const std::string t = next(what);
-    char* end = nullptr;
-    errno = 0;
-    const double v = std::strtod(t.c_str(), &end);
-    COADAPT_CHECK(end && *end == '\0' && errno != ERANGE, path_, ":", l,
-                  ": expected a number (", what, "), found '", t, "'");
-    COADAPT_CHECK(std::isfinite(v), path_, ":", l, ": ", what, " is not finite ('", t, "')");
+    COADAPT_CHECK(!done(), where(), "unexpected end of file, expected ", what);
+    const Token& tok = tokens_[pos_++];
+    const std::string_view t = view(tok);
+    double v = 0;
+    const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
+    if (!(r.ec == std::errc() && r.ptr == t.data() + t.size() && std::isfinite(v) &&
+          (v == 0 || std::abs(v) >= std::numeric_limits<double>::min()))) {
+      // Forms from_chars does not take ("+1.5", hexadecimal) and every
+      // error: the C library decides, as it always did.
+      const std::string text(t);
+      char* e = nullptr;
+      errno = 0;
+      v = std::strtod(text.c_str(), &e);
+      COADAPT_CHECK(e && *e == '\0' && errno != ERANGE, path_, ":", tok.line, ": expected a number (", what,
+                    "), found '", text, "'");
+      COADAPT_CHECK(std::isfinite(v), path_, ":", tok.line, ": ", what, " is not finite ('", text, "')");
+    }
     return v;
   }
   /// Next integer checked to lie in [lo, hi].
@@ -99,10 +130,15 @@ public:
 
 private:
   struct Token {
-    std::string text;
+    std::size_t begin, length;
     int line;
   };
+  static bool is_space(char c) {
+    return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f';
+  }
+  std::string_view view(const Token& t) const { return std::string_view(data_).substr(t.begin, t.length); }
   std::string path_;
+  std::string data_;
   std::vector<Token> tokens_;
   std::size_t pos_ = 0;
   int last_line_ = 0;

@@ -16,7 +16,7 @@
 #include <unordered_map>
 
 #include "coadapt/mesh/domain.hpp"
-#include "coadapt/mesh/error.hpp"
+#include "coadapt/common/error.hpp"
 
 namespace coadapt {
 

@@ -1,6 +1,6 @@
 #include <cstdio>
 
-#include "coadapt/mesh/error.hpp"
+#include "coadapt/common/error.hpp"
 #include "coadapt/mesh/io.hpp"
 
 namespace coadapt {

@@ -7,7 +7,7 @@
 #include <chrono>
 #include <cmath>
 
-#include "coadapt/mesh/error.hpp"
+#include "coadapt/common/error.hpp"
 #include "linear_solver_backends.hpp"
 
 namespace coadapt {

@@ -27,7 +27,7 @@
 #include <set>
 #include <unordered_map>
 
-#include "coadapt/mesh/error.hpp"
+#include "coadapt/common/error.hpp"
 #include "coadapt/mesh/io.hpp"
 #include "dealii_messages.hpp"
 

@@ -12,7 +12,7 @@
 #include <utility>
 #include <vector>
 
-#include "coadapt/mesh/error.hpp"
+#include "coadapt/common/error.hpp"
 #include "coadapt/solver/mpi.hpp"
 #include "linear_solver_backends.hpp"
 

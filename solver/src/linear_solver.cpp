@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "coadapt/mesh/error.hpp"
+#include "coadapt/common/error.hpp"
 #include "linear_solver_backends.hpp"
 
 namespace coadapt {

@@ -13,7 +13,7 @@
 #include <type_traits>
 
 #include "coadapt/mesh/domain.hpp"
-#include "coadapt/mesh/error.hpp"
+#include "coadapt/common/error.hpp"
 #include "dealii_messages.hpp"
 
 namespace coadapt {

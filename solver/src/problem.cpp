@@ -1,8 +1,5 @@
-// Expressions of a problem through deal.II's FunctionParser (muParser).
+// A problem's coefficients and data, compiled from its expressions.
 #include "coadapt/solver/problem.hpp"
-
-#include <deal.II/base/function_parser.h>
-#include <deal.II/base/point.h>
 
 #include <algorithm>
 #include <cctype>
@@ -11,126 +8,14 @@
 #include <set>
 #include <sstream>
 
-#include "coadapt/mesh/error.hpp"
-#include "dealii_messages.hpp"
+#include "coadapt/common/error.hpp"
 
 namespace coadapt {
 
 namespace {
 
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r\n");
-  if (b == std::string::npos) return "";
-  return s.substr(b, s.find_last_not_of(" \t\r\n") - b + 1);
-}
-
-std::vector<std::string> split(const std::string& s, char sep) {
-  std::vector<std::string> out;
-  std::string cur;
-  std::istringstream in(s);
-  while (std::getline(in, cur, sep)) out.push_back(trim(cur));
-  if (!s.empty() && s.back() == sep) out.push_back("");
-  return out;
-}
-
-/// Identifiers of an expression (to tell constants from functions of x, y).
-std::set<std::string> identifiers(const std::string& e) {
-  std::set<std::string> ids;
-  for (std::size_t i = 0; i < e.size();) {
-    const auto c = static_cast<unsigned char>(e[i]);
-    if (std::isalpha(c) || c == '_') {
-      std::size_t j = i;
-      while (j < e.size() && (std::isalnum(static_cast<unsigned char>(e[j])) || e[j] == '_')) ++j;
-      ids.insert(e.substr(i, j - i));
-      i = j;
-    } else if (std::isdigit(c) || c == '.') {
-      // Skip a number including an exponent such as 1e-3.
-      std::size_t j = i;
-      while (j < e.size() && (std::isdigit(static_cast<unsigned char>(e[j])) || e[j] == '.')) ++j;
-      if (j < e.size() && (e[j] == 'e' || e[j] == 'E')) {
-        ++j;
-        if (j < e.size() && (e[j] == '+' || e[j] == '-')) ++j;
-        while (j < e.size() && std::isdigit(static_cast<unsigned char>(e[j]))) ++j;
-      }
-      i = j;
-    } else {
-      ++i;
-    }
-  }
-  return ids;
-}
-
-/// One scalar expression of x, y; constant expressions are evaluated once.
-class Expression {
-public:
-  Expression() = default;
-  Expression(const std::string& key, const std::string& text,
-             const std::map<std::string, double>& constants)
-      : key_(key), text_(trim(text)) {
-    COADAPT_CHECK(!text_.empty(), prefix(), ": the expression is empty");
-    parser_ = std::make_unique<dealii::FunctionParser<2>>(1);
-    try {
-      const SilenceCerr quiet;
-      parser_->initialize("x,y", text_, constants);
-      const auto ids = identifiers(text_);
-      constant_ = !ids.count("x") && !ids.count("y");
-      // Evaluate once: undefined names and type errors surface here.
-      value_ = parser_->value(dealii::Point<2>(0.5, 0.5));
-    } catch (const dealii::ExceptionBase& e) {
-      throw InputError(detail::concat(prefix(), ": cannot parse '", text_, "': ", dealii_message(e)));
-    } catch (const std::exception& e) {
-      throw InputError(detail::concat(prefix(), ": cannot parse '", text_, "': ", e.what()));
-    }
-    if (constant_)
-      COADAPT_CHECK(std::isfinite(value_), prefix(), ": '", text_, "' evaluates to ", value_);
-  }
-  bool valid() const { return parser_ != nullptr; }
-  /// Problem-file keys are named "Problem/key"; others (--metric-expr) as given.
-  std::string prefix() const {
-    return key_.rfind("--", 0) == 0 ? key_ : "Problem/" + key_;
-  }
-  bool constant() const { return constant_; }
-  const std::string& text() const { return text_; }
-
-  double operator()(const Point2& p) const {
-    if (constant_) return value_;
-    const double v = parser_->value(dealii::Point<2>(p[0], p[1]));
-    if (!std::isfinite(v))
-      throw InputError(detail::concat(prefix(), ": '", text_, "' evaluates to ",
-                                      std::isnan(v) ? "NaN" : (v > 0 ? "+inf" : "-inf"), " at (", p[0],
-                                      ", ", p[1], ")"));
-    return v;
-  }
-
-private:
-  std::string key_, text_;
-  std::unique_ptr<dealii::FunctionParser<2>> parser_;
-  bool constant_ = false;
-  double value_ = 0;
-};
-
-std::map<std::string, double> parse_constants(const std::string& text) {
-  std::map<std::string, double> constants{{"pi", M_PI}, {"Pi", M_PI}};
-  if (trim(text).empty()) return constants;
-  for (const auto& item : split(text, ',')) {
-    if (item.empty()) continue;
-    const auto eq = item.find('=');
-    COADAPT_CHECK(eq != std::string::npos, "Problem/constants: '", item,
-                  "' is not of the form name=value");
-    const std::string name = trim(item.substr(0, eq));
-    const std::string value = trim(item.substr(eq + 1));
-    COADAPT_CHECK(!name.empty() && (std::isalpha(static_cast<unsigned char>(name[0])) || name[0] == '_'),
-                  "Problem/constants: '", name, "' is not a valid name");
-    COADAPT_CHECK(name != "x" && name != "y" && name != "z", "Problem/constants: '", name,
-                  "' is a coordinate, not a constant");
-    // A constant may be an expression of the constants before it.
-    const Expression e("constants", value, constants);
-    COADAPT_CHECK(e.constant(), "Problem/constants: ", name, " = '", value,
-                  "' depends on x or y");
-    constants[name] = e({0, 0});
-  }
-  return constants;
-}
+using detail::split;
+using detail::trim;
 
 struct MarkerSet {
   bool all = false;
@@ -156,29 +41,6 @@ MarkerSet parse_markers(const std::string& key, const std::string& text) {
 }
 
 }  // namespace
-
-struct ExpressionList::Impl {
-  std::vector<Expression> e;
-};
-
-ExpressionList::ExpressionList(const std::string& text, int n, const std::string& what,
-                               const std::string& constants)
-    : impl_(std::make_unique<Impl>()) {
-  const auto c = parse_constants(constants);
-  const auto parts = split(text, ';');
-  COADAPT_CHECK(static_cast<int>(parts.size()) == n, what, ": expected ", n,
-                " expressions separated by ';', found ", parts.size(), " in '", text, "'");
-  for (const auto& part : parts) impl_->e.emplace_back(what, part, c);
-}
-ExpressionList::~ExpressionList() = default;
-ExpressionList::ExpressionList(ExpressionList&&) noexcept = default;
-
-std::vector<double> ExpressionList::operator()(const Point2& p) const {
-  std::vector<double> out;
-  out.reserve(impl_->e.size());
-  for (const auto& e : impl_->e) out.push_back(e(p));
-  return out;
-}
 
 struct Problem::Impl {
   ProblemSpec spec;

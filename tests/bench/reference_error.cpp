@@ -16,7 +16,7 @@
 
 #include "coadapt/adapt/estimators.hpp"
 #include "coadapt/adapt/recovery.hpp"
-#include "coadapt/mesh/error.hpp"
+#include "coadapt/common/error.hpp"
 #include "coadapt/mesh/io.hpp"
 #include "coadapt/mesh/mesh.hpp"
 

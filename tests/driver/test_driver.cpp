@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
 #include "coadapt/mesh/io.hpp"
@@ -126,7 +127,7 @@ TEST(Driver, RemeshAndQuality) {
   const std::string size = " --size-expr '0.05; 0.004+2*(0.05-0.004)*abs(y-0.5); 0'";
   const Outcome r = run_coadapt(dir, "remesh --mesh in.mesh" + size + " --out r/out.mesh --json r.json --quiet");
   ASSERT_EQ(r.status, 0) << r.err;
-  for (const char* f : {"r/out.mesh", "r/out.vtu", "r/out.svg", "r.json"}) EXPECT_TRUE(fs::exists(dir / f)) << f;
+  for (const char* f : {"r/out.mesh", "r.json"}) EXPECT_TRUE(fs::exists(dir / f)) << f;
   const auto j = nlohmann::json::parse(slurp(dir / "r.json"));
   for (const char* k : {"n_vertices", "n_triangles", "complexity", "unit_edge_fraction", "edge_length_min",
                         "edge_length_mean", "edge_length_max", "quality_min", "quality_mean", "inverted", "time_s"})
@@ -160,6 +161,31 @@ TEST(Driver, RemeshAndQuality) {
   EXPECT_EQ(run_coadapt(dir, "remesh --mesh in.mesh --metric m.sol --out s.mesh --quiet").status, 0);
 }
 
+TEST(Driver, RemeshWritesOnlyTheMeshAndTheJsonAskedFor) {
+  const auto dir = test::temp_dir();
+  ASSERT_EQ(run_coadapt(dir, "mesh " + problem("poisson") + " --out in.mesh").status, 0);
+  const std::string size = " --size-expr '0.05; 0.01; 0'";
+  const auto listing = [](const fs::path& d) {
+    std::set<std::string> names;
+    for (const auto& e : fs::directory_iterator(d)) names.insert(e.path().filename().string());
+    return names;
+  };
+  fs::create_directories(dir / "a");
+  ASSERT_EQ(run_coadapt(dir, "remesh --mesh in.mesh" + size + " --out a/out.mesh --quiet").status, 0);
+  EXPECT_EQ(listing(dir / "a"), (std::set<std::string>{"out.mesh"}));
+  fs::create_directories(dir / "b");
+  ASSERT_EQ(run_coadapt(dir, "remesh --mesh in.mesh" + size + " --out b/out.mesh --json b/r.json --quiet").status, 0);
+  EXPECT_EQ(listing(dir / "b"), (std::set<std::string>{"out.mesh", "r.json"}));
+  fs::create_directories(dir / "c");
+  const Outcome c = run_coadapt(dir, "remesh --mesh in.mesh" + size + " --out c/out.mesh --json c/r.json --vtu --svg --quiet");
+  ASSERT_EQ(c.status, 0) << c.err;
+  EXPECT_EQ(listing(dir / "c"), (std::set<std::string>{"out.mesh", "out.svg", "out.vtu", "r.json"}));
+  const auto j = nlohmann::json::parse(slurp(dir / "c" / "r.json"));
+  EXPECT_EQ(j["outputs"].size(), 3u);
+  EXPECT_EQ(slurp(dir / "c" / "out.vtu").rfind("<?xml", 0), 0u);
+  EXPECT_NE(slurp(dir / "c" / "out.svg").find("<polygon"), std::string::npos);
+}
+
 TEST(Driver, BadMetricsAreNamed) {
   const auto dir = test::temp_dir();
   ASSERT_EQ(run_coadapt(dir, "mesh " + problem("poisson") + " --out in.mesh").status, 0);
@@ -175,7 +201,8 @@ TEST(Driver, BadMetricsAreNamed) {
       {"--metric-expr '1; 0'", "--metric-expr: expected 3 expressions"},
       {"--size-expr '0.1; x-0.5; 0'", "--size-expr: sizes"},
       {"--size-expr '0.1; sqrt(x-2); 0'", "--size-expr: 'sqrt(x-2)' evaluates to"},
-      {"--metric-expr '1; 0; 1' --size-expr '1; 1; 0'", "give exactly one of"},
+      {"--metric-expr '1; 0; 1' --size-expr '1; 1; 0'", "--metric-expr excludes --size-expr"},
+      {"", "give exactly one of"},
   };
   for (const auto& [args, needle] : cases) {
     SCOPED_TRACE(args);
@@ -322,7 +349,7 @@ TEST(Driver, ImpossibleParametersAreRefused) {
   expect_bad_input(dir, "remesh --mesh in.mesh --size-expr '1e-9; 1e-9; 0' --out never.mesh",
                    "the metric (complexity 1e+18; bound it with --hmin or scale it with --vertices)", "never.mesh");
   expect_bad_input(dir, "remesh --mesh in.mesh --size-expr '0.1; 0.1; 0' --gradation 0.5 --out never.mesh",
-                   "--gradation 0.5 must be > 1", "never.mesh");
+                   "--gradation: 0.5 must be > 1", "never.mesh");
 }
 
 TEST(Driver, SolverBreakdownKeepsAFiniteResult) {

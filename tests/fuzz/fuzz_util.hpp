@@ -11,7 +11,7 @@
 #include <fstream>
 #include <string>
 
-#include "coadapt/mesh/error.hpp"
+#include "coadapt/common/error.hpp"
 
 namespace coadapt::fuzz {
 

@@ -7,6 +7,7 @@
 
 #include "coadapt/adapt/convergence_table.hpp"
 #include "coadapt/mesh/mesh.hpp"
+#include "coadapt/mesh/mesh_svg.hpp"
 
 namespace coadapt {
 
@@ -19,12 +20,6 @@ std::string convergence_svg(const StudyReport& report, int degree);
 /// estimate seconds), co-adapted vs error-only; and cumulative solve time
 /// against n_dofs.
 std::string work_precision_svg(const StudyReport& coadapted, const StudyReport& error_only);
-
-/// The mesh drawn to scale, triangles coloured by `cell_values` (e.g. quality,
-/// from red at 0 to green at 1) when given; at most `max_triangles` are drawn
-/// (a larger mesh is drawn as its outline and a note).
-std::string mesh_svg(const Mesh& mesh, const std::vector<double>& cell_values = {},
-                     int max_triangles = 200000);
 
 /// Writes `svg` to `path` (atomically) and, where `rsvg-convert` (Debian
 /// librsvg2-bin) is installed, the same picture as PNG beside it (PATH.png

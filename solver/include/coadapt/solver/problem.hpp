@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "coadapt/mesh/expression.hpp"
 #include "coadapt/mesh/mesh.hpp"
 
 namespace coadapt {
@@ -26,26 +27,6 @@ struct ProblemSpec {
   std::string neumann_markers;             ///< comma list
   std::string neumann_value = "0";         ///< K∇u·n
   std::string solution_bounds;             ///< "lo, hi" (maximum principle), optional
-};
-
-/// A list of muParser expressions of x and y separated by ';' (e.g. the
-/// `--metric-expr "m11; m12; m22"` of the command line), evaluated together.
-class ExpressionList {
-public:
-  /// \param text the expressions; \param n_expressions how many there must be;
-  /// \param what names them in messages; \param constants "name=value, ...".
-  /// \throws InputError for a wrong count or an expression that does not parse.
-  ExpressionList(const std::string& text, int n_expressions, const std::string& what,
-                 const std::string& constants = "");
-  ~ExpressionList();
-  ExpressionList(ExpressionList&&) noexcept;
-  /// The values at p. \throws InputError naming the expression and the point
-  /// when a value is NaN or infinite.
-  std::vector<double> operator()(const Point2& p) const;
-
-private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
 };
 
 /// Compiled expressions of a `ProblemSpec`. Evaluation is not thread-safe.
