@@ -135,9 +135,14 @@ RemeshMetric prepare_metric(const RemeshArgs& a, const Mesh& input) {
   r.field = make_metric(a.metric, input, &on_input);
   // An expression is checked on the input vertices first: a bad tensor is bad input.
   if (on_input.tensors.empty()) on_input = sample(*r.field, input);
-  if (input.n_triangles() < 200000) {
+  // The discrete metric resolves the field on 200k triangles where it
+  // decides the result (scaling, bounds, gradation); for the memory check
+  // alone, 50k suffice.
+  const bool shaped = a.vertices > 0 || a.hmin > 0 || a.hmax > 0 || a.max_anisotropy > 0 || a.gradation > 0;
+  const int resolution = shaped ? 200000 : 50000;
+  if (input.n_triangles() < resolution) {
     r.refined = input;
-    while (r.refined->n_triangles() < 200000) r.refined = refine_uniform(*r.refined);
+    while (r.refined->n_triangles() < resolution) r.refined = refine_uniform(*r.refined);
     r.discrete = sample(*r.field, *r.refined);
   } else {
     r.discrete = std::move(on_input);
