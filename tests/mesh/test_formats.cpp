@@ -230,7 +230,7 @@ TEST(Formats, MetricsIn3DUseMmgTensorOrder) {
   write_medit_sol(f, path);
   const std::string text = slurp(path);
   EXPECT_NE(text.find("Dimension 3"), std::string::npos);
-  EXPECT_NE(text.find("\n1 0.10000000000000001 2 0.20000000000000001 0.29999999999999999 3\n"),
+  EXPECT_NE(text.find("\n1 0.1 2 0.2 0.3 3\n"),
             std::string::npos)
       << text;
   const VertexField g = read_medit_sol(path);
