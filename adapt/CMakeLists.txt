@@ -4,10 +4,11 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
 add_library(coadapt_adapt
   src/adaptive_loop.cpp
-  src/coadaptation.cpp
   src/convergence_table.cpp
+  src/diagnostics.cpp
   src/error_metric.cpp
   src/estimators.cpp
+  src/policy.cpp
   src/recovery.cpp
   src/study.cpp
   src/svg_plot.cpp)

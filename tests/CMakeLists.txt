@@ -21,7 +21,7 @@ target_link_libraries(coadapt_test_main PUBLIC coadapt::solver GTest::gtest)
 # test by test with CTest.
 include(GoogleTest)
 function(coadapt_test name)
-  cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
+  cmake_parse_arguments(T "" "" "LIBS;LABELS" ${ARGN})
   add_executable(${name} ${T_UNPARSED_ARGUMENTS})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
@@ -31,18 +31,19 @@ function(coadapt_test name)
   if(TARGET coadapt_gmsh)
     add_dependencies(${name} coadapt_gmsh)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "${COADAPT_TEST_ENV}" TIMEOUT ${COADAPT_TEST_TIMEOUT})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "${COADAPT_TEST_ENV}"
+    TIMEOUT ${COADAPT_TEST_TIMEOUT} LABELS "${T_LABELS}")
 endfunction()
 
 coadapt_test(test_mesh mesh/test_mesh.cpp mesh/test_domain.cpp mesh/test_medit.cpp mesh/test_metric.cpp
-  mesh/test_remesh.cpp mesh/test_work_mesh.cpp mesh/test_formats.cpp mesh/test_mesh_svg.cpp LIBS ${GMSH_LIBRARY})
+  mesh/test_remesh.cpp mesh/test_work_mesh.cpp mesh/test_formats.cpp mesh/test_mesh_svg.cpp mesh/test_acvt.cpp mesh/test_expression.cpp LIBS ${GMSH_LIBRARY})
 target_include_directories(test_mesh PRIVATE ${PROJECT_SOURCE_DIR}/mesh/src)
 target_include_directories(test_mesh SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
 target_compile_definitions(test_mesh PRIVATE COADAPT_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 # GMP (a CGAL dependency): exact rationals, the reference of the orientation filter test.
 target_link_libraries(test_mesh PRIVATE gmp)
 coadapt_test(test_solver solver/test_problem_file.cpp solver/test_fe.cpp solver/test_linear_solver.cpp)
-coadapt_test(test_adapt adapt/test_recovery.cpp adapt/test_policy.cpp)
+coadapt_test(test_adapt adapt/test_recovery.cpp adapt/test_policy.cpp adapt/test_adaptive_loop.cpp)
 # Convergence-table regression (own main: --update-expected).
 add_executable(test_regression regression/test_regression.cpp)
 target_compile_definitions(test_regression PRIVATE
@@ -51,8 +52,11 @@ target_compile_definitions(test_regression PRIVATE
 target_link_libraries(test_regression PRIVATE coadapt::adapt GTest::gtest nlohmann_json::nlohmann_json)
 gtest_discover_tests(test_regression DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "${COADAPT_TEST_ENV}" TIMEOUT ${COADAPT_TEST_TIMEOUT})
 
-coadapt_test(test_driver driver/test_driver.cpp driver/test_stress.cpp LIBS nlohmann_json::nlohmann_json)
+coadapt_test(test_driver driver/test_driver.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_driver coadapt)
+# The long stress cases: `ctest -LE stress` leaves them out of a quick run.
+coadapt_test(test_stress driver/test_stress.cpp LIBS nlohmann_json::nlohmann_json LABELS stress)
+add_dependencies(test_stress coadapt)
 
 # Two ranks: the distributed AMG solve equals the one-rank solve.
 add_executable(test_mpi solver/test_mpi.cpp)

@@ -9,9 +9,10 @@
 #include <limits>
 #include <sstream>
 
-#include "coadapt/adapt/coadaptation.hpp"
 #include "coadapt/adapt/error_metric.hpp"
 #include "coadapt/adapt/estimators.hpp"
+#include "coadapt/adapt/policy.hpp"
+#include "coadapt/adapt/recovery.hpp"
 #include "coadapt/adapt/svg_plot.hpp"
 #include "coadapt/common/error.hpp"
 #include "coadapt/mesh/io.hpp"
@@ -102,7 +103,25 @@ int rows_with_positive_offdiagonal(const CsrMatrix& A) {
 
 }  // namespace
 
-// One run of the loop, a cycle at a time (see AdaptiveRun).
+// What one cycle computes and hands from phase to phase.
+struct CycleWork {
+  std::optional<FeProblem> fe;
+  LinearSolverOptions solver;
+  double c_stop = 0;       // balanced stopping's norm factor (0: the stop is off)
+  int positive_rows = 0;   // M-matrix violations by row
+  double count_s = 0;      // their count's time (the co-adapted loop's work)
+  NodalField u;
+  std::optional<MeshTopology> topology;
+  ErrorEstimate zz, residual, zz_energy, residual_l2, interpolation;
+  std::vector<Tensor2> Q;  // the error model of u_h: the next metric's source
+  std::vector<double> cell_error;
+  QualityStats quality;
+};
+
+// One run of the loop, a cycle at a time (see AdaptiveRun). A cycle is
+//   next_mesh → assemble_and_solve → diagnose_matrix → estimate → errors →
+//   observe_and_decide → write → advance,
+// each phase below in that order.
 struct AdaptiveRun::State {
   State(const ProblemFile& f, const StudyOptions& o)
       : file(f),
@@ -137,7 +156,37 @@ struct AdaptiveRun::State {
     if (options.progress)
       options.progress(detail::concat(coadapt ? "" : "error-only ", "cycle ", k + 1, "/", n, ": ", phase));
   }
-  void cycle(int k);
+
+  void cycle(int k) {
+    CycleRecord rec;
+    rec.cycle = k;
+    CycleWork w;
+    if (k > 0) next_mesh(k, rec);
+    rec.n_vertices = mesh.n_vertices();
+    rec.n_cells = mesh.n_triangles();
+    rec.times.mesh_s = mesh_s;
+    assemble_and_solve(k, rec, w);
+    diagnose_matrix(k, rec, w);
+    estimate(k, rec, w);
+    errors(k, rec, w);
+    measure_shape(rec, w);
+    observe_and_decide(rec, w);
+    write(k, w);
+    advance(std::move(rec), w);
+  }
+
+  Metric next_metric(int k, double target, CycleRecord& rec);
+  void next_mesh(int k, CycleRecord& rec);
+  void assemble_and_solve(int k, CycleRecord& rec, CycleWork& w);
+  void solve_on(int k, CycleRecord& rec, CycleWork& w, double energy_tolerance, const char* why,
+                CycleDiagnostics::Value CycleDiagnostics::*flag);
+  void diagnose_matrix(int k, CycleRecord& rec, CycleWork& w);
+  void estimate(int k, CycleRecord& rec, CycleWork& w);
+  void errors(int k, CycleRecord& rec, CycleWork& w);
+  void measure_shape(CycleRecord& rec, CycleWork& w);
+  void observe_and_decide(CycleRecord& rec, const CycleWork& w);
+  void write(int k, CycleWork& w);
+  void advance(CycleRecord rec, CycleWork& w);
 
   const ProblemFile file;
   const StudyOptions options;
@@ -165,140 +214,130 @@ struct AdaptiveRun::State {
   std::optional<MetricMeshQuality> metric_quality;
   std::string remesh_note;
   double remesher_quality_min = 1;  // of the last remeshed mesh (1: the initial mesh)
-  Metric previous_metric;
   std::vector<Tensor2> previous_Q;  // error model of the previous solution
   // Vertex-count feedback: the remesher's excess over the count it was
   // asked for (the normalisation counts the boundary already; what remains
   // is the coarse mesh the complexity is integrated on, and corners). The
   // estimate is the mean of the excess expected for a cycle and the one
-  // measured there (exponential smoothing: the full last excess doubled
-  // the cycle-to-cycle scatter when the policy changed the element shapes
-  // in between, ±8–12 % on variable-aniso), scaled by √(N_last/N_next)
-  // like a boundary effect; the metric is normalised to the target
-  // divided by 1 + estimate.
+  // measured there (exponential smoothing: the full last excess doubles the
+  // cycle-to-cycle scatter when the policy changes the element shapes in
+  // between), scaled by √(N_last/N_next) like a boundary effect; the metric
+  // is normalised to the target divided by 1 + estimate.
   double last_asked = 0, excess_estimate = 0;
+  double excess_estimate_expected = 0;  // this cycle's expected excess (next_metric)
   // Balanced stopping: the previous cycle's smallest estimate in the
   // adaptation norm and its dof count.
   double last_estimate = 0;
   int last_n_dofs = 0;
 };
 
-void AdaptiveRun::State::cycle(int k) {
-  namespace fs = std::filesystem;
-  CoadaptationPolicy& policy = *this->policy;
-  CycleRecord rec;
-  rec.cycle = k;
-  auto t = Clock::now();
-  if (k > 0) {
-    // The next mesh from the previous solution.
-    const double target = file.adaptation.initial_complexity * std::pow(file.adaptation.complexity_growth, k - 1);
-    progress(k, detail::concat("metric (", static_cast<long>(target), " vertices)"));
-    Metric M = lp_shape(previous_Q, degree, norm);
-    const ShapeTargets& shape = policy.shape();
-    const double a_max = coadapt ? std::min(shape.max_anisotropy, file.adaptation.max_anisotropy)
-                                 : file.adaptation.max_anisotropy;
-    const double expected_excess =
-        last_asked > 0 ? std::clamp(excess_estimate * std::sqrt(last_asked / target), -0.3, 0.5) : 0.0;
-    const double asked = target / (1 + expected_excess);
-    const auto normalise = [&] {
-      normalise_to_vertices(previous_mesh, M, asked, file.adaptation.h_min, file.adaptation.h_max, a_max);
-    };
+// The Lp-optimal metric of the previous solution's error model, with the
+// policy's shape targets, normalised to the count the remesher is asked for.
+Metric AdaptiveRun::State::next_metric(int k, double target, CycleRecord& rec) {
+  progress(k, detail::concat("metric (", static_cast<long>(target), " vertices)"));
+  Metric M = lp_shape(previous_Q, degree, norm);
+  const ShapeTargets& shape = policy->shape();
+  const double a_max = coadapt ? std::min(shape.max_anisotropy, file.adaptation.max_anisotropy)
+                               : file.adaptation.max_anisotropy;
+  const double expected_excess =
+      last_asked > 0 ? std::clamp(excess_estimate * std::sqrt(last_asked / target), -0.3, 0.5) : 0.0;
+  const double asked = target / (1 + expected_excess);
+  const auto normalise = [&] {
+    normalise_to_vertices(previous_mesh, M, asked, file.adaptation.h_min, file.adaptation.h_max, a_max);
+  };
+  normalise();
+  // K-Delaunay mode: the vertices follow the error metric alone, the
+  // connectivity comes from K⁻¹ (after the remesh).
+  if (coadapt && shape.alignment > 0 && !shape.k_delaunay) {
+    intersect_diffusion_alignment(previous_mesh, M, problem, shape.alignment, a_max);
     normalise();
-    // K-Delaunay mode: the vertices follow the error metric alone, the
-    // connectivity comes from K⁻¹ (after the remesh, below).
-    if (coadapt && shape.alignment > 0 && !shape.k_delaunay) {
-      intersect_diffusion_alignment(previous_mesh, M, problem, shape.alignment, a_max);
-      normalise();
-    }
-    if (file.adaptation.gradation > 1) {
-      gradate(previous_mesh, M, file.adaptation.gradation);
-      normalise();
-    }
-    rec.coadaptation["target_vertices"] = target;
-    rec.coadaptation["asked_vertices"] = asked;
-    progress(k, "remesh");
-    const BackgroundMetric background(previous_mesh, M);
-    RemeshOptions ro;
-    ro.acvt.iterations = coadapt ? shape.acvt_iterations : file.adaptation.acvt_iterations;
-    // Exactly the target when the count ends close to it (both loops: the
-    // comparison is then at equal vertex counts).
-    if (file.adaptation.exact_count_tolerance > 0) {
-      ro.exact_vertices = static_cast<int>(std::lround(target));
-      ro.exact_tolerance = file.adaptation.exact_count_tolerance;
-    }
-    // K-Delaunay mode: the remesher's unit mesh of M without its ACVT;
-    // the ACVT runs after the flips to K⁻¹-Delaunay, on the connectivity
-    // the solver will use (below).
-    const bool k_connectivity = coadapt && shape.k_delaunay;
-    const int acvt_iterations = ro.acvt.iterations;
-    if (k_connectivity) ro.acvt.iterations = 0;
-    RemeshReport rr;
-    mesh = remesh(previous_unit_mesh ? *previous_unit_mesh : previous_mesh, background, ro, &rr);
-    if (k_connectivity) {
-      // Delaunay in K⁻¹: the P1 stiffness matrix is an M-matrix (exactly
-      // for a constant K), hence the discrete maximum principle.
-      const AnalyticMetric k_inverse([&](const Point2& p) {
-        const auto K = problem.diffusion(p);
-        return inverse(Tensor2{K[0], K[1], K[2]});
-      });
-      unit_mesh = mesh;
-      rec.coadaptation["k_delaunay_flips"] = static_cast<double>(delaunay_reconnect(mesh, k_inverse));
-      // Then the ACVT of M's energy with its reconnection Delaunay in K⁻¹:
-      // the generators move to where the K⁻¹-Delaunay triangles suit M,
-      // which the remesher's ACVT (reconnecting in M) cannot see. Lloyd's
-      // sweeps: L-BFGS's curvature pairs come from an energy that the
-      // reconnection in another metric changes between steps. Measured on
-      // dmp-aniso against two 512k-vertex references (H¹ / energy / L²):
-      // - 32k vertices (8 cycles): 0.208/0.217 → 0.189/0.193, 0.358/0.327
-      //   → 0.332/0.299, 3.8/4.2e-5 → 3.2/3.5e-5; H¹ 1.06× error-only's
-      //   → 0.96× (the mean of the two). L-BFGS here: H¹ 0.197/0.201.
-      // - 27k (6 cycles from 700, growth 2.5): H¹ 0.247/0.277 → 0.227/0.257,
-      //   0.99× → 0.92× error-only's.
-      // The same mesh time (no ACVT in the remesher); AMG iterations 12 →
-      // 15. Lloyd 4 / 16 iterations: H¹ 0.193/0.198, 0.190/0.191. Exact
-      // K⁻¹-Delaunay flips last (the ACVT's flips test only around the
-      // vertices it moved far).
-      if (acvt_iterations > 0) {
-        AcvtOptions ko = ro.acvt;
-        ko.method = AcvtMethod::Lloyd;
-        ko.iterations = acvt_iterations;
-        ko.connectivity = &k_inverse;
-        optimize_acvt(mesh, background, ko);
-        rec.coadaptation["k_delaunay_flips_after_acvt"] =
-            static_cast<double>(delaunay_reconnect(mesh, k_inverse));
-      }
-    }
-    // The remesher's own count, before the adjustment to the target.
-    const double measured_excess = (mesh.n_vertices() - rr.count_adjustment) / asked - 1;
-    rec.coadaptation["count_adjustment"] = static_cast<double>(rr.count_adjustment);
-    excess_estimate = last_asked > 0 ? 0.5 * (expected_excess + measured_excess) : measured_excess;
-    last_asked = asked;
-    mesh_s = seconds_since(t);
-    remesh_note = rr.status == RemeshStatus::Degraded ? rr.message : "";
-    // The policy's minimum metric quality: the remesher's own (in mesh_s).
-    remesher_quality_min = rr.quality_min;
-    // The mesh against its metric, sampled again: reports and pictures
-    // (not counted in either loop).
-    const Metric on_mesh = sample(background, mesh);
-    metric_quality = measure(mesh, on_mesh);
-    cell_quality_metric = metric_qualities(mesh, on_mesh);
-    previous_metric = on_mesh;
   }
-  rec.n_vertices = mesh.n_vertices();
-  rec.n_cells = mesh.n_triangles();
-  rec.times.mesh_s = mesh_s;
+  if (file.adaptation.gradation > 1) {
+    gradate(previous_mesh, M, file.adaptation.gradation);
+    normalise();
+  }
+  rec.diagnostics.target_vertices = target;
+  rec.diagnostics.asked_vertices = asked;
+  // The count feedback's state moves on here: the measured excess is set
+  // by next_mesh once the remesher has counted.
+  excess_estimate_expected = expected_excess;
+  return M;
+}
 
+void AdaptiveRun::State::next_mesh(int k, CycleRecord& rec) {
+  const auto t = Clock::now();
+  const double target = file.adaptation.initial_complexity * std::pow(file.adaptation.complexity_growth, k - 1);
+  const Metric M = next_metric(k, target, rec);
+  const double asked = *rec.diagnostics.asked_vertices;
+  progress(k, "remesh");
+  const BackgroundMetric background(previous_mesh, M);
+  const ShapeTargets& shape = policy->shape();
+  RemeshOptions ro;
+  ro.acvt.iterations = coadapt ? shape.acvt_iterations : file.adaptation.acvt_iterations;
+  // Exactly the target when the count ends close to it (both loops: the
+  // comparison is then at equal vertex counts).
+  if (file.adaptation.exact_count_tolerance > 0) {
+    ro.exact_vertices = static_cast<int>(std::lround(target));
+    ro.exact_tolerance = file.adaptation.exact_count_tolerance;
+  }
+  // K-Delaunay mode: the remesher's unit mesh of M without its ACVT; the
+  // ACVT runs after the flips to K⁻¹-Delaunay, on the connectivity the
+  // solver will use.
+  const bool k_connectivity = coadapt && shape.k_delaunay;
+  const int acvt_iterations = ro.acvt.iterations;
+  if (k_connectivity) ro.acvt.iterations = 0;
+  RemeshReport rr;
+  mesh = remesh(previous_unit_mesh ? *previous_unit_mesh : previous_mesh, background, ro, &rr);
+  if (k_connectivity) {
+    // Delaunay in K⁻¹: the P1 stiffness matrix is an M-matrix (exactly for
+    // a constant K), hence the discrete maximum principle.
+    const AnalyticMetric k_inverse([&](const Point2& p) {
+      const auto K = problem.diffusion(p);
+      return inverse(Tensor2{K[0], K[1], K[2]});
+    });
+    unit_mesh = mesh;
+    rec.diagnostics.k_delaunay_flips = static_cast<double>(delaunay_reconnect(mesh, k_inverse));
+    // Then Lloyd sweeps of M's energy reconnecting Delaunay in K⁻¹: the
+    // generators move to where the K⁻¹-Delaunay triangles suit M, which the
+    // remesher's ACVT (reconnecting in M) cannot see. Lloyd, not L-BFGS:
+    // L-BFGS's curvature pairs come from an energy that the reconnection in
+    // another metric changes between steps. Exact K⁻¹ flips last (the
+    // ACVT's flips test only around the vertices it moved far).
+    if (acvt_iterations > 0) {
+      AcvtOptions ko = ro.acvt;
+      ko.method = AcvtMethod::Lloyd;
+      ko.iterations = acvt_iterations;
+      ko.connectivity = &k_inverse;
+      optimize_acvt(mesh, background, ko);
+      rec.diagnostics.k_delaunay_flips_after_acvt = static_cast<double>(delaunay_reconnect(mesh, k_inverse));
+    }
+  }
+  // The remesher's own count, before the adjustment to the target.
+  const double measured_excess = (mesh.n_vertices() - rr.count_adjustment) / asked - 1;
+  rec.diagnostics.count_adjustment = static_cast<double>(rr.count_adjustment);
+  excess_estimate = last_asked > 0 ? 0.5 * (excess_estimate_expected + measured_excess) : measured_excess;
+  last_asked = asked;
+  mesh_s = seconds_since(t);
+  remesh_note = rr.status == RemeshStatus::Degraded ? rr.message : "";
+  // The policy's minimum metric quality: the remesher's own (in mesh_s).
+  remesher_quality_min = rr.quality_min;
+  // The mesh against its metric, sampled again: reports and pictures (not
+  // counted in either loop).
+  const Metric on_mesh = sample(background, mesh);
+  metric_quality = measure(mesh, on_mesh);
+  cell_quality_metric = metric_qualities(mesh, on_mesh);
+}
+
+void AdaptiveRun::State::assemble_and_solve(int k, CycleRecord& rec, CycleWork& w) {
   progress(k, detail::concat("assemble (", mesh.n_triangles(), " triangles)"));
-  t = Clock::now();
-  FeProblem fe(mesh, problem, {degree});
+  auto t = Clock::now();
+  FeProblem& fe = w.fe.emplace(mesh, problem, FeOptions{degree});
   fe.assemble();
   rec.times.assemble_s = seconds_since(t);
   rec.n_dofs = fe.n_dofs();
 
-  LinearSolverOptions so = file.solver;
-  if (coadapt) {
-    so.amg = policy.amg();
-  }
+  w.solver = file.solver;
+  if (coadapt) w.solver.amg = policy->amg();
   progress(k, detail::concat("solve (", fe.n_dofs(), " dofs)"));
   // The initial guess is part of the solve's cost (counted in solve_s).
   t = Clock::now();
@@ -316,36 +355,19 @@ void AdaptiveRun::State::cycle(int k) {
   // estimate predicts at this size (optimal rate r: η N^{r/2} constant).
   const double share = file.coadaptation.stopping_share;
   const int rate_order = norm == ErrorNorm::H1 ? degree : degree + 1;
-  const double c_stop = coadapt && share > 0 && so.type == SolverType::AmgPcg && last_estimate > 0
-                            ? stopping_factor(problem, mesh, norm)
-                            : 0.0;
-  if (c_stop > 0) {
+  w.c_stop = coadapt && share > 0 && w.solver.type == SolverType::AmgPcg && last_estimate > 0
+                 ? stopping_factor(problem, mesh, norm)
+                 : 0.0;
+  if (w.c_stop > 0) {
     const double predicted =
         last_estimate * std::pow(static_cast<double>(last_n_dofs) / fe.n_dofs(), 0.5 * rate_order);
-    so.energy_tolerance = share * predicted * c_stop;
-    rec.coadaptation["stopping_predicted_estimate"] = predicted;
-    rec.coadaptation["stopping_energy_tolerance"] = so.energy_tolerance;
+    w.solver.energy_tolerance = share * predicted * w.c_stop;
+    rec.diagnostics.stopping_predicted_estimate = predicted;
+    rec.diagnostics.stopping_energy_tolerance = w.solver.energy_tolerance;
   }
   const double guess_s = seconds_since(t);
-  rec.solver = fe.solve(so);
+  rec.solver = fe.solve(w.solver);
   rec.times.solve_s = guess_s + rec.solver.setup_s + rec.solver.solve_s;
-  // A balanced stop solved on from where it ended, to `energy_tolerance`
-  // (0: to Solver/tolerance); counted in solve_s, its iterations added.
-  const auto solve_on = [&](double energy_tolerance, const char* why, const char* key) {
-    progress(k, detail::concat("solve on (", why, ")"));
-    const auto t_on = Clock::now();
-    LinearSolverOptions on = so;
-    on.energy_tolerance = energy_tolerance;
-    const SolveReport more = fe.solve(on);
-    rec.times.solve_s += seconds_since(t_on);
-    rec.solver.iterations += more.iterations;
-    rec.solver.status = more.status;
-    rec.solver.relative_residual = more.relative_residual;
-    rec.solver.energy_error_estimate = more.energy_error_estimate;
-    rec.solver.stopped_on_energy = more.stopped_on_energy;
-    rec.solver.asymptotic_factor = more.asymptotic_factor;
-    rec.coadaptation[key] = 1;
-  };
   // The discrete maximum principle holds for the discrete solution, not for
   // every iterate: a balanced stop that leaves Problem/solution bounds
   // solves on to Solver/tolerance.
@@ -353,16 +375,38 @@ void AdaptiveRun::State::cycle(int k) {
     const auto t_check = Clock::now();
     const bool outside = count_bound_violations(fe.vertex_values(), *bounds) > 0;
     rec.times.solve_s += seconds_since(t_check);  // the stop's own check: the co-adapted loop's work
-    if (outside) solve_on(0, "bounds", "stopping_bounds_resolves");
+    if (outside) solve_on(k, rec, w, 0, "bounds", &CycleDiagnostics::stopping_bounds_resolves);
   }
+}
 
-  // Diagnostics on the same matrix (not counted as work).
-  const CsrMatrix& A = fe.matrix();
-  const auto t_count = Clock::now();
-  const int pos_rows = rows_with_positive_offdiagonal(A);
-  const double count_s = seconds_since(t_count);
-  rec.coadaptation["positive_offdiagonal"] = A.count_positive_offdiagonal();
-  rec.coadaptation["positive_offdiagonal_rows"] = pos_rows;
+// A balanced stop solved on from where it ended, to `energy_tolerance` (0:
+// to Solver/tolerance); counted in solve_s, its iterations added.
+void AdaptiveRun::State::solve_on(int k, CycleRecord& rec, CycleWork& w, double energy_tolerance, const char* why,
+                                  CycleDiagnostics::Value CycleDiagnostics::*flag) {
+  progress(k, detail::concat("solve on (", why, ")"));
+  const auto t = Clock::now();
+  LinearSolverOptions on = w.solver;
+  on.energy_tolerance = energy_tolerance;
+  const SolveReport more = w.fe->solve(on);
+  rec.times.solve_s += seconds_since(t);
+  rec.solver.iterations += more.iterations;
+  rec.solver.status = more.status;
+  rec.solver.relative_residual = more.relative_residual;
+  rec.solver.energy_error_estimate = more.energy_error_estimate;
+  rec.solver.stopped_on_energy = more.stopped_on_energy;
+  rec.solver.asymptotic_factor = more.asymptotic_factor;
+  rec.diagnostics.*flag = 1;
+}
+
+// Diagnostics on the same matrix (not counted as work but for the M-matrix
+// rows, which the policy reads).
+void AdaptiveRun::State::diagnose_matrix(int k, CycleRecord& rec, CycleWork& w) {
+  const CsrMatrix& A = w.fe->matrix();
+  const auto t = Clock::now();
+  w.positive_rows = rows_with_positive_offdiagonal(A);
+  w.count_s = seconds_since(t);
+  rec.diagnostics.positive_offdiagonal = A.count_positive_offdiagonal();
+  rec.diagnostics.positive_offdiagonal_rows = w.positive_rows;
   if (file.coadaptation.cg_diagnostic_iterations > 0 && file.solver.type == SolverType::AmgPcg) {
     progress(k, "CG-Jacobi diagnostic");
     LinearSolverOptions cg;
@@ -370,104 +414,111 @@ void AdaptiveRun::State::cycle(int k) {
     cg.tolerance = file.solver.tolerance;
     cg.max_iterations = file.coadaptation.cg_diagnostic_iterations;
     std::vector<double> x;
-    const SolveReport r = solve_linear(A, fe.rhs(), x, cg);
-    rec.coadaptation["cg_jacobi_iterations"] = r.iterations;
-    rec.coadaptation["cg_jacobi_converged"] = r.converged() ? 1 : 0;
-    rec.coadaptation["cg_jacobi_convergence_factor"] = r.convergence_factor;
+    const SolveReport r = solve_linear(A, w.fe->rhs(), x, cg);
+    rec.diagnostics.cg_jacobi_iterations = r.iterations;
+    rec.diagnostics.cg_jacobi_converged = r.converged() ? 1 : 0;
+    rec.diagnostics.cg_jacobi_convergence_factor = r.convergence_factor;
   }
+}
 
-  // Estimation (counted as work: the loop needs it).
+// Estimation (counted as work: the loop needs it), and the balanced stop's
+// check against this cycle's own estimate.
+void AdaptiveRun::State::estimate(int k, CycleRecord& rec, CycleWork& w) {
   progress(k, "estimate");
-  t = Clock::now();
-  NodalField u;
-  std::optional<MeshTopology> topo_storage;
-  ErrorEstimate zz, res, zz_energy, res_l2, interp;
-  std::vector<Tensor2> Q;
-  const auto estimate = [&] {
-    u = fe.nodal_field();
-    const MeshTopology& topo = topo_storage ? *topo_storage : topo_storage.emplace(mesh);
-    zz = zz_estimate(topo, u, gradient);
-    res = residual_estimate(topo, u, problem);
-    zz_energy = zz_estimate(topo, u, gradient, &problem);
-    res_l2 = residual_estimate_L2(mesh, res);
-    Q = error_model(topo, u, hessian);
-    interp = interpolation_estimate(mesh, Q, degree);
+  auto t = Clock::now();
+  const auto run = [&] {
+    w.u = w.fe->nodal_field();
+    const MeshTopology& topo = w.topology ? *w.topology : w.topology.emplace(mesh);
+    w.zz = zz_estimate(topo, w.u, gradient);
+    w.residual = residual_estimate(topo, w.u, problem);
+    w.zz_energy = zz_estimate(topo, w.u, gradient, &problem);
+    w.residual_l2 = residual_estimate_L2(mesh, w.residual);
+    w.Q = error_model(topo, w.u, hessian);
+    w.interpolation = interpolation_estimate(mesh, w.Q, degree);
   };
-  estimate();
+  run();
   // The smallest estimate in the adaptation norm (the balanced stop's
   // reference: an underestimate only makes it stricter).
-  const auto smallest_estimate = [&] {
-    return norm == ErrorNorm::H1 ? std::min(zz.total, res.total) : std::min(res_l2.total, interp.total);
+  const auto smallest = [&] {
+    return norm == ErrorNorm::H1 ? std::min(w.zz.total, w.residual.total)
+                                 : std::min(w.residual_l2.total, w.interpolation.total);
   };
   rec.times.estimate_s = seconds_since(t);
-  if (c_stop > 0 && rec.solver.energy_error_estimate >= 0 && smallest_estimate() > 0) {
-    // The check after the fact: against this cycle's own estimate. Off by
-    // more than twice the share (the prediction was optimistic): solve on
-    // from here to the share of the estimate now known, and estimate again.
-    const double eta = smallest_estimate();
-    double realised = rec.solver.energy_error_estimate / c_stop / eta;
+  const double share = file.coadaptation.stopping_share;
+  if (w.c_stop > 0 && rec.solver.energy_error_estimate >= 0 && smallest() > 0) {
+    // Off by more than twice the share (the prediction was optimistic):
+    // solve on to the share of the estimate now known, and estimate again.
+    const double eta = smallest();
+    double realised = rec.solver.energy_error_estimate / w.c_stop / eta;
     if (rec.solver.stopped_on_energy && realised > 2 * share) {
-      rec.coadaptation["stopping_share_before_resolve"] = realised;
-      solve_on(share * eta * c_stop, "balanced stop", "stopping_resolves");
+      rec.diagnostics.stopping_share_before_resolve = realised;
+      solve_on(k, rec, w, share * eta * w.c_stop, "balanced stop", &CycleDiagnostics::stopping_resolves);
       t = Clock::now();
-      estimate();
+      run();
       rec.times.estimate_s += seconds_since(t);
-      const double e = rec.solver.energy_error_estimate, eta_again = smallest_estimate();
-      realised = e >= 0 && eta_again > 0 ? e / c_stop / eta_again : 0.0;
+      const double e = rec.solver.energy_error_estimate, eta_again = smallest();
+      realised = e >= 0 && eta_again > 0 ? e / w.c_stop / eta_again : 0.0;
     }
-    rec.coadaptation["stopping_share"] = realised;
+    rec.diagnostics.stopping_share = realised;
   }
   if (share > 0) {
-    last_estimate = smallest_estimate();
+    last_estimate = smallest();
     last_n_dofs = rec.n_dofs;
   }
-  rec.coadaptation["estimate_zz_energy"] = zz_energy.total;
-  rec.coadaptation["estimate_residual_L2"] = res_l2.total;
-  rec.coadaptation["estimate_interpolation_L2"] = interp.total;
-  const bool use_zz = file.adaptation.estimator == "zz";
-  rec.estimate = use_zz ? zz.total : res.total;
-  rec.coadaptation["estimate_zz"] = zz.total;
-  rec.coadaptation["estimate_residual"] = res.total;
+  auto& d = rec.diagnostics;
+  d.estimate_zz_energy = w.zz_energy.total;
+  d.estimate_residual_L2 = w.residual_l2.total;
+  d.estimate_interpolation_L2 = w.interpolation.total;
+  d.estimate_zz = w.zz.total;
+  d.estimate_residual = w.residual.total;
+  rec.estimate = file.adaptation.estimator == "zz" ? w.zz.total : w.residual.total;
+}
 
-  std::vector<double> cell_error;
+// The exact errors (reports only) and the discrete solution's range.
+void AdaptiveRun::State::errors(int k, CycleRecord& rec, CycleWork& w) {
+  auto& d = rec.diagnostics;
   if (problem.has_exact_solution()) {
     progress(k, "errors");
-    const ErrorNorms e = fe.errors();
+    const ErrorNorms e = w.fe->errors();
     rec.error_L2 = e.L2;
     rec.error_H1 = e.H1;
     rec.error_energy = e.energy;
     if (e.H1 > 0) rec.effectivity = *rec.estimate / e.H1;
-    rec.coadaptation["effectivity_zz"] = e.H1 > 0 ? zz.total / e.H1 : 0.0;
-    rec.coadaptation["effectivity_residual"] = e.H1 > 0 ? res.total / e.H1 : 0.0;
-    cell_error.resize(e.cell_H1_squared.size());
-    for (std::size_t i = 0; i < cell_error.size(); ++i) cell_error[i] = std::sqrt(e.cell_H1_squared[i]);
+    d.effectivity_zz = e.H1 > 0 ? w.zz.total / e.H1 : 0.0;
+    d.effectivity_residual = e.H1 > 0 ? w.residual.total / e.H1 : 0.0;
+    w.cell_error.resize(e.cell_H1_squared.size());
+    for (std::size_t i = 0; i < w.cell_error.size(); ++i) w.cell_error[i] = std::sqrt(e.cell_H1_squared[i]);
   }
-  {
-    const auto& vv = u.vertex_values;
-    const double lo = *std::min_element(vv.begin(), vv.end()), hi = *std::max_element(vv.begin(), vv.end());
-    rec.coadaptation["u_h_min"] = lo;
-    rec.coadaptation["u_h_max"] = hi;
-    if (bounds) {
-      rec.coadaptation["bound_violations"] = count_bound_violations(vv, *bounds);
-    }
-  }
-  // The element anisotropy (the policy's) and the M-matrix rows counted
-  // above: work of the co-adapted loop.
-  const auto t_quality = Clock::now();
-  const QualityStats q = euclidean_quality(mesh);
-  if (coadapt) rec.times.estimate_s += seconds_since(t_quality) + count_s;
+  const auto& vv = w.u.vertex_values;
+  d.u_h_min = *std::min_element(vv.begin(), vv.end());
+  d.u_h_max = *std::max_element(vv.begin(), vv.end());
+  if (bounds) d.bound_violations = count_bound_violations(vv, *bounds);
+}
+
+// The element shape (the policy's anisotropy, counted as the co-adapted
+// loop's work with the M-matrix rows) and the cycle's total.
+void AdaptiveRun::State::measure_shape(CycleRecord& rec, CycleWork& w) {
+  const auto t = Clock::now();
+  w.quality = euclidean_quality(mesh);
+  if (coadapt) rec.times.estimate_s += seconds_since(t) + w.count_s;
   rec.times.total_s = rec.times.mesh_s + rec.times.assemble_s + rec.times.solve_s + rec.times.estimate_s;
-  rec.mesh_quality.quality_min = q.quality_min;
-  rec.mesh_quality.quality_mean = q.quality_mean;
-  rec.mesh_quality.anisotropy_max = q.anisotropy_max;
-  rec.mesh_quality.max_angle_deg = q.max_angle_deg;
+  rec.mesh_quality.quality_min = w.quality.quality_min;
+  rec.mesh_quality.quality_mean = w.quality.quality_mean;
+  rec.mesh_quality.anisotropy_max = w.quality.anisotropy_max;
+  rec.mesh_quality.max_angle_deg = w.quality.max_angle_deg;
   if (metric_quality) {
     rec.mesh_quality.unit_edge_fraction = metric_quality->unit_edge_fraction;
-    rec.coadaptation["metric_quality_min"] = metric_quality->quality_min;
-    rec.coadaptation["metric_quality_mean"] = metric_quality->quality_mean;
+    rec.diagnostics.metric_quality_min = metric_quality->quality_min;
+    rec.diagnostics.metric_quality_mean = metric_quality->quality_mean;
   }
+}
 
-  if (coadapt) {
+// What the solver measured goes to the policy, which sets the next cycle's
+// shape targets and AMG parameters.
+void AdaptiveRun::State::observe_and_decide(CycleRecord& rec, const CycleWork& w) {
+  if (!coadapt) {
+    rec.decision = "error-only";
+  } else {
     SolverObservation obs;
     obs.iterations = rec.solver.iterations;
     obs.convergence_factor = rec.solver.convergence_factor;
@@ -483,55 +534,61 @@ void AdaptiveRun::State::cycle(int k) {
     }
     obs.balanced = rec.solver.stopped_on_energy;
     obs.iterations_done = rec.solver.iterations;
-    rec.coadaptation["iterations_to_tolerance"] = obs.iterations;
+    rec.diagnostics.iterations_to_tolerance = obs.iterations;
     obs.converged = rec.solver.converged();
-    obs.n_rows = A.n_rows;
-    obs.positive_offdiagonal_rows = pos_rows;
-    obs.mesh_anisotropy_max = q.anisotropy_max;
+    obs.n_rows = w.fe->matrix().n_rows;
+    obs.positive_offdiagonal_rows = w.positive_rows;
+    obs.mesh_anisotropy_max = w.quality.anisotropy_max;
     obs.metric_quality_min = remesher_quality_min;
-    obs.estimate = norm == ErrorNorm::H1 ? res.total : res_l2.total;
-    if (norm == ErrorNorm::H1) obs.estimate_zz_energy = zz_energy.total;
-    if (norm != ErrorNorm::H1) obs.estimate_interpolation_l2 = interp.total;
+    obs.estimate = norm == ErrorNorm::H1 ? w.residual.total : w.residual_l2.total;
+    if (norm == ErrorNorm::H1) obs.estimate_zz_energy = w.zz_energy.total;
+    if (norm != ErrorNorm::H1) obs.estimate_interpolation_l2 = w.interpolation.total;
     obs.n_dofs = rec.n_dofs;
-    if (const auto it = rec.coadaptation.find("bound_violations"); it != rec.coadaptation.end())
-      obs.bound_violations = static_cast<int>(it->second);
-    PolicyDecision d = file.coadaptation.feedback ? policy.update(obs) : PolicyDecision{"feedback off: keep", {}};
-    rec.decision = d.text;
-    for (const auto& [key, value] : d.numbers) rec.coadaptation[key] = value;
-  } else {
-    rec.decision = "error-only";
+    if (rec.diagnostics.bound_violations) obs.bound_violations = static_cast<int>(*rec.diagnostics.bound_violations);
+    if (file.coadaptation.feedback) {
+      PolicyDecision d = policy->update(obs);
+      rec.decision = std::move(d.text);
+      rec.policy = d.numbers;
+    } else {
+      rec.decision = "feedback off: keep";
+    }
   }
   if (!remesh_note.empty()) rec.decision += "; remesher: " + remesh_note;
+}
 
-  if (writer && options.write_cycle_files) {
-    progress(k, "write");
-    const fs::path dir(options.output_dir);
-    const std::string stem = "cycle-" + std::to_string(k);
-    write_medit_mesh(mesh, (dir / (stem + ".mesh")).string());
-    write_medit_sol({1, u.vertex_values}, (dir / (stem + ".sol")).string());
-    const auto quality = triangle_qualities(mesh);
-    if (file.output.vtu) {
-      std::map<std::string, std::vector<double>> fields{{"quality", quality}};
-      std::vector<double> eta(zz.cell_squared.size());
-      for (std::size_t i = 0; i < eta.size(); ++i) eta[i] = std::sqrt(zz.cell_squared[i]);
-      fields["error_indicator"] = eta;
-      if (!cell_quality_metric.empty()) fields["metric_quality"] = cell_quality_metric;
-      if (!cell_error.empty()) fields["error_H1"] = cell_error;
-      fe.write_vtu((dir / (stem + ".vtu")).string(), fields);
-    }
-    if (file.output.plots) {
-      const std::string svg = mesh_svg(mesh, cell_quality_metric.empty() ? quality : cell_quality_metric);
-      write_file_atomically((dir / ("mesh-" + std::to_string(k) + ".svg")).string(),
-                            [&](std::ostream& o) { o << svg; });
-    }
+// The cycle's files: mesh, solution, VTU and the mesh drawn.
+void AdaptiveRun::State::write(int k, CycleWork& w) {
+  namespace fs = std::filesystem;
+  if (!writer || !options.write_cycle_files) return;
+  progress(k, "write");
+  const fs::path dir(options.output_dir);
+  const std::string stem = "cycle-" + std::to_string(k);
+  write_medit_mesh(mesh, (dir / (stem + ".mesh")).string());
+  write_medit_sol({1, w.u.vertex_values}, (dir / (stem + ".sol")).string());
+  const auto quality = triangle_qualities(mesh);
+  if (file.output.vtu) {
+    std::map<std::string, std::vector<double>> fields{{"quality", quality}};
+    std::vector<double> eta(w.zz.cell_squared.size());
+    for (std::size_t i = 0; i < eta.size(); ++i) eta[i] = std::sqrt(w.zz.cell_squared[i]);
+    fields["error_indicator"] = eta;
+    if (!cell_quality_metric.empty()) fields["metric_quality"] = cell_quality_metric;
+    if (!w.cell_error.empty()) fields["error_H1"] = w.cell_error;
+    w.fe->write_vtu((dir / (stem + ".vtu")).string(), fields);
   }
+  if (file.output.plots) {
+    const std::string svg = mesh_svg(mesh, cell_quality_metric.empty() ? quality : cell_quality_metric);
+    write_file_atomically((dir / ("mesh-" + std::to_string(k) + ".svg")).string(), [&](std::ostream& o) { o << svg; });
+  }
+}
+
+// This cycle becomes the previous one.
+void AdaptiveRun::State::advance(CycleRecord rec, CycleWork& w) {
   report.cycles.push_back(std::move(rec));
   previous_mesh = mesh;
   previous_unit_mesh = std::move(unit_mesh);
   unit_mesh.reset();
-  previous_u = u;
-  previous_Q = std::move(Q);
-
+  previous_u = std::move(w.u);
+  previous_Q = std::move(w.Q);
 }
 
 AdaptiveRun::AdaptiveRun(const ProblemFile& file, const StudyOptions& options)

@@ -63,6 +63,20 @@ nlohmann::json num(double v) {
   return v;
 }
 
+/// report.json's `coadaptation` object: the decision, the loop's
+/// diagnostics, then the policy's numbers (where both name a value, the
+/// policy's is the one it judged).
+nlohmann::json coadaptation_json(const CycleRecord& c) {
+  nlohmann::json co = nlohmann::json::object();
+  co["decision"] = c.decision;
+  for (const auto& [name, member] : diagnostics_fields())
+    if (const auto& v = c.diagnostics.*member) co[name] = num(*v);
+  if (c.policy)
+    for (const auto& [name, member] : policy_fields())
+      if (const auto& v = (*c.policy).*member) co[name] = num(*v);
+  return co;
+}
+
 }  // namespace
 
 double study_rate(const StudyReport& report, const std::string& name, int first) {
@@ -139,11 +153,6 @@ std::string comparison_markdown(const StudyReport& co, const StudyReport& eo) {
          "CG-Jacobi its (co / err) | M-matrix violations (co / err) | cum. solve s (co / err) | "
          "cum. total s (co / err) |\n";
   out << "|---:|---:|---:|---:|" << (energy ? "---:|" : "") << "---:|---:|---:|---:|---:|\n";
-  auto num = [](const CycleRecord& c, const char* key) -> std::optional<double> {
-    const auto it = c.coadaptation.find(key);
-    if (it == c.coadaptation.end()) return std::nullopt;
-    return it->second;
-  };
   double cs = 0, es = 0, ct = 0, et = 0;
   const std::size_t n = std::min(co.cycles.size(), eo.cycles.size());
   for (std::size_t k = 0; k < n; ++k) {
@@ -157,9 +166,9 @@ std::string comparison_markdown(const StudyReport& co, const StudyReport& eo) {
         << " / " << fmt("%.3e", b.error_L2) << " | " << fmt("%.3e", a.error_H1) << " / " << fmt("%.3e", b.error_H1);
     if (energy) out << " | " << fmt("%.3e", a.error_energy) << " / " << fmt("%.3e", b.error_energy);
     out << " | " << a.solver.iterations << " / " << b.solver.iterations << " | "
-        << fmt("%.0f", num(a, "cg_jacobi_iterations")) << " / " << fmt("%.0f", num(b, "cg_jacobi_iterations"))
-        << " | " << fmt("%.0f", num(a, "positive_offdiagonal")) << " / "
-        << fmt("%.0f", num(b, "positive_offdiagonal")) << " | " << fmt("%.3f", cs) << " / " << fmt("%.3f", es)
+        << fmt("%.0f", a.diagnostics.cg_jacobi_iterations) << " / " << fmt("%.0f", b.diagnostics.cg_jacobi_iterations)
+        << " | " << fmt("%.0f", a.diagnostics.positive_offdiagonal) << " / "
+        << fmt("%.0f", b.diagnostics.positive_offdiagonal) << " | " << fmt("%.3f", cs) << " / " << fmt("%.3f", es)
         << " | " << fmt("%.3f", ct) << " / " << fmt("%.3f", et) << " |\n";
   }
   if (n > 0) {
@@ -178,13 +187,13 @@ std::string comparison_markdown(const StudyReport& co, const StudyReport& eo) {
       // Without an exact solution the estimators can disagree (a smoothed
       // gradient misses the oscillations of a solution that violates the
       // maximum principle, a residual does not): the others beside it.
-      const auto ea = num(a, "estimate_zz_energy"), eb = num(b, "estimate_zz_energy");
-      const auto ra = num(a, "estimate_residual"), rb = num(b, "estimate_residual");
+      const auto ea = a.diagnostics.estimate_zz_energy, eb = b.diagnostics.estimate_zz_energy;
+      const auto ra = a.diagnostics.estimate_residual, rb = b.diagnostics.estimate_residual;
       if (ea && eb && *eb > 0) out << " (energy-norm ZZ " << fmt("%.3f", *ea / *eb);
       if (ra && rb && *rb > 0) out << (ea && eb && *eb > 0 ? ", " : " (") << "residual " << fmt("%.3f", *ra / *rb);
       if ((ea && eb && *eb > 0) || (ra && rb && *rb > 0)) out << ")";
     }
-    const auto va = num(a, "bound_violations"), vb = num(b, "bound_violations");
+    const auto va = a.diagnostics.bound_violations, vb = b.diagnostics.bound_violations;
     if (va && vb) out << "; vertices outside the solution bounds: " << *va << " / " << *vb;
     out << "\n";
   }
@@ -265,10 +274,7 @@ std::string to_json(const StudyReport& r, const std::string& version) {
     j["times"] = {{"mesh_s", c.times.mesh_s},         {"assemble_s", c.times.assemble_s},
                   {"solve_s", c.times.solve_s},       {"estimate_s", c.times.estimate_s},
                   {"total_s", c.times.total_s}};
-    json co = json::object();
-    co["decision"] = c.decision;
-    for (const auto& [k, v] : c.coadaptation) co[k] = num(v);
-    j["coadaptation"] = co;
+    j["coadaptation"] = coadaptation_json(c);
     cycles.push_back(j);
   }
   doc["cycles"] = cycles;

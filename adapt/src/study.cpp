@@ -106,14 +106,14 @@ StudyReport run_uniform_study(const ProblemFile& file, const StudyOptions& optio
     rec.error_energy = e.energy;
       cell_error.resize(e.cell_H1_squared.size());
       for (std::size_t i = 0; i < cell_error.size(); ++i) cell_error[i] = std::sqrt(e.cell_H1_squared[i]);
-      rec.coadaptation["error_integration_s"] = seconds_since(t);
+      rec.diagnostics.error_integration_s = seconds_since(t);
     }
     const QualityStats q = euclidean_quality(mesh);
     rec.mesh_quality.quality_min = q.quality_min;
     rec.mesh_quality.quality_mean = q.quality_mean;
     rec.mesh_quality.anisotropy_max = q.anisotropy_max;
     rec.mesh_quality.max_angle_deg = q.max_angle_deg;
-    rec.coadaptation["positive_offdiagonal"] = fe.matrix().count_positive_offdiagonal();
+    rec.diagnostics.positive_offdiagonal = fe.matrix().count_positive_offdiagonal();
 
     if (writer && options.write_cycle_files) {
       progress(k, "write");

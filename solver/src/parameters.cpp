@@ -3,6 +3,7 @@
 // structs.
 #include "coadapt/solver/parameters.hpp"
 
+#include <charconv>
 #include <cstring>
 #include <deal.II/base/parameter_handler.h>
 
@@ -25,30 +26,46 @@ namespace Patterns = dealii::Patterns;
 
 enum class Kind { Text, Double, Integer, Selection, Bool };
 
+/// An entry's member of ProblemFile: read from the handler, and written as
+/// text (its default is the text of a default-constructed ProblemFile's:
+/// the option structs' in-class defaults are the only defaults).
+struct Binding {
+  std::function<void(ProblemFile&, const ParameterHandler&, const std::string&)> apply;
+  std::function<std::string(const ProblemFile&)> text;
+};
+
 struct Entry {
   const char* section;
   const char* key;
-  const char* default_value;
   Kind kind;
   double lo, hi;          // Double / Integer range
   const char* selection;  // Selection "a|b|c"
   const char* doc;
-  std::function<void(ProblemFile&, const ParameterHandler&, const std::string&)> apply;
+  Binding binding;
+  std::string default_value() const { return binding.text(ProblemFile{}); }
 };
 
-// Binds an entry to a member of one of ProblemFile's option structs.
-template <typename S, typename T>
-auto bind(S ProblemFile::*outer, T S::*inner) {
-  return [outer, inner](ProblemFile& f, const ParameterHandler& p, const std::string& k) {
-    if constexpr (std::is_same_v<T, std::string>)
-      (f.*outer).*inner = p.get(k);
-    else if constexpr (std::is_same_v<T, double>)
-      (f.*outer).*inner = p.get_double(k);
-    else if constexpr (std::is_same_v<T, int>)
-      (f.*outer).*inner = static_cast<int>(p.get_integer(k));
-    else
-      (f.*outer).*inner = p.get_bool(k);
-  };
+std::string to_text(const std::string& v) { return v; }
+std::string to_text(bool v) { return v ? "true" : "false"; }
+std::string to_text(int v) { return std::to_string(v); }
+std::string to_text(double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+std::string to_text(SolverType v) { return to_string(v); }
+
+void assign(std::string& m, const ParameterHandler& p, const std::string& k) { m = p.get(k); }
+void assign(double& m, const ParameterHandler& p, const std::string& k) { m = p.get_double(k); }
+void assign(int& m, const ParameterHandler& p, const std::string& k) { m = static_cast<int>(p.get_integer(k)); }
+void assign(bool& m, const ParameterHandler& p, const std::string& k) { m = p.get_bool(k); }
+void assign(SolverType& m, const ParameterHandler& p, const std::string& k) { m = parse_solver_type(p.get(k)); }
+
+/// Binds an entry to the member `member(file)` returns a reference to.
+template <typename F>
+Binding bind(F member) {
+  return {[member](ProblemFile& f, const ParameterHandler& p, const std::string& k) { assign(member(f), p, k); },
+          [member](const ProblemFile& f) { return to_text(member(const_cast<ProblemFile&>(f))); }};
 }
 
 constexpr double inf = 1e300;
@@ -59,166 +76,150 @@ const std::vector<Entry>& entries() {
     std::vector<Entry> t;
     auto add = [&](Entry e) { t.push_back(std::move(e)); };
     // Problem
-    add({"Problem", "domain", "square(0,1,0,1)", Kind::Text, 0, 0, nullptr,
+    add({"Problem", "domain", Kind::Text, 0, 0, nullptr,
          "square(x0,x1,y0,y1) | lshape | square_with_hole(x0,x1,y0,y1,hx0,hx1,hy0,hy1) | FILE.poly | FILE.mesh | FILE.msh",
-         bind(&PF::problem, &ProblemSpec::domain)});
-    add({"Problem", "constants", "", Kind::Text, 0, 0, nullptr,
+         bind([](PF& f) -> auto& { return f.problem.domain; })});
+    add({"Problem", "constants", Kind::Text, 0, 0, nullptr,
          "name=value list usable in every expression (values may use earlier constants and pi)",
-         bind(&PF::problem, &ProblemSpec::constants)});
-    add({"Problem", "diffusion", "1", Kind::Text, 0, 0, nullptr,
+         bind([](PF& f) -> auto& { return f.problem.constants; })});
+    add({"Problem", "diffusion", Kind::Text, 0, 0, nullptr,
          "K: one expression (isotropic) or K11; K12; K22 (SPD tensor), muParser syntax in x, y",
-         bind(&PF::problem, &ProblemSpec::diffusion)});
-    add({"Problem", "reaction", "0", Kind::Text, 0, 0, nullptr, "reaction coefficient c >= 0",
-         bind(&PF::problem, &ProblemSpec::reaction)});
-    add({"Problem", "rhs", "0", Kind::Text, 0, 0, nullptr, "right-hand side f",
-         bind(&PF::problem, &ProblemSpec::rhs)});
-    add({"Problem", "exact solution", "", Kind::Text, 0, 0, nullptr,
+         bind([](PF& f) -> auto& { return f.problem.diffusion; })});
+    add({"Problem", "reaction", Kind::Text, 0, 0, nullptr, "reaction coefficient c >= 0",
+         bind([](PF& f) -> auto& { return f.problem.reaction; })});
+    add({"Problem", "rhs", Kind::Text, 0, 0, nullptr, "right-hand side f",
+         bind([](PF& f) -> auto& { return f.problem.rhs; })});
+    add({"Problem", "exact solution", Kind::Text, 0, 0, nullptr,
          "exact solution u (empty when unknown): enables error norms and rates",
-         bind(&PF::problem, &ProblemSpec::exact_solution)});
-    add({"Problem", "exact gradient", "", Kind::Text, 0, 0, nullptr,
+         bind([](PF& f) -> auto& { return f.problem.exact_solution; })});
+    add({"Problem", "exact gradient", Kind::Text, 0, 0, nullptr,
          "ux; uy (optional; otherwise differentiated numerically from the exact solution)",
-         bind(&PF::problem, &ProblemSpec::exact_gradient)});
-    add({"Problem", "dirichlet markers", "all", Kind::Text, 0, 0, nullptr,
+         bind([](PF& f) -> auto& { return f.problem.exact_gradient; })});
+    add({"Problem", "dirichlet markers", Kind::Text, 0, 0, nullptr,
          "all | none | comma list of boundary markers with Dirichlet data",
-         bind(&PF::problem, &ProblemSpec::dirichlet_markers)});
-    add({"Problem", "dirichlet value", "", Kind::Text, 0, 0, nullptr,
+         bind([](PF& f) -> auto& { return f.problem.dirichlet_markers; })});
+    add({"Problem", "dirichlet value", Kind::Text, 0, 0, nullptr,
          "Dirichlet data g (default: the exact solution, or 0 without one)",
-         bind(&PF::problem, &ProblemSpec::dirichlet_value)});
-    add({"Problem", "neumann markers", "", Kind::Text, 0, 0, nullptr,
+         bind([](PF& f) -> auto& { return f.problem.dirichlet_value; })});
+    add({"Problem", "neumann markers", Kind::Text, 0, 0, nullptr,
          "comma list of boundary markers with Neumann data (others without Dirichlet data get K grad u . n = 0)",
-         bind(&PF::problem, &ProblemSpec::neumann_markers)});
-    add({"Problem", "neumann value", "0", Kind::Text, 0, 0, nullptr, "Neumann data K grad u . n",
-         bind(&PF::problem, &ProblemSpec::neumann_value)});
-    add({"Problem", "solution bounds", "", Kind::Text, 0, 0, nullptr,
+         bind([](PF& f) -> auto& { return f.problem.neumann_markers; })});
+    add({"Problem", "neumann value", Kind::Text, 0, 0, nullptr, "Neumann data K grad u . n",
+         bind([](PF& f) -> auto& { return f.problem.neumann_value; })});
+    add({"Problem", "solution bounds", Kind::Text, 0, 0, nullptr,
          "lo, hi: bounds the exact solution obeys (maximum principle); u_h outside them is counted",
-         bind(&PF::problem, &ProblemSpec::solution_bounds)});
+         bind([](PF& f) -> auto& { return f.problem.solution_bounds; })});
     // Discretization
-    add({"Discretization", "degree", "1", Kind::Selection, 0, 0, "1|2",
+    add({"Discretization", "degree", Kind::Selection, 0, 0, "1|2",
          "polynomial degree of the FE_SimplexP Lagrange element",
-         bind(&PF::discretization, &DiscretizationOptions::degree)});
+         bind([](PF& f) -> auto& { return f.discretization.degree; })});
     // Mesh
-    add({"Mesh", "initial size", "0.1", Kind::Double, 0, inf, nullptr,
+    add({"Mesh", "initial size", Kind::Double, 0, inf, nullptr,
          "longest edge of the initial CGAL quality mesh (> 0)",
-         bind(&PF::mesh, &MeshOptions::initial_size)});
+         bind([](PF& f) -> auto& { return f.mesh.initial_size; })});
     // Adaptation
-    add({"Adaptation", "cycles", "8", Kind::Integer, 1, 100, nullptr,
+    add({"Adaptation", "cycles", Kind::Integer, 1, 100, nullptr,
          "number of cycles (solve: cycle k has k uniform refinements)",
-         bind(&PF::adaptation, &AdaptationOptions::cycles)});
-    add({"Adaptation", "initial complexity", "500", Kind::Double, 0, inf, nullptr,
+         bind([](PF& f) -> auto& { return f.adaptation.cycles; })});
+    add({"Adaptation", "initial complexity", Kind::Double, 0, inf, nullptr,
          "target vertex count of the first adapted mesh",
-         bind(&PF::adaptation, &AdaptationOptions::initial_complexity)});
-    add({"Adaptation", "complexity growth", "2", Kind::Double, 1, inf, nullptr,
+         bind([](PF& f) -> auto& { return f.adaptation.initial_complexity; })});
+    add({"Adaptation", "complexity growth", Kind::Double, 1, inf, nullptr,
          "factor of the target vertex count from one cycle to the next",
-         bind(&PF::adaptation, &AdaptationOptions::complexity_growth)});
-    add({"Adaptation", "norm", "L2", Kind::Selection, 0, 0, "L2|H1|Linf",
-         "error norm the metric is optimal for", bind(&PF::adaptation, &AdaptationOptions::norm)});
-    add({"Adaptation", "hessian recovery", "least-squares", Kind::Selection, 0, 0,
+         bind([](PF& f) -> auto& { return f.adaptation.complexity_growth; })});
+    add({"Adaptation", "norm", Kind::Selection, 0, 0, "L2|H1|Linf",
+         "error norm the metric is optimal for", bind([](PF& f) -> auto& { return f.adaptation.norm; })});
+    add({"Adaptation", "hessian recovery", Kind::Selection, 0, 0,
          "least-squares|l2-projection", "Hessian recovery method",
-         bind(&PF::adaptation, &AdaptationOptions::hessian_recovery)});
-    add({"Adaptation", "h min", "1e-6", Kind::Double, 0, inf, nullptr, "smallest edge length",
-         bind(&PF::adaptation, &AdaptationOptions::h_min)});
-    add({"Adaptation", "h max", "1", Kind::Double, 0, inf, nullptr, "largest edge length",
-         bind(&PF::adaptation, &AdaptationOptions::h_max)});
-    add({"Adaptation", "max anisotropy", "1e4", Kind::Double, 1, inf, nullptr,
+         bind([](PF& f) -> auto& { return f.adaptation.hessian_recovery; })});
+    add({"Adaptation", "h min", Kind::Double, 0, inf, nullptr, "smallest edge length",
+         bind([](PF& f) -> auto& { return f.adaptation.h_min; })});
+    add({"Adaptation", "h max", Kind::Double, 0, inf, nullptr, "largest edge length",
+         bind([](PF& f) -> auto& { return f.adaptation.h_max; })});
+    add({"Adaptation", "max anisotropy", Kind::Double, 1, inf, nullptr,
          "largest ratio of the metric's principal sizes",
-         bind(&PF::adaptation, &AdaptationOptions::max_anisotropy)});
-    add({"Adaptation", "gradation", "1.5", Kind::Double, 1, inf, nullptr,
+         bind([](PF& f) -> auto& { return f.adaptation.max_anisotropy; })});
+    add({"Adaptation", "gradation", Kind::Double, 1, inf, nullptr,
          "largest growth of the size per unit metric length",
-         bind(&PF::adaptation, &AdaptationOptions::gradation)});
-    add({"Adaptation", "estimator", "zz", Kind::Selection, 0, 0, "zz|residual",
+         bind([](PF& f) -> auto& { return f.adaptation.gradation; })});
+    add({"Adaptation", "estimator", Kind::Selection, 0, 0, "zz|residual",
          "error estimator reported as the estimate (both are computed)",
-         bind(&PF::adaptation, &AdaptationOptions::estimator)});
-    add({"Adaptation", "gradient recovery", "ppr", Kind::Selection, 0, 0, "ppr|averaging",
+         bind([](PF& f) -> auto& { return f.adaptation.estimator; })});
+    add({"Adaptation", "gradient recovery", Kind::Selection, 0, 0, "ppr|averaging",
          "recovered gradient of the ZZ estimator: polynomial-preserving fit or ZZ patch averaging",
-         bind(&PF::adaptation, &AdaptationOptions::gradient_recovery)});
-    add({"Adaptation", "acvt iterations", "8", Kind::Integer, 0, 1000, nullptr,
+         bind([](PF& f) -> auto& { return f.adaptation.gradient_recovery; })});
+    add({"Adaptation", "acvt iterations", Kind::Integer, 0, 1000, nullptr,
          "ACVT (L-BFGS) iterations after remeshing each cycle",
-         bind(&PF::adaptation, &AdaptationOptions::acvt_iterations)});
-    add({"Adaptation", "exact count tolerance", "0.08", Kind::Double, 0, 0.25, nullptr,
+         bind([](PF& f) -> auto& { return f.adaptation.acvt_iterations; })});
+    add({"Adaptation", "exact count tolerance", Kind::Double, 0, 0.25, nullptr,
          "when a cycle's mesh ends within this share of its target count, split or collapse edges to exactly "
          "the target (0: counts as they come)",
-         bind(&PF::adaptation, &AdaptationOptions::exact_count_tolerance)});
+         bind([](PF& f) -> auto& { return f.adaptation.exact_count_tolerance; })});
     // Co-adaptation
-    add({"Co-adaptation", "enabled", "true", Kind::Bool, 0, 0, nullptr,
+    add({"Co-adaptation", "enabled", Kind::Bool, 0, 0, nullptr,
          "feed solver cost back into the mesh (false: error-driven metric only)",
-         bind(&PF::coadaptation, &CoadaptationOptions::enabled)});
-    add({"Co-adaptation", "target iterations", "15", Kind::Integer, 1, 100000, nullptr,
+         bind([](PF& f) -> auto& { return f.coadaptation.enabled; })});
+    add({"Co-adaptation", "target iterations", Kind::Integer, 1, 100000, nullptr,
          "AMG-PCG iteration count the policy aims at",
-         bind(&PF::coadaptation, &CoadaptationOptions::target_iterations)});
-    add({"Co-adaptation", "initial alignment", "0", Kind::Double, 0, 1, nullptr,
+         bind([](PF& f) -> auto& { return f.coadaptation.target_iterations; })});
+    add({"Co-adaptation", "initial alignment", Kind::Double, 0, 1, nullptr,
          "K^-1 alignment weight w of the first adapted mesh (the policy changes it from there)",
-         bind(&PF::coadaptation, &CoadaptationOptions::initial_alignment)});
-    add({"Co-adaptation", "feedback", "true", Kind::Bool, 0, 0, nullptr,
+         bind([](PF& f) -> auto& { return f.coadaptation.initial_alignment; })});
+    add({"Co-adaptation", "feedback", Kind::Bool, 0, 0, nullptr,
          "let the policy change the targets from the solver's measurements (false: keep the initial ones; ablation)",
-         bind(&PF::coadaptation, &CoadaptationOptions::feedback)});
-    add({"Co-adaptation", "compare", "true", Kind::Bool, 0, 0, nullptr,
+         bind([](PF& f) -> auto& { return f.coadaptation.feedback; })});
+    add({"Co-adaptation", "compare", Kind::Bool, 0, 0, nullptr,
          "adapt: also run the error-only loop (into OUTPUT/error-only) for the work-precision plot",
-         bind(&PF::coadaptation, &CoadaptationOptions::compare)});
-    add({"Co-adaptation", "min quality", "0.3", Kind::Double, 0, 1, nullptr,
+         bind([](PF& f) -> auto& { return f.coadaptation.compare; })});
+    add({"Co-adaptation", "min quality", Kind::Double, 0, 1, nullptr,
          "smallest metric element quality the policy accepts before it spends more ACVT iterations",
-         bind(&PF::coadaptation, &CoadaptationOptions::min_quality)});
-    add({"Co-adaptation", "warm start", "true", Kind::Bool, 0, 0, nullptr,
+         bind([](PF& f) -> auto& { return f.coadaptation.min_quality; })});
+    add({"Co-adaptation", "warm start", Kind::Bool, 0, 0, nullptr,
          "start the solver from the previous cycle's solution (nested iteration)",
-         bind(&PF::coadaptation, &CoadaptationOptions::warm_start)});
-    add({"Co-adaptation", "stopping share", "0.001", Kind::Double, 0, 1, nullptr,
+         bind([](PF& f) -> auto& { return f.coadaptation.warm_start; })});
+    add({"Co-adaptation", "stopping share", Kind::Double, 0, 1, nullptr,
          "balanced stopping: end each AMG-PCG solve once the algebraic error (estimated in the energy norm, "
          "bounded in the adaptation norm) is at most this share of the discretization error predicted from the "
          "previous cycle (0: solve to Solver/tolerance)",
-         bind(&PF::coadaptation, &CoadaptationOptions::stopping_share)});
-    add({"Co-adaptation", "cg diagnostic iterations", "3000", Kind::Integer, 0, 10000000, nullptr,
+         bind([](PF& f) -> auto& { return f.coadaptation.stopping_share; })});
+    add({"Co-adaptation", "cg diagnostic iterations", Kind::Integer, 0, 10000000, nullptr,
          "iteration limit of the CG-Jacobi diagnostic solve on each cycle's matrix (0: skip it)",
-         bind(&PF::coadaptation, &CoadaptationOptions::cg_diagnostic_iterations)});
+         bind([](PF& f) -> auto& { return f.coadaptation.cg_diagnostic_iterations; })});
     // Solver
-    add({"Solver", "type", "amg-pcg", Kind::Selection, 0, 0, "amg-pcg|cg-jacobi|cg-ic|direct",
+    add({"Solver", "type", Kind::Selection, 0, 0, "amg-pcg|cg-jacobi|cg-ic|direct",
          "linear solver: Hypre BoomerAMG-PCG, Eigen CG with Jacobi or incomplete Cholesky, sparse direct",
-         [](PF& f, const ParameterHandler& p, const std::string& k) {
-           f.solver.type = parse_solver_type(p.get(k));
-         }});
-    add({"Solver", "tolerance", "1e-10", Kind::Double, 0, 1, nullptr,
+         bind([](PF& f) -> auto& { return f.solver.type; })});
+    add({"Solver", "tolerance", Kind::Double, 0, 1, nullptr,
          "relative residual ||b - Ax|| / ||b|| to reach",
-         bind(&PF::solver, &LinearSolverOptions::tolerance)});
-    add({"Solver", "max iterations", "2000", Kind::Integer, 1, 10000000, nullptr,
-         "iteration limit", bind(&PF::solver, &LinearSolverOptions::max_iterations)});
-    add({"Solver", "amg strong threshold", "0.25", Kind::Double, 0, 1, nullptr,
+         bind([](PF& f) -> auto& { return f.solver.tolerance; })});
+    add({"Solver", "max iterations", Kind::Integer, 1, 10000000, nullptr,
+         "iteration limit", bind([](PF& f) -> auto& { return f.solver.max_iterations; })});
+    add({"Solver", "amg strong threshold", Kind::Double, 0, 1, nullptr,
          "BoomerAMG strength threshold",
-         [](PF& f, const ParameterHandler& p, const std::string& k) {
-           f.solver.amg.strong_threshold = p.get_double(k);
-         }});
-    add({"Solver", "amg coarsening", "HMIS", Kind::Selection, 0, 0, "HMIS|PMIS|Falgout|CLJP",
+         bind([](PF& f) -> auto& { return f.solver.amg.strong_threshold; })});
+    add({"Solver", "amg coarsening", Kind::Selection, 0, 0, "HMIS|PMIS|Falgout|CLJP",
          "BoomerAMG coarsening",
-         [](PF& f, const ParameterHandler& p, const std::string& k) {
-           f.solver.amg.coarsening = p.get(k);
-         }});
-    add({"Solver", "amg interpolation", "ext+i", Kind::Selection, 0, 0,
+         bind([](PF& f) -> auto& { return f.solver.amg.coarsening; })});
+    add({"Solver", "amg interpolation", Kind::Selection, 0, 0,
          "ext+i|classical|standard|ext", "BoomerAMG interpolation",
-         [](PF& f, const ParameterHandler& p, const std::string& k) {
-           f.solver.amg.interpolation = p.get(k);
-         }});
-    add({"Solver", "amg pmax", "4", Kind::Integer, 0, 100, nullptr,
+         bind([](PF& f) -> auto& { return f.solver.amg.interpolation; })});
+    add({"Solver", "amg pmax", Kind::Integer, 0, 100, nullptr,
          "BoomerAMG interpolation truncation: elements per row (0: none)",
-         [](PF& f, const ParameterHandler& p, const std::string& k) {
-           f.solver.amg.p_max = static_cast<int>(p.get_integer(k));
-         }});
-    add({"Solver", "amg smoother", "hybrid-sym-gs", Kind::Selection, 0, 0,
+         bind([](PF& f) -> auto& { return f.solver.amg.p_max; })});
+    add({"Solver", "amg smoother", Kind::Selection, 0, 0,
          "hybrid-sym-gs|l1-sym-gs|l1-jacobi|jacobi", "BoomerAMG smoother (symmetric, for PCG)",
-         [](PF& f, const ParameterHandler& p, const std::string& k) {
-           f.solver.amg.smoother = p.get(k);
-         }});
-    add({"Solver", "amg aggressive levels", "0", Kind::Integer, 0, 10, nullptr,
+         bind([](PF& f) -> auto& { return f.solver.amg.smoother; })});
+    add({"Solver", "amg aggressive levels", Kind::Integer, 0, 10, nullptr,
          "BoomerAMG levels of aggressive coarsening",
-         [](PF& f, const ParameterHandler& p, const std::string& k) {
-           f.solver.amg.aggressive_levels = static_cast<int>(p.get_integer(k));
-         }});
-    add({"Solver", "amg sweeps", "1", Kind::Integer, 1, 10, nullptr,
+         bind([](PF& f) -> auto& { return f.solver.amg.aggressive_levels; })});
+    add({"Solver", "amg sweeps", Kind::Integer, 1, 10, nullptr,
          "BoomerAMG smoother sweeps per level",
-         [](PF& f, const ParameterHandler& p, const std::string& k) {
-           f.solver.amg.sweeps = static_cast<int>(p.get_integer(k));
-         }});
+         bind([](PF& f) -> auto& { return f.solver.amg.sweeps; })});
     // Output
-    add({"Output", "vtu", "true", Kind::Bool, 0, 0, nullptr, "write cycle-K.vtu files",
-         bind(&PF::output, &OutputOptions::vtu)});
-    add({"Output", "plots", "true", Kind::Bool, 0, 0, nullptr,
-         "write convergence.svg and mesh-K.svg", bind(&PF::output, &OutputOptions::plots)});
+    add({"Output", "vtu", Kind::Bool, 0, 0, nullptr, "write cycle-K.vtu files",
+         bind([](PF& f) -> auto& { return f.output.vtu; })});
+    add({"Output", "plots", Kind::Bool, 0, 0, nullptr,
+         "write convergence.svg and mesh-K.svg", bind([](PF& f) -> auto& { return f.output.plots; })});
     return t;
   }();
   return table;
@@ -234,21 +235,21 @@ void declare(ParameterHandler& prm) {
     }
     switch (e.kind) {
       case Kind::Text:
-        prm.declare_entry(e.key, e.default_value, Patterns::Anything(), e.doc);
+        prm.declare_entry(e.key, e.default_value(), Patterns::Anything(), e.doc);
         break;
       case Kind::Double:
-        prm.declare_entry(e.key, e.default_value,
+        prm.declare_entry(e.key, e.default_value(),
                           e.hi >= inf ? Patterns::Double(e.lo) : Patterns::Double(e.lo, e.hi), e.doc);
         break;
       case Kind::Integer:
-        prm.declare_entry(e.key, e.default_value,
+        prm.declare_entry(e.key, e.default_value(),
                           Patterns::Integer(static_cast<int>(e.lo), static_cast<int>(e.hi)), e.doc);
         break;
       case Kind::Selection:
-        prm.declare_entry(e.key, e.default_value, Patterns::Selection(e.selection), e.doc);
+        prm.declare_entry(e.key, e.default_value(), Patterns::Selection(e.selection), e.doc);
         break;
       case Kind::Bool:
-        prm.declare_entry(e.key, e.default_value, Patterns::Bool(), e.doc);
+        prm.declare_entry(e.key, e.default_value(), Patterns::Bool(), e.doc);
         break;
     }
   }
@@ -281,7 +282,7 @@ ProblemFile extract(ParameterHandler& prm, const std::string& name) {
   ProblemFile f;
   for (const auto& e : entries()) {
     prm.enter_subsection(e.section);
-    e.apply(f, prm, e.key);
+    e.binding.apply(f, prm, e.key);
     f.entries.emplace_back(std::string(e.section) + "/" + e.key, prm.get(e.key));
     prm.leave_subsection();
   }
@@ -374,6 +375,12 @@ ProblemFile parse_problem_text(const std::string& text, const std::string& name,
   return f;
 }
 
+std::vector<std::pair<std::string, std::string>> parameter_values(const ProblemFile& file) {
+  std::vector<std::pair<std::string, std::string>> values;
+  for (const auto& e : entries()) values.emplace_back(std::string(e.section) + "/" + e.key, e.binding.text(file));
+  return values;
+}
+
 std::string parameter_documentation() {
   // Problem-file syntax, so the listing itself is a valid problem file.
   std::ostringstream out;
@@ -397,7 +404,7 @@ std::string parameter_documentation() {
       case Kind::Bool: range = "true|false"; break;
     }
     out << "  # " << e.doc << "\n  # range: " << range << "\n  set " << e.key << " = "
-        << e.default_value << "\n";
+        << e.default_value() << "\n";
   }
   if (!current.empty()) out << "end\n";
   return out.str();

@@ -10,21 +10,16 @@
 #include "coadapt/mesh/domain.hpp"
 #include "coadapt/mesh/quality.hpp"
 #include "coadapt/mesh/remesh.hpp"
+#include "mesh_test_fields.hpp"
 #include "test_util.hpp"
 
 using namespace coadapt;
+using coadapt::test::circle;
+using coadapt::test::largest_interior_offdiagonal;
+using coadapt::test::linear2d;
 
 namespace {
 
-AnalyticMetric linear2d(double h0, double H) {
-  return AnalyticMetric([=](const Point2& p) { return from_sizes(H, h0 + 2 * (H - h0) * std::abs(p[1] - 0.5), 0.0); });
-}
-AnalyticMetric circle(double h0, double H) {
-  return AnalyticMetric([=](const Point2& p) {
-    const double dx = p[0] - 0.5, dy = p[1] - 0.5;
-    return from_sizes(h0 + 2 * (H - h0) * std::abs(std::hypot(dx, dy) - 0.5), H, std::atan2(dy, dx));
-  });
-}
 double exact_expected_vertices(const MetricField& f, const Mesh& domain_mesh) {
   Mesh fine = domain_mesh;
   while (fine.n_triangles() < 100000) fine = refine_uniform(fine);
@@ -223,38 +218,6 @@ TEST(Remesh, BadMetricIsRejectedWithThePoint) {
   EXPECT_INPUT_ERROR(remesh(structured_rectangle(4, 4), nan), "metric at (");
 }
 
-namespace {
-// Largest P1 stiffness entry a_ij = Σ_T |T| ∇φᵢ·K∇φⱼ over the edges shared by
-// two triangles, relative to the largest diagonal entry; K constant.
-double largest_interior_offdiagonal(const Mesh& m, const Tensor2& K) {
-  std::map<std::pair<int, int>, std::pair<double, int>> a;
-  double diag = 0;
-  for (const auto& t : m.triangles) {
-    std::array<Point2, 3> g;  // |T|-scaled gradients: (−e_y, e_x)/2 with e the opposite edge
-    for (int i = 0; i < 3; ++i) {
-      const Point2& p = m.points[t[(i + 1) % 3]];
-      const Point2& q = m.points[t[(i + 2) % 3]];
-      g[i] = {-(q[1] - p[1]), q[0] - p[0]};
-    }
-    const double area2 = g[1][0] * g[2][1] - g[1][1] * g[2][0];  // 2|T|
-    auto kdot = [&](int i, int j) {
-      return (g[i][0] * (K.m11 * g[j][0] + K.m12 * g[j][1]) + g[i][1] * (K.m12 * g[j][0] + K.m22 * g[j][1])) /
-             (2 * area2);
-    };
-    for (int i = 0; i < 3; ++i) {
-      diag = std::max(diag, kdot(i, i));
-      const int x = t[i], y = t[(i + 1) % 3];
-      auto& e = a[{std::min(x, y), std::max(x, y)}];
-      e.first += kdot(i, (i + 1) % 3);
-      ++e.second;
-    }
-  }
-  double worst = -1e300;
-  for (const auto& [edge, e] : a)
-    if (e.second == 2) worst = std::max(worst, e.first);
-  return worst / diag;
-}
-}  // namespace
 
 TEST(Remesh, DelaunayReconnectInKInverseMakesAnMMatrix) {
   // dmp-aniso's K = R(π/4) diag(1000, 1) R(π/4)ᵀ on a domain with a hole; an
@@ -286,175 +249,4 @@ TEST(Remesh, DelaunayReconnectInKInverseMakesAnMMatrix) {
   Mesh iso = before;
   delaunay_reconnect(iso, AnalyticMetric([](const Point2&) { return isotropic(1.0); }));
   EXPECT_LE(largest_interior_offdiagonal(iso, Tensor2{1, 0, 1}), 1e-12);
-}
-
-// The ACVT of one metric with its reconnection Delaunay in another (the
-// loop's K-Delaunay mode: generators from the error metric M, connectivity
-// from K⁻¹): the energy of M goes down, the mesh stays valid with its
-// boundary, and the connectivity stays (nearly) K⁻¹-Delaunay; reconnecting
-// in M instead would undo it.
-TEST(Acvt, ReconnectionInAnotherMetricKeepsThatConnectivity) {
-  const Mesh input = triangulate(Domain::rectangle_with_hole(0, 1, 0, 1, 0.4, 0.6, 0.4, 0.6), {0.2});
-  // Stretched along x, i.e. not aligned with K's directions (±45°).
-  const AnalyticMetric M([](const Point2& p) {
-    const double hy = 0.004 + 0.03 * std::abs(p[1] - 0.5);
-    return Tensor2{1 / (0.03 * 0.03), 0, 1 / (hy * hy)};
-  });
-  RemeshOptions o;
-  o.acvt.iterations = 0;
-  const Tensor2 K{500.5, 499.5, 500.5};
-  const AnalyticMetric k_inverse([&](const Point2&) { return inverse(K); });
-  Mesh start = remesh(input, M, o);
-  ASSERT_GT(delaunay_reconnect(start, k_inverse), start.n_triangles() / 10);
-  for (const AcvtMethod method : {AcvtMethod::Lloyd, AcvtMethod::Lbfgs}) {
-    Mesh m = start;
-    AcvtOptions a;
-    a.method = method;
-    a.iterations = 8;
-    a.connectivity = &k_inverse;
-    const auto r = optimize_acvt(m, M, a);
-    ASSERT_TRUE(m.check().ok) << m.check().message;
-    EXPECT_EQ(m.n_vertices(), start.n_vertices());
-    EXPECT_EQ(m.vertex_kinds, start.vertex_kinds);
-    EXPECT_NEAR(m.area(), start.area(), 1e-12);
-    // (Measured: 3.09 -> 1.42 Lloyd, 1.92 L-BFGS; the reconnection in K⁻¹
-    // may raise M's energy, so no monotonicity is asked.)
-    EXPECT_LT(r.energy.back(), 0.8 * r.energy.front());
-    // The ACVT's flips test only around the vertices that moved far: a
-    // few remain for the exact reconnection.
-    EXPECT_LT(delaunay_reconnect(m, k_inverse), m.n_triangles() / 50);
-    EXPECT_LE(largest_interior_offdiagonal(m, K), 1e-12);
-    // Reconnecting in M: far from K⁻¹-Delaunay.
-    Mesh own = start;
-    a.connectivity = nullptr;
-    optimize_acvt(own, M, a);
-    EXPECT_GT(delaunay_reconnect(own, k_inverse), own.n_triangles() / 10);
-  }
-}
-
-TEST(Acvt, LloydEnergyNeverIncreases) {
-  const auto field = linear2d(2e-3, 0.03);
-  RemeshOptions o;
-  o.acvt.iterations = 0;
-  Mesh m = remesh(structured_rectangle(10, 10), field, o);
-  AcvtOptions a;
-  a.method = AcvtMethod::Lloyd;
-  a.iterations = 30;
-  const auto r = optimize_acvt(m, field, a);
-  ASSERT_EQ(r.energy.size(), 31u);
-  for (std::size_t k = 1; k < r.energy.size(); ++k)
-    EXPECT_LE(r.energy[k], r.energy[k - 1] * (1 + 1e-12)) << "iteration " << k;
-  EXPECT_LT(r.energy.back(), 0.99 * r.energy.front());
-  EXPECT_TRUE(m.check().ok);
-}
-
-TEST(Acvt, LbfgsReachesLloydsFiftyIterationEnergyInAFraction) {
-  const auto field = linear2d(1e-3, 0.02);
-  RemeshOptions o;
-  o.acvt.iterations = 0;
-  const Mesh unit = remesh(structured_rectangle(10, 10), field, o);
-  AcvtReport r[2];
-  for (int k = 0; k < 2; ++k) {
-    Mesh m = unit;
-    AcvtOptions a;
-    a.method = k == 0 ? AcvtMethod::Lloyd : AcvtMethod::Lbfgs;
-    a.iterations = k == 0 ? 50 : 25;
-    r[k] = optimize_acvt(m, field, a);
-    EXPECT_TRUE(m.check().ok);
-  }
-  EXPECT_EQ(r[0].energy.front(), r[1].energy.front());
-  // The first L-BFGS step is the Lloyd step (reconnected after it, as
-  // Lloyd's sweeps are, when asked to after every step).
-  {
-    Mesh m = unit;
-    AcvtOptions a;
-    a.iterations = 1;
-    a.lbfgs_reconnect_every = 1;
-    const AcvtReport one = optimize_acvt(m, field, a);
-    EXPECT_NEAR(one.energy[1], r[0].energy[1], 1e-12 * r[0].energy[1]);
-  }
-  std::size_t reached = 0;
-  while (reached < r[1].energy.size() && r[1].energy[reached] > r[0].energy.back()) ++reached;
-  // Measured: 11 iterations (15 without the scaling of the preconditioner).
-  EXPECT_LE(reached, 13u) << "L-BFGS energies: " << ::testing::PrintToString(r[1].energy);
-  EXPECT_LT(r[1].energy.back(), r[0].energy.back());
-}
-
-TEST(Acvt, IsotropicCvtOfUniformDensityIsNearlyEquilateral) {
-  Mesh m = triangulate(Domain::rectangle(0, 1, 0, 1), {0.04});
-  const AnalyticMetric uniform([](const Point2&) { return isotropic(0.03); });
-  AcvtOptions a;
-  a.isotropic = true;
-  a.iterations = 60;
-  const auto r = optimize_acvt(m, uniform, a);
-  ASSERT_TRUE(m.check().ok);
-  EXPECT_LT(r.energy.back(), r.energy.front());
-  EXPECT_GE(euclidean_quality(m).quality_mean, 0.97);
-}
-
-namespace {
-/// E = Σ_K ∫_K min_i (y − z_i)ᵀ M (y − z_i) over K's vertices (M constant),
-/// by the centroid rule on K subdivided into 32² triangles.
-double brute_force_energy(const Mesh& m, const Tensor2& M) {
-  const int n = 32;
-  double e = 0;
-  for (const auto& t : m.triangles) {
-    const Point2 &a = m.points[t[0]], &b = m.points[t[1]], &c = m.points[t[2]];
-    const double area = signed_area(a, b, c) / (n * n);
-    auto f = [&](double u, double v) {  // barycentric (1−u−v, u, v)
-      const Point2 y{a[0] + u * (b[0] - a[0]) + v * (c[0] - a[0]), a[1] + u * (b[1] - a[1]) + v * (c[1] - a[1])};
-      double best = INFINITY;
-      for (const int k : t) best = std::min(best, M.quad(y[0] - m.points[k][0], y[1] - m.points[k][1]));
-      return best;
-    };
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; i + j < n; ++j) {
-        e += area * f((i + 1.0 / 3) / n, (j + 1.0 / 3) / n);                      // upright sub-triangle
-        if (i + j + 1 < n) e += area * f((i + 2.0 / 3) / n, (j + 2.0 / 3) / n);  // inverted one
-      }
-  }
-  return e;
-}
-}  // namespace
-
-TEST(Acvt, EnergyOfRightIsoscelesTrianglesIsExact) {
-  // Each right isosceles triangle with legs h: the square (h/2)² at the right
-  // angle, h⁴/24, and at each other vertex the triangle (0, (−h/2, 0),
-  // (−h/2, h/2)) (relative), area/6 (|u|² + |w|² + u·w) = h⁴/48: h⁴/12 in all.
-  const int n = 8;
-  Mesh m = structured_rectangle(n, n);
-  const AnalyticMetric identity([](const Point2&) { return Tensor2{}; });
-  AcvtOptions a;
-  a.iterations = 0;
-  const auto r = optimize_acvt(m, identity, a);
-  EXPECT_NEAR(r.energy[0], 2.0 * n * n * std::pow(1.0 / n, 4) / 12, 1e-15);
-}
-
-TEST(Acvt, EnergyMatchesQuadratureOnObtuseAndAcuteTriangles) {
-  // A unit mesh of an anisotropic metric measured in the constant metric of
-  // two of its points: a mix of obtuse triangles (regions clipped by the
-  // bisectors) and acute ones (the closed form around the circumcentre).
-  const auto field = linear2d(0.02, 0.1);
-  RemeshOptions o;
-  o.acvt.iterations = 0;
-  const Mesh base = remesh(structured_rectangle(4, 4), field, o);
-  int hint = -1;
-  for (const Tensor2 M : {field.at({0.5, 0.5}, hint), field.at({0.3, 0.2}, hint)}) {
-    Mesh m = base;
-    const AnalyticMetric constant([M](const Point2&) { return M; });
-    AcvtOptions a;
-    a.iterations = 0;
-    int obtuse = 0;
-    for (const auto& t : m.triangles)
-      for (int i = 0; i < 3; ++i) {
-        const auto &p = m.points[t[i]], &q = m.points[t[(i + 1) % 3]], &s = m.points[t[(i + 2) % 3]];
-        const double d = M.m11 * (q[0] - p[0]) * (s[0] - p[0]) + M.m12 * ((q[0] - p[0]) * (s[1] - p[1]) + (q[1] - p[1]) * (s[0] - p[0])) +
-                         M.m22 * (q[1] - p[1]) * (s[1] - p[1]);
-        obtuse += d < 0;
-      }
-    ASSERT_GT(obtuse, 10) << "the test needs obtuse triangles";
-    ASSERT_LT(obtuse, static_cast<int>(m.triangles.size()) - 10) << "and acute ones";
-    const auto r = optimize_acvt(m, constant, a);
-    EXPECT_NEAR(r.energy[0], brute_force_energy(m, M), 2e-3 * r.energy[0]) << "M = " << M.m11 << " " << M.m12 << " " << M.m22;
-  }
 }

@@ -49,8 +49,9 @@ json run(const std::string& name) {
     row["estimate"] = c.estimate ? json(*c.estimate) : json(nullptr);
     row["error_L2"] = c.error_L2 ? json(*c.error_L2) : json(nullptr);
     row["error_H1"] = c.error_H1 ? json(*c.error_H1) : json(nullptr);
-    const auto it = c.coadaptation.find("bound_violations");
-    row["bound_violations"] = it != c.coadaptation.end() ? json(it->second) : json(nullptr);
+    // As report.json has it: the count the policy judged, else the loop's.
+    const auto& bv = c.policy && c.policy->bound_violations ? c.policy->bound_violations : c.diagnostics.bound_violations;
+    row["bound_violations"] = bv ? json(*bv) : json(nullptr);
     doc["cycles"].push_back(row);
   }
   const double l2 = study_rate(r, "error_L2", 1), h1 = study_rate(r, "error_H1", 1);

@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
+#include <sstream>
 
 #include "coadapt/solver/parameters.hpp"
 #include "coadapt/solver/problem.hpp"
@@ -121,4 +123,26 @@ TEST(ProblemFile, PrintedParametersAreAValidProblemFile) {
   EXPECT_NE(doc.find("set tolerance = 1e-10"), std::string::npos);
   const ProblemFile f = read_problem_file(test::write_text(dir / "all.prm", doc));
   EXPECT_EQ(f.adaptation.cycles, 8);
+}
+
+// Options are declared once: the documented defaults are the option structs'
+// in-class defaults, and reading them (an empty file, or the documentation
+// listing itself, which is a problem file) gives back exactly those values.
+TEST(ProblemFile, DocumentedDefaultsAreTheStructDefaults) {
+  const auto defaults = coadapt::parameter_values(coadapt::ProblemFile{});
+  const std::string doc = coadapt::parameter_documentation();
+  std::map<std::string, std::string> documented;
+  std::istringstream in(doc);
+  std::string line, section;
+  while (std::getline(in, line)) {
+    if (line.rfind("subsection ", 0) == 0) section = line.substr(11);
+    const auto set = line.find("  set ");
+    if (set != 0) continue;
+    const auto eq = line.find(" = ");
+    documented[section + "/" + line.substr(6, eq - 6)] = line.substr(eq + 3);
+  }
+  ASSERT_EQ(documented.size(), defaults.size());
+  for (const auto& [key, value] : defaults) EXPECT_EQ(documented.at(key), value) << key;
+  EXPECT_EQ(coadapt::parameter_values(coadapt::parse_problem_text("", "empty.prm")), defaults);
+  EXPECT_EQ(coadapt::parameter_values(coadapt::parse_problem_text(doc, "documentation.prm")), defaults);
 }

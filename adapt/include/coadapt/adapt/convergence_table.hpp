@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "coadapt/adapt/diagnostics.hpp"
 #include "coadapt/solver/linear_solver.hpp"
 
 namespace coadapt {
@@ -34,7 +35,8 @@ struct CycleRecord {
   MeshQualityRecord mesh_quality;
   CycleTimes times;
   std::string decision;                         ///< co-adaptation decision, "" when none
-  std::map<std::string, double> coadaptation;   ///< the numbers behind it
+  CycleDiagnostics diagnostics;                 ///< what the loop measured beside the row
+  std::optional<PolicyNumbers> policy;          ///< the numbers behind the decision, when the policy ran
 };
 
 /// A whole study: what `report.json` holds.

@@ -1,18 +1,18 @@
 #pragma once
 /// \file remesh.hpp
-/// The anisotropic remesher (unit mesh of a metric by local operations), the
-/// ACVT/ACVDT optimisation after Du & Wang, and the metric measures of
-/// BENCHMARKS.md.
+/// The anisotropic remesher (unit mesh of a metric by local operations, then
+/// the ACVT of acvt.hpp) and the metric measures of docs/benchmarks.md.
 
 #include <functional>
 #include <string>
 #include <vector>
 
+#include "coadapt/mesh/acvt.hpp"
 #include "coadapt/mesh/metric.hpp"
 
 namespace coadapt {
 
-/// BENCHMARKS.md measures of a mesh against a vertex metric.
+/// The measures of a mesh against a vertex metric (docs/benchmarks.md).
 struct MetricMeshQuality {
   int n_vertices = 0, n_triangles = 0;
   double complexity = 0;            ///< ∫√det M over the mesh
@@ -31,52 +31,6 @@ MetricMeshQuality measure(const Mesh& mesh, const Metric& metric);
 
 /// Per-triangle metric quality (#T values).
 std::vector<double> metric_qualities(const Mesh& mesh, const Metric& metric);
-
-enum class AcvtMethod { Lloyd, Lbfgs };
-
-/// Options of the ACVT optimisation (Du & Wang).
-struct AcvtOptions {
-  AcvtMethod method = AcvtMethod::Lbfgs;
-  int iterations = 8;         ///< optimisation iterations (≥ 0)
-  /// Isotropic CVT as the special case: energy with M = I and density
-  /// ρ = det M (= h⁻⁴ for M = h⁻² I, i.e. ρ = h^{−(d+2)}).
-  bool isotropic = false;
-  bool reconnect = true;      ///< anisotropic Delaunay flips after each iteration (ACVDT)
-  /// The reconnection's flips Delaunay in this metric instead of the
-  /// optimised one (null: the optimised one); e.g. K⁻¹ for meshes whose
-  /// connectivity must stay K⁻¹-Delaunay (M-matrix) while the generators
-  /// follow the error metric.
-  const MetricField* connectivity = nullptr;
-  int lbfgs_memory = 7;
-  /// L-BFGS: the flips, and the metric sampled at the moved vertices,
-  /// after every k-th step and after the last (Lloyd: after every sweep);
-  /// the steps in between keep the regions of their line search's accepted
-  /// trial. Measured on bench_acvt's 54k-vertex mesh (--reconnect-every
-  /// 1 / 2): the energies after 8, 10, 30 and 50 iterations agree within
-  /// 0.01 % (1.410051 / 1.410054e-1 after 8, 1.391010 / 1.390958e-1 after
-  /// 50), for 12 % less ACVT time (bench_remesh --sizes all, alternating
-  /// runs) and 10 % fewer ACVT instructions (callgrind). k = 3: 0.07 %
-  /// higher after 8, q_min 0.448 against 0.492 after 30.
-  int lbfgs_reconnect_every = 2;
-};
-
-/// What the optimisation did: the energy before the first and after
-/// every iteration (`energy[0]` is the start), and the elapsed seconds.
-struct AcvtReport {
-  std::vector<double> energy;
-  std::vector<double> seconds;
-  long moves = 0, rejected_moves = 0, flips = 0;
-};
-
-/// Optimises the vertex positions of `mesh` as generators of an anisotropic
-/// centroidal Voronoi tessellation of the metric, E = Σᵢ ∫_{Vᵢ} ρ (x−zᵢ)ᵀM(x)(x−zᵢ),
-/// with Vᵢ approximated on the triangulation (each triangle clipped by the
-/// metric bisectors of its vertices: the circumcentric dual where it is
-/// non-obtuse; M constant per triangle, integrated exactly), and reconnection by metric
-/// Delaunay flips (the ACVDT). Corners stay, boundary vertices move
-/// along their segment, no triangle is ever inverted (exact orientation).
-/// Each iteration is linear in the number of vertices.
-AcvtReport optimize_acvt(Mesh& mesh, const MetricField& metric, const AcvtOptions& options = {});
 
 enum class RemeshStatus { Converged, Degraded };
 

@@ -91,7 +91,12 @@ ProblemFile parse_problem_text(const std::string& text, const std::string& name,
                                const std::vector<std::string>& overrides = {});
 
 /// Every parameter with its default, range and one line of documentation,
-/// in problem-file syntax.
+/// in problem-file syntax. The defaults are those of the option structs'
+/// in-class initialisers, the only place they are written.
 std::string parameter_documentation();
+
+/// Every parameter as ("Subsection/key", its value in `file` as problem-file
+/// text), in declaration order.
+std::vector<std::pair<std::string, std::string>> parameter_values(const ProblemFile& file);
 
 }  // namespace coadapt

@@ -1,0 +1,360 @@
+// The co-adaptation policy, one rule per function (docs/policy.md gives each
+// rule's reasons and the measurements behind its constants).
+#include "coadapt/adapt/policy.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace coadapt {
+
+namespace {
+
+// Anisotropy ratio above which K counts as anisotropic for AMG and the
+// feed-forward rule, and elements as stretched (the cap's trigger; at or
+// below it AMG sees an isotropic operator on the mesh).
+constexpr double kAnisotropic = 8;
+// Diffusion anisotropy above which M-matrix violations are the mesh's
+// doing (an isotropic K on a Delaunay mesh has none to speak of).
+constexpr double kNotIsotropic = 1.5;
+// BoomerAMG's strength threshold for an anisotropic K (rule 3).
+constexpr double kAnisotropicThreshold = 0.5;
+// An iteration with two smoother sweeps per level, in iterations with one.
+constexpr double kSecondSweepCost = 1.6;
+// Error guard: the largest growth of the rate-scaled estimate after a
+// tightening of the mesh targets.
+constexpr double kGuardGrowth = 1.10;
+// M-matrix rows: the share that makes the initial mesh aligned at once
+// (and an alignment step a whole one), and the share that triggers rule 1.
+constexpr double kFeedForwardShare = 0.25;
+constexpr double kAlignmentShare = 0.005;
+constexpr double kAlignmentStep = 0.5;
+// The anisotropy cap is halved, never below this.
+constexpr double kMinAnisotropyCap = 4;
+// Rule 4's ACVT iterations: doubled from at least this, up to the maximum.
+constexpr int kMinAcvtIterations = 5;
+constexpr int kMaxAcvtIterations = 40;
+
+std::string fmt(double x) {
+  std::ostringstream o;
+  o.precision(3);
+  o << x;
+  return o.str();
+}
+
+bool same_amg(const AmgOptions& a, const AmgOptions& b) {
+  return a.strong_threshold == b.strong_threshold && a.aggressive_levels == b.aggressive_levels &&
+         a.smoother == b.smoother && a.sweeps == b.sweeps;
+}
+
+}  // namespace
+
+CoadaptationPolicy::CoadaptationPolicy(const ProblemFile& file, double diffusion_anisotropy)
+    : tolerance_(file.solver.tolerance),
+      target_(file.coadaptation.target_iterations),
+      file_max_anisotropy_(file.adaptation.max_anisotropy),
+      min_quality_(file.coadaptation.min_quality),
+      diffusion_anisotropy_(diffusion_anisotropy),
+      degree_(file.discretization.degree),
+      amg_(file.solver.amg) {
+  shape_.max_anisotropy = file.adaptation.max_anisotropy;
+  shape_.acvt_iterations = file.adaptation.acvt_iterations;
+  shape_.alignment = file.coadaptation.initial_alignment;
+  guard_order_ = file.adaptation.norm == "H1" ? degree_ : degree_ + 1;
+}
+
+PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
+  PolicyDecision d;
+  PolicyNumbers& n = d.numbers;
+  const Judgement j = judge(obs);
+  n.iterations = obs.iterations;
+  n.convergence_factor = obs.convergence_factor;
+  n.target_iterations = target_;
+  n.target_convergence_factor = j.rho_target;
+  n.positive_offdiagonal_share = j.violation_share;
+  n.mesh_anisotropy_max = obs.mesh_anisotropy_max;
+  n.metric_quality_min = obs.metric_quality_min;
+  n.diffusion_anisotropy = diffusion_anisotropy_;
+
+  Actions actions;
+  const bool guard = error_guard(obs, n, actions);
+  second_sweep_price(obs, n, actions);
+  n.bound_violations = obs.bound_violations;
+  maximum_principle(obs, actions);
+  const bool aligned_ahead = feed_forward_alignment(j, actions);
+  // Whichever rule switched it on: a balanced stop's count with aggressive
+  // coarsening is judged on the iterations done.
+  const bool setup_rule_on = obs.balanced && amg_.aggressive_levels > 0 && j.amg_sees_isotropic;
+  n.iterations_done = j.done;
+  std::string verdict;
+  if (setup_rule_on)
+    verdict = balanced_setup_judgement(obs, j, n, actions);
+  else if (j.slow)
+    verdict = tighten(obs, j, guard, aligned_ahead, actions);
+  else if (j.fast)
+    verdict = relax(obs, guard, actions);
+  else
+    verdict = "on target (" + std::to_string(obs.iterations) + " its, rho " + fmt(obs.convergence_factor) + ")";
+  balanced_setup_switch_on(obs, j, setup_rule_on, actions);
+  last_done_ = j.done;
+
+  d.text = verdict + (actions.empty() ? ": keep" : ": ");
+  for (std::size_t i = 0; i < actions.size(); ++i) d.text += (i ? "; " : "") + actions[i];
+  n.a_max = shape_.max_anisotropy;
+  n.alignment = shape_.alignment;
+  n.k_delaunay = shape_.k_delaunay ? 1 : 0;
+  n.acvt_iterations = shape_.acvt_iterations;
+  n.amg_strong_threshold = amg_.strong_threshold;
+  n.amg_aggressive_levels = amg_.aggressive_levels;
+  n.amg_sweeps = amg_.sweeps;
+  return d;
+}
+
+CoadaptationPolicy::Judgement CoadaptationPolicy::judge(const SolverObservation& obs) {
+  Judgement j;
+  j.rho_target = std::pow(tolerance_, 1.0 / target_);
+  j.violation_share = obs.n_rows > 0 ? static_cast<double>(obs.positive_offdiagonal_rows) / obs.n_rows : 0.0;
+  j.amg_sees_isotropic = shape_.k_delaunay || shape_.alignment >= 1 || obs.mesh_anisotropy_max <= kAnisotropic;
+  j.first = last_iterations_ < 0;
+  // The trend counts only when the AMG settings did not change in between.
+  const bool trend = last_iterations_ >= 0 && last_amg_ && same_amg(*last_amg_, amg_) &&
+                     obs.iterations + (obs.iterations - last_iterations_) > target_;
+  j.over = !obs.converged || obs.iterations > target_ || obs.convergence_factor > j.rho_target;
+  j.slow = j.over || trend;
+  j.fast = obs.converged && obs.iterations <= target_ / 2 && obs.convergence_factor <= j.rho_target * j.rho_target;
+  j.done = obs.balanced ? obs.iterations_done : obs.iterations;
+  last_amg_ = amg_;
+  last_iterations_ = obs.iterations;
+  return j;
+}
+
+// Error guard: the estimates scaled by the optimal rate, η N^{r/2}, must not
+// grow by more than kGuardGrowth after a tightening of the mesh targets;
+// every estimate given counts, the largest growth decides. Returns whether
+// it fired.
+bool CoadaptationPolicy::error_guard(const SolverObservation& obs, PolicyNumbers& n, Actions& actions) {
+  const auto scale = [&](const std::optional<double>& eta) -> std::optional<double> {
+    if (!eta || obs.n_dofs <= 0) return std::nullopt;
+    return *eta * std::pow(obs.n_dofs, 0.5 * guard_order_);
+  };
+  const std::optional<double> scaled = scale(obs.estimate), scaled_zz = scale(obs.estimate_zz_energy),
+                              scaled_interp = scale(obs.estimate_interpolation_l2);
+  double growth = 0;
+  if (last_tightened_mesh_) {
+    if (scaled && last_scaled_estimate_) {
+      double g = *scaled / *last_scaled_estimate_;
+      n.scaled_estimate_ratio = g;
+      // L2: only a growth both L2 estimates show (see SolverObservation).
+      if (scaled_interp && last_scaled_interpolation_) {
+        const double gi = *scaled_interp / *last_scaled_interpolation_;
+        n.scaled_interpolation_ratio = gi;
+        g = std::min(g, gi);
+      }
+      growth = std::max(growth, g);
+    }
+    if (scaled_zz && last_scaled_zz_energy_) {
+      n.scaled_zz_energy_ratio = *scaled_zz / *last_scaled_zz_energy_;
+      growth = std::max(growth, *scaled_zz / *last_scaled_zz_energy_);
+    }
+  }
+  if (scaled) last_scaled_estimate_ = scaled;
+  if (scaled_zz) last_scaled_zz_energy_ = scaled_zz;
+  if (scaled_interp) last_scaled_interpolation_ = scaled_interp;
+  const bool guard = growth > kGuardGrowth;
+  if (guard && last_alignment_step_ > 0) {
+    shape_.alignment = std::max(0.0, shape_.alignment - last_alignment_step_);
+    alignment_rejected_ = true;
+    actions.push_back("error guard (eta N^{r/2} grew " + fmt(growth) + "x): alignment back to " +
+                      fmt(shape_.alignment) + " (not raised again)");
+  }
+  if (guard && last_anisotropy_step_ < 1) {
+    // Half the step back (geometrically): all of it would give back the
+    // iterations the step removed.
+    shape_.max_anisotropy = std::min(file_max_anisotropy_, shape_.max_anisotropy / std::sqrt(last_anisotropy_step_));
+    anisotropy_floor_ = std::max(anisotropy_floor_, shape_.max_anisotropy);
+    actions.push_back("error guard: a_max back to " + fmt(shape_.max_anisotropy) + " (not below again)");
+  }
+  last_tightened_mesh_ = false;
+  last_alignment_step_ = 0;
+  last_anisotropy_step_ = 1;
+  return guard;
+}
+
+// Rule 3's second smoother sweep, judged by its price on the first cycle
+// that used it (whatever else changed with it: a sweep that only shares the
+// credit is not worth its cost either).
+void CoadaptationPolicy::second_sweep_price(const SolverObservation& obs, PolicyNumbers& n, Actions& actions) {
+  if (sweeps_raised_at_ < 0) return;
+  const double priced = kSecondSweepCost * obs.iterations;
+  n.second_sweep_priced_iterations = priced;
+  n.second_sweep_iterations_before = sweeps_raised_at_;
+  if (amg_.sweeps == 2 && (!obs.converged || priced >= sweeps_raised_at_)) {
+    amg_.sweeps = 1;
+    sweeps_failed_ = true;
+    actions.push_back("second smoother sweep did not pay (" + std::to_string(obs.iterations) + " its x " +
+                      fmt(kSecondSweepCost) + " >= " + std::to_string(sweeps_raised_at_) +
+                      " before): AMG smoother sweeps 2 -> 1 (not again in this run)");
+  }
+  sweeps_raised_at_ = -1;
+}
+
+// u_h outside the solution bounds: K-Delaunay connectivity for the rest of
+// the run (vertices from the error metric, Delaunay in K⁻¹).
+void CoadaptationPolicy::maximum_principle(const SolverObservation& obs, Actions& actions) {
+  if (obs.bound_violations <= 0 || diffusion_anisotropy_ <= kNotIsotropic || shape_.k_delaunay) return;
+  shape_.k_delaunay = true;
+  shape_.alignment = 0;
+  actions.push_back("maximum principle violated at " + std::to_string(obs.bound_violations) +
+                    " vertices: K-Delaunay connectivity (vertices from the error metric, Delaunay in K^-1)");
+}
+
+// Feed-forward on the initial mesh: an anisotropic operator that its mesh
+// leaves unaligned makes AMG slower with every refinement; align from the
+// first adapted mesh instead of waiting for the iterations to show it.
+// Undone by the error guard like any alignment step.
+bool CoadaptationPolicy::feed_forward_alignment(const Judgement& j, Actions& actions) {
+  if (!(j.first && !shape_.k_delaunay && !alignment_rejected_ && j.violation_share > kFeedForwardShare &&
+        diffusion_anisotropy_ > kAnisotropic && shape_.alignment < 1))
+    return false;
+  const double before = shape_.alignment;
+  shape_.alignment = 1;
+  last_alignment_step_ = 1 - before;
+  last_tightened_mesh_ = true;
+  actions.push_back("M-matrix violations in " + fmt(100 * j.violation_share) + " % of rows, diffusion anisotropy " +
+                    fmt(diffusion_anisotropy_) + ": K^-1 alignment " + fmt(before) + " -> 1 before the iterations grow");
+  if (amg_.strong_threshold < kAnisotropicThreshold) raise_threshold(actions);
+  return true;
+}
+
+void CoadaptationPolicy::raise_threshold(Actions& actions) {
+  actions.push_back("anisotropic operator: AMG strong threshold " + fmt(amg_.strong_threshold) + " -> " +
+                    fmt(kAnisotropicThreshold));
+  amg_.strong_threshold = kAnisotropicThreshold;
+}
+
+// Rule 5, judging: with aggressive coarsening on and a balanced stop, the
+// count is its doing: judged on the iterations done against L = 4T/3 and
+// their trend; over it, aggressive coarsening goes off for the run.
+std::string CoadaptationPolicy::balanced_setup_judgement(const SolverObservation& obs, const Judgement& j,
+                                                         PolicyNumbers& n, Actions& actions) {
+  const int limit = std::max(target_, 4 * target_ / 3);
+  n.aggressive_iteration_limit = limit;
+  const bool growing = last_done_ >= 0 && j.done + (j.done - last_done_) > limit;
+  if (obs.converged && j.done <= limit && !growing)
+    return "on target with aggressive coarsening (" + std::to_string(j.done) + " its done <= " +
+           std::to_string(limit) + ")";
+  amg_.aggressive_levels = 0;
+  aggressive_failed_ = true;
+  actions.push_back("AMG aggressive coarsening off (not again in this run)");
+  return "slow with aggressive coarsening (" + std::to_string(j.done) + " its done" +
+         (j.done > limit ? " > " : ", growing; limit ") + std::to_string(limit) + ")";
+}
+
+// Slow cycle: rules 1–4, each step once per cycle.
+std::string CoadaptationPolicy::tighten(const SolverObservation& obs, const Judgement& j, bool guard,
+                                        bool aligned_ahead, Actions& actions) {
+  const std::string verdict =
+      !obs.converged ? "not converged"
+      : j.over ? "slow (" + std::to_string(obs.iterations) + " its, rho " + fmt(obs.convergence_factor) +
+                     " vs target " + std::to_string(target_) + " its, rho " + fmt(j.rho_target) + ")"
+               : "slow trend (" + std::to_string(obs.iterations) + " its, growing; target " +
+                     std::to_string(target_) + ")";
+  bool mesh_step = false;
+  if (!aligned_ahead && !guard) {
+    mesh_step = tighten_alignment(j, actions);
+    if (!mesh_step && j.over) mesh_step = tighten_anisotropy_cap(obs, actions);
+  }
+  last_tightened_mesh_ = mesh_step || aligned_ahead;
+  tighten_amg(obs, j, actions);
+  if (j.over) tighten_quality(obs, actions);
+  return verdict;
+}
+
+// Rule 1, M-matrix: K⁻¹ alignment up by a step (a whole one above the
+// feed-forward share) while the stiffness matrix has positive off-diagonals.
+bool CoadaptationPolicy::tighten_alignment(const Judgement& j, Actions& actions) {
+  if (alignment_rejected_ || shape_.k_delaunay || j.violation_share <= kAlignmentShare ||
+      diffusion_anisotropy_ <= kNotIsotropic || shape_.alignment >= 1)
+    return false;
+  const double before = shape_.alignment;
+  shape_.alignment = std::min(1.0, before + (j.violation_share > kFeedForwardShare ? 1.0 : kAlignmentStep));
+  last_alignment_step_ = shape_.alignment - before;
+  actions.push_back("M-matrix violations in " + fmt(100 * j.violation_share) + " % of rows: K^-1 alignment " +
+                    fmt(before) + " -> " + fmt(shape_.alignment));
+  return true;
+}
+
+// Rule 2, anisotropy cap: halved while the elements are stretched, not below
+// kMinAnisotropyCap nor below what the error guard restored.
+bool CoadaptationPolicy::tighten_anisotropy_cap(const SolverObservation& obs, Actions& actions) {
+  const double tightened =
+      std::max(kMinAnisotropyCap, std::min(shape_.max_anisotropy, obs.mesh_anisotropy_max) / 2);
+  if (!(obs.mesh_anisotropy_max > kAnisotropic && shape_.max_anisotropy > kMinAnisotropyCap &&
+        tightened >= anisotropy_floor_))
+    return false;
+  const double before = shape_.max_anisotropy;
+  shape_.max_anisotropy = tightened;
+  last_anisotropy_step_ = shape_.max_anisotropy / before;
+  actions.push_back("element anisotropy " + fmt(obs.mesh_anisotropy_max) + ": a_max " + fmt(before) + " -> " +
+                    fmt(shape_.max_anisotropy));
+  return true;
+}
+
+// Rule 3, one AMG step: aggressive coarsening off; else the anisotropic
+// strength threshold; else (over the target) a second smoother sweep.
+void CoadaptationPolicy::tighten_amg(const SolverObservation& obs, const Judgement& j, Actions& actions) {
+  if (amg_.aggressive_levels > 0) {
+    amg_.aggressive_levels = 0;
+    // Not again in this run once it was over the target (a trend alone is a
+    // forecast: a later fast cycle may try it again).
+    aggressive_failed_ = aggressive_failed_ || j.over;
+    actions.push_back("AMG aggressive coarsening off");
+  } else if (diffusion_anisotropy_ > kAnisotropic && amg_.strong_threshold < kAnisotropicThreshold) {
+    raise_threshold(actions);
+  } else if (j.over && amg_.sweeps < 2 && !sweeps_failed_) {
+    amg_.sweeps = 2;
+    sweeps_raised_at_ = obs.iterations;
+    actions.push_back("AMG smoother sweeps 1 -> 2");
+  }
+}
+
+// Rule 4, minimum quality: more ACVT iterations while the metric quality
+// minimum is below Co-adaptation/min quality.
+void CoadaptationPolicy::tighten_quality(const SolverObservation& obs, Actions& actions) {
+  if (!(obs.metric_quality_min < min_quality_ && shape_.acvt_iterations < kMaxAcvtIterations)) return;
+  const int before = shape_.acvt_iterations;
+  shape_.acvt_iterations = std::min(kMaxAcvtIterations, std::max(kMinAcvtIterations, 2 * before));
+  actions.push_back("quality min " + fmt(obs.metric_quality_min) + " < " + fmt(min_quality_) + ": ACVT iterations " +
+                    std::to_string(before) + " -> " + std::to_string(shape_.acvt_iterations));
+}
+
+// Fast cycle: cheaper meshes and hierarchies. The alignment weight is not
+// relaxed: it is what keeps the M-matrix.
+std::string CoadaptationPolicy::relax(const SolverObservation& obs, bool guard, Actions& actions) {
+  if (!guard && shape_.max_anisotropy < file_max_anisotropy_) {
+    const double before = shape_.max_anisotropy;
+    shape_.max_anisotropy = std::min(file_max_anisotropy_, 2 * before);
+    actions.push_back("a_max " + fmt(before) + " -> " + fmt(shape_.max_anisotropy));
+  }
+  if (amg_.aggressive_levels == 0 && !aggressive_failed_ && amg_.sweeps == 1) {
+    amg_.aggressive_levels = 1;
+    actions.push_back("AMG aggressive coarsening on 1 level (cheaper set-up)");
+  }
+  return "fast (" + std::to_string(obs.iterations) + " its, rho " + fmt(obs.convergence_factor) + ")";
+}
+
+// Rule 5, switching on: a balanced stop after at most L/2 iterations, where
+// the operator looks isotropic to AMG, makes the set-up most of the solve:
+// one level of aggressive coarsening halves it.
+void CoadaptationPolicy::balanced_setup_switch_on(const SolverObservation& obs, const Judgement& j,
+                                                  bool setup_rule_on, Actions& actions) {
+  const int limit = std::max(target_, 4 * target_ / 3);
+  if (setup_rule_on || j.slow || !obs.balanced || aggressive_failed_ || amg_.aggressive_levels != 0 ||
+      amg_.sweeps != 1 || !j.amg_sees_isotropic || 2 * j.done > limit)
+    return;
+  amg_.aggressive_levels = 1;
+  actions.push_back("balanced stop after " + std::to_string(obs.iterations_done) +
+                    " its: AMG aggressive coarsening on 1 level (halves the set-up)");
+}
+
+}  // namespace coadapt

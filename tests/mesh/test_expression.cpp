@@ -1,0 +1,44 @@
+// Expressions (expression.hpp): muParser with deal.II FunctionParser's
+// additions, so that problem files keep their meaning.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "coadapt/common/error.hpp"
+#include "coadapt/mesh/expression.hpp"
+
+using namespace coadapt;
+
+namespace {
+double at(const std::string& text, double x, double y) {
+  return ExpressionList(text, 1, "--test", "a=2, b=a*3")({x, y})[0];
+}
+}  // namespace
+
+TEST(Expression, DealIiFunctionsAndConstants) {
+  EXPECT_DOUBLE_EQ(at("if(x > 0.5, 1, 2)", 0.7, 0), 1);
+  EXPECT_DOUBLE_EQ(at("if(x > 0.5, 1, 2)", 0.3, 0), 2);
+  EXPECT_DOUBLE_EQ(at("x < 0.5 ? 3 : 4", 0.3, 0), 3);
+  EXPECT_DOUBLE_EQ(at("log(x)", std::exp(2.0), 0), 2) << "log is the natural logarithm";
+  EXPECT_DOUBLE_EQ(at("pow(x, 3)", 2, 0), 8);
+  EXPECT_DOUBLE_EQ(at("int(x) + floor(y) + ceil(y)", 2.6, 1.2), 3 + 1 + 2);
+  EXPECT_DOUBLE_EQ(at("(x > 1) | (y > 1)", 0, 2), 1);
+  EXPECT_DOUBLE_EQ(at("(x > 1) & (y > 1)", 0, 2), 0);
+  EXPECT_NEAR(at("erfc(x) + sec(0) + csc(pi/2) + cot(pi/4)", 0, 0), 4, 1e-15);
+  EXPECT_DOUBLE_EQ(at("b + a + atan2(y, x)", 1, 0), 8);
+  EXPECT_NEAR(at("pi + Pi", 0, 0), 2 * M_PI, 1e-15);
+}
+
+TEST(Expression, FaultsNameTheExpressionAndThePoint) {
+  try {
+    at("sqrt(x - 2)", 1, 0.5);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--test: 'sqrt(x - 2)' evaluates to NaN at (1, 0.5)"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(at("sin(x", 0, 0), InputError);
+  EXPECT_THROW(at("foo * x", 0, 0), InputError);
+  EXPECT_THROW(ExpressionList("1; 2", 3, "--test"), InputError);
+  EXPECT_THROW(parse_constants("k = x + 1"), InputError);
+}
