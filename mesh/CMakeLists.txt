@@ -57,8 +57,8 @@ if(COADAPT_IPO AND NOT COADAPT_SANITIZE)
 endif()
 
 # The remesher's arithmetic for the instruction set of the building machine
-# (x86-64-v3: AVX2, FMA, BMI2) where it has it: 4 % less remeshing time at
-# 1.5M triangles, identical meshes. FMA contraction stays off: fusing a*b+c
+# (x86-64-v3: AVX2, FMA, BMI2) where it has it: a few % less remeshing time,
+# identical meshes. FMA contraction stays off: fusing a*b+c
 # changes the rounding that CGAL's interval filters and the in-circumellipse
 # tolerance rely on (Geogram's build does the same for its predicates). The
 # libraries then run only on such machines: COADAPT_MESH_ARCH=OFF builds

@@ -214,11 +214,7 @@ public:
   /// The field's metric at a's new position, unless a moved less than 5 %
   /// of a unit edge since it was last sampled. A graded metric changes by at
   /// most a factor β (≈ 1.3–2) per unit length, i.e. by ≤ 3.5 % over such a
-  /// move, below what the regions' shapes respond to. Measured on
-  /// bench_remesh's metrics: at a 1 % threshold 65–95 % of the vertices were
-  /// sampled again (and their edges tested for flips) in every iteration;
-  /// at 5 % the energies after 50 Lloyd or 30 L-BFGS iterations move by
-  /// < 0.01 % and the qualities by < 0.001, for 10–20 % less ACVT time.
+  /// move, below what the regions' shapes respond to (docs/design.md).
   void refresh_metric(int a) {
     const double dx = w_.p[a][0] - sampled_at_[a][0], dy = w_.p[a][1] - sampled_at_[a][1];
     if (fm_[a].quad(dx, dy) < kResampleShare * kResampleShare) return;
@@ -307,9 +303,7 @@ void lloyd(Acvt& s, const AcvtOptions& o, AcvtReport& r, Clock::time_point start
 /// γ = sᵀy / yᵀ(2A)⁻¹y from the last correction pair (Nocedal & Wright's
 /// scaling, on the preconditioner): Lloyd's 2A_i over-estimates the
 /// curvature (it ignores that the region moves with its generator), and γ
-/// comes out at 1.5–3.5. On bench_acvt's 53k-vertex mesh the energy after
-/// 7 iterations is then below the unscaled one after 10, and after 30 it is
-/// 0.2 % lower.
+/// comes out at 1.5–3.5 (the scaled iteration is the faster one; docs/design.md).
 void lbfgs(Acvt& s, const AcvtOptions& o, AcvtReport& r, Clock::time_point start) {
   auto& w = s.w_;
   const auto& mv = s.movable_;

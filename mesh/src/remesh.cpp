@@ -126,31 +126,15 @@ double work_expected_vertices(const WorkMesh& w, double scale) {
 constexpr double kUnrealisableFactor = 8;
 // From 10⁴ vertices on, the passes stop when fewer than 1/kCleanupShare of
 // the vertices changed: the last passes each cost a sizeable share of a
-// growth pass (the smoothing of the one before touched most vertices: on
-// the 174k-triangle circle, passes 6–8 with 3.6 %, 1.3 % and 0.4 % changes
-// took 0.25 s of 1.18), and the clean-up after the ACVT treats the same
-// edges anyway. Measured on bench_remesh --sizes all: 1000 → 100 saved 5 %
-// at 1.5M triangles (three alternating runs each); 100 → 25 (4 %) saves 7 %
-// of the instructions on the circles up to 174k triangles and 3.8 % on
-// linear-2d's up to 107k (callgrind), quality means −0.0009…−0.0004, unit
-// fractions −0.0001, counts +0.2…+0.3 % of 2C/√3. From 5000 vertices on
-// instead of 10⁴: the 18k-triangle circle's quality mean 0.9629 → 0.9616,
-// too close to the 0.96 target.
+// growth pass, and the clean-up after the ACVT treats the same edges anyway
+// (docs/design.md, "The remesher's constants", has the measurements).
 constexpr long kCleanupShare = 25;
 // At any size the passes stop when fewer than 1/kTailShare of the vertices
-// changed (below 10⁴ vertices the only share rule): the 18k-triangle circle
-// ran 5 passes of 5–13 changes (their splits and collapses undoing each
-// other). Measured: −4.9 % of its instructions (callgrind), the same count,
-// quality mean and unit fraction. (It subsumes the rule before it: stop at
-// ≤ 0.1 % changes when they no longer fall.)
+// changed: the last passes' splits and collapses undo each other.
 constexpr long kTailShare = 500;
 // A pass splitting more than 1/kGrowthShare of the vertices is followed by
 // one smoothing sweep instead of RemeshOptions::smoothing_sweeps: most of
-// what it smooths is split again by the next pass (and the ACVT ends it
-// all). Measured on bench_remesh --sizes all (two alternating runs each):
-// 7–9 % less time, quality means −0.0014…+0.0023 (the 18k-triangle circle
-// 0.9636 → 0.9622, the 107k-triangle linear-2d 0.9664 → 0.9687), counts
-// within the ±5 %.
+// what it smooths is split again by the next pass (and the ACVT ends it all).
 constexpr long kGrowthShare = 10;
 
 long split_pass(WorkMesh& w, double max_vertices = 1e300, int since = 0) {

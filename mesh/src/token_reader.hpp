@@ -20,8 +20,7 @@ namespace coadapt::detail {
 class TokenReader {
 public:
   /// Reads `path` whole; `#` starts a comment to the end of the line.
-  /// Tokens are views into that buffer (a std::string per token made
-  /// reading a 185k-vertex mesh take 0.3 s).
+  /// Tokens are views into that buffer: no allocation per token.
   explicit TokenReader(const std::string& path) : path_(path) {
     std::ifstream in(path, std::ios::binary);
     COADAPT_CHECK(in.good(), path, ": cannot open file for reading");

@@ -56,8 +56,8 @@ Tensor2 diffusion_shape(const std::array<double, 3>& K, double weight, double ma
 /// Aligns the metric with K at every vertex where K is anisotropic, and
 /// returns their count: intersects the diffusion shape scaled to the same
 /// density (√det), elements at least as fine as both, partly aligned with K.
-/// Measured on smooth-aniso: AMG iterations 36 → 14 and the L² error 0.37×
-/// (less pollution) at equal vertex count. (The maximum principle needs the
+/// Aligned elements make the operator look isotropic to AMG and pollute the
+/// L² error less (docs/policy.md, rule 1). (The maximum principle needs the
 /// K⁻¹-Delaunay connectivity instead: `delaunay_reconnect` in the K⁻¹ metric.)
 int intersect_diffusion_alignment(const Mesh& mesh, Metric& metric, const Problem& problem, double weight,
                                   double max_anisotropy);

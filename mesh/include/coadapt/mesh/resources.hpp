@@ -24,10 +24,8 @@ void check_vertex_budget(double vertices, double bytes_per_vertex, const std::st
 /// Tunes glibc's allocator for the remesher's large arrays: blocks up to
 /// 32 MiB come from the heap instead of fresh mmap()s, freed memory up to
 /// 1 GiB stays in the process and the heap grows 64 MiB at a time. Each
-/// fresh mapping is zero-filled page by page by the kernel on first touch;
-/// on these (paravirtualised) machines those page faults were 9 % of a
-/// 1.5M-triangle remesh, measured with perf, and this setting made it
-/// 12–20 % faster (bench_remesh side by side with MALLOC_* variables).
+/// fresh mapping is zero-filled page by page by the kernel on first touch,
+/// a cost the remesher's large arrays would otherwise pay again and again.
 /// The peak memory is that of the run. A setting given in the environment
 /// (MALLOC_MMAP_THRESHOLD_, MALLOC_TRIM_THRESHOLD_, MALLOC_TOP_PAD_) is kept.
 /// Process-wide: the executables call it first thing; a no-op elsewhere.

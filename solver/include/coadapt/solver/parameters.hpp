@@ -50,12 +50,7 @@ struct CoadaptationOptions {
   /// estimates (0: every solve to Solver/tolerance).
   /// 0.001, not 0.1 or 0.01: the next metric is recovered from u_h's second
   /// derivatives, which amplify the algebraic error where u_h is nearly
-  /// linear (a global balance is not a local one). Reduced suite runs
-  /// (5 cycles from 250 vertices), final L2 error against exact solves:
-  /// share 0.01 moved boundary-layer +11 %, wavefront-mild +12 %,
-  /// internal-layer −13 % (the same cycle's own error moved < 0.1 %);
-  /// 0.001 +5 %, +3 %, +2 %, within the meshes' scatter under perturbations
-  /// (0.0001: +2 %, −3 %, −2 %); smooth-aniso at 0.1 +5 % by cycle 4.
+  /// linear (a global balance is not a local one; docs/policy.md).
   double stopping_share = 0.001;
   int cg_diagnostic_iterations = 3000;
 };
