@@ -25,7 +25,7 @@ if(CCACHE_PROGRAM)
   set(CMAKE_C_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
 endif()
 
-# gold links deal.II programs in ~2 s instead of ~37 s (DEPENDENCIES.md).
+# gold links deal.II programs in ~2 s instead of ~37 s.
 include(CheckCXXSourceCompiles)
 set(CMAKE_REQUIRED_LINK_OPTIONS -fuse-ld=gold)
 check_cxx_source_compiles("int main(){return 0;}" COADAPT_HAVE_GOLD)

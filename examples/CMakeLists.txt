@@ -7,11 +7,12 @@ file(READ ${CMAKE_CURRENT_SOURCE_DIR}/problems/demo.prm COADAPT_DEMO_TEXT)
 configure_file(demo_problem.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/demo_problem.hpp @ONLY)
 
 # The command line and the mesh commands, shared by both programs.
-add_library(coadapt_cli STATIC cli.cpp metric_commands.cpp)
+add_library(coadapt_cli STATIC cli.cpp mesh_commands.cpp)
 target_compile_definitions(coadapt_cli PRIVATE COADAPT_VERSION="${PROJECT_VERSION}")
-target_link_libraries(coadapt_cli PUBLIC coadapt::mesh CLI11::CLI11 PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(coadapt_cli PUBLIC coadapt::problem CLI11::CLI11 PRIVATE nlohmann_json::nlohmann_json)
 
-# `coadapt`: links the mesh layer only, so that it starts at once; the
+# `coadapt`: links the mesh layer and the problem file only, so that it
+# starts at once; the
 # commands that solve run in `coadapt-fem`, which it execs.
 add_executable(coadapt coadapt.cpp)
 target_link_libraries(coadapt PRIVATE coadapt_cli)

@@ -109,7 +109,7 @@ CommandLine::CommandLine() {
 }
 
 bool CommandLine::needs_fem() const {
-  return print_parameters || !(*remesh_cmd || *quality_cmd || *convert_cmd);
+  return !print_parameters && !(*mesh_cmd || *remesh_cmd || *quality_cmd || *convert_cmd);
 }
 
 std::string CommandLine::effective_options() const {

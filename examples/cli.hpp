@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "metric_commands.hpp"
+#include "mesh_commands.hpp"
 
 namespace coadapt::cli {
 
@@ -20,11 +20,6 @@ struct StudyArgs {
   std::string output = "out";
   std::string json;
   bool quiet = false;
-};
-
-struct MeshArgs {
-  std::string problem, out;
-  std::vector<std::string> sets;
 };
 
 /// Every command's options, filled by `parse`.
@@ -44,8 +39,8 @@ struct CommandLine {
   CommandLine(const CommandLine&) = delete;
   CommandLine& operator=(const CommandLine&) = delete;
 
-  /// True for the commands `coadapt-fem` runs: they read problem files or
-  /// solve (demo, solve, adapt, mesh, --print-parameters; no command is the demo).
+  /// True for the commands `coadapt-fem` runs, the ones that solve (demo,
+  /// solve, adapt; no command is the demo).
   bool needs_fem() const;
   /// The effective options of the chosen command, one `--name = value` a line.
   std::string effective_options() const;

@@ -1,10 +1,10 @@
 // coadapt — the command-line driver.
 //
-// This program runs the mesh commands (remesh, quality, convert) itself and
-// hands the commands that read problem files or solve to `coadapt-fem`
-// beside it (exec, same arguments): those load deal.II, Hypre and MPI,
-// about 200 shared libraries and an MPI start that cost ≈ 0.9 s, which a
-// remesh or a --help should not pay. Exit statuses: docs/cli.md.
+// This program runs the mesh commands (mesh, remesh, quality, convert, the
+// parameter listing) itself and hands the commands that solve to
+// `coadapt-fem` beside it (exec, same arguments): those load deal.II, Hypre
+// and MPI, about 200 shared libraries and an MPI start that cost ≈ 0.9 s,
+// which a remesh or a --help should not pay. Exit statuses: docs/cli.md.
 #include <unistd.h>
 
 #include <cerrno>
@@ -44,6 +44,8 @@ int main(int argc, char** argv) {
   tune_allocator();
   if (cl.verbose) std::cerr << cl.effective_options();
   return cli::guarded([&] {
+    if (cl.print_parameters) return print_parameters();
+    if (*cl.mesh_cmd) return run_mesh(cl.mesh);
     if (*cl.remesh_cmd) return run_remesh(cl.remesh);
     if (*cl.quality_cmd) return run_quality(cl.quality);
     return run_convert(cl.convert);

@@ -1,7 +1,6 @@
-// coadapt-fem — the commands of the coadapt driver that read problem files
-// or solve (demo, solve, adapt, mesh, --print-parameters). `coadapt` execs
-// this program for them with its own arguments; it loads deal.II, Hypre and
-// MPI, which the mesh commands never need.
+// coadapt-fem — the commands of the coadapt driver that solve (demo, solve,
+// adapt). `coadapt` execs this program for them with its own arguments; it
+// loads deal.II, Hypre and MPI, which the mesh commands never need.
 #include <unistd.h>
 
 #include <chrono>
@@ -155,21 +154,8 @@ int run_adapt(ProblemFile file, const cli::StudyArgs& a, const std::string& comm
   return exit_status(report, a.output);
 }
 
-/// `coadapt mesh PROBLEM --out MESH`.
-int run_mesh(const cli::MeshArgs& a) {
-  const ProblemFile file = read_problem_file(a.problem, a.sets);
-  const Mesh m = initial_mesh(file);
-  if (mpi_rank() == 0) {
-    write_mesh(m, a.out);
-    const auto q = euclidean_quality(m);
-    std::printf("wrote %s: %d vertices, %d triangles, %d boundary edges, quality min %.3f mean %.3f\n",
-                a.out.c_str(), m.n_vertices(), m.n_triangles(), m.n_edges(), q.quality_min, q.quality_mean);
-  }
-  return 0;
-}
-
 /// The problem file's effective parameters (after --set), for --verbose.
-void print_parameters(const ProblemFile& file) {
+void print_effective_parameters(const ProblemFile& file) {
   if (mpi_rank() != 0) return;
   std::cerr << "# effective problem-file parameters\n";
   for (const auto& [key, value] : file.entries) std::cerr << key << " = " << value << "\n";
@@ -177,21 +163,16 @@ void print_parameters(const ProblemFile& file) {
 
 int run(const cli::CommandLine& cl) {
   if (cl.verbose && mpi_rank() == 0) std::cerr << cl.effective_options();
-  if (cl.print_parameters) {
-    if (mpi_rank() == 0) std::cout << parameter_documentation();
-    return 0;
-  }
-  if (*cl.mesh_cmd) return run_mesh(cl.mesh);
   const auto read = [&](const cli::StudyArgs& a) {
     ProblemFile f = read_problem_file(a.problem, a.sets);
-    if (cl.verbose) print_parameters(f);
+    if (cl.verbose) print_effective_parameters(f);
     return f;
   };
   if (*cl.solve_cmd) return run_study(read(cl.solve), cl.solve, "solve");
   if (*cl.adapt_cmd) return run_adapt(read(cl.adapt), cl.adapt, "adapt");
   // The demo, explicitly or by default: the co-adaptation loop on the embedded problem.
   ProblemFile demo = parse_problem_text(coadapt_demo_problem, "smooth-aniso (embedded)", cl.demo.sets);
-  if (cl.verbose) print_parameters(demo);
+  if (cl.verbose) print_effective_parameters(demo);
   return run_adapt(std::move(demo), cl.demo, "demo");
 }
 

@@ -7,7 +7,7 @@ COADAPT_BUILD=${COADAPT_BUILD_DIR:-$COADAPT_ROOT/build}
 # ccache hashes relative paths under the checkout: clones in other places share the cache.
 export CCACHE_BASEDIR=${CCACHE_BASEDIR:-$COADAPT_ROOT}
 
-# Debian 12 packages coadapt builds with (DEPENDENCIES.md).
+# Debian 12 packages coadapt builds with.
 COADAPT_PACKAGES=(cmake ninja-build g++ ccache pkg-config
   libdeal.ii-dev libhypre-dev libcgal-dev libeigen3-dev
   libgmsh-dev libmuparser-dev libpng-dev nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev

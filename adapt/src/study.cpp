@@ -23,29 +23,7 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
-bool ends_with(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
 }  // namespace
-
-Mesh initial_mesh(const ProblemFile& file) {
-  namespace fs = std::filesystem;
-  const std::string& spec = file.problem.domain;
-  if (ends_with(spec, ".mesh") || ends_with(spec, ".msh")) {
-    fs::path p(spec);
-    if (p.is_relative()) p = fs::path(file.base_dir) / p;
-    return read_mesh(p.string());
-  }
-  TriangulateOptions options;
-  options.max_edge = file.mesh.initial_size;
-  const Domain domain = parse_domain(spec, file.base_dir);
-  try {
-    return triangulate(domain, options);
-  } catch (const InputError& e) {
-    // Name the file and the domain (triangulate knows neither).
-    throw InputError(detail::concat(file.path.empty() ? "problem" : file.path, ": Problem/domain '", spec, "': ", e.what()));
-  }
-}
 
 StudyReport run_uniform_study(const ProblemFile& file, const StudyOptions& options) {
   namespace fs = std::filesystem;

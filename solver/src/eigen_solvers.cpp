@@ -1,5 +1,5 @@
 // Baseline solvers from Eigen: CG + Jacobi, CG + IC(0) in natural ordering
-// (AMD ordering is worse here, DEPENDENCIES.md), and SimplicialLDLT.
+// (AMD ordering is worse here), and SimplicialLDLT.
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>

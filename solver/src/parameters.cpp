@@ -1,28 +1,30 @@
-// The problem file through deal.II's ParameterHandler: one table declares
-// every entry (default, range, documentation) and maps it onto the Options
-// structs.
+// The problem file: one table declares every entry (default, range,
+// documentation) and maps it onto the Options structs. The syntax is deal.II
+// ParameterHandler's (`subsection`, `set key = value`, `end`, `#` comments,
+// `\` continuation lines) and its JSON layout; it is read here rather than
+// by deal.II so that the mesh commands that read problem files need not load
+// deal.II's two hundred shared libraries (a quarter of a second) to do it.
 #include "coadapt/solver/parameters.hpp"
 
 #include <charconv>
 #include <cstring>
-#include <deal.II/base/parameter_handler.h>
-
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <type_traits>
 
-#include "coadapt/mesh/domain.hpp"
 #include "coadapt/common/error.hpp"
-#include "dealii_messages.hpp"
+#include "coadapt/mesh/domain.hpp"
+#include "coadapt/mesh/expression.hpp"
 
 namespace coadapt {
 
 namespace {
 
-using dealii::ParameterHandler;
-namespace Patterns = dealii::Patterns;
+using detail::trim;
 
 enum class Kind { Text, Double, Integer, Selection, Bool };
 
@@ -30,7 +32,7 @@ enum class Kind { Text, Double, Integer, Selection, Bool };
 /// text (its default is the text of a default-constructed ProblemFile's:
 /// the option structs' in-class defaults are the only defaults).
 struct Binding {
-  std::function<void(ProblemFile&, const ParameterHandler&, const std::string&)> apply;
+  std::function<void(ProblemFile&, const std::string&)> apply;  ///< from a value its pattern accepted
   std::function<std::string(const ProblemFile&)> text;
 };
 
@@ -55,16 +57,16 @@ std::string to_text(double v) {
 }
 std::string to_text(SolverType v) { return to_string(v); }
 
-void assign(std::string& m, const ParameterHandler& p, const std::string& k) { m = p.get(k); }
-void assign(double& m, const ParameterHandler& p, const std::string& k) { m = p.get_double(k); }
-void assign(int& m, const ParameterHandler& p, const std::string& k) { m = static_cast<int>(p.get_integer(k)); }
-void assign(bool& m, const ParameterHandler& p, const std::string& k) { m = p.get_bool(k); }
-void assign(SolverType& m, const ParameterHandler& p, const std::string& k) { m = parse_solver_type(p.get(k)); }
+void assign(std::string& m, const std::string& v) { m = v; }
+void assign(double& m, const std::string& v) { m = std::strtod(v.c_str(), nullptr); }
+void assign(int& m, const std::string& v) { m = static_cast<int>(std::strtol(v.c_str(), nullptr, 10)); }
+void assign(bool& m, const std::string& v) { m = v == "true" || v == "yes"; }
+void assign(SolverType& m, const std::string& v) { m = parse_solver_type(v); }
 
 /// Binds an entry to the member `member(file)` returns a reference to.
 template <typename F>
 Binding bind(F member) {
-  return {[member](ProblemFile& f, const ParameterHandler& p, const std::string& k) { assign(member(f), p, k); },
+  return {[member](ProblemFile& f, const std::string& v) { assign(member(f), v); },
           [member](const ProblemFile& f) { return to_text(member(const_cast<ProblemFile&>(f))); }};
 }
 
@@ -225,66 +227,166 @@ const std::vector<Entry>& entries() {
   return table;
 }
 
-void declare(ParameterHandler& prm) {
-  std::string current;
-  for (const auto& e : entries()) {
-    if (current != e.section) {
-      if (!current.empty()) prm.leave_subsection();
-      prm.enter_subsection(e.section);
-      current = e.section;
+const Entry* find_entry(const std::string& section, const std::string& key) {
+  for (const auto& e : entries())
+    if (section == e.section && key == e.key) return &e;
+  return nullptr;
+}
+
+/// The pattern an entry's values must match, as messages name it.
+std::string pattern_text(const Entry& e) {
+  switch (e.kind) {
+    case Kind::Text: return "any text";
+    case Kind::Double:
+      return detail::concat("a real number in [", e.lo, ", ", e.hi >= inf ? std::string("inf)") : detail::concat(e.hi, "]"));
+    case Kind::Integer: return detail::concat("an integer in [", e.lo, ", ", e.hi, "]");
+    case Kind::Selection: return std::string("one of ") + e.selection;
+    case Kind::Bool: return "true|false";
+  }
+  return "";
+}
+
+/// Whether `v` (trimmed) matches the entry's pattern, as deal.II's Patterns
+/// decide: a whole number in range, one of the choices, true/false/yes/no.
+bool matches(const Entry& e, const std::string& v) {
+  switch (e.kind) {
+    case Kind::Text: return true;
+    case Kind::Double: {
+      std::istringstream in(v);
+      double d;
+      in >> d;
+      return !in.fail() && in.eof() && d >= e.lo && d <= e.hi;
     }
-    switch (e.kind) {
-      case Kind::Text:
-        prm.declare_entry(e.key, e.default_value(), Patterns::Anything(), e.doc);
-        break;
-      case Kind::Double:
-        prm.declare_entry(e.key, e.default_value(),
-                          e.hi >= inf ? Patterns::Double(e.lo) : Patterns::Double(e.lo, e.hi), e.doc);
-        break;
-      case Kind::Integer:
-        prm.declare_entry(e.key, e.default_value(),
-                          Patterns::Integer(static_cast<int>(e.lo), static_cast<int>(e.hi)), e.doc);
-        break;
-      case Kind::Selection:
-        prm.declare_entry(e.key, e.default_value(), Patterns::Selection(e.selection), e.doc);
-        break;
-      case Kind::Bool:
-        prm.declare_entry(e.key, e.default_value(), Patterns::Bool(), e.doc);
-        break;
+    case Kind::Integer: {
+      std::istringstream in(v);
+      long d;
+      in >> d;
+      return !in.fail() && in.eof() && d >= e.lo && d <= e.hi;
+    }
+    case Kind::Selection: {
+      std::istringstream choices(e.selection);
+      std::string c;
+      while (std::getline(choices, c, '|'))
+        if (c == v) return true;
+      return false;
+    }
+    case Kind::Bool: return v == "true" || v == "false" || v == "yes" || v == "no";
+  }
+  return false;
+}
+
+/// Every entry's value as text, keyed "Section/key": the defaults, then what
+/// the file and the overrides set, each checked against its pattern.
+class Values {
+public:
+  Values() {
+    for (const auto& e : entries()) values_[path(e)] = e.default_value();
+  }
+  /// Sets an entry; `where` prefixes the messages ("file:line: ").
+  void set(const std::string& where, const std::string& section, const std::string& key, const std::string& value) {
+    const Entry* e = find_entry(section, key);
+    COADAPT_CHECK(e, where, "No entry with name <", key, "> was declared in the subsection <", section, ">");
+    const std::string v = trim(value);
+    COADAPT_CHECK(matches(*e, v), where, "The entry value ", v, " for the entry named ", key,
+                  " does not match the given pattern: ", pattern_text(*e));
+    values_[path(*e)] = v;
+  }
+  const std::string& get(const Entry& e) const { return values_.at(path(e)); }
+
+  static std::string path(const Entry& e) { return std::string(e.section) + "/" + e.key; }
+
+private:
+  std::map<std::string, std::string> values_;
+};
+
+bool is_section(const std::string& name) {
+  for (const auto& e : entries())
+    if (name == e.section) return true;
+  return false;
+}
+
+/// ParameterHandler's text syntax.
+void parse_prm(Values& values, std::istream& in, const std::string& name) {
+  std::string line, section;
+  bool in_section = false;
+  int number = 0;
+  while (std::getline(in, line)) {
+    const int first = ++number;
+    // `\` at the end of a line continues it on the next.
+    std::string joined = line;
+    while (!joined.empty() && joined.back() == '\\' && std::getline(in, line)) {
+      joined.pop_back();
+      joined += trim(line);
+      ++number;
+    }
+    const auto hash = joined.find('#');
+    if (hash != std::string::npos) joined.erase(hash);
+    const std::string text = trim(joined);
+    if (text.empty()) continue;
+    const std::string where = detail::concat(name, ":", first, ": ");
+    const auto word = text.substr(0, text.find_first_of(" \t"));
+    const std::string rest = trim(text.substr(word.size()));
+    if (word == "subsection") {
+      COADAPT_CHECK(!in_section, where, "subsection <", rest, "> inside subsection <", section,
+                    "> (problem files have one level)");
+      COADAPT_CHECK(is_section(rest), where, "There is no subsection with name <", rest, ">");
+      section = rest;
+      in_section = true;
+    } else if (word == "end") {
+      COADAPT_CHECK(in_section, where, "'end' without a subsection");
+      in_section = false;
+    } else if (word == "set") {
+      const auto eq = rest.find('=');
+      COADAPT_CHECK(eq != std::string::npos, where, "expected 'set key = value', found '", text, "'");
+      COADAPT_CHECK(in_section, where, "'set' outside a subsection");
+      values.set(where, section, trim(rest.substr(0, eq)), rest.substr(eq + 1));
+    } else {
+      throw InputError(detail::concat(where, "expected 'subsection', 'set' or 'end', found '", text, "'"));
     }
   }
-  if (!current.empty()) prm.leave_subsection();
+  COADAPT_CHECK(!in_section, name, ": subsection <", section, "> has no 'end'");
+}
+
+/// ParameterHandler's JSON layout: {"Section": {"key": "value", ...}, ...}.
+void parse_json(Values& values, std::istream& in, const std::string& name) {
+  nlohmann::json j;
+  try {
+    in >> j;
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(detail::concat(name, ": not valid JSON: ", e.what()));
+  }
+  COADAPT_CHECK(j.is_object(), name, ": expected an object of subsections");
+  for (const auto& [section, keys] : j.items()) {
+    COADAPT_CHECK(is_section(section) && keys.is_object(), name, ": There is no subsection with name <", section, ">");
+    for (const auto& [key, value] : keys.items()) {
+      COADAPT_CHECK(value.is_string() || value.is_number() || value.is_boolean(), name, ": ", section, "/", key,
+                    ": expected a string, a number or a boolean");
+      values.set(name + ": ", section, key, value.is_string() ? value.get<std::string>() : value.dump());
+    }
+  }
 }
 
 /// Applies "Subsection/key=value".
-void apply_override(ParameterHandler& prm, const std::string& item) {
+void apply_override(Values& values, const std::string& item) {
   const auto eq = item.find('=');
   COADAPT_CHECK(eq != std::string::npos, "--set '", item, "': expected Subsection/key=value");
   const std::string path = item.substr(0, eq), value = item.substr(eq + 1);
   const auto slash = path.rfind('/');
   COADAPT_CHECK(slash != std::string::npos, "--set '", item, "': expected Subsection/key=value");
   const std::string section = path.substr(0, slash), key = path.substr(slash + 1);
-  bool known = false;
-  for (const auto& e : entries()) known = known || (section == e.section && key == e.key);
-  COADAPT_CHECK(known, "--set '", item, "': unknown parameter '", path,
+  COADAPT_CHECK(find_entry(section, key), "--set '", item, "': unknown parameter '", path,
                 "' (coadapt --print-parameters lists them)");
-  prm.enter_subsection(section);
-  try {
-    prm.set(key, value);
-  } catch (const dealii::ExceptionBase& e) {
-    prm.leave_subsection();
-    throw InputError(detail::concat("--set '", item, "': ", dealii_message(e)));
-  }
-  prm.leave_subsection();
+  const Entry& e = *find_entry(section, key);
+  COADAPT_CHECK(matches(e, trim(value)), "--set '", item, "': The string <", trim(value),
+                "> does not match the pattern: ", pattern_text(e));
+  values.set("--set '" + item + "': ", section, key, value);
 }
 
-ProblemFile extract(ParameterHandler& prm, const std::string& name) {
+ProblemFile extract(const Values& values, const std::string& name) {
   ProblemFile f;
   for (const auto& e : entries()) {
-    prm.enter_subsection(e.section);
-    e.binding.apply(f, prm, e.key);
-    f.entries.emplace_back(std::string(e.section) + "/" + e.key, prm.get(e.key));
-    prm.leave_subsection();
+    e.binding.apply(f, values.get(e));
+    f.entries.emplace_back(Values::path(e), values.get(e));
   }
   auto where = [&](const char* key) { return detail::concat(name, ": ", key); };
   COADAPT_CHECK(f.mesh.initial_size > 0, where("Mesh/initial size"), " = ", f.mesh.initial_size,
@@ -305,18 +407,12 @@ ProblemFile extract(ParameterHandler& prm, const std::string& name) {
   return f;
 }
 
-ProblemFile parse(const std::function<void(ParameterHandler&)>& read, const std::string& name,
+ProblemFile parse(const std::function<void(Values&)>& read, const std::string& name,
                   const std::string& base_dir, const std::vector<std::string>& overrides) {
-  ParameterHandler prm;
-  declare(prm);
-  try {
-    read(prm);
-  } catch (const dealii::ExceptionBase& e) {
-    const std::string m = dealii_message(e);
-    throw InputError(m.rfind(name, 0) == 0 ? m : detail::concat(name, ": ", m));
-  }
-  for (const auto& o : overrides) apply_override(prm, o);
-  ProblemFile f = extract(prm, name);
+  Values values;
+  read(values);
+  for (const auto& o : overrides) apply_override(values, o);
+  ProblemFile f = extract(values, name);
   // The domain first (a .mesh or .msh file is read later, by the driver).
   const std::string& domain = f.problem.domain;
   const auto ends_with = [&](const char* ext) {
@@ -349,11 +445,11 @@ ProblemFile read_problem_file(const std::string& path, const std::vector<std::st
   COADAPT_CHECK(in.good(), path, ": cannot open for reading");
   const bool json = fs::path(path).extension() == ".json";
   ProblemFile f = parse(
-      [&](ParameterHandler& prm) {
+      [&](Values& values) {
         if (json)
-          prm.parse_input_from_json(in, false);
+          parse_json(values, in, path);
         else
-          prm.parse_input(in, path, "", false);
+          parse_prm(values, in, path);
       },
       path, fs::path(path).has_parent_path() ? fs::path(path).parent_path().string() : ".",
       overrides);
@@ -365,9 +461,9 @@ ProblemFile read_problem_file(const std::string& path, const std::vector<std::st
 ProblemFile parse_problem_text(const std::string& text, const std::string& name,
                                const std::vector<std::string>& overrides) {
   ProblemFile f = parse(
-      [&](ParameterHandler& prm) {
+      [&](Values& values) {
         std::istringstream in(text);
-        prm.parse_input(in, name, "", false);
+        parse_prm(values, in, name);
       },
       name, ".", overrides);
   f.path = "";

@@ -1,7 +1,7 @@
 // ACVT benchmark: Lloyd against L-BFGS on the same energy, from the same unit
 // mesh (the remesher without its ACVT phase), energy per iteration; and the
 // time of one CGAL lloyd_optimize_mesh_2 iteration on an isotropic mesh of
-// the same size (the number DEPENDENCIES.md measured at 6.3 s per 100k).
+// the same size (the number measured for CGAL at 6.3 s per 100k).
 //
 //   bench_acvt [--h0 5e-4] [--H 8e-3] [--lloyd 50] [--lbfgs 50] [--reconnect-every K] [--cgal] [--json FILE]
 #include <CGAL/Constrained_Delaunay_triangulation_2.h>

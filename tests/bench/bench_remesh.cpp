@@ -1,6 +1,6 @@
-// Remesher benchmark: the analytic metrics of BENCHMARKS.md (linear-2d,
+// Remesher benchmark: the analytic metrics of docs/benchmarks.md (linear-2d,
 // circle) at several sizes, from a coarse structured background mesh, one
-// thread. Prints the BENCHMARKS.md measures and throughput per run. Where
+// thread. Prints the docs/benchmarks.md measures and throughput per run. Where
 // FreeFem++ is installed (Debian freefem++), each case also runs FreeFem's
 // BAMG `adaptmesh` on the same analytic metric (from square(20, 20), four
 // adaptmesh passes re-evaluating the metric on the new mesh, no metric
@@ -37,7 +37,7 @@ struct Case {
   double h0, H;
 };
 
-// The BENCHMARKS.md metrics, in closed form (no trigonometry: the
+// The docs/benchmarks.md metrics, in closed form (no trigonometry: the
 // remesher's time, not the metric's, is what this measures; equal to
 // from_sizes(h_r, H, atan2(dy, dx)) to round-off, checked at start-up).
 Tensor2 linear2d(const Point2& p, double h0, double H) {

@@ -1,5 +1,5 @@
 // The remesher and the ACVT optimisation on the analytic metrics of
-// BENCHMARKS.md: validity, counts as ranges, quality, boundaries, energy.
+// docs/benchmarks.md: validity, counts as ranges, quality, boundaries, energy.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -133,7 +133,7 @@ TEST(Remesh, Deterministic) {
   EXPECT_EQ(a.edges, b.edges);
 }
 
-// A target count (BENCHMARKS.md: "exactly the requested count when a target
+// A target count (docs/benchmarks.md: "exactly the requested count when a target
 // complexity is given"): within 5 % the remesher splits or collapses to it
 // before the optimisation, which spreads the change; the unit-mesh targets
 // still hold, markers and corners survive, the result is deterministic.

@@ -146,3 +146,42 @@ TEST(ProblemFile, DocumentedDefaultsAreTheStructDefaults) {
   EXPECT_EQ(coadapt::parameter_values(coadapt::parse_problem_text("", "empty.prm")), defaults);
   EXPECT_EQ(coadapt::parameter_values(coadapt::parse_problem_text(doc, "documentation.prm")), defaults);
 }
+
+// The problem-file syntax (deal.II ParameterHandler's): comments, continued
+// lines, and each structural fault named with its line.
+TEST(ProblemFile, SyntaxOfTheTextFormat) {
+  const coadapt::ProblemFile f = coadapt::parse_problem_text(
+      "# a comment\nsubsection Problem\n  set rhs = 1 + \\\n      2*x   # trailing comment\nend\n"
+      "subsection Adaptation\n  set h min=0.001\n  set norm = H1\nend\n",
+      "s.prm");
+  EXPECT_EQ(f.problem.rhs, "1 + 2*x");
+  EXPECT_DOUBLE_EQ(f.adaptation.h_min, 0.001);
+  EXPECT_EQ(f.adaptation.norm, "H1");
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"subsection Nope\nend\n", "t.prm:1: There is no subsection with name <Nope>"},
+      {"subsection Problem\n  set rhs = 1\n", "t.prm: subsection <Problem> has no 'end'"},
+      {"end\n", "t.prm:1: 'end' without a subsection"},
+      {"set rhs = 1\n", "t.prm:1: 'set' outside a subsection"},
+      {"subsection Problem\n  set rhs\nend\n", "t.prm:2: expected 'set key = value'"},
+      {"subsection Problem\n  rhs = 1\nend\n", "t.prm:2: expected 'subsection', 'set' or 'end'"},
+      {"subsection Problem\nsubsection Mesh\nend\nend\n", "t.prm:2: subsection <Mesh> inside subsection <Problem>"},
+      {"subsection Adaptation\n  set cycles = 2.5\nend\n", "t.prm:2: The entry value 2.5 for the entry named cycles"},
+      {"subsection Adaptation\n  set cycles = 0\nend\n", "an integer in [1, 100]"},
+      {"subsection Co-adaptation\n  set enabled = maybe\nend\n", "named enabled does not match"},
+  };
+  for (const auto& [text, needle] : bad) EXPECT_INPUT_ERROR(coadapt::parse_problem_text(text, "t.prm"), needle);
+}
+
+TEST(ProblemFile, JsonNumbersAndBadJson) {
+  const auto dir = test::temp_dir();
+  const auto ok = test::write_text(dir / "n.json", R"({"Adaptation": {"cycles": 3, "h min": 1e-4}, "Co-adaptation": {"enabled": false}})");
+  const coadapt::ProblemFile f = coadapt::read_problem_file(ok);
+  EXPECT_EQ(f.adaptation.cycles, 3);
+  EXPECT_DOUBLE_EQ(f.adaptation.h_min, 1e-4);
+  EXPECT_FALSE(f.coadaptation.enabled);
+  EXPECT_INPUT_ERROR(coadapt::read_problem_file(test::write_text(dir / "b.json", "{\"Problem\": ")), "b.json: not valid JSON");
+  EXPECT_INPUT_ERROR(coadapt::read_problem_file(test::write_text(dir / "k.json", R"({"Problem": {"domian": "x"}})")),
+                     "k.json: No entry with name <domian>");
+  EXPECT_INPUT_ERROR(coadapt::read_problem_file(test::write_text(dir / "s.json", R"({"Nope": {}})")),
+                     "There is no subsection with name <Nope>");
+}

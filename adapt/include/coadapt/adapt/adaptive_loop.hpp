@@ -1,6 +1,6 @@
 #pragma once
 /// \file adaptive_loop.hpp
-/// `coadapt adapt`: the mesh–solver co-adaptation loop of DESIGN.md.
+/// `coadapt adapt`: the mesh–solver co-adaptation loop (docs/design.md).
 ///
 /// Cycle 0 solves on the initial mesh. Cycle k ≥ 1 recovers the error model
 /// from cycle k − 1's solution, builds the Lp-optimal metric for

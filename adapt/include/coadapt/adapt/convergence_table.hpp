@@ -1,7 +1,7 @@
 #pragma once
 /// \file convergence_table.hpp
 /// One row per cycle (`CycleRecord`), the study they form (`StudyReport`),
-/// convergence rates, and the table/report files of INTERFACE.md.
+/// convergence rates, and the table/report files of docs/cli.md.
 
 #include <map>
 #include <optional>
@@ -56,7 +56,7 @@ double convergence_rate(const std::vector<double>& n, const std::vector<double>&
 double study_rate(const StudyReport& report, const std::string& column, int first = 0);
 
 /// The convergence table as markdown (with a rates line), CSV, and the
-/// report.json document of INTERFACE.md.
+/// report.json document of docs/cli.md.
 std::string to_markdown(const StudyReport& report);
 std::string to_csv(const StudyReport& report);
 std::string to_json(const StudyReport& report, const std::string& version);

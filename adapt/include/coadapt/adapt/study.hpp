@@ -11,9 +11,6 @@
 
 namespace coadapt {
 
-/// The initial mesh of a problem file: its `Problem/domain` meshed by
-/// `triangulate` with `Mesh/initial size`, or a `.mesh` file read as it is.
-Mesh initial_mesh(const ProblemFile& file);
 
 struct StudyOptions {
   std::string output_dir = "out";  ///< where the cycle files go

@@ -2,7 +2,7 @@
 /// \file error.hpp
 /// The error types and checking macros shared by every coadapt layer.
 ///
-/// Conventions (STYLE.md §6):
+/// Conventions (docs/design.md):
 ///  - `COADAPT_CHECK(cond, msg)` is always on. It throws `coadapt::InputError`
 ///    (bad user input: exit status 1) with a message that names the fault.
 ///  - `COADAPT_ASSERT(cond)` is for programming errors and compiles away in

@@ -69,11 +69,11 @@ Tensor2 intersect(const Tensor2& a, const Tensor2& b);
 /// so that the fine resolution is kept).
 Tensor2 bound(const Tensor2& m, double h_min, double h_max, double max_anisotropy);
 
-/// Metric length of the edge p→q with the endpoint tensors mp, mq (BENCHMARKS.md):
+/// Metric length of the edge p→q with the endpoint tensors mp, mq (docs/benchmarks.md):
 /// the logarithmic mean of lp = √(eᵀ mp e) and lq = √(eᵀ mq e).
 double edge_length(const Point2& p, const Point2& q, const Tensor2& mp, const Tensor2& mq);
 
-/// Element quality in the metric (BENCHMARKS.md): with M̄ the mean of the
+/// Element quality in the metric (docs/benchmarks.md): with M̄ the mean of the
 /// three vertex tensors, q = 4√3 |K| √det M̄ / Σ eᵀ M̄ e ∈ (0, 1]; ≤ 0 for an
 /// inverted or degenerate triangle.
 double metric_quality(const Point2& a, const Point2& b, const Point2& c, const Tensor2& ma,
@@ -100,7 +100,7 @@ void bound(Metric& metric, double h_min, double h_max, double max_anisotropy);
 /// (exact for a constant metric: area · √det M).
 double complexity(const Mesh& mesh, const Metric& metric);
 
-/// Expected vertex count of a unit mesh of the metric: 2C/√3 (BENCHMARKS.md).
+/// Expected vertex count of a unit mesh of the metric: 2C/√3 (docs/benchmarks.md).
 inline double expected_vertices(double complexity) { return 2.0 * complexity / 1.7320508075688772; }
 
 /// Metric length of the domain boundary: Σ ℓ_M over the edges of one

@@ -1,6 +1,6 @@
 #pragma once
 /// \file quality.hpp
-/// Euclidean element measures (BENCHMARKS.md): quality, angles, anisotropy.
+/// Euclidean element measures (docs/benchmarks.md): quality, angles, anisotropy.
 
 #include <vector>
 

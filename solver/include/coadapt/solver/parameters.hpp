@@ -85,6 +85,10 @@ ProblemFile read_problem_file(const std::string& path,
 ProblemFile parse_problem_text(const std::string& text, const std::string& name,
                                const std::vector<std::string>& overrides = {});
 
+/// The initial mesh of a problem file: its `Problem/domain` meshed by
+/// `triangulate` with `Mesh/initial size`, or a `.mesh`/`.msh` file read as it is.
+Mesh initial_mesh(const ProblemFile& file);
+
 /// Every parameter with its default, range and one line of documentation,
 /// in problem-file syntax. The defaults are those of the option structs'
 /// in-class initialisers, the only place they are written.

@@ -1,6 +1,7 @@
-// `coadapt remesh` and `coadapt quality`: a mesh and a metric from the
-// command line (a medit .sol file on the mesh, or expressions of x and y).
-#include "metric_commands.hpp"
+// The mesh commands: `mesh` (a problem's initial mesh), `remesh` and
+// `quality` (a mesh and a metric from the command line: a medit .sol file on
+// the mesh, or expressions of x and y), `convert`, and the parameter listing.
+#include "mesh_commands.hpp"
 
 #include <unistd.h>
 
@@ -17,7 +18,9 @@
 #include "coadapt/mesh/io.hpp"
 #include "coadapt/mesh/mesh_svg.hpp"
 #include "coadapt/mesh/remesh.hpp"
+#include "coadapt/mesh/quality.hpp"
 #include "coadapt/mesh/resources.hpp"
+#include "coadapt/solver/parameters.hpp"
 
 namespace coadapt {
 
@@ -316,6 +319,21 @@ int run_quality(const QualityArgs& a) {
   nlohmann::json j = quality_json(q);
   j["time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   write_json(j, a.json);
+  return 0;
+}
+
+int run_mesh(const MeshArgs& a) {
+  const ProblemFile file = read_problem_file(a.problem, a.sets);
+  const Mesh m = initial_mesh(file);
+  write_mesh(m, a.out);
+  const auto q = euclidean_quality(m);
+  std::printf("wrote %s: %d vertices, %d triangles, %d boundary edges, quality min %.3f mean %.3f\n", a.out.c_str(),
+              m.n_vertices(), m.n_triangles(), m.n_edges(), q.quality_min, q.quality_mean);
+  return 0;
+}
+
+int print_parameters() {
+  std::cout << parameter_documentation();
   return 0;
 }
 

@@ -1,7 +1,9 @@
 #pragma once
-// The mesh commands of the coadapt driver: remesh, quality, convert.
+// The mesh commands of the coadapt driver: mesh, remesh, quality, convert,
+// and the parameter listing; none loads deal.II or MPI.
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "coadapt/mesh/metric.hpp"
 #include "coadapt/mesh/remesh.hpp"
@@ -22,6 +24,11 @@ struct RemeshArgs {
   bool quiet = false;
 };
 
+struct MeshArgs {
+  std::string problem, out;
+  std::vector<std::string> sets;
+};
+
 struct ConvertArgs {
   std::string in, out;
 };
@@ -38,6 +45,10 @@ std::shared_ptr<const MetricField> make_metric(const MetricArgs& a, const Mesh& 
 /// Exit status as in docs/cli.md (2 when the remesher could not reach the metric).
 int run_remesh(const RemeshArgs& a);
 int run_quality(const QualityArgs& a);
+/// `coadapt mesh PROBLEM --out MESH`: the problem's initial mesh.
+int run_mesh(const MeshArgs& a);
+/// `coadapt --print-parameters`.
+int print_parameters();
 /// `coadapt convert IN OUT`: a 2D or 3D mesh between .mesh, .msh (and .vtu out).
 int run_convert(const ConvertArgs& a);
 

@@ -1,0 +1,39 @@
+// The initial mesh of a problem file: its domain meshed by CGAL's
+// constrained Delaunay refinement, or the mesh file it names.
+#include <filesystem>
+
+#include "coadapt/common/error.hpp"
+#include "coadapt/mesh/domain.hpp"
+#include "coadapt/mesh/io.hpp"
+#include "coadapt/solver/parameters.hpp"
+
+namespace coadapt {
+
+namespace {
+
+bool ends_with(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+}  // namespace
+
+Mesh initial_mesh(const ProblemFile& file) {
+  namespace fs = std::filesystem;
+  const std::string& spec = file.problem.domain;
+  if (ends_with(spec, ".mesh") || ends_with(spec, ".msh")) {
+    fs::path p(spec);
+    if (p.is_relative()) p = fs::path(file.base_dir) / p;
+    return read_mesh(p.string());
+  }
+  TriangulateOptions options;
+  options.max_edge = file.mesh.initial_size;
+  const Domain domain = parse_domain(spec, file.base_dir);
+  try {
+    return triangulate(domain, options);
+  } catch (const InputError& e) {
+    // Name the file and the domain (triangulate knows neither).
+    throw InputError(detail::concat(file.path.empty() ? "problem" : file.path, ": Problem/domain '", spec, "': ", e.what()));
+  }
+}
+
+}  // namespace coadapt
