@@ -27,19 +27,24 @@ CLI::Validator at_least(double lo, bool strict = false) {
 }
 
 void add_study_options(CLI::App* cmd, StudyArgs& a) {
-  cmd->add_option("--set", a.sets, "override a problem-file entry: \"Subsection/key=value\" (repeatable)");
+  cmd->add_option("--set", a.sets,
+                  "override a problem-file entry: \"Subsection/key=value\" (repeatable)");
   cmd->add_option("--output", a.output, "output directory")->capture_default_str();
   cmd->add_option("--json", a.json, "also write the report JSON to this file");
   cmd->add_flag("--quiet", a.quiet, "no progress display");
 }
 
 void add_metric_options(CLI::App* cmd, MetricArgs& a) {
-  auto* sol = cmd->add_option("--metric", a.sol,
-                              "metric at the mesh vertices: medit .sol, tensor (m11 m12 m22) or scalar size h")
-                  ->check(CLI::ExistingFile);
-  auto* expr = cmd->add_option("--metric-expr", a.metric_expr, "metric \"m11; m12; m22\" as expressions of x, y");
-  auto* size = cmd->add_option("--size-expr", a.size_expr,
-                               "sizes \"h1; h2; theta\": M = R(theta) diag(h1^-2, h2^-2) R(theta)^T");
+  auto* sol =
+      cmd->add_option(
+             "--metric", a.sol,
+             "metric at the mesh vertices: medit .sol, tensor (m11 m12 m22) or scalar size h")
+          ->check(CLI::ExistingFile);
+  auto* expr = cmd->add_option("--metric-expr", a.metric_expr,
+                               "metric \"m11; m12; m22\" as expressions of x, y");
+  auto* size =
+      cmd->add_option("--size-expr", a.size_expr,
+                      "sizes \"h1; h2; theta\": M = R(theta) diag(h1^-2, h2^-2) R(theta)^T");
   sol->excludes(expr)->excludes(size);
   expr->excludes(size);
 }
@@ -50,21 +55,25 @@ CommandLine::CommandLine() {
   app.set_version_flag("--version", COADAPT_VERSION);
   app.add_flag("--print-parameters", print_parameters,
                "list every problem-file parameter with its default, range and documentation");
-  app.add_flag("--verbose", verbose, "print the effective options of the command before running it");
+  app.add_flag("--verbose", verbose,
+               "print the effective options of the command before running it");
   app.require_subcommand(0, 1);
 
-  demo_cmd = app.add_subcommand("demo",
-                                "run the embedded default: the co-adaptation loop on the smooth-aniso problem "
-                                "(docs/benchmarks.md), beside the error-only loop");
+  demo_cmd = app.add_subcommand(
+      "demo",
+      "run the embedded default: the co-adaptation loop on the smooth-aniso problem "
+      "(docs/benchmarks.md), beside the error-only loop");
   add_study_options(demo_cmd, demo);
 
-  solve_cmd = app.add_subcommand("solve", "convergence study under uniform refinement "
-                                          "(cycle k = k uniform refinements; count = Adaptation/cycles)");
+  solve_cmd = app.add_subcommand("solve",
+                                 "convergence study under uniform refinement "
+                                 "(cycle k = k uniform refinements; count = Adaptation/cycles)");
   solve_cmd->add_option("problem", solve.problem, "problem file (.prm or .json)")->required();
   add_study_options(solve_cmd, solve);
 
-  adapt_cmd = app.add_subcommand("adapt", "the co-adaptation loop (with Co-adaptation/compare, also the "
-                                          "error-only loop into OUTPUT/error-only and work-precision.svg)");
+  adapt_cmd = app.add_subcommand("adapt",
+                                 "the co-adaptation loop (with Co-adaptation/compare, also the "
+                                 "error-only loop into OUTPUT/error-only and work-precision.svg)");
   adapt_cmd->add_option("problem", adapt.problem, "problem file (.prm or .json)")->required();
   add_study_options(adapt_cmd, adapt);
 
@@ -73,9 +82,12 @@ CommandLine::CommandLine() {
   mesh_cmd->add_option("--out", mesh.out, "output mesh (.mesh, .msh or .vtu)")->required();
   mesh_cmd->add_option("--set", mesh.sets, "override a problem-file entry (repeatable)");
 
-  remesh_cmd = app.add_subcommand("remesh", "unit mesh of a metric: local operations, then ACVT optimisation");
+  remesh_cmd = app.add_subcommand(
+      "remesh", "unit mesh of a metric: local operations, then ACVT optimisation");
   auto& r = remesh;
-  remesh_cmd->add_option("--mesh", r.mesh, "input mesh (.mesh or .msh)")->required()->check(CLI::ExistingFile);
+  remesh_cmd->add_option("--mesh", r.mesh, "input mesh (.mesh or .msh)")
+      ->required()
+      ->check(CLI::ExistingFile);
   remesh_cmd->add_option("--out", r.out, "output mesh (.mesh or .msh)")->required();
   add_metric_options(remesh_cmd, r.metric);
   remesh_cmd->add_option("--acvt", r.acvt, "ACVT iterations (0: none)")
@@ -84,27 +96,38 @@ CommandLine::CommandLine() {
   remesh_cmd->add_option("--method", r.method, "ACVT method")
       ->capture_default_str()
       ->check(CLI::IsMember({"lloyd", "lbfgs"}));
-  remesh_cmd->add_option("--vertices", r.vertices, "scale the metric to this target vertex count (>= 3)")
+  remesh_cmd
+      ->add_option("--vertices", r.vertices, "scale the metric to this target vertex count (>= 3)")
       ->check(at_least(3));
   remesh_cmd->add_option("--hmin", r.hmin, "smallest edge length (bounds the metric)")
       ->check(CLI::PositiveNumber);
-  remesh_cmd->add_option("--hmax", r.hmax, "largest edge length (bounds the metric)")->check(CLI::PositiveNumber);
-  remesh_cmd->add_option("--max-anisotropy", r.max_anisotropy, "largest ratio of the sizes")->check(at_least(1));
+  remesh_cmd->add_option("--hmax", r.hmax, "largest edge length (bounds the metric)")
+      ->check(CLI::PositiveNumber);
+  remesh_cmd->add_option("--max-anisotropy", r.max_anisotropy, "largest ratio of the sizes")
+      ->check(at_least(1));
   remesh_cmd->add_option("--gradation", r.gradation, "size growth per unit metric length (Alauzet)")
       ->check(at_least(1, true));
   remesh_cmd->add_option("--json", r.json, "also write the report JSON to this file");
-  remesh_cmd->add_flag("--vtu", r.vtu, "also write OUT's stem .vtu: the mesh with its metric and quality");
-  remesh_cmd->add_flag("--svg", r.svg, "also write OUT's stem .svg: the mesh drawn, coloured by quality");
+  remesh_cmd->add_flag("--vtu", r.vtu,
+                       "also write OUT's stem .vtu: the mesh with its metric and quality");
+  remesh_cmd->add_flag("--svg", r.svg,
+                       "also write OUT's stem .svg: the mesh drawn, coloured by quality");
   remesh_cmd->add_flag("--quiet", r.quiet, "no progress display");
 
-  quality_cmd = app.add_subcommand("quality", "measure a mesh against a metric (docs/benchmarks.md measures)");
-  quality_cmd->add_option("--mesh", quality.mesh, "mesh (.mesh or .msh)")->required()->check(CLI::ExistingFile);
+  quality_cmd = app.add_subcommand("quality",
+                                   "measure a mesh against a metric (docs/benchmarks.md measures)");
+  quality_cmd->add_option("--mesh", quality.mesh, "mesh (.mesh or .msh)")
+      ->required()
+      ->check(CLI::ExistingFile);
   add_metric_options(quality_cmd, quality.metric);
   quality_cmd->add_option("--json", quality.json, "also write the report JSON to this file");
 
   convert_cmd = app.add_subcommand(
-      "convert", "read a 2D or 3D mesh (.mesh or .msh), validate it, write it (.mesh, .msh or .vtu)");
-  convert_cmd->add_option("in", convert.in, "input mesh (.mesh or .msh)")->required()->check(CLI::ExistingFile);
+      "convert",
+      "read a 2D or 3D mesh (.mesh or .msh), validate it, write it (.mesh, .msh or .vtu)");
+  convert_cmd->add_option("in", convert.in, "input mesh (.mesh or .msh)")
+      ->required()
+      ->check(CLI::ExistingFile);
   convert_cmd->add_option("out", convert.out, "output mesh (.mesh, .msh or .vtu)")->required();
 }
 

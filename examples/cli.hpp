@@ -3,7 +3,6 @@
 // commands, in-process) and `coadapt-fem` (the commands that solve, which
 // load deal.II, Hypre and MPI) parse the same definition.
 #include <CLI/CLI.hpp>
-
 #include <functional>
 #include <memory>
 #include <string>
@@ -24,8 +23,9 @@ struct StudyArgs {
 
 /// Every command's options, filled by `parse`.
 struct CommandLine {
-  CLI::App app{"coadapt: mesh-solver co-adaptation of elliptic PDEs.\n"
-               "Without a command, runs the demo (same as `coadapt demo`)."};
+  CLI::App app{
+      "coadapt: mesh-solver co-adaptation of elliptic PDEs.\n"
+      "Without a command, runs the demo (same as `coadapt demo`)."};
   bool print_parameters = false;
   bool verbose = false;
   StudyArgs demo, solve, adapt;

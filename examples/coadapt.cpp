@@ -24,13 +24,16 @@ int exec_fem(char** argv) {
   std::error_code ec;
   const fs::path self = fs::read_symlink("/proc/self/exe", ec);
   const fs::path dir = ec ? fs::path(argv[0]).parent_path() : self.parent_path();
-  for (const fs::path& candidate : {dir / "coadapt-fem", dir / ".." / "libexec" / "coadapt" / "coadapt-fem"}) {
+  for (const fs::path& candidate :
+       {dir / "coadapt-fem", dir / ".." / "libexec" / "coadapt" / "coadapt-fem"}) {
     if (::access(candidate.c_str(), X_OK) != 0) continue;
     ::execv(candidate.c_str(), argv);
-    std::fprintf(stderr, "coadapt: internal error: cannot run %s: %s\n", candidate.c_str(), std::strerror(errno));
+    std::fprintf(stderr, "coadapt: internal error: cannot run %s: %s\n", candidate.c_str(),
+                 std::strerror(errno));
     return 3;
   }
-  std::fprintf(stderr, "coadapt: internal error: coadapt-fem is not installed beside %s\n", dir.c_str());
+  std::fprintf(stderr, "coadapt: internal error: coadapt-fem is not installed beside %s\n",
+               dir.c_str());
   return 3;
 }
 

@@ -28,7 +28,7 @@ using namespace coadapt;
 /// Progress on stderr: one rewritten line with the elapsed time, only when
 /// stderr is a terminal and --quiet is not given.
 class Progress {
-public:
+ public:
   explicit Progress(bool enabled) : enabled_(enabled && ::isatty(2) && mpi_rank() == 0) {}
   ~Progress() { finish(); }
   void operator()(const std::string& status) {
@@ -43,7 +43,7 @@ public:
     shown_ = false;
   }
 
-private:
+ private:
   using Clock = std::chrono::steady_clock;
   bool enabled_;
   bool shown_ = false;
@@ -96,12 +96,13 @@ int run_adapt(ProblemFile file, const cli::StudyArgs& a, const std::string& comm
   const bool root = mpi_rank() == 0;
   const bool compare = file.coadaptation.enabled && file.coadaptation.compare;
   if (root && !a.quiet)
-    std::fprintf(stdout, "coadapt %s: %s, P%d, %s, %d cycles from %g vertices (x%g), %s%s, output in %s/\n",
-                 command.c_str(), file.path.empty() ? "embedded problem" : file.path.c_str(),
-                 file.discretization.degree, to_string(file.solver.type).c_str(), file.adaptation.cycles,
-                 file.adaptation.initial_complexity, file.adaptation.complexity_growth,
-                 file.coadaptation.enabled ? "co-adapted" : "error-only",
-                 compare ? " and error-only for comparison" : "", a.output.c_str());
+    std::fprintf(
+        stdout, "coadapt %s: %s, P%d, %s, %d cycles from %g vertices (x%g), %s%s, output in %s/\n",
+        command.c_str(), file.path.empty() ? "embedded problem" : file.path.c_str(),
+        file.discretization.degree, to_string(file.solver.type).c_str(), file.adaptation.cycles,
+        file.adaptation.initial_complexity, file.adaptation.complexity_growth,
+        file.coadaptation.enabled ? "co-adapted" : "error-only",
+        compare ? " and error-only for comparison" : "", a.output.c_str());
   Progress progress(!a.quiet);
   StudyOptions options;
   options.output_dir = a.output;
@@ -131,7 +132,8 @@ int run_adapt(ProblemFile file, const cli::StudyArgs& a, const std::string& comm
       if (key == "Co-adaptation/enabled") value = "false";
     StudyOptions reference_options = options;
     reference_options.output_dir = reference_dir;
-    std::tie(report, reference) = run_adaptive_comparison(file, options, error_only, reference_options);
+    std::tie(report, reference) =
+        run_adaptive_comparison(file, options, error_only, reference_options);
     reference.command = command;
   } else {
     report = run_adaptive_study(file, options);
@@ -144,9 +146,11 @@ int run_adapt(ProblemFile file, const cli::StudyArgs& a, const std::string& comm
     if (compare) {
       write_report_files(reference, reference_dir);
       const std::string cmp = comparison_markdown(report, reference);
-      write_file_atomically((fs::path(a.output) / "comparison.md").string(), [&](std::ostream& o) { o << cmp; });
+      write_file_atomically((fs::path(a.output) / "comparison.md").string(),
+                            [&](std::ostream& o) { o << cmp; });
       if (file.output.plots) {
-        write_plot(work_precision_svg(report, reference), (fs::path(a.output) / "work-precision.svg").string());
+        write_plot(work_precision_svg(report, reference),
+                   (fs::path(a.output) / "work-precision.svg").string());
       }
       std::cout << "\n" << cmp << std::flush;
     }
@@ -171,7 +175,8 @@ int run(const cli::CommandLine& cl) {
   if (*cl.solve_cmd) return run_study(read(cl.solve), cl.solve, "solve");
   if (*cl.adapt_cmd) return run_adapt(read(cl.adapt), cl.adapt, "adapt");
   // The demo, explicitly or by default: the co-adaptation loop on the embedded problem.
-  ProblemFile demo = parse_problem_text(coadapt_demo_problem, "smooth-aniso (embedded)", cl.demo.sets);
+  ProblemFile demo =
+      parse_problem_text(coadapt_demo_problem, "smooth-aniso (embedded)", cl.demo.sets);
   if (cl.verbose) print_effective_parameters(demo);
   return run_adapt(std::move(demo), cl.demo, "demo");
 }

@@ -10,15 +10,15 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
-#include <optional>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "coadapt/common/error.hpp"
 #include "coadapt/mesh/expression.hpp"
 #include "coadapt/mesh/io.hpp"
 #include "coadapt/mesh/mesh_svg.hpp"
-#include "coadapt/mesh/remesh.hpp"
 #include "coadapt/mesh/quality.hpp"
+#include "coadapt/mesh/remesh.hpp"
 #include "coadapt/mesh/resources.hpp"
 #include "coadapt/solver/parameters.hpp"
 
@@ -28,36 +28,38 @@ namespace {
 
 /// Multiplies another field by a constant (the metric scaled to a target count).
 class ScaledField : public MetricField {
-public:
-  ScaledField(std::shared_ptr<const MetricField> base, double alpha) : base_(std::move(base)), alpha_(alpha) {}
+ public:
+  ScaledField(std::shared_ptr<const MetricField> base, double alpha)
+      : base_(std::move(base)), alpha_(alpha) {}
   Tensor2 at(const Point2& p, int& hint) const override { return alpha_ * base_->at(p, hint); }
 
-private:
+ private:
   std::shared_ptr<const MetricField> base_;
   double alpha_;
 };
 
 /// An analytic field from expressions, with the expressions kept alive.
 class ExpressionField : public MetricField {
-public:
+ public:
   ExpressionField(const std::string& text, bool sizes)
       : e_(text, 3, sizes ? "--size-expr" : "--metric-expr"), sizes_(sizes) {}
   Tensor2 at(const Point2& p, int&) const override {
     const auto v = e_(p);
     Tensor2 t;
     if (sizes_) {
-      COADAPT_CHECK(v[0] > 0 && v[1] > 0, "--size-expr: sizes (", v[0], ", ", v[1], ") at (", p[0], ", ", p[1],
-                    ") must be positive");
+      COADAPT_CHECK(v[0] > 0 && v[1] > 0, "--size-expr: sizes (", v[0], ", ", v[1], ") at (", p[0],
+                    ", ", p[1], ") must be positive");
       t = from_sizes(v[0], v[1], v[2]);
     } else {
       t = {v[0], v[1], v[2]};
     }
-    COADAPT_CHECK(is_spd(t), sizes_ ? "--size-expr" : "--metric-expr", ": tensor (", t.m11, ", ", t.m12, ", ",
-                  t.m22, ") at (", p[0], ", ", p[1], ") is not symmetric positive definite");
+    COADAPT_CHECK(is_spd(t), sizes_ ? "--size-expr" : "--metric-expr", ": tensor (", t.m11, ", ",
+                  t.m12, ", ", t.m22, ") at (", p[0], ", ", p[1],
+                  ") is not symmetric positive definite");
     return t;
   }
 
-private:
+ private:
   ExpressionList e_;
   bool sizes_;
 };
@@ -92,15 +94,18 @@ void write_json(const nlohmann::json& j, const std::string& path) {
 
 }  // namespace
 
-std::shared_ptr<const MetricField> make_metric(const MetricArgs& a, const Mesh& mesh, Metric* on_mesh) {
+std::shared_ptr<const MetricField> make_metric(const MetricArgs& a, const Mesh& mesh,
+                                               Metric* on_mesh) {
   const int given = !a.sol.empty() + !a.metric_expr.empty() + !a.size_expr.empty();
-  COADAPT_CHECK(given == 1, "give exactly one of --metric FILE.sol, --metric-expr, --size-expr (", given, " given)");
+  COADAPT_CHECK(given == 1, "give exactly one of --metric FILE.sol, --metric-expr, --size-expr (",
+                given, " given)");
   if (!a.metric_expr.empty()) return std::make_shared<ExpressionField>(a.metric_expr, false);
   if (!a.size_expr.empty()) return std::make_shared<ExpressionField>(a.size_expr, true);
   const VertexField f = read_medit_sol(a.sol);
-  COADAPT_CHECK(f.dimension == 2, a.sol, ": a 3D metric (Dimension ", f.dimension, ") for a 2D mesh");
-  COADAPT_CHECK(f.n_vertices() == mesh.n_vertices(), a.sol, ": ", f.n_vertices(), " values for a mesh of ",
-                mesh.n_vertices(), " vertices");
+  COADAPT_CHECK(f.dimension == 2, a.sol, ": a 3D metric (Dimension ", f.dimension,
+                ") for a 2D mesh");
+  COADAPT_CHECK(f.n_vertices() == mesh.n_vertices(), a.sol, ": ", f.n_vertices(),
+                " values for a mesh of ", mesh.n_vertices(), " vertices");
   Metric m;
   if (f.type == 1) {
     try {
@@ -110,7 +115,8 @@ std::shared_ptr<const MetricField> make_metric(const MetricArgs& a, const Mesh& 
     }
   } else {
     m.tensors.resize(f.n_vertices());
-    for (int v = 0; v < f.n_vertices(); ++v) m.tensors[v] = {f.values[3 * v], f.values[3 * v + 1], f.values[3 * v + 2]};
+    for (int v = 0; v < f.n_vertices(); ++v)
+      m.tensors[v] = {f.values[3 * v], f.values[3 * v + 1], f.values[3 * v + 2]};
   }
   m.validate(a.sol);
   auto field = std::make_shared<BackgroundMetric>(mesh, m);
@@ -121,7 +127,9 @@ std::shared_ptr<const MetricField> make_metric(const MetricArgs& a, const Mesh& 
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 /// The metric a remesh works with: the field it samples, and its discrete
 /// form on the input (refined until it resolves the field), on which the
@@ -141,7 +149,8 @@ RemeshMetric prepare_metric(const RemeshArgs& a, const Mesh& input) {
   // The discrete metric resolves the field on 200k triangles where it
   // decides the result (scaling, bounds, gradation); for the memory check
   // alone, 50k suffice.
-  const bool shaped = a.vertices > 0 || a.hmin > 0 || a.hmax > 0 || a.max_anisotropy > 0 || a.gradation > 0;
+  const bool shaped =
+      a.vertices > 0 || a.hmin > 0 || a.hmax > 0 || a.max_anisotropy > 0 || a.gradation > 0;
   const int resolution = shaped ? 200000 : 50000;
   if (input.n_triangles() < resolution) {
     r.refined = input;
@@ -164,7 +173,8 @@ RemeshMetric prepare_metric(const RemeshArgs& a, const Mesh& input) {
   if (bounded || a.gradation > 0) r.field = std::make_shared<BackgroundMetric>(fine, r.discrete);
   const double c = complexity(fine, r.discrete);
   char text[160];
-  std::snprintf(text, sizeof text, "the metric (complexity %.3g; bound it with --hmin or scale it with --vertices)",
+  std::snprintf(text, sizeof text,
+                "the metric (complexity %.3g; bound it with --hmin or scale it with --vertices)",
                 c);
   check_vertex_budget(expected_vertices(c), kRemeshBytesPerVertex, text);
   return r;
@@ -184,7 +194,8 @@ struct RemeshOutcome {
   long count_adjustment = 0;
 };
 
-RemeshOutcome remesh_to_target(const Mesh& input, RemeshMetric& metric, const RemeshOptions& o, double vertices) {
+RemeshOutcome remesh_to_target(const Mesh& input, RemeshMetric& metric, const RemeshOptions& o,
+                               double vertices) {
   RemeshOutcome out;
   RemeshReport& r = out.report;
   out.mesh = remesh(input, *metric.field, o, &r);
@@ -206,7 +217,8 @@ RemeshOutcome remesh_to_target(const Mesh& input, RemeshMetric& metric, const Re
   }
   if (alpha != 1) metric.field = std::make_shared<ScaledField>(metric.field, alpha);
   out.count_adjustment = r.count_adjustment;
-  if (realisable && out.mesh.n_vertices() != target) {  // still more than 5 % off: adjust all the way
+  if (realisable &&
+      out.mesh.n_vertices() != target) {  // still more than 5 % off: adjust all the way
     RemeshReport exact;
     match_vertex_count(out.mesh, *metric.field, target, o, &exact);
     total += exact.time_s;
@@ -254,8 +266,8 @@ std::vector<std::string> write_pictures(const RemeshArgs& a, const Mesh& out, co
 int run_remesh(const RemeshArgs& a) {
   const auto start = Clock::now();
   // Ranges and choices are checked by the command line's validators (cli.cpp).
-  COADAPT_CHECK(a.hmin == 0 || a.hmax == 0 || a.hmin <= a.hmax, "--hmin ", a.hmin, " is larger than --hmax ",
-                a.hmax);
+  COADAPT_CHECK(a.hmin == 0 || a.hmax == 0 || a.hmin <= a.hmax, "--hmin ", a.hmin,
+                " is larger than --hmax ", a.hmax);
   if (a.vertices > 0) check_vertex_budget(a.vertices, kRemeshBytesPerVertex, "--vertices");
   const Mesh input = read_mesh(a.mesh);
   const double read_s = seconds_since(start);
@@ -267,7 +279,9 @@ int run_remesh(const RemeshArgs& a) {
   o.acvt.iterations = a.acvt;
   o.acvt.method = a.method == "lloyd" ? AcvtMethod::Lloyd : AcvtMethod::Lbfgs;
   if (!a.quiet && ::isatty(2))
-    o.progress = [](const std::string& s) { std::fprintf(stderr, "\r\033[K%s", s.c_str()), std::fflush(stderr); };
+    o.progress = [](const std::string& s) {
+      std::fprintf(stderr, "\r\033[K%s", s.c_str()), std::fflush(stderr);
+    };
   o.exact_vertices = a.vertices > 0 ? static_cast<int>(std::lround(a.vertices)) : 0;
   const RemeshOutcome result = remesh_to_target(input, metric, o, a.vertices);
   const Mesh& out = result.mesh;
@@ -288,8 +302,11 @@ int run_remesh(const RemeshArgs& a) {
   j["time_s"] = seconds_since(start);
   j["remesh_s"] = r.time_s;
   j["acvt_s"] = r.acvt_time_s;
-  j["times"] = {{"read_s", read_s}, {"metric_s", metric_s}, {"remesh_s", r.time_s},
-                {"measure_s", measure_s}, {"write_s", write_s}};
+  j["times"] = {{"read_s", read_s},
+                {"metric_s", metric_s},
+                {"remesh_s", r.time_s},
+                {"measure_s", measure_s},
+                {"write_s", write_s}};
   j["passes"] = r.passes;
   j["count_corrections"] = result.corrections;
   j["count_adjustment"] = result.count_adjustment;
@@ -298,14 +315,18 @@ int run_remesh(const RemeshArgs& a) {
   j["flips"] = r.flips;
   j["status"] = r.status == RemeshStatus::Converged ? "converged" : "degraded";
   j["message"] = r.message;
-  j["acvt"] = {{"method", a.method}, {"iterations", static_cast<int>(r.acvt.energy.size()) - 1},
+  j["acvt"] = {{"method", a.method},
+               {"iterations", static_cast<int>(r.acvt.energy.size()) - 1},
                {"energy", r.acvt.energy}};
-  j["input"] = {{"mesh", a.mesh}, {"n_vertices", input.n_vertices()}, {"n_triangles", input.n_triangles()}};
+  j["input"] = {
+      {"mesh", a.mesh}, {"n_vertices", input.n_vertices()}, {"n_triangles", input.n_triangles()}};
   j["outputs"] = outputs;
   write_json(j, a.json);
   if (r.status != RemeshStatus::Converged) {
-    std::fprintf(stderr, "coadapt: the remesher did not reach the metric (%s); the best valid mesh was written\n",
-                 r.message.c_str());
+    std::fprintf(
+        stderr,
+        "coadapt: the remesher did not reach the metric (%s); the best valid mesh was written\n",
+        r.message.c_str());
     return 2;
   }
   return 0;
@@ -327,8 +348,9 @@ int run_mesh(const MeshArgs& a) {
   const Mesh m = initial_mesh(file);
   write_mesh(m, a.out);
   const auto q = euclidean_quality(m);
-  std::printf("wrote %s: %d vertices, %d triangles, %d boundary edges, quality min %.3f mean %.3f\n", a.out.c_str(),
-              m.n_vertices(), m.n_triangles(), m.n_edges(), q.quality_min, q.quality_mean);
+  std::printf(
+      "wrote %s: %d vertices, %d triangles, %d boundary edges, quality min %.3f mean %.3f\n",
+      a.out.c_str(), m.n_vertices(), m.n_triangles(), m.n_edges(), q.quality_min, q.quality_mean);
   return 0;
 }
 
@@ -338,19 +360,21 @@ int print_parameters() {
 }
 
 int run_convert(const ConvertArgs& a) {
-  const auto ext = [](const std::string& p) { return std::filesystem::path(p).extension().string(); };
+  const auto ext = [](const std::string& p) {
+    return std::filesystem::path(p).extension().string();
+  };
   COADAPT_CHECK(ext(a.out) == ".mesh" || ext(a.out) == ".msh" || ext(a.out) == ".vtu", a.out,
                 ": unknown output format '", ext(a.out), "' (.mesh, .msh or .vtu)");
   if (mesh_file_dimension(a.in) == 2) {
     const Mesh m = read_mesh(a.in);
     write_mesh(m, a.out);
-    std::printf("wrote %s: 2D, %d vertices, %d triangles, %d marked edges\n", a.out.c_str(), m.n_vertices(),
-                m.n_triangles(), m.n_edges());
+    std::printf("wrote %s: 2D, %d vertices, %d triangles, %d marked edges\n", a.out.c_str(),
+                m.n_vertices(), m.n_triangles(), m.n_edges());
   } else {
     const VolumeMesh m = read_volume_mesh(a.in);
     write_volume_mesh(m, a.out);
-    std::printf("wrote %s: 3D, %d vertices, %d tetrahedra, %d triangles\n", a.out.c_str(), m.n_vertices(),
-                m.n_tetrahedra(), m.n_triangles());
+    std::printf("wrote %s: 3D, %d vertices, %d tetrahedra, %d triangles\n", a.out.c_str(),
+                m.n_vertices(), m.n_tetrahedra(), m.n_triangles());
   }
   return 0;
 }

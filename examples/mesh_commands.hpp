@@ -40,7 +40,8 @@ struct QualityArgs {
 
 /// The metric field the options describe (exactly one must be given); for a
 /// .sol file, also its tensors on `mesh` when `on_mesh` is given.
-std::shared_ptr<const MetricField> make_metric(const MetricArgs& a, const Mesh& mesh, Metric* on_mesh = nullptr);
+std::shared_ptr<const MetricField> make_metric(const MetricArgs& a, const Mesh& mesh,
+                                               Metric* on_mesh = nullptr);
 
 /// Exit status as in docs/cli.md (2 when the remesher could not reach the metric).
 int run_remesh(const RemeshArgs& a);

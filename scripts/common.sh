@@ -11,7 +11,7 @@ export CCACHE_BASEDIR=${CCACHE_BASEDIR:-$COADAPT_ROOT}
 COADAPT_PACKAGES=(cmake ninja-build g++ ccache pkg-config
   libdeal.ii-dev libhypre-dev libcgal-dev libeigen3-dev
   libgmsh-dev libmuparser-dev libpng-dev nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
-  openmpi-bin libopenmpi-dev librsvg2-bin python3-meshio)
+  openmpi-bin libopenmpi-dev librsvg2-bin python3-meshio clang-format)
 
 coadapt_ensure_packages() {
   local missing=() p

@@ -30,13 +30,13 @@ inline std::string problems_dir() { return COADAPT_PROBLEMS_DIR; }
 }  // namespace coadapt::test
 
 /// Expects `stmt` to throw coadapt::InputError whose message contains `needle`.
-#define EXPECT_INPUT_ERROR(stmt, needle)                                                \
-  do {                                                                                  \
-    try {                                                                               \
-      stmt;                                                                             \
-      ADD_FAILURE() << "expected InputError containing '" << (needle) << "'";           \
-    } catch (const ::coadapt::InputError& e) {                                          \
-      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos)                  \
-          << "message: " << e.what() << "\n expected to contain: " << (needle);         \
-    }                                                                                   \
+#define EXPECT_INPUT_ERROR(stmt, needle)                                        \
+  do {                                                                          \
+    try {                                                                       \
+      stmt;                                                                     \
+      ADD_FAILURE() << "expected InputError containing '" << (needle) << "'";   \
+    } catch (const ::coadapt::InputError& e) {                                  \
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos)          \
+          << "message: " << e.what() << "\n expected to contain: " << (needle); \
+    }                                                                           \
   } while (false)

@@ -1,7 +1,5 @@
 #include "coadapt/adapt/adaptive_loop.hpp"
 
-#include "coadapt/mesh/resources.hpp"
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -18,6 +16,7 @@
 #include "coadapt/mesh/io.hpp"
 #include "coadapt/mesh/quality.hpp"
 #include "coadapt/mesh/remesh.hpp"
+#include "coadapt/mesh/resources.hpp"
 #include "coadapt/solver/fe_problem.hpp"
 #include "coadapt/solver/mpi.hpp"
 
@@ -26,7 +25,9 @@ namespace coadapt {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 // Largest eigenvalue ratio of K at the vertices of a mesh.
 double diffusion_anisotropy(const Problem& problem, const Mesh& mesh) {
@@ -52,13 +53,15 @@ double stopping_factor(const Problem& problem, const Mesh& mesh, ErrorNorm norm)
   for (const auto& p : mesh.points) {
     const auto K = problem.diffusion(p);
     k_min = std::min(k_min, eigen(Tensor2{K[0], K[1], K[2]}).lambda2);
-    x0 = std::min(x0, p[0]), x1 = std::max(x1, p[0]), y0 = std::min(y0, p[1]), y1 = std::max(y1, p[1]);
+    x0 = std::min(x0, p[0]), x1 = std::max(x1, p[0]), y0 = std::min(y0, p[1]),
+    y1 = std::max(y1, p[1]);
   }
   if (!(k_min > 0)) return 0;
   if (norm == ErrorNorm::H1) return std::sqrt(k_min);
   const auto& spec = problem.spec();
   const bool dirichlet_everywhere =
-      spec.dirichlet_markers == "all" && spec.neumann_markers.find_first_not_of(" \t") == std::string::npos;
+      spec.dirichlet_markers == "all" &&
+      spec.neumann_markers.find_first_not_of(" \t") == std::string::npos;
   if (!dirichlet_everywhere || !(x1 > x0) || !(y1 > y0)) return 0;
   const double pi2 = M_PI * M_PI;
   return std::sqrt(k_min * pi2 * (1 / ((x1 - x0) * (x1 - x0)) + 1 / ((y1 - y0) * (y1 - y0))));
@@ -73,7 +76,8 @@ std::optional<std::array<double, 2>> parse_bounds(const std::string& text) {
   double lo, hi;
   std::string rest;
   if (!(in >> lo >> hi) || (in >> rest) || !(lo <= hi))
-    throw InputError(detail::concat("Problem/solution bounds = '", text, "': expected 'lo, hi' with lo <= hi"));
+    throw InputError(
+        detail::concat("Problem/solution bounds = '", text, "': expected 'lo, hi' with lo <= hi"));
   return std::array<double, 2>{lo, hi};
 }
 
@@ -107,9 +111,9 @@ int rows_with_positive_offdiagonal(const CsrMatrix& A) {
 struct CycleWork {
   std::optional<FeProblem> fe;
   LinearSolverOptions solver;
-  double c_stop = 0;       // balanced stopping's norm factor (0: the stop is off)
-  int positive_rows = 0;   // M-matrix violations by row
-  double count_s = 0;      // their count's time (the co-adapted loop's work)
+  double c_stop = 0;      // balanced stopping's norm factor (0: the stop is off)
+  int positive_rows = 0;  // M-matrix violations by row
+  double count_s = 0;     // their count's time (the co-adapted loop's work)
   NodalField u;
   std::optional<MeshTopology> topology;
   ErrorEstimate zz, residual, zz_energy, residual_l2, interpolation;
@@ -137,10 +141,11 @@ struct AdaptiveRun::State {
         n(f.adaptation.cycles) {
     const double last = file.adaptation.initial_complexity *
                         std::pow(file.adaptation.complexity_growth, file.adaptation.cycles - 1);
-    check_vertex_budget(last, solve_bytes_per_vertex(degree),
-                        (file.path.empty() ? std::string("problem") : file.path) +
-                            ": Adaptation: the last cycle's target (initial complexity × complexity "
-                            "growth^(cycles−1))");
+    check_vertex_budget(
+        last, solve_bytes_per_vertex(degree),
+        (file.path.empty() ? std::string("problem") : file.path) +
+            ": Adaptation: the last cycle's target (initial complexity × complexity "
+            "growth^(cycles−1))");
     report.command = "adapt";
     report.problem = file.path.empty() ? "(embedded)" : file.path;
     report.parameters = file.entries;
@@ -154,7 +159,8 @@ struct AdaptiveRun::State {
 
   void progress(int k, const std::string& phase) const {
     if (options.progress)
-      options.progress(detail::concat(coadapt ? "" : "error-only ", "cycle ", k + 1, "/", n, ": ", phase));
+      options.progress(
+          detail::concat(coadapt ? "" : "error-only ", "cycle ", k + 1, "/", n, ": ", phase));
   }
 
   void cycle(int k) {
@@ -240,10 +246,12 @@ Metric AdaptiveRun::State::next_metric(int k, double target, CycleRecord& rec) {
   const double a_max = coadapt ? std::min(shape.max_anisotropy, file.adaptation.max_anisotropy)
                                : file.adaptation.max_anisotropy;
   const double expected_excess =
-      last_asked > 0 ? std::clamp(excess_estimate * std::sqrt(last_asked / target), -0.3, 0.5) : 0.0;
+      last_asked > 0 ? std::clamp(excess_estimate * std::sqrt(last_asked / target), -0.3, 0.5)
+                     : 0.0;
   const double asked = target / (1 + expected_excess);
   const auto normalise = [&] {
-    normalise_to_vertices(previous_mesh, M, asked, file.adaptation.h_min, file.adaptation.h_max, a_max);
+    normalise_to_vertices(previous_mesh, M, asked, file.adaptation.h_min, file.adaptation.h_max,
+                          a_max);
   };
   normalise();
   // K-Delaunay mode: the vertices follow the error metric alone, the
@@ -266,7 +274,8 @@ Metric AdaptiveRun::State::next_metric(int k, double target, CycleRecord& rec) {
 
 void AdaptiveRun::State::next_mesh(int k, CycleRecord& rec) {
   const auto t = Clock::now();
-  const double target = file.adaptation.initial_complexity * std::pow(file.adaptation.complexity_growth, k - 1);
+  const double target =
+      file.adaptation.initial_complexity * std::pow(file.adaptation.complexity_growth, k - 1);
   const Metric M = next_metric(k, target, rec);
   const double asked = *rec.diagnostics.asked_vertices;
   progress(k, "remesh");
@@ -309,13 +318,15 @@ void AdaptiveRun::State::next_mesh(int k, CycleRecord& rec) {
       ko.iterations = acvt_iterations;
       ko.connectivity = &k_inverse;
       optimize_acvt(mesh, background, ko);
-      rec.diagnostics.k_delaunay_flips_after_acvt = static_cast<double>(delaunay_reconnect(mesh, k_inverse));
+      rec.diagnostics.k_delaunay_flips_after_acvt =
+          static_cast<double>(delaunay_reconnect(mesh, k_inverse));
     }
   }
   // The remesher's own count, before the adjustment to the target.
   const double measured_excess = (mesh.n_vertices() - rr.count_adjustment) / asked - 1;
   rec.diagnostics.count_adjustment = static_cast<double>(rr.count_adjustment);
-  excess_estimate = last_asked > 0 ? 0.5 * (excess_estimate_expected + measured_excess) : measured_excess;
+  excess_estimate =
+      last_asked > 0 ? 0.5 * (excess_estimate_expected + measured_excess) : measured_excess;
   last_asked = asked;
   mesh_s = seconds_since(t);
   remesh_note = rr.status == RemeshStatus::Degraded ? rr.message : "";
@@ -374,14 +385,16 @@ void AdaptiveRun::State::assemble_and_solve(int k, CycleRecord& rec, CycleWork& 
   if (bounds && rec.solver.stopped_on_energy) {
     const auto t_check = Clock::now();
     const bool outside = count_bound_violations(fe.vertex_values(), *bounds) > 0;
-    rec.times.solve_s += seconds_since(t_check);  // the stop's own check: the co-adapted loop's work
+    rec.times.solve_s +=
+        seconds_since(t_check);  // the stop's own check: the co-adapted loop's work
     if (outside) solve_on(k, rec, w, 0, "bounds", &CycleDiagnostics::stopping_bounds_resolves);
   }
 }
 
 // A balanced stop solved on from where it ended, to `energy_tolerance` (0:
 // to Solver/tolerance); counted in solve_s, its iterations added.
-void AdaptiveRun::State::solve_on(int k, CycleRecord& rec, CycleWork& w, double energy_tolerance, const char* why,
+void AdaptiveRun::State::solve_on(int k, CycleRecord& rec, CycleWork& w, double energy_tolerance,
+                                  const char* why,
                                   CycleDiagnostics::Value CycleDiagnostics::*flag) {
   progress(k, detail::concat("solve on (", why, ")"));
   const auto t = Clock::now();
@@ -452,7 +465,8 @@ void AdaptiveRun::State::estimate(int k, CycleRecord& rec, CycleWork& w) {
     double realised = rec.solver.energy_error_estimate / w.c_stop / eta;
     if (rec.solver.stopped_on_energy && realised > 2 * share) {
       rec.diagnostics.stopping_share_before_resolve = realised;
-      solve_on(k, rec, w, share * eta * w.c_stop, "balanced stop", &CycleDiagnostics::stopping_resolves);
+      solve_on(k, rec, w, share * eta * w.c_stop, "balanced stop",
+               &CycleDiagnostics::stopping_resolves);
       t = Clock::now();
       run();
       rec.times.estimate_s += seconds_since(t);
@@ -487,7 +501,8 @@ void AdaptiveRun::State::errors(int k, CycleRecord& rec, CycleWork& w) {
     d.effectivity_zz = e.H1 > 0 ? w.zz.total / e.H1 : 0.0;
     d.effectivity_residual = e.H1 > 0 ? w.residual.total / e.H1 : 0.0;
     w.cell_error.resize(e.cell_H1_squared.size());
-    for (std::size_t i = 0; i < w.cell_error.size(); ++i) w.cell_error[i] = std::sqrt(e.cell_H1_squared[i]);
+    for (std::size_t i = 0; i < w.cell_error.size(); ++i)
+      w.cell_error[i] = std::sqrt(e.cell_H1_squared[i]);
   }
   const auto& vv = w.u.vertex_values;
   d.u_h_min = *std::min_element(vv.begin(), vv.end());
@@ -501,7 +516,8 @@ void AdaptiveRun::State::measure_shape(CycleRecord& rec, CycleWork& w) {
   const auto t = Clock::now();
   w.quality = euclidean_quality(mesh);
   if (coadapt) rec.times.estimate_s += seconds_since(t) + w.count_s;
-  rec.times.total_s = rec.times.mesh_s + rec.times.assemble_s + rec.times.solve_s + rec.times.estimate_s;
+  rec.times.total_s =
+      rec.times.mesh_s + rec.times.assemble_s + rec.times.solve_s + rec.times.estimate_s;
   rec.mesh_quality.quality_min = w.quality.quality_min;
   rec.mesh_quality.quality_mean = w.quality.quality_mean;
   rec.mesh_quality.anisotropy_max = w.quality.anisotropy_max;
@@ -528,8 +544,9 @@ void AdaptiveRun::State::observe_and_decide(CycleRecord& rec, const CycleWork& w
     const double tol = file.solver.tolerance;
     const double rho = rec.solver.asymptotic_factor;
     if (rec.solver.stopped_on_energy && rec.solver.relative_residual > tol && rho > 0 && rho < 1) {
-      obs.iterations = rec.solver.iterations +
-                       static_cast<int>(std::ceil(std::log(tol / rec.solver.relative_residual) / std::log(rho)));
+      obs.iterations =
+          rec.solver.iterations +
+          static_cast<int>(std::ceil(std::log(tol / rec.solver.relative_residual) / std::log(rho)));
       obs.convergence_factor = std::pow(tol, 1.0 / obs.iterations);
     }
     obs.balanced = rec.solver.stopped_on_energy;
@@ -544,7 +561,8 @@ void AdaptiveRun::State::observe_and_decide(CycleRecord& rec, const CycleWork& w
     if (norm == ErrorNorm::H1) obs.estimate_zz_energy = w.zz_energy.total;
     if (norm != ErrorNorm::H1) obs.estimate_interpolation_l2 = w.interpolation.total;
     obs.n_dofs = rec.n_dofs;
-    if (rec.diagnostics.bound_violations) obs.bound_violations = static_cast<int>(*rec.diagnostics.bound_violations);
+    if (rec.diagnostics.bound_violations)
+      obs.bound_violations = static_cast<int>(*rec.diagnostics.bound_violations);
     if (file.coadaptation.feedback) {
       PolicyDecision d = policy->update(obs);
       rec.decision = std::move(d.text);
@@ -576,8 +594,10 @@ void AdaptiveRun::State::write(int k, CycleWork& w) {
     w.fe->write_vtu((dir / (stem + ".vtu")).string(), fields);
   }
   if (file.output.plots) {
-    const std::string svg = mesh_svg(mesh, cell_quality_metric.empty() ? quality : cell_quality_metric);
-    write_file_atomically((dir / ("mesh-" + std::to_string(k) + ".svg")).string(), [&](std::ostream& o) { o << svg; });
+    const std::string svg =
+        mesh_svg(mesh, cell_quality_metric.empty() ? quality : cell_quality_metric);
+    write_file_atomically((dir / ("mesh-" + std::to_string(k) + ".svg")).string(),
+                          [&](std::ostream& o) { o << svg; });
   }
 }
 

@@ -98,7 +98,9 @@ namespace {
 /// only then do the tables carry it.
 bool energy_differs(const StudyReport& r) {
   for (const auto& c : r.cycles)
-    if (c.error_energy && c.error_H1 && std::abs(*c.error_energy - *c.error_H1) > 1e-9 * *c.error_H1) return true;
+    if (c.error_energy && c.error_H1 &&
+        std::abs(*c.error_energy - *c.error_H1) > 1e-9 * *c.error_H1)
+      return true;
   return false;
 }
 
@@ -109,7 +111,8 @@ std::string to_markdown(const StudyReport& r) {
   const bool energy = energy_differs(r);
   out << "| cycle | vertices | cells | dofs | L2 error | rate | H1 error | rate | "
       << (energy ? "energy error | rate | " : "")
-      << "estimate | effectivity | solver | its | conv. factor | rel. residual | setup s | solve s | "
+      << "estimate | effectivity | solver | its | conv. factor | rel. residual | setup s | solve s "
+         "| "
          "total s |\n";
   out << "|---:|---:|---:|---:|---:|---:|---:|---:|" << (energy ? "---:|---:|" : "")
       << "---:|---:|:---|---:|---:|---:|---:|---:|---:|\n";
@@ -119,25 +122,29 @@ std::string to_markdown(const StudyReport& r) {
         << " | " << fmt("%.3e", c.error_L2) << " | " << fmt("%.2f", local_rate(r, k, "error_L2"))
         << " | " << fmt("%.3e", c.error_H1) << " | " << fmt("%.2f", local_rate(r, k, "error_H1"));
     if (energy)
-      out << " | " << fmt("%.3e", c.error_energy) << " | " << fmt("%.2f", local_rate(r, k, "error_energy"));
+      out << " | " << fmt("%.3e", c.error_energy) << " | "
+          << fmt("%.2f", local_rate(r, k, "error_energy"));
     out << " | " << fmt("%.3e", c.estimate) << " | " << fmt("%.2f", c.effectivity) << " | "
-        << to_string(c.solver.type) << (c.solver.converged() ? "" : " (" + to_string(c.solver.status) + ")")
-        << " | " << c.solver.iterations << " | " << fmt("%.3f", c.solver.convergence_factor)
-        << " | " << fmt("%.1e", c.solver.relative_residual) << " | "
-        << fmt("%.3f", c.solver.setup_s) << " | " << fmt("%.3f", c.solver.solve_s) << " | "
-        << fmt("%.3f", c.times.total_s) << " |\n";
+        << to_string(c.solver.type)
+        << (c.solver.converged() ? "" : " (" + to_string(c.solver.status) + ")") << " | "
+        << c.solver.iterations << " | " << fmt("%.3f", c.solver.convergence_factor) << " | "
+        << fmt("%.1e", c.solver.relative_residual) << " | " << fmt("%.3f", c.solver.setup_s)
+        << " | " << fmt("%.3f", c.solver.solve_s) << " | " << fmt("%.3f", c.times.total_s)
+        << " |\n";
   }
   out << "\nrates (least-squares slope vs n_dofs, all cycles): L2 "
-      << fmt("%.3f", study_rate(r, "error_L2")) << ", H1 " << fmt("%.3f", study_rate(r, "error_H1"));
+      << fmt("%.3f", study_rate(r, "error_L2")) << ", H1 "
+      << fmt("%.3f", study_rate(r, "error_H1"));
   if (energy) out << ", energy " << fmt("%.3f", study_rate(r, "error_energy"));
   // An adaptive study: cycle 0 is the initial mesh, the others are adapted.
   if (r.command != "solve" && r.cycles.size() >= 3)
-    out << "; from cycle 1 (the adapted meshes): L2 " << fmt("%.3f", study_rate(r, "error_L2", 1)) << ", H1 "
-        << fmt("%.3f", study_rate(r, "error_H1", 1))
+    out << "; from cycle 1 (the adapted meshes): L2 " << fmt("%.3f", study_rate(r, "error_L2", 1))
+        << ", H1 " << fmt("%.3f", study_rate(r, "error_H1", 1))
         << (energy ? ", energy " + fmt("%.3f", study_rate(r, "error_energy", 1)) : std::string());
   out << "\n";
   bool decisions = false;
-  for (const auto& c : r.cycles) decisions = decisions || (!c.decision.empty() && c.decision != "error-only");
+  for (const auto& c : r.cycles)
+    decisions = decisions || (!c.decision.empty() && c.decision != "error-only");
   if (decisions) {
     out << "\nco-adaptation decisions (after each cycle, for the next):\n";
     for (const auto& c : r.cycles) out << "- cycle " << c.cycle << ": " << c.decision << "\n";
@@ -149,7 +156,8 @@ std::string comparison_markdown(const StudyReport& co, const StudyReport& eo) {
   std::ostringstream out;
   const bool energy = energy_differs(co) || energy_differs(eo);
   out << "| cycle | vertices (co / err) | L2 error (co / err) | H1 error (co / err) | "
-      << (energy ? "energy error (co / err) | " : "") << "AMG its (co / err) | "
+      << (energy ? "energy error (co / err) | " : "")
+      << "AMG its (co / err) | "
          "CG-Jacobi its (co / err) | M-matrix violations (co / err) | cum. solve s (co / err) | "
          "cum. total s (co / err) |\n";
   out << "|---:|---:|---:|---:|" << (energy ? "---:|" : "") << "---:|---:|---:|---:|---:|\n";
@@ -162,14 +170,16 @@ std::string comparison_markdown(const StudyReport& co, const StudyReport& eo) {
     es += b.times.solve_s;
     ct += a.times.total_s;
     et += b.times.total_s;
-    out << "| " << a.cycle << " | " << a.n_vertices << " / " << b.n_vertices << " | " << fmt("%.3e", a.error_L2)
-        << " / " << fmt("%.3e", b.error_L2) << " | " << fmt("%.3e", a.error_H1) << " / " << fmt("%.3e", b.error_H1);
+    out << "| " << a.cycle << " | " << a.n_vertices << " / " << b.n_vertices << " | "
+        << fmt("%.3e", a.error_L2) << " / " << fmt("%.3e", b.error_L2) << " | "
+        << fmt("%.3e", a.error_H1) << " / " << fmt("%.3e", b.error_H1);
     if (energy) out << " | " << fmt("%.3e", a.error_energy) << " / " << fmt("%.3e", b.error_energy);
     out << " | " << a.solver.iterations << " / " << b.solver.iterations << " | "
-        << fmt("%.0f", a.diagnostics.cg_jacobi_iterations) << " / " << fmt("%.0f", b.diagnostics.cg_jacobi_iterations)
-        << " | " << fmt("%.0f", a.diagnostics.positive_offdiagonal) << " / "
-        << fmt("%.0f", b.diagnostics.positive_offdiagonal) << " | " << fmt("%.3f", cs) << " / " << fmt("%.3f", es)
-        << " | " << fmt("%.3f", ct) << " / " << fmt("%.3f", et) << " |\n";
+        << fmt("%.0f", a.diagnostics.cg_jacobi_iterations) << " / "
+        << fmt("%.0f", b.diagnostics.cg_jacobi_iterations) << " | "
+        << fmt("%.0f", a.diagnostics.positive_offdiagonal) << " / "
+        << fmt("%.0f", b.diagnostics.positive_offdiagonal) << " | " << fmt("%.3f", cs) << " / "
+        << fmt("%.3f", es) << " | " << fmt("%.3f", ct) << " / " << fmt("%.3f", et) << " |\n";
   }
   if (n > 0) {
     const auto& a = co.cycles[n - 1];
@@ -177,8 +187,8 @@ std::string comparison_markdown(const StudyReport& co, const StudyReport& eo) {
     out << "\nfinal cycle: cumulative solve time error-only / co-adapted = " << fmt("%.2f", es / cs)
         << "x, cumulative total time = " << fmt("%.2f", et / ct) << "x";
     if (a.error_L2 && b.error_L2)
-      out << "; error co-adapted / error-only: L2 " << fmt("%.3f", *a.error_L2 / *b.error_L2) << ", H1 "
-          << fmt("%.3f", *a.error_H1 / *b.error_H1)
+      out << "; error co-adapted / error-only: L2 " << fmt("%.3f", *a.error_L2 / *b.error_L2)
+          << ", H1 " << fmt("%.3f", *a.error_H1 / *b.error_H1)
           << (energy && a.error_energy && b.error_energy
                   ? ", energy " + fmt("%.3f", *a.error_energy / *b.error_energy)
                   : std::string());
@@ -190,7 +200,8 @@ std::string comparison_markdown(const StudyReport& co, const StudyReport& eo) {
       const auto ea = a.diagnostics.estimate_zz_energy, eb = b.diagnostics.estimate_zz_energy;
       const auto ra = a.diagnostics.estimate_residual, rb = b.diagnostics.estimate_residual;
       if (ea && eb && *eb > 0) out << " (energy-norm ZZ " << fmt("%.3f", *ea / *eb);
-      if (ra && rb && *rb > 0) out << (ea && eb && *eb > 0 ? ", " : " (") << "residual " << fmt("%.3f", *ra / *rb);
+      if (ra && rb && *rb > 0)
+        out << (ea && eb && *eb > 0 ? ", " : " (") << "residual " << fmt("%.3f", *ra / *rb);
       if ((ea && eb && *eb > 0) || (ra && rb && *rb > 0)) out << ")";
     }
     const auto va = a.diagnostics.bound_violations, vb = b.diagnostics.bound_violations;
@@ -203,7 +214,8 @@ std::string comparison_markdown(const StudyReport& co, const StudyReport& eo) {
 std::string to_csv(const StudyReport& r) {
   std::ostringstream out;
   out.precision(10);
-  out << "cycle,n_vertices,n_cells,n_dofs,error_L2,error_H1,error_energy,estimate,effectivity,solver,"
+  out << "cycle,n_vertices,n_cells,n_dofs,error_L2,error_H1,error_energy,estimate,effectivity,"
+         "solver,"
          "iterations,converged,relative_residual,convergence_factor,setup_s,solve_s,"
          "quality_min,quality_mean,anisotropy_max,max_angle_deg,mesh_s,assemble_s,"
          "estimate_s,total_s,decision\n";
@@ -216,14 +228,14 @@ std::string to_csv(const StudyReport& r) {
   };
   for (const auto& c : r.cycles) {
     out << c.cycle << ',' << c.n_vertices << ',' << c.n_cells << ',' << c.n_dofs << ','
-        << o(c.error_L2) << ',' << o(c.error_H1) << ',' << o(c.error_energy) << ',' << o(c.estimate) << ','
-        << o(c.effectivity) << ',' << to_string(c.solver.type) << ',' << c.solver.iterations
+        << o(c.error_L2) << ',' << o(c.error_H1) << ',' << o(c.error_energy) << ',' << o(c.estimate)
+        << ',' << o(c.effectivity) << ',' << to_string(c.solver.type) << ',' << c.solver.iterations
         << ',' << (c.solver.converged() ? "true" : "false") << ',' << c.solver.relative_residual
-        << ',' << c.solver.convergence_factor << ',' << c.solver.setup_s << ','
-        << c.solver.solve_s << ',' << c.mesh_quality.quality_min << ','
-        << c.mesh_quality.quality_mean << ',' << c.mesh_quality.anisotropy_max << ','
-        << c.mesh_quality.max_angle_deg << ',' << c.times.mesh_s << ',' << c.times.assemble_s
-        << ',' << c.times.estimate_s << ',' << c.times.total_s << ",\"" << c.decision << "\"\n";
+        << ',' << c.solver.convergence_factor << ',' << c.solver.setup_s << ',' << c.solver.solve_s
+        << ',' << c.mesh_quality.quality_min << ',' << c.mesh_quality.quality_mean << ','
+        << c.mesh_quality.anisotropy_max << ',' << c.mesh_quality.max_angle_deg << ','
+        << c.times.mesh_s << ',' << c.times.assemble_s << ',' << c.times.estimate_s << ','
+        << c.times.total_s << ",\"" << c.decision << "\"\n";
   }
   return out.str();
 }
@@ -259,7 +271,8 @@ std::string to_json(const StudyReport& r, const std::string& version) {
     // Balanced stopping (co-adapted AMG-PCG): which criterion ended the
     // iterations, and the estimated algebraic error ‖x* − x‖_A.
     s["stopped_on"] = c.solver.stopped_on_energy ? "energy" : "tolerance";
-    s["energy_error_estimate"] = c.solver.energy_error_estimate >= 0 ? json(c.solver.energy_error_estimate) : json();
+    s["energy_error_estimate"] =
+        c.solver.energy_error_estimate >= 0 ? json(c.solver.energy_error_estimate) : json();
     s["setup_s"] = c.solver.setup_s;
     s["solve_s"] = c.solver.solve_s;
     json sp = json::object();
@@ -271,8 +284,10 @@ std::string to_json(const StudyReport& r, const std::string& version) {
                          {"unit_edge_fraction", opt(c.mesh_quality.unit_edge_fraction)},
                          {"anisotropy_max", num(c.mesh_quality.anisotropy_max)},
                          {"max_angle_deg", num(c.mesh_quality.max_angle_deg)}};
-    j["times"] = {{"mesh_s", c.times.mesh_s},         {"assemble_s", c.times.assemble_s},
-                  {"solve_s", c.times.solve_s},       {"estimate_s", c.times.estimate_s},
+    j["times"] = {{"mesh_s", c.times.mesh_s},
+                  {"assemble_s", c.times.assemble_s},
+                  {"solve_s", c.times.solve_s},
+                  {"estimate_s", c.times.estimate_s},
                   {"total_s", c.times.total_s}};
     j["coadaptation"] = coadaptation_json(c);
     cycles.push_back(j);
@@ -295,9 +310,9 @@ void write_report_files(const StudyReport& report, const std::string& dir,
   const std::string json = to_json(report, COADAPT_VERSION);
   write_file_atomically((fs::path(dir) / "table.md").string(), [&](std::ostream& o) { o << md; });
   write_file_atomically((fs::path(dir) / "table.csv").string(), [&](std::ostream& o) { o << csv; });
-  write_file_atomically((fs::path(dir) / "report.json").string(), [&](std::ostream& o) { o << json; });
-  if (!json_copy.empty())
-    write_file_atomically(json_copy, [&](std::ostream& o) { o << json; });
+  write_file_atomically((fs::path(dir) / "report.json").string(),
+                        [&](std::ostream& o) { o << json; });
+  if (!json_copy.empty()) write_file_atomically(json_copy, [&](std::ostream& o) { o << json; });
 }
 
 }  // namespace coadapt

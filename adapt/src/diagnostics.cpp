@@ -5,7 +5,8 @@ namespace coadapt {
 #define COADAPT_FIELD(S, name) \
   { #name, &S::name }
 
-const std::vector<std::pair<const char*, std::optional<double> CycleDiagnostics::*>>& diagnostics_fields() {
+const std::vector<std::pair<const char*, std::optional<double> CycleDiagnostics::*>>&
+diagnostics_fields() {
   using D = CycleDiagnostics;
   static const std::vector<std::pair<const char*, std::optional<double> D::*>> fields{
       COADAPT_FIELD(D, target_vertices),

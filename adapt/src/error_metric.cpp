@@ -20,7 +20,8 @@ Tensor2 metric_from_cubic(const CubicForm& t) {
   int imax = 0;
   for (int i = 0; i < n; ++i) {
     const double th = M_PI * i / n, c = std::cos(th), s = std::sin(th);
-    const double d = t[0] * c * c * c + 3 * t[1] * c * c * s + 3 * t[2] * c * s * s + t[3] * s * s * s;
+    const double d =
+        t[0] * c * c * c + 3 * t[1] * c * c * s + 3 * t[2] * c * s * s + t[3] * s * s * s;
     q[i] = std::pow(std::abs(d), 2.0 / 3.0);
     if (q[i] > q[imax]) imax = i;
   }
@@ -38,7 +39,8 @@ Tensor2 metric_from_cubic(const CubicForm& t) {
   return from_eigen(l1, l2, th1);
 }
 
-std::vector<Tensor2> error_model(const MeshTopology& topo, const NodalField& u, HessianRecovery method) {
+std::vector<Tensor2> error_model(const MeshTopology& topo, const NodalField& u,
+                                 HessianRecovery method) {
   const int nv = topo.mesh().n_vertices();
   std::vector<Tensor2> Q(nv);
   std::vector<EigenDecomposition> ed(nv);
@@ -55,7 +57,8 @@ std::vector<Tensor2> error_model(const MeshTopology& topo, const NodalField& u, 
   double lmax = 0;
   for (const auto& e : ed) {
     if (!std::isfinite(e.lambda1) || !std::isfinite(e.lambda2))
-      throw NumericalError("recovered derivatives are not finite (the discrete solution has NaN or Inf values)");
+      throw NumericalError(
+          "recovered derivatives are not finite (the discrete solution has NaN or Inf values)");
     lmax = std::max({lmax, e.lambda1, e.lambda2});
   }
   const double floor = lmax > 0 ? 1e-10 * lmax : 1.0;
@@ -83,8 +86,8 @@ Metric lp_shape(const std::vector<Tensor2>& Q, int degree, ErrorNorm norm) {
   return m;
 }
 
-double normalise_to_vertices(const Mesh& mesh, Metric& metric, double n_vertices, double h_min, double h_max,
-                             double max_anisotropy) {
+double normalise_to_vertices(const Mesh& mesh, Metric& metric, double n_vertices, double h_min,
+                             double h_max, double max_anisotropy) {
   COADAPT_CHECK(n_vertices > 0, "target vertex count ", n_vertices, " must be > 0");
   COADAPT_CHECK(h_min > 0 && h_min <= h_max, "h min = ", h_min, " and h max = ", h_max,
                 ": need 0 < h min <= h max");
@@ -105,8 +108,9 @@ double normalise_to_vertices(const Mesh& mesh, Metric& metric, double n_vertices
 
 Tensor2 diffusion_shape(const std::array<double, 3>& K, double weight, double max_anisotropy) {
   const Tensor2 k{K[0], K[1], K[2]};
-  if (!is_spd(k)) throw InputError(detail::concat("diffusion tensor (", K[0], ", ", K[1], ", ", K[2],
-                                                  ") is not symmetric positive definite"));
+  if (!is_spd(k))
+    throw InputError(detail::concat("diffusion tensor (", K[0], ", ", K[1], ", ", K[2],
+                                    ") is not symmetric positive definite"));
   const auto e = eigen(k);
   // K⁻¹ has the large eigenvalue 1/λ₂ along v₂ (weak diffusion) and 1/λ₁ along
   // v₁ (strong diffusion): its unit elements are elongated along v₁.
@@ -118,8 +122,8 @@ Tensor2 diffusion_shape(const std::array<double, 3>& K, double weight, double ma
   return from_sizes(s, 1.0 / s, e.theta);
 }
 
-int intersect_diffusion_alignment(const Mesh& mesh, Metric& metric, const Problem& problem, double weight,
-                                  double max_anisotropy) {
+int intersect_diffusion_alignment(const Mesh& mesh, Metric& metric, const Problem& problem,
+                                  double weight, double max_anisotropy) {
   int n = 0;
   for (int v = 0; v < mesh.n_vertices(); ++v) {
     const auto K = problem.diffusion(mesh.points[v]);

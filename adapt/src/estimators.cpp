@@ -13,8 +13,13 @@ const std::array<TriangleQuadraturePoint, 7>& triangle_quadrature_degree5() {
     using Q = TriangleQuadraturePoint;
     const double a1 = 0.059715871789770, b1 = 0.470142064105115, w1 = 0.132394152788506;
     const double a2 = 0.797426985353087, b2 = 0.101286507323456, w2 = 0.125939180544827;
-    return std::array<Q, 7>{Q{{1.0 / 3, 1.0 / 3, 1.0 / 3}, 0.225}, Q{{a1, b1, b1}, w1}, Q{{b1, a1, b1}, w1},
-                            Q{{b1, b1, a1}, w1}, Q{{a2, b2, b2}, w2}, Q{{b2, a2, b2}, w2}, Q{{b2, b2, a2}, w2}};
+    return std::array<Q, 7>{Q{{1.0 / 3, 1.0 / 3, 1.0 / 3}, 0.225},
+                            Q{{a1, b1, b1}, w1},
+                            Q{{b1, a1, b1}, w1},
+                            Q{{b1, b1, a1}, w1},
+                            Q{{a2, b2, b2}, w2},
+                            Q{{b2, a2, b2}, w2},
+                            Q{{b2, b2, a2}, w2}};
   }();
   return rule;
 }
@@ -48,9 +53,11 @@ ErrorEstimate zz_estimate(const MeshTopology& topo, const NodalField& u, Gradien
                           const Problem* problem) {
   const Mesh& mesh = topo.mesh();
   const auto G = recover_gradient(topo, u, method);
-  const NodalField gx{u.degree, {G[0].begin(), G[0].begin() + mesh.n_vertices()},
+  const NodalField gx{u.degree,
+                      {G[0].begin(), G[0].begin() + mesh.n_vertices()},
                       {G[0].begin() + mesh.n_vertices(), G[0].end()}};
-  const NodalField gy{u.degree, {G[1].begin(), G[1].begin() + mesh.n_vertices()},
+  const NodalField gy{u.degree,
+                      {G[1].begin(), G[1].begin() + mesh.n_vertices()},
                       {G[1].begin() + mesh.n_vertices(), G[1].end()}};
   // At interfaces each side's triangles see their side's recovered gradient
   // (a patch across the jump averages two different gradients).
@@ -59,13 +66,16 @@ ErrorEstimate zz_estimate(const MeshTopology& topo, const NodalField& u, Gradien
   for (int t = 0; t < mesh.n_triangles(); ++t) {
     const auto& tri = mesh.triangles[t];
     const double area = signed_area(mesh.points[tri[0]], mesh.points[tri[1]], mesh.points[tri[2]]);
-    std::array<std::array<double, 2>, 3> own{};  // P1 with a one-sided vertex: the vertex gradients here
+    std::array<std::array<double, 2>, 3>
+        own{};  // P1 with a one-sided vertex: the vertex gradients here
     bool one_sided = false;
     if (!sided.empty())
       for (int i = 0; i < 3; ++i) {
         const auto it = sided.find({tri[i], topo.side(t)});
         one_sided = one_sided || it != sided.end();
-        own[i] = it != sided.end() ? it->second : std::array<double, 2>{gx.vertex_values[tri[i]], gy.vertex_values[tri[i]]};
+        own[i] = it != sided.end()
+                     ? it->second
+                     : std::array<double, 2>{gx.vertex_values[tri[i]], gy.vertex_values[tri[i]]};
       }
     double s = 0;
     for (const auto& q : triangle_quadrature_degree5()) {
@@ -91,7 +101,8 @@ ErrorEstimate zz_estimate(const MeshTopology& topo, const NodalField& u, Gradien
   return finish(std::move(cell));
 }
 
-ErrorEstimate residual_estimate(const MeshTopology& topo, const NodalField& u, const Problem& problem) {
+ErrorEstimate residual_estimate(const MeshTopology& topo, const NodalField& u,
+                                const Problem& problem) {
   const Mesh& mesh = topo.mesh();
   const int nt = mesh.n_triangles();
   std::vector<double> cell(nt, 0.0), hmin(nt, 0.0), area(nt, 0.0);
@@ -117,8 +128,8 @@ ErrorEstimate residual_estimate(const MeshTopology& topo, const NodalField& u, c
   std::unordered_map<long long, int> marker;
   for (int e = 0; e < mesh.n_edges(); ++e) {
     const auto& ed = mesh.edges[e];
-    marker[static_cast<long long>(std::min(ed[0], ed[1])) * mesh.n_vertices() + std::max(ed[0], ed[1])] =
-        mesh.edge_markers[e];
+    marker[static_cast<long long>(std::min(ed[0], ed[1])) * mesh.n_vertices() +
+           std::max(ed[0], ed[1])] = mesh.edge_markers[e];
   }
   // For each unique edge, the (triangle, local edge) on each side.
   const auto& edges = topo.edges();
@@ -147,7 +158,8 @@ ErrorEstimate residual_estimate(const MeshTopology& topo, const NodalField& u, c
     double weight = 0.5;
     bool boundary = false, neumann_data = false;
     if (s[2] < 0) {
-      const auto it = marker.find(static_cast<long long>(edges[e][0]) * mesh.n_vertices() + edges[e][1]);
+      const auto it =
+          marker.find(static_cast<long long>(edges[e][0]) * mesh.n_vertices() + edges[e][1]);
       const int m = it == marker.end() ? 0 : it->second;
       if (problem.is_dirichlet(m)) continue;
       boundary = true;
@@ -188,22 +200,25 @@ ErrorEstimate residual_estimate(const MeshTopology& topo, const NodalField& u, c
 }
 
 ErrorEstimate residual_estimate_L2(const Mesh& mesh, const ErrorEstimate& residual) {
-  COADAPT_CHECK(static_cast<int>(residual.cell_squared.size()) == mesh.n_triangles(), "residual estimate has ",
-                residual.cell_squared.size(), " cells for ", mesh.n_triangles(), " triangles");
+  COADAPT_CHECK(static_cast<int>(residual.cell_squared.size()) == mesh.n_triangles(),
+                "residual estimate has ", residual.cell_squared.size(), " cells for ",
+                mesh.n_triangles(), " triangles");
   std::vector<double> cell(mesh.n_triangles());
   for (int t = 0; t < mesh.n_triangles(); ++t) {
     const auto& tri = mesh.triangles[t];
     double longest = 0;
-    for (int i = 0; i < 3; ++i) longest = std::max(longest, distance(mesh.points[tri[i]], mesh.points[tri[(i + 1) % 3]]));
-    const double hmin = 2 * signed_area(mesh.points[tri[0]], mesh.points[tri[1]], mesh.points[tri[2]]) / longest;
+    for (int i = 0; i < 3; ++i)
+      longest = std::max(longest, distance(mesh.points[tri[i]], mesh.points[tri[(i + 1) % 3]]));
+    const double hmin =
+        2 * signed_area(mesh.points[tri[0]], mesh.points[tri[1]], mesh.points[tri[2]]) / longest;
     cell[t] = hmin * hmin * residual.cell_squared[t];
   }
   return finish(std::move(cell));
 }
 
 ErrorEstimate interpolation_estimate(const Mesh& mesh, const std::vector<Tensor2>& Q, int degree) {
-  COADAPT_CHECK(static_cast<int>(Q.size()) == mesh.n_vertices(), "error model has ", Q.size(), " tensors for ",
-                mesh.n_vertices(), " vertices");
+  COADAPT_CHECK(static_cast<int>(Q.size()) == mesh.n_vertices(), "error model has ", Q.size(),
+                " tensors for ", mesh.n_vertices(), " vertices");
   const double c = degree == 1 ? 24.0 : 72.0;
   const double power = 0.5 * (degree + 1);
   std::vector<double> cell(mesh.n_triangles(), 0.0);

@@ -94,7 +94,8 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
   else if (j.fast)
     verdict = relax(obs, guard, actions);
   else
-    verdict = "on target (" + std::to_string(obs.iterations) + " its, rho " + fmt(obs.convergence_factor) + ")";
+    verdict = "on target (" + std::to_string(obs.iterations) + " its, rho " +
+              fmt(obs.convergence_factor) + ")";
   balanced_setup_switch_on(obs, j, setup_rule_on, actions);
   last_done_ = j.done;
 
@@ -113,15 +114,18 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
 CoadaptationPolicy::Judgement CoadaptationPolicy::judge(const SolverObservation& obs) {
   Judgement j;
   j.rho_target = std::pow(tolerance_, 1.0 / target_);
-  j.violation_share = obs.n_rows > 0 ? static_cast<double>(obs.positive_offdiagonal_rows) / obs.n_rows : 0.0;
-  j.amg_sees_isotropic = shape_.k_delaunay || shape_.alignment >= 1 || obs.mesh_anisotropy_max <= kAnisotropic;
+  j.violation_share =
+      obs.n_rows > 0 ? static_cast<double>(obs.positive_offdiagonal_rows) / obs.n_rows : 0.0;
+  j.amg_sees_isotropic =
+      shape_.k_delaunay || shape_.alignment >= 1 || obs.mesh_anisotropy_max <= kAnisotropic;
   j.first = last_iterations_ < 0;
   // The trend counts only when the AMG settings did not change in between.
   const bool trend = last_iterations_ >= 0 && last_amg_ && same_amg(*last_amg_, amg_) &&
                      obs.iterations + (obs.iterations - last_iterations_) > target_;
   j.over = !obs.converged || obs.iterations > target_ || obs.convergence_factor > j.rho_target;
   j.slow = j.over || trend;
-  j.fast = obs.converged && obs.iterations <= target_ / 2 && obs.convergence_factor <= j.rho_target * j.rho_target;
+  j.fast = obs.converged && obs.iterations <= target_ / 2 &&
+           obs.convergence_factor <= j.rho_target * j.rho_target;
   j.done = obs.balanced ? obs.iterations_done : obs.iterations;
   last_amg_ = amg_;
   last_iterations_ = obs.iterations;
@@ -132,12 +136,14 @@ CoadaptationPolicy::Judgement CoadaptationPolicy::judge(const SolverObservation&
 // grow by more than kGuardGrowth after a tightening of the mesh targets;
 // every estimate given counts, the largest growth decides. Returns whether
 // it fired.
-bool CoadaptationPolicy::error_guard(const SolverObservation& obs, PolicyNumbers& n, Actions& actions) {
+bool CoadaptationPolicy::error_guard(const SolverObservation& obs, PolicyNumbers& n,
+                                     Actions& actions) {
   const auto scale = [&](const std::optional<double>& eta) -> std::optional<double> {
     if (!eta || obs.n_dofs <= 0) return std::nullopt;
     return *eta * std::pow(obs.n_dofs, 0.5 * guard_order_);
   };
-  const std::optional<double> scaled = scale(obs.estimate), scaled_zz = scale(obs.estimate_zz_energy),
+  const std::optional<double> scaled = scale(obs.estimate),
+                              scaled_zz = scale(obs.estimate_zz_energy),
                               scaled_interp = scale(obs.estimate_interpolation_l2);
   double growth = 0;
   if (last_tightened_mesh_) {
@@ -170,9 +176,11 @@ bool CoadaptationPolicy::error_guard(const SolverObservation& obs, PolicyNumbers
   if (guard && last_anisotropy_step_ < 1) {
     // Half the step back (geometrically): all of it would give back the
     // iterations the step removed.
-    shape_.max_anisotropy = std::min(file_max_anisotropy_, shape_.max_anisotropy / std::sqrt(last_anisotropy_step_));
+    shape_.max_anisotropy =
+        std::min(file_max_anisotropy_, shape_.max_anisotropy / std::sqrt(last_anisotropy_step_));
     anisotropy_floor_ = std::max(anisotropy_floor_, shape_.max_anisotropy);
-    actions.push_back("error guard: a_max back to " + fmt(shape_.max_anisotropy) + " (not below again)");
+    actions.push_back("error guard: a_max back to " + fmt(shape_.max_anisotropy) +
+                      " (not below again)");
   }
   last_tightened_mesh_ = false;
   last_alignment_step_ = 0;
@@ -183,7 +191,8 @@ bool CoadaptationPolicy::error_guard(const SolverObservation& obs, PolicyNumbers
 // Rule 3's second smoother sweep, judged by its price on the first cycle
 // that used it (whatever else changed with it: a sweep that only shares the
 // credit is not worth its cost either).
-void CoadaptationPolicy::second_sweep_price(const SolverObservation& obs, PolicyNumbers& n, Actions& actions) {
+void CoadaptationPolicy::second_sweep_price(const SolverObservation& obs, PolicyNumbers& n,
+                                            Actions& actions) {
   if (sweeps_raised_at_ < 0) return;
   const double priced = kSecondSweepCost * obs.iterations;
   n.second_sweep_priced_iterations = priced;
@@ -191,8 +200,9 @@ void CoadaptationPolicy::second_sweep_price(const SolverObservation& obs, Policy
   if (amg_.sweeps == 2 && (!obs.converged || priced >= sweeps_raised_at_)) {
     amg_.sweeps = 1;
     sweeps_failed_ = true;
-    actions.push_back("second smoother sweep did not pay (" + std::to_string(obs.iterations) + " its x " +
-                      fmt(kSecondSweepCost) + " >= " + std::to_string(sweeps_raised_at_) +
+    actions.push_back("second smoother sweep did not pay (" + std::to_string(obs.iterations) +
+                      " its x " + fmt(kSecondSweepCost) +
+                      " >= " + std::to_string(sweeps_raised_at_) +
                       " before): AMG smoother sweeps 2 -> 1 (not again in this run)");
   }
   sweeps_raised_at_ = -1;
@@ -201,11 +211,13 @@ void CoadaptationPolicy::second_sweep_price(const SolverObservation& obs, Policy
 // u_h outside the solution bounds: K-Delaunay connectivity for the rest of
 // the run (vertices from the error metric, Delaunay in K⁻¹).
 void CoadaptationPolicy::maximum_principle(const SolverObservation& obs, Actions& actions) {
-  if (obs.bound_violations <= 0 || diffusion_anisotropy_ <= kNotIsotropic || shape_.k_delaunay) return;
+  if (obs.bound_violations <= 0 || diffusion_anisotropy_ <= kNotIsotropic || shape_.k_delaunay)
+    return;
   shape_.k_delaunay = true;
   shape_.alignment = 0;
-  actions.push_back("maximum principle violated at " + std::to_string(obs.bound_violations) +
-                    " vertices: K-Delaunay connectivity (vertices from the error metric, Delaunay in K^-1)");
+  actions.push_back(
+      "maximum principle violated at " + std::to_string(obs.bound_violations) +
+      " vertices: K-Delaunay connectivity (vertices from the error metric, Delaunay in K^-1)");
 }
 
 // Feed-forward on the initial mesh: an anisotropic operator that its mesh
@@ -213,36 +225,39 @@ void CoadaptationPolicy::maximum_principle(const SolverObservation& obs, Actions
 // first adapted mesh instead of waiting for the iterations to show it.
 // Undone by the error guard like any alignment step.
 bool CoadaptationPolicy::feed_forward_alignment(const Judgement& j, Actions& actions) {
-  if (!(j.first && !shape_.k_delaunay && !alignment_rejected_ && j.violation_share > kFeedForwardShare &&
-        diffusion_anisotropy_ > kAnisotropic && shape_.alignment < 1))
+  if (!(j.first && !shape_.k_delaunay && !alignment_rejected_ &&
+        j.violation_share > kFeedForwardShare && diffusion_anisotropy_ > kAnisotropic &&
+        shape_.alignment < 1))
     return false;
   const double before = shape_.alignment;
   shape_.alignment = 1;
   last_alignment_step_ = 1 - before;
   last_tightened_mesh_ = true;
-  actions.push_back("M-matrix violations in " + fmt(100 * j.violation_share) + " % of rows, diffusion anisotropy " +
-                    fmt(diffusion_anisotropy_) + ": K^-1 alignment " + fmt(before) + " -> 1 before the iterations grow");
+  actions.push_back("M-matrix violations in " + fmt(100 * j.violation_share) +
+                    " % of rows, diffusion anisotropy " + fmt(diffusion_anisotropy_) +
+                    ": K^-1 alignment " + fmt(before) + " -> 1 before the iterations grow");
   if (amg_.strong_threshold < kAnisotropicThreshold) raise_threshold(actions);
   return true;
 }
 
 void CoadaptationPolicy::raise_threshold(Actions& actions) {
-  actions.push_back("anisotropic operator: AMG strong threshold " + fmt(amg_.strong_threshold) + " -> " +
-                    fmt(kAnisotropicThreshold));
+  actions.push_back("anisotropic operator: AMG strong threshold " + fmt(amg_.strong_threshold) +
+                    " -> " + fmt(kAnisotropicThreshold));
   amg_.strong_threshold = kAnisotropicThreshold;
 }
 
 // Rule 5, judging: with aggressive coarsening on and a balanced stop, the
 // count is its doing: judged on the iterations done against L = 4T/3 and
 // their trend; over it, aggressive coarsening goes off for the run.
-std::string CoadaptationPolicy::balanced_setup_judgement(const SolverObservation& obs, const Judgement& j,
-                                                         PolicyNumbers& n, Actions& actions) {
+std::string CoadaptationPolicy::balanced_setup_judgement(const SolverObservation& obs,
+                                                         const Judgement& j, PolicyNumbers& n,
+                                                         Actions& actions) {
   const int limit = std::max(target_, 4 * target_ / 3);
   n.aggressive_iteration_limit = limit;
   const bool growing = last_done_ >= 0 && j.done + (j.done - last_done_) > limit;
   if (obs.converged && j.done <= limit && !growing)
-    return "on target with aggressive coarsening (" + std::to_string(j.done) + " its done <= " +
-           std::to_string(limit) + ")";
+    return "on target with aggressive coarsening (" + std::to_string(j.done) +
+           " its done <= " + std::to_string(limit) + ")";
   amg_.aggressive_levels = 0;
   aggressive_failed_ = true;
   actions.push_back("AMG aggressive coarsening off (not again in this run)");
@@ -251,14 +266,15 @@ std::string CoadaptationPolicy::balanced_setup_judgement(const SolverObservation
 }
 
 // Slow cycle: rules 1–4, each step once per cycle.
-std::string CoadaptationPolicy::tighten(const SolverObservation& obs, const Judgement& j, bool guard,
-                                        bool aligned_ahead, Actions& actions) {
+std::string CoadaptationPolicy::tighten(const SolverObservation& obs, const Judgement& j,
+                                        bool guard, bool aligned_ahead, Actions& actions) {
   const std::string verdict =
       !obs.converged ? "not converged"
-      : j.over ? "slow (" + std::to_string(obs.iterations) + " its, rho " + fmt(obs.convergence_factor) +
-                     " vs target " + std::to_string(target_) + " its, rho " + fmt(j.rho_target) + ")"
-               : "slow trend (" + std::to_string(obs.iterations) + " its, growing; target " +
-                     std::to_string(target_) + ")";
+      : j.over
+          ? "slow (" + std::to_string(obs.iterations) + " its, rho " + fmt(obs.convergence_factor) +
+                " vs target " + std::to_string(target_) + " its, rho " + fmt(j.rho_target) + ")"
+          : "slow trend (" + std::to_string(obs.iterations) + " its, growing; target " +
+                std::to_string(target_) + ")";
   bool mesh_step = false;
   if (!aligned_ahead && !guard) {
     mesh_step = tighten_alignment(j, actions);
@@ -277,10 +293,11 @@ bool CoadaptationPolicy::tighten_alignment(const Judgement& j, Actions& actions)
       diffusion_anisotropy_ <= kNotIsotropic || shape_.alignment >= 1)
     return false;
   const double before = shape_.alignment;
-  shape_.alignment = std::min(1.0, before + (j.violation_share > kFeedForwardShare ? 1.0 : kAlignmentStep));
+  shape_.alignment =
+      std::min(1.0, before + (j.violation_share > kFeedForwardShare ? 1.0 : kAlignmentStep));
   last_alignment_step_ = shape_.alignment - before;
-  actions.push_back("M-matrix violations in " + fmt(100 * j.violation_share) + " % of rows: K^-1 alignment " +
-                    fmt(before) + " -> " + fmt(shape_.alignment));
+  actions.push_back("M-matrix violations in " + fmt(100 * j.violation_share) +
+                    " % of rows: K^-1 alignment " + fmt(before) + " -> " + fmt(shape_.alignment));
   return true;
 }
 
@@ -295,21 +312,23 @@ bool CoadaptationPolicy::tighten_anisotropy_cap(const SolverObservation& obs, Ac
   const double before = shape_.max_anisotropy;
   shape_.max_anisotropy = tightened;
   last_anisotropy_step_ = shape_.max_anisotropy / before;
-  actions.push_back("element anisotropy " + fmt(obs.mesh_anisotropy_max) + ": a_max " + fmt(before) + " -> " +
-                    fmt(shape_.max_anisotropy));
+  actions.push_back("element anisotropy " + fmt(obs.mesh_anisotropy_max) + ": a_max " +
+                    fmt(before) + " -> " + fmt(shape_.max_anisotropy));
   return true;
 }
 
 // Rule 3, one AMG step: aggressive coarsening off; else the anisotropic
 // strength threshold; else (over the target) a second smoother sweep.
-void CoadaptationPolicy::tighten_amg(const SolverObservation& obs, const Judgement& j, Actions& actions) {
+void CoadaptationPolicy::tighten_amg(const SolverObservation& obs, const Judgement& j,
+                                     Actions& actions) {
   if (amg_.aggressive_levels > 0) {
     amg_.aggressive_levels = 0;
     // Not again in this run once it was over the target (a trend alone is a
     // forecast: a later fast cycle may try it again).
     aggressive_failed_ = aggressive_failed_ || j.over;
     actions.push_back("AMG aggressive coarsening off");
-  } else if (diffusion_anisotropy_ > kAnisotropic && amg_.strong_threshold < kAnisotropicThreshold) {
+  } else if (diffusion_anisotropy_ > kAnisotropic &&
+             amg_.strong_threshold < kAnisotropicThreshold) {
     raise_threshold(actions);
   } else if (j.over && amg_.sweeps < 2 && !sweeps_failed_) {
     amg_.sweeps = 2;
@@ -321,11 +340,13 @@ void CoadaptationPolicy::tighten_amg(const SolverObservation& obs, const Judgeme
 // Rule 4, minimum quality: more ACVT iterations while the metric quality
 // minimum is below Co-adaptation/min quality.
 void CoadaptationPolicy::tighten_quality(const SolverObservation& obs, Actions& actions) {
-  if (!(obs.metric_quality_min < min_quality_ && shape_.acvt_iterations < kMaxAcvtIterations)) return;
+  if (!(obs.metric_quality_min < min_quality_ && shape_.acvt_iterations < kMaxAcvtIterations))
+    return;
   const int before = shape_.acvt_iterations;
   shape_.acvt_iterations = std::min(kMaxAcvtIterations, std::max(kMinAcvtIterations, 2 * before));
-  actions.push_back("quality min " + fmt(obs.metric_quality_min) + " < " + fmt(min_quality_) + ": ACVT iterations " +
-                    std::to_string(before) + " -> " + std::to_string(shape_.acvt_iterations));
+  actions.push_back("quality min " + fmt(obs.metric_quality_min) + " < " + fmt(min_quality_) +
+                    ": ACVT iterations " + std::to_string(before) + " -> " +
+                    std::to_string(shape_.acvt_iterations));
 }
 
 // Fast cycle: cheaper meshes and hierarchies. The alignment weight is not
@@ -340,7 +361,8 @@ std::string CoadaptationPolicy::relax(const SolverObservation& obs, bool guard, 
     amg_.aggressive_levels = 1;
     actions.push_back("AMG aggressive coarsening on 1 level (cheaper set-up)");
   }
-  return "fast (" + std::to_string(obs.iterations) + " its, rho " + fmt(obs.convergence_factor) + ")";
+  return "fast (" + std::to_string(obs.iterations) + " its, rho " + fmt(obs.convergence_factor) +
+         ")";
 }
 
 // Rule 5, switching on: a balanced stop after at most L/2 iterations, where
@@ -349,8 +371,9 @@ std::string CoadaptationPolicy::relax(const SolverObservation& obs, bool guard, 
 void CoadaptationPolicy::balanced_setup_switch_on(const SolverObservation& obs, const Judgement& j,
                                                   bool setup_rule_on, Actions& actions) {
   const int limit = std::max(target_, 4 * target_ / 3);
-  if (setup_rule_on || j.slow || !obs.balanced || aggressive_failed_ || amg_.aggressive_levels != 0 ||
-      amg_.sweeps != 1 || !j.amg_sees_isotropic || 2 * j.done > limit)
+  if (setup_rule_on || j.slow || !obs.balanced || aggressive_failed_ ||
+      amg_.aggressive_levels != 0 || amg_.sweeps != 1 || !j.amg_sees_isotropic ||
+      2 * j.done > limit)
     return;
   amg_.aggressive_levels = 1;
   actions.push_back("balanced stop after " + std::to_string(obs.iterations_done) +

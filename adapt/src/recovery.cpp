@@ -17,8 +17,8 @@ GradientRecovery parse_gradient_recovery(const std::string& name) {
 HessianRecovery parse_hessian_recovery(const std::string& name) {
   if (name == "least-squares") return HessianRecovery::LeastSquares;
   if (name == "l2-projection") return HessianRecovery::L2Projection;
-  throw InputError(
-      detail::concat("Adaptation/hessian recovery = '", name, "' is not one of least-squares, l2-projection"));
+  throw InputError(detail::concat("Adaptation/hessian recovery = '", name,
+                                  "' is not one of least-squares, l2-projection"));
 }
 
 MeshTopology::MeshTopology(const Mesh& mesh) : mesh_(mesh) {
@@ -114,11 +114,12 @@ TriangleGeometry geometry(const Mesh& mesh, int t) {
 
 void check_field(const MeshTopology& topo, const NodalField& u) {
   COADAPT_CHECK(u.degree == 1 || u.degree == 2, "nodal field of degree ", u.degree);
-  COADAPT_CHECK(static_cast<int>(u.vertex_values.size()) == topo.mesh().n_vertices(), "nodal field has ",
-                u.vertex_values.size(), " vertex values for ", topo.mesh().n_vertices(), " vertices");
+  COADAPT_CHECK(static_cast<int>(u.vertex_values.size()) == topo.mesh().n_vertices(),
+                "nodal field has ", u.vertex_values.size(), " vertex values for ",
+                topo.mesh().n_vertices(), " vertices");
   if (u.degree == 2)
-    COADAPT_CHECK(u.edge_values.size() == topo.edges().size(), "P2 field has ", u.edge_values.size(),
-                  " edge values for ", topo.edges().size(), " edges");
+    COADAPT_CHECK(u.edge_values.size() == topo.edges().size(), "P2 field has ",
+                  u.edge_values.size(), " edge values for ", topo.edges().size(), " edges");
 }
 
 // A least-squares polynomial fit of degree m (2 or 3) around a centre, in
@@ -132,7 +133,8 @@ struct LocalFit {
 
   std::array<double, 2> gradient(const Point2& x) const {
     const Eigen::Vector2d xi = J * Eigen::Vector2d(x[0] - centre[0], x[1] - centre[1]);
-    Eigen::Vector2d g(a[1] + 2 * a[3] * xi[0] + a[4] * xi[1], a[2] + a[4] * xi[0] + 2 * a[5] * xi[1]);
+    Eigen::Vector2d g(a[1] + 2 * a[3] * xi[0] + a[4] * xi[1],
+                      a[2] + a[4] * xi[0] + 2 * a[5] * xi[1]);
     if (a.size() == 10) {
       g[0] += 3 * a[6] * xi[0] * xi[0] + 2 * a[7] * xi[0] * xi[1] + a[8] * xi[1] * xi[1];
       g[1] += a[7] * xi[0] * xi[0] + 2 * a[8] * xi[0] * xi[1] + 3 * a[9] * xi[1] * xi[1];
@@ -166,7 +168,7 @@ struct LocalFit {
 
 // Nodes (positions, values) of the triangles within `rings` rings of vertex v.
 class PatchCollector {
-public:
+ public:
   PatchCollector(const MeshTopology& topo, const NodalField& u) : topo_(topo), u_(u) {
     vmark_.assign(topo.mesh().n_vertices(), -1);
     tmark_.assign(topo.mesh().n_triangles(), -1);
@@ -221,14 +223,15 @@ public:
         }
   }
 
-private:
+ private:
   const MeshTopology& topo_;
   const NodalField& u_;
   std::vector<int> vmark_, tmark_, emark_, tris_, frontier_;
   int stamp_ = 0;
 };
 
-LocalFit fit(const Point2& centre, const std::vector<Point2>& x, const std::vector<double>& f, int degree) {
+LocalFit fit(const Point2& centre, const std::vector<Point2>& x, const std::vector<double>& f,
+             int degree) {
   LocalFit out;
   out.centre = centre;
   const int nc = degree == 2 ? 6 : 10;
@@ -272,8 +275,8 @@ LocalFit fit(const Point2& centre, const std::vector<Point2>& x, const std::vect
 
 // The fit of degree `degree` at vertex v on the smallest patch (from
 // `first_ring` rings, at most 4) with at least `min_nodes` nodes and full rank.
-LocalFit vertex_fit(PatchCollector& patches, const Mesh& mesh, int v, int degree, int first_ring, int min_nodes,
-                    std::vector<Point2>& x, std::vector<double>& f, int side = -1) {
+LocalFit vertex_fit(PatchCollector& patches, const Mesh& mesh, int v, int degree, int first_ring,
+                    int min_nodes, std::vector<Point2>& x, std::vector<double>& f, int side = -1) {
   for (int rings = first_ring; rings <= 4; ++rings) {
     patches.collect(v, rings, x, f, side);
     if (static_cast<int>(x.size()) < min_nodes) continue;
@@ -283,7 +286,8 @@ LocalFit vertex_fit(PatchCollector& patches, const Mesh& mesh, int v, int degree
   return {};
 }
 
-std::array<std::vector<double>, 2> averaged_gradient(const MeshTopology& topo, const NodalField& u) {
+std::array<std::vector<double>, 2> averaged_gradient(const MeshTopology& topo,
+                                                     const NodalField& u) {
   const Mesh& mesh = topo.mesh();
   const int nv = mesh.n_vertices();
   std::array<std::vector<double>, 2> g{std::vector<double>(nv, 0.0), std::vector<double>(nv, 0.0)};
@@ -309,10 +313,12 @@ std::array<std::vector<double>, 2> averaged_gradient(const MeshTopology& topo, c
 
 }  // namespace
 
-double field_value(const MeshTopology& topo, const NodalField& u, int t, const std::array<double, 3>& b) {
+double field_value(const MeshTopology& topo, const NodalField& u, int t,
+                   const std::array<double, 3>& b) {
   const auto& tri = topo.mesh().triangles[t];
   if (u.degree == 1)
-    return b[0] * u.vertex_values[tri[0]] + b[1] * u.vertex_values[tri[1]] + b[2] * u.vertex_values[tri[2]];
+    return b[0] * u.vertex_values[tri[0]] + b[1] * u.vertex_values[tri[1]] +
+           b[2] * u.vertex_values[tri[2]];
   double s = 0;
   for (int i = 0; i < 3; ++i) {
     s += b[i] * (2 * b[i] - 1) * u.vertex_values[tri[i]];
@@ -328,7 +334,8 @@ std::array<double, 2> field_gradient(const MeshTopology& topo, const NodalField&
   std::array<double, 2> out{0, 0};
   for (int i = 0; i < 3; ++i) {
     const int j = (i + 1) % 3;
-    const double cv = u.degree == 1 ? u.vertex_values[tri[i]] : (4 * b[i] - 1) * u.vertex_values[tri[i]];
+    const double cv =
+        u.degree == 1 ? u.vertex_values[tri[i]] : (4 * b[i] - 1) * u.vertex_values[tri[i]];
     out[0] += cv * g.grad[i][0];
     out[1] += cv * g.grad[i][1];
     if (u.degree == 2) {
@@ -450,7 +457,8 @@ std::array<std::vector<double>, 2> recover_gradient(const MeshTopology& topo, co
   return g;
 }
 
-SidedGradients recover_sided_gradients(const MeshTopology& topo, const NodalField& u, GradientRecovery method) {
+SidedGradients recover_sided_gradients(const MeshTopology& topo, const NodalField& u,
+                                       GradientRecovery method) {
   SidedGradients out;
   if (topo.n_sides() == 1 || method != GradientRecovery::Ppr || u.degree != 1) return out;
   check_field(topo, u);
@@ -471,7 +479,8 @@ SidedGradients recover_sided_gradients(const MeshTopology& topo, const NodalFiel
   return out;
 }
 
-std::vector<Tensor2> recover_hessian(const MeshTopology& topo, const NodalField& u, HessianRecovery method) {
+std::vector<Tensor2> recover_hessian(const MeshTopology& topo, const NodalField& u,
+                                     HessianRecovery method) {
   check_field(topo, u);
   const Mesh& mesh = topo.mesh();
   const int nv = mesh.n_vertices();
@@ -487,7 +496,8 @@ std::vector<Tensor2> recover_hessian(const MeshTopology& topo, const NodalField&
     std::vector<int> sides;
     for (int v = 0; v < nv; ++v) {
       if (topo.n_sides() == 1) {
-        const LocalFit lf = vertex_fit(patches, mesh, v, degree, first, degree == 2 ? 12 : 16, x, f);
+        const LocalFit lf =
+            vertex_fit(patches, mesh, v, degree, first, degree == 2 ? 12 : 16, x, f);
         if (lf.ok) H[v] = lf.hessian();
         continue;
       }
@@ -498,7 +508,8 @@ std::vector<Tensor2> recover_hessian(const MeshTopology& topo, const NodalField&
       topo.vertex_sides(v, sides);
       double largest = -1;
       for (const int sd : sides) {
-        const LocalFit lf = vertex_fit(patches, mesh, v, degree, first, degree == 2 ? 12 : 16, x, f, sd);
+        const LocalFit lf =
+            vertex_fit(patches, mesh, v, degree, first, degree == 2 ? 12 : 16, x, f, sd);
         if (!lf.ok) continue;
         const Tensor2 h = lf.hessian();
         const EigenDecomposition e = eigen(h);

@@ -1,18 +1,15 @@
 #include "coadapt/adapt/study.hpp"
 
-#include <cmath>
-
-#include "coadapt/mesh/resources.hpp"
-
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 
 #include "coadapt/adapt/svg_plot.hpp"
-#include "coadapt/mesh/domain.hpp"
 #include "coadapt/common/error.hpp"
+#include "coadapt/mesh/domain.hpp"
 #include "coadapt/mesh/io.hpp"
 #include "coadapt/mesh/quality.hpp"
+#include "coadapt/mesh/resources.hpp"
 #include "coadapt/solver/fe_problem.hpp"
 #include "coadapt/solver/mpi.hpp"
 
@@ -45,7 +42,8 @@ StudyReport run_uniform_study(const ProblemFile& file, const StudyOptions& optio
   problem.check_markers(mesh);
   // Each refinement multiplies the vertex count by about 4: refuse up front
   // what the last cycle could not hold.
-  check_vertex_budget(mesh.n_vertices() * std::pow(4.0, n - 1), solve_bytes_per_vertex(file.discretization.degree),
+  check_vertex_budget(mesh.n_vertices() * std::pow(4.0, n - 1),
+                      solve_bytes_per_vertex(file.discretization.degree),
                       detail::concat("Adaptation/cycles: ", n - 1, " uniform refinements of the ",
                                      mesh.n_vertices(), "-vertex initial mesh"));
 
@@ -81,9 +79,10 @@ StudyReport run_uniform_study(const ProblemFile& file, const StudyOptions& optio
       const ErrorNorms e = fe.errors();
       rec.error_L2 = e.L2;
       rec.error_H1 = e.H1;
-    rec.error_energy = e.energy;
+      rec.error_energy = e.energy;
       cell_error.resize(e.cell_H1_squared.size());
-      for (std::size_t i = 0; i < cell_error.size(); ++i) cell_error[i] = std::sqrt(e.cell_H1_squared[i]);
+      for (std::size_t i = 0; i < cell_error.size(); ++i)
+        cell_error[i] = std::sqrt(e.cell_H1_squared[i]);
       rec.diagnostics.error_integration_s = seconds_since(t);
     }
     const QualityStats q = euclidean_quality(mesh);

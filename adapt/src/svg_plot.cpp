@@ -3,10 +3,10 @@
 #include "coadapt/adapt/svg_plot.hpp"
 
 #include <algorithm>
-#include <cstdlib>
-#include <filesystem>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <sstream>
 
 #include "coadapt/common/error.hpp"
@@ -24,8 +24,8 @@ std::string f(double v) {
 
 /// A log–log or lin panel mapping data to pixels.
 struct Panel {
-  double x0, y0, w, h;           // pixel box
-  double lx0, lx1, ly0, ly1;     // data range (log10 when logarithmic)
+  double x0, y0, w, h;        // pixel box
+  double lx0, lx1, ly0, ly1;  // data range (log10 when logarithmic)
   bool log_x, log_y;
   double px(double x) const {
     const double v = log_x ? std::log10(x) : x;
@@ -108,11 +108,22 @@ std::string convergence_svg(const StudyReport& r, int degree) {
   o << "<svg xmlns='http://www.w3.org/2000/svg' width='960' height='420' "
        "font-family='sans-serif'>\n<rect width='960' height='420' fill='white'/>\n";
   if (n.size() >= 1) {
-    double ymin = std::min(*std::min_element(l2.begin(), l2.end()), *std::min_element(h1.begin(), h1.end()));
-    double ymax = std::max(*std::max_element(l2.begin(), l2.end()), *std::max_element(h1.begin(), h1.end()));
-    const double xmin = *std::min_element(n.begin(), n.end()), xmax = *std::max_element(n.begin(), n.end());
-    Panel p{80, 40, 420, 320, std::floor(std::log10(xmin)), std::ceil(std::log10(xmax * 1.01)),
-            std::floor(std::log10(ymin)), std::ceil(std::log10(ymax * 1.01)), true, true};
+    double ymin =
+        std::min(*std::min_element(l2.begin(), l2.end()), *std::min_element(h1.begin(), h1.end()));
+    double ymax =
+        std::max(*std::max_element(l2.begin(), l2.end()), *std::max_element(h1.begin(), h1.end()));
+    const double xmin = *std::min_element(n.begin(), n.end()),
+                 xmax = *std::max_element(n.begin(), n.end());
+    Panel p{80,
+            40,
+            420,
+            320,
+            std::floor(std::log10(xmin)),
+            std::ceil(std::log10(xmax * 1.01)),
+            std::floor(std::log10(ymin)),
+            std::ceil(std::log10(ymax * 1.01)),
+            true,
+            true};
     if (p.lx1 <= p.lx0) p.lx1 = p.lx0 + 1;
     if (p.ly1 <= p.ly0) p.ly1 = p.ly0 + 1;
     axes(o, p, "degrees of freedom", "error", "error vs n_dofs");
@@ -133,9 +144,10 @@ std::string convergence_svg(const StudyReport& r, int degree) {
     const double imax = std::max(1.0, *std::max_element(its.begin(), its.end()));
     Panel q{600, 40, 320, 320, -0.5, its_x.back() + 0.5, 0, imax * 1.15, false, false};
     axes(o, q, "cycle", "iterations", "linear solver iterations");
-    polyline(o, q, its_x, its, "#2ca02c", r.cycles.front().solver.type == SolverType::AmgPcg
-                                              ? "AMG-PCG"
-                                              : to_string(r.cycles.front().solver.type).c_str(),
+    polyline(o, q, its_x, its, "#2ca02c",
+             r.cycles.front().solver.type == SolverType::AmgPcg
+                 ? "AMG-PCG"
+                 : to_string(r.cycles.front().solver.type).c_str(),
              0);
   }
   o << "</svg>\n";
@@ -172,7 +184,8 @@ std::string work_precision_svg(const StudyReport& co, const StudyReport& eo) {
   std::ostringstream o;
   o << "<svg xmlns='http://www.w3.org/2000/svg' width='960' height='420' "
        "font-family='sans-serif'>\n<rect width='960' height='420' fill='white'/>\n";
-  auto range = [](const std::vector<double>& x, const std::vector<double>& y, double& lo, double& hi) {
+  auto range = [](const std::vector<double>& x, const std::vector<double>& y, double& lo,
+                  double& hi) {
     for (double v : x) lo = std::min(lo, v), hi = std::max(hi, v);
     for (double v : y) lo = std::min(lo, v), hi = std::max(hi, v);
   };
@@ -180,8 +193,16 @@ std::string work_precision_svg(const StudyReport& co, const StudyReport& eo) {
     double x0 = INFINITY, x1 = 0, y0 = INFINITY, y1 = 0;
     range(a.work, b.work, x0, x1);
     range(a.error, b.error, y0, y1);
-    Panel p{80, 40, 420, 320, std::floor(std::log10(x0)), std::ceil(std::log10(x1 * 1.01)),
-            std::floor(std::log10(y0)), std::ceil(std::log10(y1 * 1.01)), true, true};
+    Panel p{80,
+            40,
+            420,
+            320,
+            std::floor(std::log10(x0)),
+            std::ceil(std::log10(x1 * 1.01)),
+            std::floor(std::log10(y0)),
+            std::ceil(std::log10(y1 * 1.01)),
+            true,
+            true};
     axes(o, p, "cumulative total seconds (mesh + assemble + solve + estimate)",
          l2 ? "L2 error" : (exact ? "H1 seminorm error" : "error estimate"), "work-precision");
     polyline(o, p, a.work, a.error, "#d62728", "co-adapted", 0);
@@ -189,8 +210,16 @@ std::string work_precision_svg(const StudyReport& co, const StudyReport& eo) {
     double d0 = INFINITY, d1 = 0, s0 = INFINITY, s1 = 0;
     range(a.dofs, b.dofs, d0, d1);
     range(a.solve, b.solve, s0, s1);
-    Panel q{600, 40, 320, 320, std::floor(std::log10(d0)), std::ceil(std::log10(d1 * 1.01)),
-            std::floor(std::log10(s0)), std::ceil(std::log10(s1 * 1.01)), true, true};
+    Panel q{600,
+            40,
+            320,
+            320,
+            std::floor(std::log10(d0)),
+            std::ceil(std::log10(d1 * 1.01)),
+            std::floor(std::log10(s0)),
+            std::ceil(std::log10(s1 * 1.01)),
+            true,
+            true};
     axes(o, q, "degrees of freedom", "cumulative solve seconds", "solver cost");
     polyline(o, q, a.dofs, a.solve, "#d62728", "co-adapted", 0);
     polyline(o, q, b.dofs, b.solve, "#1f77b4", "error-only", 1);
@@ -214,8 +243,8 @@ bool write_plot(const std::string& svg, const std::string& path) {
   };
   try {
     write_path_atomically(png.string(), [&](const std::string& tmp) {
-      const std::string cmd = "rsvg-convert --format=png --zoom=1.5 --background-color=white -o " + quote(tmp) +
-                              " " + quote(path) + " > /dev/null 2>&1";
+      const std::string cmd = "rsvg-convert --format=png --zoom=1.5 --background-color=white -o " +
+                              quote(tmp) + " " + quote(path) + " > /dev/null 2>&1";
       COADAPT_CHECK(std::system(cmd.c_str()) == 0, png.string(), ": rsvg-convert failed");
     });
   } catch (const InputError&) {

@@ -37,7 +37,7 @@ constexpr double kResampleShare = 0.05;
 
 /// The optimisation state: the field metric at the vertices, the movable vertices.
 class Acvt {
-public:
+ public:
   Acvt(WorkMesh& w, const AcvtOptions& o) : w_(w), o_(o), fm_(w.m), sampled_at_(w.p) {
     classify();
     if (o_.isotropic)
@@ -105,7 +105,8 @@ public:
     const double d2x = (*P[2])[0] - P0[0], d2y = (*P[2])[1] - P0[1];
     const double r1x = M.m11 * d1x + M.m12 * d1y, r1y = M.m12 * d1x + M.m22 * d1y;  // M d1
     const double r2x = M.m11 * d2x + M.m12 * d2y, r2y = M.m12 * d2x + M.m22 * d2y;  // M d2
-    const double q1 = d1x * r1x + d1y * r1y, q2 = d2x * r2x + d2y * r2y, q12 = d1x * r2x + d1y * r2y;
+    const double q1 = d1x * r1x + d1y * r1y, q2 = d2x * r2x + d2y * r2y,
+                 q12 = d1x * r2x + d1y * r2y;
     // Angles in M: at P0 d1ᵀMd2, at P1 (P0−P1)ᵀM(P2−P1) = q1 − q12, at P2 q2 − q12.
     if (q12 >= 0 && q1 - q12 >= 0 && q2 - q12 >= 0) {
       // c = P0 + y with 2 (M d_k)ᵀ y = d_kᵀ M d_k; R² = yᵀMy.
@@ -143,7 +144,8 @@ public:
         // ∫(y − z) over the two triangles, times 6: D (u + w) + D' (w + v).
         const double sx6 = dij * (0.5 * (pj[0] - z[0]) + wx) + dki * (wx + 0.5 * (pk[0] - z[0]));
         const double sy6 = dij * (0.5 * (pj[1] - z[1]) + wy) + dki * (wy + 0.5 * (pk[1] - z[1]));
-        e_total += commit(x[i], z, M, rho, a2, sx6, sy6, dij * (q[i] + 2 * R2) + dki * (q[k] + 2 * R2));
+        e_total +=
+            commit(x[i], z, M, rho, a2, sx6, sy6, dij * (q[i] + 2 * R2) + dki * (q[k] + 2 * R2));
       }
       return e_total;
     }
@@ -153,13 +155,16 @@ public:
     detail::RegionMoments mo[3];
     if (!detail::obtuse_regions(*P[o], *P[(o + 1) % 3], *P[(o + 2) % 3], M, mo[o], mo[(o + 1) % 3],
                                 mo[(o + 2) % 3]))
-      for (int i = 0; i < 3; ++i) mo[i] = detail::clipped_region(*P[i], *P[(i + 1) % 3], *P[(i + 2) % 3], M);
+      for (int i = 0; i < 3; ++i)
+        mo[i] = detail::clipped_region(*P[i], *P[(i + 1) % 3], *P[(i + 2) % 3], M);
     double e_total = 0;
     for (int i = 0; i < 3; ++i) {
       if (!(mo[i].a2 > 0)) continue;
       const double e24 = mo[i].energy24(M);
-      if constexpr (kEnergyOnly) e_total += (rho / 24) * e24;
-      else e_total += commit(x[i], *P[i], M, rho, mo[i].a2, mo[i].sx6, mo[i].sy6, e24);
+      if constexpr (kEnergyOnly)
+        e_total += (rho / 24) * e24;
+      else
+        e_total += commit(x[i], *P[i], M, rho, mo[i].a2, mo[i].sx6, mo[i].sy6, e24);
     }
     return e_total;
   }
@@ -167,8 +172,8 @@ public:
   /// Adds a region to vertex a: twice its area a2, six times its first
   /// moment about z (sx6, sy6), and 24 × M : its second moment about z.
   /// Returns the region's energy.
-  double commit(int a, const Point2& z, const Tensor2& M, double rho, double a2, double sx6, double sy6,
-                double energy24) {
+  double commit(int a, const Point2& z, const Tensor2& M, double rho, double a2, double sx6,
+                double sy6, double energy24) {
     const double area = 0.5 * a2;
     const double e = (rho / 24) * energy24;
     A_[a] = A_[a] + (rho * area) * M;
@@ -220,7 +225,7 @@ public:
     if (fm_[a].quad(dx, dy) < kResampleShare * kResampleShare) return;
     fm_[a] = w_.metric_at(w_.p[a], a);
     sampled_at_[a] = w_.p[a];
-    w_.m[a] = o_.isotropic       ? Tensor2{}
+    w_.m[a] = o_.isotropic      ? Tensor2{}
               : o_.connectivity ? o_.connectivity->at(w_.p[a], connectivity_hint_[a])
                                 : fm_[a];
     w_.touched[a] = w_.epoch;
@@ -239,16 +244,16 @@ public:
 
   WorkMesh& w_;
   const AcvtOptions& o_;
-  std::vector<Tensor2> fm_;                     ///< the field's metric at the vertices
-  std::vector<Point2> sampled_at_;              ///< where fm_ was sampled
+  std::vector<Tensor2> fm_;         ///< the field's metric at the vertices
+  std::vector<Point2> sampled_at_;  ///< where fm_ was sampled
   std::vector<Tensor2> A_;
   std::vector<std::array<double, 2>> b_;
-  std::vector<int> movable_;                    ///< vertices that move
-  std::vector<std::array<double, 2>> dir_;      ///< segment direction of boundary vertices
+  std::vector<int> movable_;                ///< vertices that move
+  std::vector<std::array<double, 2>> dir_;  ///< segment direction of boundary vertices
   std::vector<int> ball_;
-  std::vector<int> connectivity_hint_;          ///< point-location hints in o_.connectivity
+  std::vector<int> connectivity_hint_;  ///< point-location hints in o_.connectivity
 
-private:
+ private:
   void classify() {
     dir_.assign(w_.n_vertex_slots(), {0, 0});
     for (int a = 0; a < w_.n_vertex_slots(); ++a) {
@@ -264,10 +269,11 @@ private:
       movable_.push_back(a);
     }
   }
-
 };
 
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 /// One Gauss–Seidel Lloyd sweep: every movable generator towards the centroid
 /// of its region (halving the step while it would invert a triangle).
@@ -449,7 +455,8 @@ void lbfgs(Acvt& s, const AcvtOptions& o, AcvtReport& r, Clock::time_point start
         if (first[k + 1] - first[k] == 2)
           w.p[a] = {base[a][0] + step * d[first[k]], base[a][1] + step * d[first[k] + 1]};
         else
-          w.p[a] = {base[a][0] + step * d[first[k]] * s.dir_[a][0], base[a][1] + step * d[first[k]] * s.dir_[a][1]};
+          w.p[a] = {base[a][0] + step * d[first[k]] * s.dir_[a][0],
+                    base[a][1] + step * d[first[k]] * s.dir_[a][1]};
       }
       f_new = fixed_regions ? s.energy_if_valid<true>() : s.energy_if_valid<false>();
       if (std::isnan(f_new)) {
@@ -499,7 +506,8 @@ void lbfgs(Acvt& s, const AcvtOptions& o, AcvtReport& r, Clock::time_point start
         sk[first[k]] = w.p[a][0] - base[a][0];
         sk[first[k] + 1] = w.p[a][1] - base[a][1];
       } else {
-        sk[first[k]] = s.dir_[a][0] * (w.p[a][0] - base[a][0]) + s.dir_[a][1] * (w.p[a][1] - base[a][1]);
+        sk[first[k]] =
+            s.dir_[a][0] * (w.p[a][0] - base[a][0]) + s.dir_[a][1] * (w.p[a][1] - base[a][1]);
       }
     }
     for (int j = 0; j < n; ++j) yk[j] = g_new[j] - g[j];
@@ -538,8 +546,8 @@ AcvtReport optimize_acvt(Mesh& mesh, const MetricField& field, const AcvtOptions
   return r;
 }
 
-AcvtReport detail::optimize_acvt_unchecked(Mesh& mesh, const MetricField& field, const AcvtOptions& o,
-                                           VertexMetric* carried) {
+AcvtReport detail::optimize_acvt_unchecked(Mesh& mesh, const MetricField& field,
+                                           const AcvtOptions& o, VertexMetric* carried) {
   COADAPT_CHECK(o.iterations >= 0, "ACVT: iterations must be >= 0, got ", o.iterations);
   const auto start = Clock::now();
   WorkMesh w(mesh, field, carried);

@@ -30,25 +30,27 @@ void Domain::validate(const std::string& what) const {
   COADAPT_CHECK(nv >= 3, what, ": a domain needs at least 3 vertices, it has ", nv);
   COADAPT_CHECK(ns >= 3, what, ": a domain needs at least 3 segments, it has ", ns);
   for (int v = 0; v < nv; ++v)
-    COADAPT_CHECK(std::isfinite(vertices[v][0]) && std::isfinite(vertices[v][1]), what,
-                  ": vertex ", v + base, " has a non-finite coordinate");
+    COADAPT_CHECK(std::isfinite(vertices[v][0]) && std::isfinite(vertices[v][1]), what, ": vertex ",
+                  v + base, " has a non-finite coordinate");
   for (int s = 0; s < ns; ++s) {
     const auto& sg = segments[s];
     COADAPT_CHECK(sg.a >= 0 && sg.a < nv && sg.b >= 0 && sg.b < nv, what, ": segment ", s + base,
                   " references vertex ", ((sg.a >= 0 && sg.a < nv) ? sg.b : sg.a) + base,
                   " outside [", base, ", ", nv + base, ")");
-    COADAPT_CHECK(sg.a != sg.b, what, ": segment ", s + base,
-                  " has zero length (both ends vertex ", sg.a + base, ")");
+    COADAPT_CHECK(sg.a != sg.b, what, ": segment ", s + base, " has zero length (both ends vertex ",
+                  sg.a + base, ")");
   }
   // Duplicate points.
   {
     std::vector<int> order(nv);
     for (int i = 0; i < nv; ++i) order[i] = i;
-    std::sort(order.begin(), order.end(),
-              [&](int i, int j) { return vertices[i] < vertices[j] || (vertices[i] == vertices[j] && i < j); });
+    std::sort(order.begin(), order.end(), [&](int i, int j) {
+      return vertices[i] < vertices[j] || (vertices[i] == vertices[j] && i < j);
+    });
     for (int i = 1; i < nv; ++i)
       COADAPT_CHECK(vertices[order[i]] != vertices[order[i - 1]], what, ": vertices ",
-                    order[i - 1] + base, " and ", order[i] + base, " coincide at ", pt(vertices[order[i]]));
+                    order[i - 1] + base, " and ", order[i] + base, " coincide at ",
+                    pt(vertices[order[i]]));
   }
   // Duplicate segments.
   {
@@ -58,9 +60,10 @@ void Domain::validate(const std::string& what) const {
                  s};
     std::sort(keys.begin(), keys.end());
     for (int i = 1; i < ns; ++i)
-      COADAPT_CHECK(keys[i].first != keys[i - 1].first, what, ": segments ", keys[i - 1].second + base,
-                    " and ", keys[i].second + base, " are duplicates (vertices ",
-                    keys[i].first.first + base, ", ", keys[i].first.second + base, ")");
+      COADAPT_CHECK(keys[i].first != keys[i - 1].first, what, ": segments ",
+                    keys[i - 1].second + base, " and ", keys[i].second + base,
+                    " are duplicates (vertices ", keys[i].first.first + base, ", ",
+                    keys[i].first.second + base, ")");
   }
   // Dangling segments / unclosed boundary.
   {
@@ -71,8 +74,8 @@ void Domain::validate(const std::string& what) const {
       last[segments[s].a] = last[segments[s].b] = s;
     }
     for (int v = 0; v < nv; ++v)
-      COADAPT_CHECK(degree[v] != 1, what, ": segment ", last[v] + base, " ends at vertex ", v + base, " ",
-                    pt(vertices[v]),
+      COADAPT_CHECK(degree[v] != 1, what, ": segment ", last[v] + base, " ends at vertex ",
+                    v + base, " ", pt(vertices[v]),
                     " where no other segment continues it (dangling segment: the boundary "
                     "is not closed)");
   }
@@ -86,9 +89,8 @@ void Domain::validate(const std::string& what) const {
     auto xmax = [&](int s) {
       return std::max(vertices[segments[s].a][0], vertices[segments[s].b][0]);
     };
-    std::sort(order.begin(), order.end(), [&](int i, int j) {
-      return xmin(i) < xmin(j) || (xmin(i) == xmin(j) && i < j);
-    });
+    std::sort(order.begin(), order.end(),
+              [&](int i, int j) { return xmin(i) < xmin(j) || (xmin(i) == xmin(j) && i < j); });
     for (int ii = 0; ii < ns; ++ii) {
       const int s = order[ii];
       const Point2& p = vertices[segments[s].a];
@@ -104,8 +106,7 @@ void Domain::validate(const std::string& what) const {
                                           std::max(s, t) + base, " ", how, " (", pt(p), "-", pt(q),
                                           " and ", pt(r), "-", pt(u), ")"));
         };
-        const int sa = segments[s].a, sb = segments[s].b, ta = segments[t].a,
-                  tb = segments[t].b;
+        const int sa = segments[s].a, sb = segments[s].b, ta = segments[t].a, tb = segments[t].b;
         const bool shared = sa == ta || sa == tb || sb == ta || sb == tb;
         if (shared) {
           // Overlap: collinear with the far ends on the same side of the shared vertex.
@@ -151,15 +152,15 @@ void Domain::validate(const std::string& what) const {
                                  [&](int v, double x) { return vertices[v][0] < x; });
       for (; it != free_vertices.end() && vertices[*it][0] <= x1; ++it) {
         const Point2& r = vertices[*it];
-        COADAPT_CHECK(!(orient2d(p, q, r) == 0 && on_collinear_segment(p, q, r)), what,
-                      ": vertex ", *it + base, " ", pt(r), " lies on segment ", s + base, " (", pt(p), "-",
+        COADAPT_CHECK(!(orient2d(p, q, r) == 0 && on_collinear_segment(p, q, r)), what, ": vertex ",
+                      *it + base, " ", pt(r), " lies on segment ", s + base, " (", pt(p), "-",
                       pt(q), ") but is not one of its ends (split the segment at the vertex)");
       }
     }
   }
   for (std::size_t h = 0; h < holes.size(); ++h)
-    COADAPT_CHECK(std::isfinite(holes[h][0]) && std::isfinite(holes[h][1]), what, ": hole ", h + base,
-                  " has a non-finite coordinate");
+    COADAPT_CHECK(std::isfinite(holes[h][0]) && std::isfinite(holes[h][1]), what, ": hole ",
+                  h + base, " has a non-finite coordinate");
 }
 
 Domain Domain::rectangle(double x0, double x1, double y0, double y1) {
@@ -198,7 +199,8 @@ Mesh structured_rectangle(int nx, int ny, double x0, double x1, double y0, doubl
   auto id = [&](int i, int j) { return j * (nx + 1) + i; };
   for (int j = 0; j <= ny; ++j)
     for (int i = 0; i <= nx; ++i)
-      m.points.push_back({i == nx ? x1 : x0 + (x1 - x0) * i / nx, j == ny ? y1 : y0 + (y1 - y0) * j / ny});
+      m.points.push_back(
+          {i == nx ? x1 : x0 + (x1 - x0) * i / nx, j == ny ? y1 : y0 + (y1 - y0) * j / ny});
   for (int j = 0; j < ny; ++j)
     for (int i = 0; i < nx; ++i) {
       const int a = id(i, j), b = id(i + 1, j), c = id(i + 1, j + 1), d = id(i, j + 1);
@@ -232,9 +234,11 @@ namespace {
 /// Checks that `n` entries of `tokens_each` tokens fit in what is left of
 /// the file (a corrupt count fails here instead of allocating; fuzzing:
 /// 99999998 vertices announced, 8 given); `line` is the count's line.
-void check_announced(const detail::TokenReader& in, long long n, long long tokens_each, int line, const char* what) {
-  COADAPT_CHECK(static_cast<std::size_t>(n) * static_cast<std::size_t>(tokens_each) <= in.remaining(), in.path(), ":",
-                line, ": ", n, " ", what, " announced, but the file ends before them");
+void check_announced(const detail::TokenReader& in, long long n, long long tokens_each, int line,
+                     const char* what) {
+  COADAPT_CHECK(
+      static_cast<std::size_t>(n) * static_cast<std::size_t>(tokens_each) <= in.remaining(),
+      in.path(), ":", line, ": ", n, " ", what, " announced, but the file ends before them");
 }
 
 /// Reads the vertex block of a .node or .poly file.
@@ -248,8 +252,8 @@ void read_vertex_block(detail::TokenReader& in, long long n, int count_line, Dom
   for (long long i = 0; i < n; ++i) {
     const long long id = in.next_int("vertex number");
     if (i == 0) {
-      COADAPT_CHECK(id == 0 || id == 1, in.where(), "the first vertex must be numbered 0 or 1, found ",
-                    id);
+      COADAPT_CHECK(id == 0 || id == 1, in.where(),
+                    "the first vertex must be numbered 0 or 1, found ", id);
       base = static_cast<int>(id);
     }
     COADAPT_CHECK(id == i + base, in.where(), "vertex number ", id, " out of sequence (expected ",
@@ -290,8 +294,8 @@ Domain read_poly(const std::string& path) {
   d.segments.resize(static_cast<std::size_t>(ns));
   for (long long s = 0; s < ns; ++s) {
     const long long id = in.next_int("segment number");
-    COADAPT_CHECK(id == s + base, in.where(), "segment number ", id,
-                  " out of sequence (expected ", s + base, ")");
+    COADAPT_CHECK(id == s + base, in.where(), "segment number ", id, " out of sequence (expected ",
+                  s + base, ")");
     const long long a = in.next_int_in("segment endpoint", base, n_vertices - 1 + base);
     const long long b = in.next_int_in("segment endpoint", base, n_vertices - 1 + base);
     d.segments[s].a = static_cast<int>(a - base);
@@ -344,12 +348,12 @@ std::vector<double> parse_args(const std::string& spec, const std::string& inner
   std::size_t start = 0;
   while (start <= inner.size()) {
     const auto comma = inner.find(',', start);
-    const std::string tok = trim(inner.substr(start, comma == std::string::npos ? std::string::npos
-                                                                             : comma - start));
+    const std::string tok =
+        trim(inner.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
     char* end = nullptr;
     const double v = std::strtod(tok.c_str(), &end);
-    COADAPT_CHECK(!tok.empty() && end && *end == '\0' && std::isfinite(v), "domain '", spec,
-                  "': '", tok, "' is not a number");
+    COADAPT_CHECK(!tok.empty() && end && *end == '\0' && std::isfinite(v), "domain '", spec, "': '",
+                  tok, "' is not a number");
     out.push_back(v);
     if (comma == std::string::npos) break;
     start = comma + 1;
@@ -382,8 +386,8 @@ Domain parse_domain(const std::string& spec_in, const std::string& base_dir) {
   }
   Domain d;
   if (name == "square" || name == "rectangle") {
-    const auto a = open == std::string::npos ? std::vector<double>{0, 1, 0, 1}
-                                             : parse_args(spec, inner, 4);
+    const auto a =
+        open == std::string::npos ? std::vector<double>{0, 1, 0, 1} : parse_args(spec, inner, 4);
     d = Domain::rectangle(a[0], a[1], a[2], a[3]);
   } else if (name == "lshape") {
     COADAPT_CHECK(open == std::string::npos, "domain '", spec, "': lshape takes no arguments");

@@ -35,8 +35,12 @@ namespace {
 // deal.II's rounding for its logical functions: to the nearest integer.
 int mu_round(double v) { return static_cast<int>(v + (v >= 0.0 ? 0.5 : -0.5)); }
 double mu_if(double c, double a, double b) { return mu_round(c) != 0 ? a : b; }
-double mu_or(double a, double b) { return static_cast<double>(mu_round(a) != 0 || mu_round(b) != 0); }
-double mu_and(double a, double b) { return static_cast<double>(mu_round(a) != 0 && mu_round(b) != 0); }
+double mu_or(double a, double b) {
+  return static_cast<double>(mu_round(a) != 0 || mu_round(b) != 0);
+}
+double mu_and(double a, double b) {
+  return static_cast<double>(mu_round(a) != 0 && mu_round(b) != 0);
+}
 double mu_int(double v) { return static_cast<double>(mu_round(v)); }
 double mu_ceil(double v) { return std::ceil(v); }
 double mu_floor(double v) { return std::floor(v); }
@@ -139,8 +143,8 @@ double Expression::operator()(const Point2& p) const {
   const double v = d.parser.Eval();
   if (!std::isfinite(v))
     throw InputError(detail::concat(d.prefix(), ": '", d.text, "' evaluates to ",
-                                    std::isnan(v) ? "NaN" : (v > 0 ? "+inf" : "-inf"), " at (", p[0],
-                                    ", ", p[1], ")"));
+                                    std::isnan(v) ? "NaN" : (v > 0 ? "+inf" : "-inf"), " at (",
+                                    p[0], ", ", p[1], ")"));
   return v;
 }
 
@@ -154,8 +158,9 @@ std::map<std::string, double> parse_constants(const std::string& text) {
                   "' is not of the form name=value");
     const std::string name = detail::trim(item.substr(0, eq));
     const std::string value = detail::trim(item.substr(eq + 1));
-    COADAPT_CHECK(!name.empty() && (std::isalpha(static_cast<unsigned char>(name[0])) || name[0] == '_'),
-                  "Problem/constants: '", name, "' is not a valid name");
+    COADAPT_CHECK(
+        !name.empty() && (std::isalpha(static_cast<unsigned char>(name[0])) || name[0] == '_'),
+        "Problem/constants: '", name, "' is not a valid name");
     COADAPT_CHECK(name != "x" && name != "y" && name != "z", "Problem/constants: '", name,
                   "' is a coordinate, not a constant");
     // A constant may be an expression of the constants before it.

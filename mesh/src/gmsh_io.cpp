@@ -8,24 +8,24 @@
 // configuration files) and clears the model before and after. gmsh reports
 // errors by throwing std::string (or a std::exception); both become
 // `InputError`s that name the file.
+#include <fcntl.h>
 #include <gmsh.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <mutex>
-#include <fcntl.h>
-#include <poll.h>
-#include <signal.h>
-#include <sys/wait.h>
-#include <cerrno>
-#include <chrono>
-#include <cstring>
 #include <set>
-#include <unistd.h>
 
 #include "coadapt/common/error.hpp"
 #include "coadapt/mesh/io.hpp"
@@ -44,7 +44,7 @@ bool gmsh_initialised = false;
 bool gmsh_poisoned = false;  ///< a gmsh call failed: restart the library
 
 class Session {
-public:
+ public:
   Session() : lock_(gmsh_mutex) {
     bool& initialised = gmsh_initialised;
     if (!initialised) {
@@ -72,7 +72,7 @@ public:
   Session(const Session&) = delete;
   Session& operator=(const Session&) = delete;
 
-private:
+ private:
   std::lock_guard<std::mutex> lock_;
 };
 
@@ -161,10 +161,12 @@ RawGmsh read_raw_here(const std::string& path) {
 // The pipe format between the reading child and the parent: a tag byte
 // ('E' error message, 'R' result), then raw little-endian fields.
 class Writer {
-public:
+ public:
   void bytes(const void* p, std::size_t n) { out_.append(static_cast<const char*>(p), n); }
   template <typename T>
-  void pod(const T& v) { bytes(&v, sizeof v); }
+  void pod(const T& v) {
+    bytes(&v, sizeof v);
+  }
   template <typename T>
   void vec(const std::vector<T>& v) {
     pod<std::uint64_t>(v.size());
@@ -176,12 +178,12 @@ public:
   }
   const std::string& data() const { return out_; }
 
-private:
+ private:
   std::string out_;
 };
 
 class Reader {
-public:
+ public:
   explicit Reader(const std::string& in) : in_(in) {}
   void bytes(void* p, std::size_t n) {
     COADAPT_VERIFY(pos_ + n <= in_.size(), "truncated gmsh reader message");
@@ -207,7 +209,7 @@ public:
     return std::string(v.begin(), v.end());
   }
 
-private:
+ private:
   const std::string& in_;
   std::size_t pos_ = 0;
 };
@@ -239,7 +241,8 @@ RawGmsh deserialise(const std::string& data) {
   const auto nb = r.pod<std::uint64_t>();
   for (std::uint64_t i = 0; i < nb; ++i) {
     Block b;
-    b.type = r.pod<int>(), b.dim = r.pod<int>(), b.entity = r.pod<int>(), b.reference = r.pod<int>();
+    b.type = r.pod<int>(), b.dim = r.pod<int>(), b.entity = r.pod<int>(),
+    b.reference = r.pod<int>();
     b.has_physical = r.pod<bool>();
     b.name = r.str();
     b.elements = r.vec<std::size_t>();
@@ -272,7 +275,9 @@ RawGmsh read_raw(const std::string& path) {
   std::error_code ec;
   const double mb = static_cast<double>(std::filesystem::file_size(path, ec)) / 1e6;
   const int timeout_s = static_cast<int>(60 + 2 * (ec ? 0 : mb));
-  { Session warm_up; }  // initialise gmsh here once: every child inherits it (≈ 0.1 s each otherwise)
+  {
+    Session warm_up;
+  }  // initialise gmsh here once: every child inherits it (≈ 0.1 s each otherwise)
   int fds[2];
   COADAPT_VERIFY(::pipe(fds) == 0, "pipe() failed: ", std::strerror(errno));
   std::fflush(nullptr);
@@ -309,7 +314,8 @@ RawGmsh read_raw(const std::string& path) {
   bool timed_out = false;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(timeout_s);
   for (;;) {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+        deadline - std::chrono::steady_clock::now());
     if (left.count() <= 0) {
       timed_out = true;
       break;
@@ -328,23 +334,29 @@ RawGmsh read_raw(const std::string& path) {
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }
-  COADAPT_CHECK(!timed_out, path, ": gmsh did not finish reading the file within ", timeout_s, " s");
-  COADAPT_CHECK(!WIFSIGNALED(status), path, ": gmsh crashed reading the file (signal ", WTERMSIG(status),
-                "): the file is malformed");
+  COADAPT_CHECK(!timed_out, path, ": gmsh did not finish reading the file within ", timeout_s,
+                " s");
+  COADAPT_CHECK(!WIFSIGNALED(status), path, ": gmsh crashed reading the file (signal ",
+                WTERMSIG(status), "): the file is malformed");
   if (!data.empty() && data[0] == 'E') throw InputError(data.substr(1));
-  COADAPT_CHECK(WIFEXITED(status) && WEXITSTATUS(status) == 0 && !data.empty() && data[0] == 'R', path,
-                ": gmsh stopped reading the file (exit status ", WIFEXITED(status) ? WEXITSTATUS(status) : -1,
-                "): the file is malformed");
+  COADAPT_CHECK(WIFEXITED(status) && WEXITSTATUS(status) == 0 && !data.empty() && data[0] == 'R',
+                path, ": gmsh stopped reading the file (exit status ",
+                WIFEXITED(status) ? WEXITSTATUS(status) : -1, "): the file is malformed");
   return deserialise(data);
 }
 
 int nodes_per_element(int type) {
   switch (type) {
-    case 15: return 1;  // point
-    case 1: return 2;   // 2-node line
-    case 2: return 3;   // 3-node triangle
-    case 4: return 4;   // 4-node tetrahedron
-    default: return 0;
+    case 15:
+      return 1;  // point
+    case 1:
+      return 2;  // 2-node line
+    case 2:
+      return 3;  // 3-node triangle
+    case 4:
+      return 4;  // 4-node tetrahedron
+    default:
+      return 0;
   }
 }
 
@@ -365,13 +377,13 @@ void check_blocks(const std::string& path, const RawGmsh& raw) {
   for (const Block& b : raw.blocks) {
     const int n = nodes_per_element(b.type);
     if (n == 0) {
-      throw InputError(detail::concat(path, ": element type '", b.name, "' (gmsh type ",
-                                      b.type, ") is not supported (points, 2-node lines, 3-node "
+      throw InputError(detail::concat(path, ": element type '", b.name, "' (gmsh type ", b.type,
+                                      ") is not supported (points, 2-node lines, 3-node "
                                       "triangles and 4-node tetrahedra only)"));
     }
-    COADAPT_CHECK(b.nodes.size() == n * b.elements.size(), path, ": element block of entity (", b.dim,
-                  ", ", b.entity, ") has ", b.nodes.size(), " node tags for ", b.elements.size(),
-                  " elements of ", n, " nodes");
+    COADAPT_CHECK(b.nodes.size() == n * b.elements.size(), path, ": element block of entity (",
+                  b.dim, ", ", b.entity, ") has ", b.nodes.size(), " node tags for ",
+                  b.elements.size(), " elements of ", n, " nodes");
     for (const std::size_t t : b.nodes)
       COADAPT_CHECK(raw.nodes.count(t), path, ": an element of entity (", b.dim, ", ", b.entity,
                     ") references node ", t, ", which the file does not define");
@@ -392,9 +404,8 @@ void for_each_element(const RawGmsh& raw, int type, F&& f) {
 }
 
 bool has_type(const RawGmsh& raw, int type) {
-  return std::any_of(raw.blocks.begin(), raw.blocks.end(), [&](const Block& b) {
-    return b.type == type && !b.nodes.empty();
-  });
+  return std::any_of(raw.blocks.begin(), raw.blocks.end(),
+                     [&](const Block& b) { return b.type == type && !b.nodes.empty(); });
 }
 
 /// Node tags used by blocks of the given types, sorted; and tag -> index.
@@ -421,7 +432,8 @@ int gmsh_dimension(const std::string& path) {
 Mesh read_gmsh(const std::string& path) {
   const RawGmsh raw = read_raw(path);
   check_blocks(path, raw);
-  COADAPT_CHECK(!has_type(raw, 4), path, ": a 3D mesh with tetrahedra; this command needs a 2D triangle mesh");
+  COADAPT_CHECK(!has_type(raw, 4), path,
+                ": a 3D mesh with tetrahedra; this command needs a 2D triangle mesh");
   COADAPT_CHECK(has_type(raw, 2), path, ": no triangles in the file");
   const auto index = used_nodes(raw, {2});
   Mesh mesh;
@@ -449,7 +461,8 @@ Mesh read_gmsh(const std::string& path) {
     mesh.edges.push_back({at(b.nodes[2 * k], b), at(b.nodes[2 * k + 1], b)});
     mesh.edge_markers.push_back(b.reference);
   });
-  for_each_element(raw, 15, [&](const Block& b, std::size_t k) { required.push_back(at(b.nodes[k], b)); });
+  for_each_element(raw, 15,
+                   [&](const Block& b, std::size_t k) { required.push_back(at(b.nodes[k], b)); });
   detail::finish_planar_mesh(mesh, required, has_edges, path);
   mesh.validate(path);
   return mesh;
@@ -458,7 +471,8 @@ Mesh read_gmsh(const std::string& path) {
 VolumeMesh read_gmsh_volume(const std::string& path) {
   const RawGmsh raw = read_raw(path);
   check_blocks(path, raw);
-  COADAPT_CHECK(has_type(raw, 4) || has_type(raw, 2), path, ": no tetrahedra or triangles in the file");
+  COADAPT_CHECK(has_type(raw, 4) || has_type(raw, 2), path,
+                ": no tetrahedra or triangles in the file");
   const auto index = used_nodes(raw, {4, 2, 1, 15});
   const bool volume = has_type(raw, 4);
   VolumeMesh mesh;
@@ -480,7 +494,9 @@ VolumeMesh read_gmsh_volume(const std::string& path) {
     mesh.edges.push_back({index.at(b.nodes[2 * k]), index.at(b.nodes[2 * k + 1])});
     mesh.edge_markers.push_back(b.reference);
   });
-  for_each_element(raw, 15, [&](const Block& b, std::size_t k) { mesh.corners.push_back(index.at(b.nodes[k])); });
+  for_each_element(raw, 15, [&](const Block& b, std::size_t k) {
+    mesh.corners.push_back(index.at(b.nodes[k]));
+  });
   std::sort(mesh.corners.begin(), mesh.corners.end());
   mesh.corners.erase(std::unique(mesh.corners.begin(), mesh.corners.end()), mesh.corners.end());
   detail::reorient_if_all_negative(mesh);
@@ -532,7 +548,8 @@ void write_model(const std::string& path) {
 /// `groups` (in reference order). Nodes need an entity before elements can
 /// reference them, so entities come first.
 void add_entities(int dim, const Groups& groups) {
-  for (std::size_t e = 1; e <= groups.size(); ++e) gmsh::model::addDiscreteEntity(dim, static_cast<int>(e));
+  for (std::size_t e = 1; e <= groups.size(); ++e)
+    gmsh::model::addDiscreteEntity(dim, static_cast<int>(e));
 }
 
 /// The elements of `groups` on the entities `add_entities` made, with a
@@ -559,7 +576,8 @@ void add_nodes(int dim, const std::vector<Point3>& points) {
 
 void check_positive(const std::vector<int>& markers, const std::string& path, const char* what) {
   for (const int m : markers)
-    COADAPT_CHECK(m > 0, path, ": ", what, " ", m, " cannot be written to Gmsh (physical tags must be > 0)");
+    COADAPT_CHECK(m > 0, path, ": ", what, " ", m,
+                  " cannot be written to Gmsh (physical tags must be > 0)");
 }
 
 void add_corners(const std::vector<int>& corners, std::size_t& next_element) {
@@ -587,7 +605,8 @@ void write_gmsh(const Mesh& mesh, const std::string& path) {
     const Groups surfaces = group(mesh.triangles, mesh.triangle_regions, next);
     add_entities(2, surfaces);
     std::vector<Point3> points(mesh.points.size());
-    for (std::size_t v = 0; v < points.size(); ++v) points[v] = {mesh.points[v][0], mesh.points[v][1], 0};
+    for (std::size_t v = 0; v < points.size(); ++v)
+      points[v] = {mesh.points[v][0], mesh.points[v][1], 0};
     add_nodes(2, points);
     add_elements(2, 2, surfaces);
     const Groups curves = group(mesh.edges, mesh.edge_markers, next);
@@ -628,7 +647,8 @@ void write_gmsh_volume(const VolumeMesh& mesh, const std::string& path) {
 }  // namespace coadapt
 
 extern "C" COADAPT_GMSH_EXPORT const coadapt::detail::GmshIo* coadapt_gmsh_io() {
-  static const coadapt::detail::GmshIo io{coadapt::gmsh_dimension, coadapt::read_gmsh, coadapt::read_gmsh_volume,
-                                          coadapt::write_gmsh, coadapt::write_gmsh_volume};
+  static const coadapt::detail::GmshIo io{coadapt::gmsh_dimension, coadapt::read_gmsh,
+                                          coadapt::read_gmsh_volume, coadapt::write_gmsh,
+                                          coadapt::write_gmsh_volume};
   return &io;
 }

@@ -34,8 +34,12 @@ const detail::GmshIo& detail::gmsh_io() {
 
 int detail::gmsh_dimension(const std::string& path) { return gmsh_io().dimension(path); }
 Mesh read_gmsh_mesh(const std::string& path) { return detail::gmsh_io().read_mesh(path); }
-VolumeMesh read_gmsh_volume_mesh(const std::string& path) { return detail::gmsh_io().read_volume_mesh(path); }
-void write_gmsh_mesh(const Mesh& mesh, const std::string& path) { detail::gmsh_io().write_mesh(mesh, path); }
+VolumeMesh read_gmsh_volume_mesh(const std::string& path) {
+  return detail::gmsh_io().read_volume_mesh(path);
+}
+void write_gmsh_mesh(const Mesh& mesh, const std::string& path) {
+  detail::gmsh_io().write_mesh(mesh, path);
+}
 void write_gmsh_volume_mesh(const VolumeMesh& mesh, const std::string& path) {
   detail::gmsh_io().write_volume_mesh(mesh, path);
 }

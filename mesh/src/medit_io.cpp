@@ -1,10 +1,11 @@
+#include <unistd.h>
+
 #include <algorithm>
-#include <charconv>
 #include <cctype>
+#include <charconv>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <unistd.h>
 
 #include "coadapt/common/error.hpp"
 #include "coadapt/mesh/io.hpp"
@@ -13,7 +14,8 @@
 
 namespace coadapt {
 
-void write_path_atomically(const std::string& path, const std::function<void(const std::string&)>& writer,
+void write_path_atomically(const std::string& path,
+                           const std::function<void(const std::string&)>& writer,
                            const std::string& suffix) {
   namespace fs = std::filesystem;
   const fs::path target(path);
@@ -59,7 +61,6 @@ std::string lower(std::string s) {
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return s;
 }
-
 
 /// Reads the common header: `MeshVersionFormatted v` and `Dimension d`.
 int read_header(detail::TokenReader& in) {
@@ -171,11 +172,12 @@ RawMedit read_raw_medit(const std::string& path) {
     } else if (kw == "identifier" || kw == "geometry") {
       // FreeFem/BAMG: a quoted string (a name or the geometry file), skipped.
       std::string t = in.next("quoted string");
-      COADAPT_CHECK(!t.empty() && t.front() == '"', path, ":", line, ": '", kw, "' expects a quoted string, found '",
-                    t, "'");
+      COADAPT_CHECK(!t.empty() && t.front() == '"', path, ":", line, ": '", kw,
+                    "' expects a quoted string, found '", t, "'");
       while (t.size() < 2 || t.back() != '"') t = in.next("the closing quote");
-    } else if (kw == "subdomainfrommesh" || kw == "subdomainfromgeom" || kw == "vertexongeometricvertex" ||
-               kw == "edgeongeometricedge" || kw == "vertexongeometricedge") {
+    } else if (kw == "subdomainfrommesh" || kw == "subdomainfromgeom" ||
+               kw == "vertexongeometricvertex" || kw == "edgeongeometricedge" ||
+               kw == "vertexongeometricedge") {
       // FreeFem/BAMG's links to its geometry: not needed, skipped.
       const int per = kw.rfind("subdomain", 0) == 0 ? 4 : (kw == "vertexongeometricedge" ? 3 : 2);
       const int n = count("entry count", per);
@@ -183,8 +185,9 @@ RawMedit read_raw_medit(const std::string& path) {
     } else if (kw == "end") {
       ended = true;
     } else if (kw == "quadrilaterals" || kw == "hexahedra" || kw == "prisms") {
-      throw InputError(detail::concat(path, ":", line, ": '", kw,
-                                      "' elements are not supported (triangles and tetrahedra only)"));
+      throw InputError(
+          detail::concat(path, ":", line, ": '", kw,
+                         "' elements are not supported (triangles and tetrahedra only)"));
     } else {
       throw InputError(detail::concat(path, ":", line, ": unknown medit keyword '", kw, "'"));
     }
@@ -231,13 +234,14 @@ void finish_planar_mesh(Mesh& mesh, const std::vector<int>& required, bool has_e
                         const std::string& what) {
   for (const auto& t : mesh.triangles)
     for (const int v : t)
-      COADAPT_CHECK(v >= 0 && v < mesh.n_vertices(), what, ": triangle vertex ", v,
-                    " outside [0, ", mesh.n_vertices(), ")");
+      COADAPT_CHECK(v >= 0 && v < mesh.n_vertices(), what, ": triangle vertex ", v, " outside [0, ",
+                    mesh.n_vertices(), ")");
   // A wholly clockwise mesh (another tool's convention) is reoriented.
-  const bool all_cw = !mesh.triangles.empty() &&
-                      std::all_of(mesh.triangles.begin(), mesh.triangles.end(), [&](const auto& t) {
-                        return orient2d(mesh.points[t[0]], mesh.points[t[1]], mesh.points[t[2]]) < 0;
-                      });
+  const bool all_cw =
+      !mesh.triangles.empty() &&
+      std::all_of(mesh.triangles.begin(), mesh.triangles.end(), [&](const auto& t) {
+        return orient2d(mesh.points[t[0]], mesh.points[t[1]], mesh.points[t[2]]) < 0;
+      });
   if (all_cw)
     for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
   if (!has_edges) derive_boundary_edges(mesh, 1);
@@ -255,8 +259,8 @@ void reorient_if_all_negative(VolumeMesh& mesh) {
   const bool all_negative =
       !mesh.tetrahedra.empty() &&
       std::all_of(mesh.tetrahedra.begin(), mesh.tetrahedra.end(), [&](const auto& k) {
-        return in_range(k) &&
-               orient3d(mesh.points[k[0]], mesh.points[k[1]], mesh.points[k[2]], mesh.points[k[3]]) < 0;
+        return in_range(k) && orient3d(mesh.points[k[0]], mesh.points[k[1]], mesh.points[k[2]],
+                                       mesh.points[k[3]]) < 0;
       });
   if (all_negative)
     for (auto& k : mesh.tetrahedra) std::swap(k[2], k[3]);
@@ -366,7 +370,8 @@ void write_medit_volume_mesh(const VolumeMesh& mesh, const std::string& path) {
     if (!mesh.edges.empty()) {
       out << "\nEdges\n" << mesh.edges.size() << "\n";
       for (std::size_t e = 0; e < mesh.edges.size(); ++e)
-        out << mesh.edges[e][0] + 1 << ' ' << mesh.edges[e][1] + 1 << ' ' << mesh.edge_markers[e] << '\n';
+        out << mesh.edges[e][0] + 1 << ' ' << mesh.edges[e][1] + 1 << ' ' << mesh.edge_markers[e]
+            << '\n';
     }
     if (!mesh.triangles.empty()) {
       out << "\nTriangles\n" << mesh.n_triangles() << "\n";
@@ -396,8 +401,8 @@ VertexField read_medit_sol(const std::string& path) {
     const int line = in.line();
     const std::string kw = lower(in.next("keyword"));
     if (kw == "end") break;
-    COADAPT_CHECK(kw == "solatvertices", path, ":", line,
-                  ": expected 'SolAtVertices', found '", kw, "'");
+    COADAPT_CHECK(kw == "solatvertices", path, ":", line, ": expected 'SolAtVertices', found '", kw,
+                  "'");
     COADAPT_CHECK(!found, path, ":", line, ": more than one 'SolAtVertices' section");
     found = true;
     const int n = static_cast<int>(in.next_int_in("vertex count", 1, 200000000));
@@ -414,12 +419,14 @@ VertexField read_medit_sol(const std::string& path) {
     for (int v = 0; v < n; ++v) {
       const int value_line = in.line();
       try {
-        for (int k = 0; k < w; ++k) field.values[static_cast<std::size_t>(v) * w + k] = in.next_double("solution value");
+        for (int k = 0; k < w; ++k)
+          field.values[static_cast<std::size_t>(v) * w + k] = in.next_double("solution value");
       } catch (const InputError& e) {
         // Name the vertex (1-based, as in the file) after the location.
         std::string m = e.what();
         const std::string loc = detail::concat(path, ":", value_line, ": ");
-        if (m.rfind(loc, 0) == 0) m = loc + detail::concat("vertex ", v + 1, ": ") + m.substr(loc.size());
+        if (m.rfind(loc, 0) == 0)
+          m = loc + detail::concat("vertex ", v + 1, ": ") + m.substr(loc.size());
         throw InputError(m);
       }
     }
@@ -435,8 +442,8 @@ VertexField read_medit_sol(const std::string& path) {
 void write_medit_sol(const VertexField& field, const std::string& path) {
   COADAPT_CHECK(field.type == 1 || field.type == 3, path, ": solution type ", field.type,
                 " is not supported");
-  COADAPT_CHECK(field.dimension == 2 || field.dimension == 3, path, ": dimension ",
-                field.dimension, " is not 2 or 3");
+  COADAPT_CHECK(field.dimension == 2 || field.dimension == 3, path, ": dimension ", field.dimension,
+                " is not 2 or 3");
   COADAPT_CHECK(field.values.size() % field.width() == 0, path, ": ", field.values.size(),
                 " values are not a whole number of ", field.width(), "-value entries");
   write_file_atomically(path, [&](std::ostream& out) {

@@ -1,8 +1,8 @@
 #include "coadapt/mesh/mesh.hpp"
 
 #include <algorithm>
-#include <cstdint>
 #include <cmath>
+#include <cstdint>
 #include <map>
 #include <numeric>
 
@@ -58,8 +58,8 @@ MeshCheck Mesh::check() const {
   auto fail = [](std::string m) { return MeshCheck{false, std::move(m)}; };
   const int nv = n_vertices();
   if (!triangle_regions.empty() && triangle_regions.size() != triangles.size())
-    return fail(detail::concat("triangle_regions has ", triangle_regions.size(),
-                               " entries for ", triangles.size(), " triangles"));
+    return fail(detail::concat("triangle_regions has ", triangle_regions.size(), " entries for ",
+                               triangles.size(), " triangles"));
   if (edge_markers.size() != edges.size())
     return fail(detail::concat("edge_markers has ", edge_markers.size(), " entries for ",
                                edges.size(), " edges"));
@@ -69,30 +69,29 @@ MeshCheck Mesh::check() const {
   if (triangles.empty()) return fail("the mesh has no triangles");
   for (int v = 0; v < nv; ++v)
     if (!std::isfinite(points[v][0]) || !std::isfinite(points[v][1]))
-      return fail(detail::concat("vertex ", v, " has a non-finite coordinate ",
-                                 point_str(points[v])));
+      return fail(
+          detail::concat("vertex ", v, " has a non-finite coordinate ", point_str(points[v])));
 
   std::vector<char> used(nv, 0);
   for (int t = 0; t < n_triangles(); ++t) {
     const auto& tri = triangles[t];
     for (int i = 0; i < 3; ++i) {
       if (tri[i] < 0 || tri[i] >= nv)
-        return fail(detail::concat("triangle ", t, " references vertex ", tri[i],
-                                   " outside [0, ", nv, ")"));
+        return fail(detail::concat("triangle ", t, " references vertex ", tri[i], " outside [0, ",
+                                   nv, ")"));
       used[tri[i]] = 1;
     }
     if (tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2])
-      return fail(detail::concat("triangle ", t, " repeats a vertex (", tri[0], ", ", tri[1],
-                                 ", ", tri[2], ")"));
+      return fail(detail::concat("triangle ", t, " repeats a vertex (", tri[0], ", ", tri[1], ", ",
+                                 tri[2], ")"));
     const int o = orient2d(points[tri[0]], points[tri[1]], points[tri[2]]);
     if (o == 0)
-      return fail(detail::concat("triangle ", t, " is degenerate (collinear vertices ",
-                                 tri[0], ", ", tri[1], ", ", tri[2], " at ",
-                                 point_str(points[tri[0]]), ")"));
+      return fail(detail::concat("triangle ", t, " is degenerate (collinear vertices ", tri[0],
+                                 ", ", tri[1], ", ", tri[2], " at ", point_str(points[tri[0]]),
+                                 ")"));
     if (o < 0)
-      return fail(detail::concat("triangle ", t, " is inverted (clockwise vertices ", tri[0],
-                                 ", ", tri[1], ", ", tri[2], " at ",
-                                 point_str(points[tri[0]]), ")"));
+      return fail(detail::concat("triangle ", t, " is inverted (clockwise vertices ", tri[0], ", ",
+                                 tri[1], ", ", tri[2], " at ", point_str(points[tri[0]]), ")"));
   }
   for (int v = 0; v < nv; ++v)
     if (!used[v]) return fail(detail::concat("vertex ", v, " is not used by any triangle"));
@@ -107,14 +106,15 @@ MeshCheck Mesh::check() const {
     while (j < half.size() && half[j].key == half[i].key) ++j;
     const std::size_t count = j - i;
     if (count > 2)
-      return fail(detail::concat("edge (", half[i].from, ", ", half[i].to, ") is shared by ",
-                                 count, " triangles (non-manifold)"));
+      return fail(detail::concat("edge (", half[i].from, ", ", half[i].to, ") is shared by ", count,
+                                 " triangles (non-manifold)"));
     if (count == 2 && half[i].from == half[i + 1].from) {
       auto a = triangles[half[i].tri], b = triangles[half[i + 1].tri];
       std::sort(a.begin(), a.end());
       std::sort(b.begin(), b.end());
       if (a == b)
-        return fail(detail::concat("triangles ", half[i].tri, " and ", half[i + 1].tri, " are duplicates"));
+        return fail(
+            detail::concat("triangles ", half[i].tri, " and ", half[i + 1].tri, " are duplicates"));
     }
     if (count == 2 && half[i].from == half[i + 1].from)
       return fail(detail::concat("triangles ", half[i].tri, " and ", half[i + 1].tri,
@@ -128,8 +128,8 @@ MeshCheck Mesh::check() const {
   for (int e = 0; e < n_edges(); ++e) {
     const auto& ed = edges[e];
     if (ed[0] < 0 || ed[0] >= nv || ed[1] < 0 || ed[1] >= nv || ed[0] == ed[1])
-      return fail(detail::concat("marked edge ", e, " (", ed[0], ", ", ed[1],
-                                 ") has an invalid vertex"));
+      return fail(
+          detail::concat("marked edge ", e, " (", ed[0], ", ", ed[1], ") has an invalid vertex"));
     marked[e] = edge_key(ed[0], ed[1]);
     const auto it = std::lower_bound(half.begin(), half.end(), marked[e],
                                      [](const HalfEdge& h, std::uint64_t k) { return h.key < k; });
@@ -154,8 +154,8 @@ MeshCheck Mesh::check() const {
   }
   for (int v = 0; v < nv; ++v) {
     if (boundary_degree[v] % 2 != 0)
-      return fail(detail::concat("the boundary is not closed at vertex ", v, " ",
-                                 point_str(points[v])));
+      return fail(
+          detail::concat("the boundary is not closed at vertex ", v, " ", point_str(points[v])));
     if (boundary_degree[v] > 0 && vertex_kinds[v] == VertexKind::Interior)
       return fail(detail::concat("vertex ", v, " ", point_str(points[v]),
                                  " lies on the boundary but is classified interior"));
@@ -274,7 +274,8 @@ PointLocator::PointLocator(const Mesh& mesh) : mesh_(mesh) {
   // the neighbour across edge i of t is the other triangle at vertex
   // v[i+1] that also has v[i+2].
   const int nt = mesh_.n_triangles(), nv = mesh_.n_vertices();
-  std::vector<int> start(static_cast<std::size_t>(nv) + 1, 0), incident(3 * static_cast<std::size_t>(nt));
+  std::vector<int> start(static_cast<std::size_t>(nv) + 1, 0),
+      incident(3 * static_cast<std::size_t>(nt));
   for (const auto& tri : mesh_.triangles)
     for (const int v : tri) ++start[v + 1];
   for (int v = 0; v < nv; ++v) start[v + 1] += start[v];
@@ -293,7 +294,9 @@ PointLocator::PointLocator(const Mesh& mesh) : mesh_(mesh) {
         const int s = incident[k];
         const auto& o = mesh_.triangles[s];
         if (s == t || (o[0] != b && o[1] != b && o[2] != b)) continue;
-        const int j = o[0] != a && o[0] != b ? 0 : o[1] != a && o[1] != b ? 1 : 2;  // opposite (a, b)
+        const int j = o[0] != a && o[0] != b   ? 0
+                      : o[1] != a && o[1] != b ? 1
+                                               : 2;  // opposite (a, b)
         neighbor_[t][i] = s;
         neighbor_[s][j] = t;
         break;
@@ -316,8 +319,10 @@ PointLocator::PointLocator(const Mesh& mesh) : mesh_(mesh) {
   cell_start_.assign(static_cast<std::size_t>(g) * g + 1, 0);
   for (int t = 0; t < nt; ++t) {
     const auto& tri = mesh_.triangles[t];
-    const double cx = (mesh_.points[tri[0]][0] + mesh_.points[tri[1]][0] + mesh_.points[tri[2]][0]) / 3;
-    const double cy = (mesh_.points[tri[0]][1] + mesh_.points[tri[1]][1] + mesh_.points[tri[2]][1]) / 3;
+    const double cx =
+        (mesh_.points[tri[0]][0] + mesh_.points[tri[1]][0] + mesh_.points[tri[2]][0]) / 3;
+    const double cy =
+        (mesh_.points[tri[0]][1] + mesh_.points[tri[1]][1] + mesh_.points[tri[2]][1]) / 3;
     const int i = std::clamp(static_cast<int>((cx - x0_) / cell_x_), 0, gx_ - 1);
     const int j = std::clamp(static_cast<int>((cy - y0_) / cell_y_), 0, gy_ - 1);
     cell_of[t] = j * gx_ + i;
@@ -334,7 +339,8 @@ double PointLocator::violation(int t, const Point2& p) const {
   const double A = signed_area(mesh_.points[tri[0]], mesh_.points[tri[1]], mesh_.points[tri[2]]);
   double v = 0;
   for (int i = 0; i < 3; ++i)
-    v += std::max(0.0, -signed_area(mesh_.points[tri[(i + 1) % 3]], mesh_.points[tri[(i + 2) % 3]], p) / A);
+    v += std::max(
+        0.0, -signed_area(mesh_.points[tri[(i + 1) % 3]], mesh_.points[tri[(i + 2) % 3]], p) / A);
   return v;
 }
 
@@ -428,7 +434,8 @@ PointLocation PointLocator::locate(const Point2& p, int hint) const {
   const auto& b = mesh_.points[tri[1]];
   const auto& c = mesh_.points[tri[2]];
   const double area = signed_area(a, b, c);
-  double w[3] = {signed_area(p, b, c) / area, signed_area(a, p, c) / area, signed_area(a, b, p) / area};
+  double w[3] = {signed_area(p, b, c) / area, signed_area(a, p, c) / area,
+                 signed_area(a, b, p) / area};
   double sum = 0;
   for (double& x : w) {
     x = std::max(0.0, x);
@@ -438,9 +445,11 @@ PointLocation PointLocator::locate(const Point2& p, int hint) const {
   return loc;
 }
 
-double PointLocator::interpolate(const std::vector<double>& vertex_values, const Point2& p, int& hint) const {
-  COADAPT_CHECK(vertex_values.size() == mesh_.points.size(), "interpolation: ", vertex_values.size(),
-                " values for ", mesh_.points.size(), " vertices");
+double PointLocator::interpolate(const std::vector<double>& vertex_values, const Point2& p,
+                                 int& hint) const {
+  COADAPT_CHECK(vertex_values.size() == mesh_.points.size(),
+                "interpolation: ", vertex_values.size(), " values for ", mesh_.points.size(),
+                " vertices");
   const PointLocation loc = locate(p, hint);
   hint = loc.triangle;
   const auto& tri = mesh_.triangles[loc.triangle];

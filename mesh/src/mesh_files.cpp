@@ -38,42 +38,58 @@ int mesh_file_dimension(const std::string& path) {
         if (p[2] != 0) return 3;
       return 2;
     }
-    case Format::Gmsh: return detail::gmsh_dimension(path);
-    default: unknown_format(path, false);
+    case Format::Gmsh:
+      return detail::gmsh_dimension(path);
+    default:
+      unknown_format(path, false);
   }
 }
 
 Mesh read_mesh(const std::string& path) {
   switch (format_of(path)) {
-    case Format::Medit: return read_medit_mesh(path);
-    case Format::Gmsh: return read_gmsh_mesh(path);
-    default: unknown_format(path, false);
+    case Format::Medit:
+      return read_medit_mesh(path);
+    case Format::Gmsh:
+      return read_gmsh_mesh(path);
+    default:
+      unknown_format(path, false);
   }
 }
 
 VolumeMesh read_volume_mesh(const std::string& path) {
   switch (format_of(path)) {
-    case Format::Medit: return read_medit_volume_mesh(path);
-    case Format::Gmsh: return read_gmsh_volume_mesh(path);
-    default: unknown_format(path, false);
+    case Format::Medit:
+      return read_medit_volume_mesh(path);
+    case Format::Gmsh:
+      return read_gmsh_volume_mesh(path);
+    default:
+      unknown_format(path, false);
   }
 }
 
 void write_mesh(const Mesh& mesh, const std::string& path) {
   switch (format_of(path)) {
-    case Format::Medit: return write_medit_mesh(mesh, path);
-    case Format::Gmsh: return write_gmsh_mesh(mesh, path);
-    case Format::Vtu: return write_vtu(mesh, path);
-    default: unknown_format(path, true);
+    case Format::Medit:
+      return write_medit_mesh(mesh, path);
+    case Format::Gmsh:
+      return write_gmsh_mesh(mesh, path);
+    case Format::Vtu:
+      return write_vtu(mesh, path);
+    default:
+      unknown_format(path, true);
   }
 }
 
 void write_volume_mesh(const VolumeMesh& mesh, const std::string& path) {
   switch (format_of(path)) {
-    case Format::Medit: return write_medit_volume_mesh(mesh, path);
-    case Format::Gmsh: return write_gmsh_volume_mesh(mesh, path);
-    case Format::Vtu: return write_vtu(mesh, path);
-    default: unknown_format(path, true);
+    case Format::Medit:
+      return write_medit_volume_mesh(mesh, path);
+    case Format::Gmsh:
+      return write_gmsh_volume_mesh(mesh, path);
+    case Format::Vtu:
+      return write_vtu(mesh, path);
+    default:
+      unknown_format(path, true);
   }
 }
 
@@ -83,14 +99,17 @@ void write_vtu(const VolumeMesh& mesh, const std::string& path) {
   write_file_atomically(path, [&](std::ostream& o) {
     const std::size_t nc = tets ? mesh.tetrahedra.size() : mesh.triangles.size();
     const int per = tets ? 4 : 3;
-    o << "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
-      << "<UnstructuredGrid>\n<Piece NumberOfPoints=\"" << mesh.n_vertices() << "\" NumberOfCells=\"" << nc
+    o << "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" "
+         "byte_order=\"LittleEndian\">\n"
+      << "<UnstructuredGrid>\n<Piece NumberOfPoints=\"" << mesh.n_vertices()
+      << "\" NumberOfCells=\"" << nc
       << "\">\n<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n";
     for (const auto& p : mesh.points) {
       for (const double c : p) detail::put_double(o, c), o << ' ';
       o << '\n';
     }
-    o << "</DataArray>\n</Points>\n<Cells>\n<DataArray type=\"Int32\" Name=\"connectivity\" format=\"ascii\">\n";
+    o << "</DataArray>\n</Points>\n<Cells>\n<DataArray type=\"Int32\" Name=\"connectivity\" "
+         "format=\"ascii\">\n";
     for (std::size_t c = 0; c < nc; ++c) {
       if (tets)
         for (const int v : mesh.tetrahedra[c]) o << v << ' ';
@@ -102,9 +121,10 @@ void write_vtu(const VolumeMesh& mesh, const std::string& path) {
     for (std::size_t c = 0; c < nc; ++c) o << per * (c + 1) << '\n';
     o << "</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n";
     for (std::size_t c = 0; c < nc; ++c) o << (tets ? 10 : 5) << '\n';
-    o << "</DataArray>\n</Cells>\n<CellData>\n<DataArray type=\"Int32\" Name=\"" << (tets ? "region" : "marker")
-      << "\" format=\"ascii\">\n";
-    for (std::size_t c = 0; c < nc; ++c) o << (tets ? mesh.tetrahedron_regions[c] : mesh.triangle_markers[c]) << '\n';
+    o << "</DataArray>\n</Cells>\n<CellData>\n<DataArray type=\"Int32\" Name=\""
+      << (tets ? "region" : "marker") << "\" format=\"ascii\">\n";
+    for (std::size_t c = 0; c < nc; ++c)
+      o << (tets ? mesh.tetrahedron_regions[c] : mesh.triangle_markers[c]) << '\n';
     o << "</DataArray>\n</CellData>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n";
   });
 }

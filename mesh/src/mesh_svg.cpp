@@ -30,13 +30,19 @@ std::string f(double v) {
 constexpr int kWhite = 0, kEdge = 1, kPlain = 2, kHue0 = 3, kHues = 121;
 
 std::array<unsigned char, 3> hsl_rgb(double h, double s, double l) {
-  const double c = (1 - std::abs(2 * l - 1)) * s, hp = h / 60, x = c * (1 - std::abs(std::fmod(hp, 2) - 1));
+  const double c = (1 - std::abs(2 * l - 1)) * s, hp = h / 60,
+               x = c * (1 - std::abs(std::fmod(hp, 2) - 1));
   double r = 0, g = 0, b = 0;
-  if (hp < 1) r = c, g = x;
-  else if (hp < 2) r = x, g = c;
-  else r = 0, g = c, b = x;
+  if (hp < 1)
+    r = c, g = x;
+  else if (hp < 2)
+    r = x, g = c;
+  else
+    r = 0, g = c, b = x;
   const double m = l - c / 2;
-  auto byte = [](double v) { return static_cast<unsigned char>(std::lround(255 * std::clamp(v, 0.0, 1.0))); };
+  auto byte = [](double v) {
+    return static_cast<unsigned char>(std::lround(255 * std::clamp(v, 0.0, 1.0)));
+  };
   return {byte(r + m), byte(g + m), byte(b + m)};
 }
 
@@ -68,11 +74,12 @@ std::string encode_png(const std::vector<unsigned char>& pixels, int w, int h) {
   png_set_write_fn(
       png, &out,
       [](png_structp p, png_bytep data, png_size_t n) {
-        static_cast<std::string*>(png_get_io_ptr(p))->append(reinterpret_cast<const char*>(data), n);
+        static_cast<std::string*>(png_get_io_ptr(p))
+            ->append(reinterpret_cast<const char*>(data), n);
       },
       nullptr);
-  png_set_IHDR(png, info, w, h, 8, PNG_COLOR_TYPE_PALETTE, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
-               PNG_FILTER_TYPE_DEFAULT);
+  png_set_IHDR(png, info, w, h, 8, PNG_COLOR_TYPE_PALETTE, PNG_INTERLACE_NONE,
+               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   std::vector<png_color> palette(kHue0 + kHues);
   palette[kWhite] = {255, 255, 255};
   palette[kEdge] = {34, 34, 34};
@@ -83,7 +90,8 @@ std::string encode_png(const std::vector<unsigned char>& pixels, int w, int h) {
   }
   png_set_PLTE(png, info, palette.data(), static_cast<int>(palette.size()));
   png_write_info(png, info);
-  for (int y = 0; y < h; ++y) png_write_row(png, const_cast<png_bytep>(&pixels[static_cast<std::size_t>(y) * w]));
+  for (int y = 0; y < h; ++y)
+    png_write_row(png, const_cast<png_bytep>(&pixels[static_cast<std::size_t>(y) * w]));
   png_write_end(png, nullptr);
   png_destroy_write_struct(&png, &info);
   return out;
@@ -91,18 +99,22 @@ std::string encode_png(const std::vector<unsigned char>& pixels, int w, int h) {
 
 /// Triangles filled by colour index, their edges drawn where a triangle is
 /// large enough on screen for an edge to leave its interior visible.
-std::vector<unsigned char> rasterise(const Mesh& mesh, const std::vector<double>& values, int w, int h,
-                                     const std::function<std::array<double, 2>(const Point2&)>& to_px) {
+std::vector<unsigned char> rasterise(
+    const Mesh& mesh, const std::vector<double>& values, int w, int h,
+    const std::function<std::array<double, 2>(const Point2&)>& to_px) {
   std::vector<unsigned char> px(static_cast<std::size_t>(w) * h, kWhite);
   const bool coloured = static_cast<int>(values.size()) == mesh.n_triangles();
   double area = 0;
   for (int t = 0; t < mesh.n_triangles(); ++t) {
     const auto& tri = mesh.triangles[t];
-    const auto a = to_px(mesh.points[tri[0]]), b = to_px(mesh.points[tri[1]]), c = to_px(mesh.points[tri[2]]);
+    const auto a = to_px(mesh.points[tri[0]]), b = to_px(mesh.points[tri[1]]),
+               c = to_px(mesh.points[tri[2]]);
     const double det = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
     area += std::abs(det) / 2;
     const unsigned char colour =
-        coloured ? static_cast<unsigned char>(kHue0 + std::lround(120 * std::clamp(values[t], 0.0, 1.0))) : kPlain;
+        coloured
+            ? static_cast<unsigned char>(kHue0 + std::lround(120 * std::clamp(values[t], 0.0, 1.0)))
+            : kPlain;
     const int x0 = std::max(0, static_cast<int>(std::floor(std::min({a[0], b[0], c[0]}))));
     const int x1 = std::min(w - 1, static_cast<int>(std::ceil(std::max({a[0], b[0], c[0]}))));
     const int y0 = std::max(0, static_cast<int>(std::floor(std::min({a[1], b[1], c[1]}))));
@@ -122,9 +134,11 @@ std::vector<unsigned char> rasterise(const Mesh& mesh, const std::vector<double>
     for (const auto& tri : mesh.triangles)
       for (int i = 0; i < 3; ++i) {
         const auto p = to_px(mesh.points[tri[i]]), q = to_px(mesh.points[tri[(i + 1) % 3]]);
-        const int n = static_cast<int>(std::ceil(std::max(std::abs(q[0] - p[0]), std::abs(q[1] - p[1])))) + 1;
+        const int n =
+            static_cast<int>(std::ceil(std::max(std::abs(q[0] - p[0]), std::abs(q[1] - p[1])))) + 1;
         for (int s = 0; s <= n; ++s) {
-          const int x = static_cast<int>(p[0] + (q[0] - p[0]) * s / n), y = static_cast<int>(p[1] + (q[1] - p[1]) * s / n);
+          const int x = static_cast<int>(p[0] + (q[0] - p[0]) * s / n),
+                    y = static_cast<int>(p[1] + (q[1] - p[1]) * s / n);
           if (x >= 0 && x < w && y >= 0 && y < h) px[static_cast<std::size_t>(y) * w + x] = kEdge;
         }
       }
@@ -134,7 +148,8 @@ std::vector<unsigned char> rasterise(const Mesh& mesh, const std::vector<double>
 
 }  // namespace
 
-std::string mesh_svg(const Mesh& mesh, const std::vector<double>& values, int max_vector_triangles) {
+std::string mesh_svg(const Mesh& mesh, const std::vector<double>& values,
+                     int max_vector_triangles) {
   double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
   for (const auto& p : mesh.points) {
     x0 = std::min(x0, p[0]);
@@ -150,8 +165,8 @@ std::string mesh_svg(const Mesh& mesh, const std::vector<double>& values, int ma
   auto X = [&](double x) { return 10 + (x - x0) * scale; };
   auto Y = [&](double y) { return 10 + (y1 - y) * scale; };
   std::ostringstream o;
-  o << "<svg xmlns='http://www.w3.org/2000/svg' xmlns:xlink='http://www.w3.org/1999/xlink' width='" << f(w)
-    << "' height='" << f(h) << "'>\n<rect width='100%' height='100%' fill='white'/>\n";
+  o << "<svg xmlns='http://www.w3.org/2000/svg' xmlns:xlink='http://www.w3.org/1999/xlink' width='"
+    << f(w) << "' height='" << f(h) << "'>\n<rect width='100%' height='100%' fill='white'/>\n";
   if (vector) {
     const double stroke = std::min(0.6, 400.0 / std::sqrt(std::max(1, mesh.n_triangles())));
     o << "<g stroke='#222' stroke-width='" << f(stroke) << "'>\n";
@@ -176,12 +191,14 @@ std::string mesh_svg(const Mesh& mesh, const std::vector<double>& values, int ma
     });
     o << "<image x='0' y='0' width='" << f(pw / 2.0) << "' height='" << f(ph / 2.0)
       << "' xlink:href='data:image/png;base64," << base64(encode_png(pixels, pw, ph)) << "'/>\n";
-    o << "<text x='20' y='30' font-size='14'>" << mesh.n_triangles() << " triangles (rasterised)</text>\n";
+    o << "<text x='20' y='30' font-size='14'>" << mesh.n_triangles()
+      << " triangles (rasterised)</text>\n";
   }
   o << "<g stroke='black' stroke-width='1.5'>\n";
   for (const auto& e : mesh.edges)
-    o << "<line x1='" << f(X(mesh.points[e[0]][0])) << "' y1='" << f(Y(mesh.points[e[0]][1])) << "' x2='"
-      << f(X(mesh.points[e[1]][0])) << "' y2='" << f(Y(mesh.points[e[1]][1])) << "'/>\n";
+    o << "<line x1='" << f(X(mesh.points[e[0]][0])) << "' y1='" << f(Y(mesh.points[e[0]][1]))
+      << "' x2='" << f(X(mesh.points[e[1]][0])) << "' y2='" << f(Y(mesh.points[e[1]][1]))
+      << "'/>\n";
   o << "</g>\n</svg>\n";
   return o.str();
 }

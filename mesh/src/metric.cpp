@@ -19,7 +19,9 @@ double accurate_det(double a, double b, double c) {
   return f + e;
 }
 
-std::string str(const Tensor2& m) { return detail::concat("(", m.m11, ", ", m.m12, ", ", m.m22, ")"); }
+std::string str(const Tensor2& m) {
+  return detail::concat("(", m.m11, ", ", m.m12, ", ", m.m22, ")");
+}
 
 template <typename F>
 Tensor2 apply(const Tensor2& m, F f) {
@@ -57,9 +59,15 @@ bool is_spd(const Tensor2& m) {
   return m.m11 > 0 && m.m22 > 0 && accurate_det(m.m11, m.m12, m.m22) > 0;
 }
 
-Tensor2 log_tensor(const Tensor2& m) { return apply(m, [](double l) { return std::log(l); }); }
-Tensor2 exp_tensor(const Tensor2& m) { return apply(m, [](double l) { return std::exp(l); }); }
-Tensor2 sqrt_tensor(const Tensor2& m) { return apply(m, [](double l) { return std::sqrt(l); }); }
+Tensor2 log_tensor(const Tensor2& m) {
+  return apply(m, [](double l) { return std::log(l); });
+}
+Tensor2 exp_tensor(const Tensor2& m) {
+  return apply(m, [](double l) { return std::exp(l); });
+}
+Tensor2 sqrt_tensor(const Tensor2& m) {
+  return apply(m, [](double l) { return std::sqrt(l); });
+}
 Tensor2 inverse(const Tensor2& m) {
   const double d = accurate_det(m.m11, m.m12, m.m22);
   return {m.m22 / d, -m.m12 / d, m.m11 / d};
@@ -154,9 +162,10 @@ Metric metric_from_sizes(const std::vector<double>& h) {
 }
 
 void bound(Metric& metric, double h_min, double h_max, double max_anisotropy) {
-  COADAPT_CHECK(h_min > 0 && h_min <= h_max, "metric bounds: need 0 < h_min <= h_max, got h_min = ",
-                h_min, ", h_max = ", h_max);
-  COADAPT_CHECK(max_anisotropy >= 1, "metric bounds: max anisotropy ", max_anisotropy, " must be >= 1");
+  COADAPT_CHECK(h_min > 0 && h_min <= h_max,
+                "metric bounds: need 0 < h_min <= h_max, got h_min = ", h_min, ", h_max = ", h_max);
+  COADAPT_CHECK(max_anisotropy >= 1, "metric bounds: max anisotropy ", max_anisotropy,
+                " must be >= 1");
   for (auto& t : metric.tensors) t = bound(t, h_min, h_max, max_anisotropy);
 }
 
@@ -180,14 +189,16 @@ double boundary_length(const Mesh& mesh, const Metric& metric) {
   std::vector<std::array<int, 2>> e;
   e.reserve(3 * mesh.triangles.size());
   for (const auto& t : mesh.triangles)
-    for (int i = 0; i < 3; ++i) e.push_back({std::min(t[i], t[(i + 1) % 3]), std::max(t[i], t[(i + 1) % 3])});
+    for (int i = 0; i < 3; ++i)
+      e.push_back({std::min(t[i], t[(i + 1) % 3]), std::max(t[i], t[(i + 1) % 3])});
   std::sort(e.begin(), e.end());
   double l = 0;
   for (std::size_t k = 0; k < e.size();) {
     std::size_t j = k + 1;
     while (j < e.size() && e[j] == e[k]) ++j;
     if (j - k == 1)
-      l += edge_length(mesh.points[e[k][0]], mesh.points[e[k][1]], metric.tensors[e[k][0]], metric.tensors[e[k][1]]);
+      l += edge_length(mesh.points[e[k][0]], mesh.points[e[k][1]], metric.tensors[e[k][0]],
+                       metric.tensors[e[k][1]]);
     k = j;
   }
   return l;
@@ -222,8 +233,8 @@ int gradate(const Mesh& mesh, Metric& metric, double beta, int max_sweeps) {
     // Only intersect when the grown metric asks for more somewhere (cheap test
     // first: both eigenvalues of grown relative to m[to] ≤ 1 means no change).
     const Tensor2 r = intersect(m[to], grown);
-    const double change = std::abs(r.m11 - m[to].m11) + std::abs(r.m12 - m[to].m12) +
-                          std::abs(r.m22 - m[to].m22);
+    const double change =
+        std::abs(r.m11 - m[to].m11) + std::abs(r.m12 - m[to].m12) + std::abs(r.m22 - m[to].m22);
     if (change <= 1e-6 * m[to].trace()) return false;
     m[to] = r;
     return true;
@@ -275,7 +286,8 @@ Metric sample(const MetricField& field, const Mesh& mesh) {
   Metric m;
   m.tensors.resize(mesh.points.size());
   int hint = -1;
-  for (std::size_t v = 0; v < mesh.points.size(); ++v) m.tensors[v] = field.at(mesh.points[v], hint);
+  for (std::size_t v = 0; v < mesh.points.size(); ++v)
+    m.tensors[v] = field.at(mesh.points[v], hint);
   return m;
 }
 

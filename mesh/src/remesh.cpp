@@ -1,7 +1,6 @@
 // Unit mesh of a metric by local operations (split, collapse, flip, smooth),
 // in bounded passes, followed by the ACVT optimisation.
 #include "coadapt/mesh/remesh.hpp"
-#include "coadapt/mesh/resources.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -9,6 +8,7 @@
 #include <memory>
 
 #include "coadapt/common/error.hpp"
+#include "coadapt/mesh/resources.hpp"
 #include "work_mesh.hpp"
 
 namespace coadapt {
@@ -138,7 +138,8 @@ constexpr long kTailShare = 500;
 constexpr long kGrowthShare = 10;
 
 long split_pass(WorkMesh& w, double max_vertices = 1e300, int since = 0) {
-  auto edges = collect_edges(w, [](double l) { return l > kLongEdge; }, since);
+  auto edges = collect_edges(
+      w, [](double l) { return l > kLongEdge; }, since);
   order_by_length_class(edges, true);
   long n = 0;
   for (const auto& e : edges) {
@@ -160,12 +161,14 @@ long split_pass(WorkMesh& w, double max_vertices = 1e300, int since = 0) {
 /// makes an edge longer than `max_length`.
 long collapse_pass(WorkMesh& w, int since = 0, double below = kShortEdge, long max_collapses = -1,
                    double max_length = kLongEdge) {
-  auto edges = collect_edges(w, [below](double l) { return l < below; }, since);
+  auto edges = collect_edges(
+      w, [below](double l) { return l < below; }, since);
   long n = 0;
   // With a budget, the candidates are taken evenly in mesh order (error
   // diffusion, deterministic): the coarsening spreads over the domain
   // instead of exhausting the budget where the mesh order begins.
-  const double rate = max_collapses >= 0 && !edges.empty() ? static_cast<double>(max_collapses) / edges.size() : 1;
+  const double rate =
+      max_collapses >= 0 && !edges.empty() ? static_cast<double>(max_collapses) / edges.size() : 1;
   if (max_collapses < 0) order_by_length_class(edges, false);
   double credit = 0;
   for (const auto& e : edges) {
@@ -237,13 +240,15 @@ long smooth_pass(WorkMesh& w, int sweeps, double only_below = 2.0, int since = 0
         if (!w.segment_neighbours(a, e1, e2)) continue;
         const double l1 = w.length(e1, a), l2 = w.length(a, e2);
         const double f = 0.5 * (l2 - l1) / (l1 + l2);
-        target = {w.p[a][0] + f * (w.p[e2][0] - w.p[e1][0]), w.p[a][1] + f * (w.p[e2][1] - w.p[e1][1])};
+        target = {w.p[a][0] + f * (w.p[e2][0] - w.p[e1][0]),
+                  w.p[a][1] + f * (w.p[e2][1] - w.p[e1][1])};
       }
       const Point2 from = w.p[a];
       // A move of under 1 % of a unit edge changes nothing that matters.
       if (w.m[a].quad(target[0] - from[0], target[1] - from[1]) < 1e-4) continue;
       for (const double omega : {1.0, 0.5}) {
-        const Point2 x{from[0] + omega * (target[0] - from[0]), from[1] + omega * (target[1] - from[1])};
+        const Point2 x{from[0] + omega * (target[0] - from[0]),
+                       from[1] + omega * (target[1] - from[1])};
         if (w.move(a, x, ball, old_min, &new_q)) {
           for (std::size_t k = 0; k < ball.size(); ++k) tq[ball[k]] = new_q[k];
           if (sweeps > 1)
@@ -273,7 +278,8 @@ MetricMeshQuality measure(const Mesh& mesh, const Metric& metric) {
   double sum = 0;
   long unit = 0;
   for (const auto& e : edges) {
-    const double l = edge_length(mesh.points[e[0]], mesh.points[e[1]], metric.tensors[e[0]], metric.tensors[e[1]]);
+    const double l = edge_length(mesh.points[e[0]], mesh.points[e[1]], metric.tensors[e[0]],
+                                 metric.tensors[e[1]]);
     q.edge_length_min = std::min(q.edge_length_min, l);
     q.edge_length_max = std::max(q.edge_length_max, l);
     sum += l;
@@ -287,8 +293,9 @@ MetricMeshQuality measure(const Mesh& mesh, const Metric& metric) {
   double qs = 0;
   for (const auto& t : mesh.triangles) {
     if (orient2d(mesh.points[t[0]], mesh.points[t[1]], mesh.points[t[2]]) <= 0) ++q.inverted;
-    const double qt = metric_quality(mesh.points[t[0]], mesh.points[t[1]], mesh.points[t[2]],
-                                     metric.tensors[t[0]], metric.tensors[t[1]], metric.tensors[t[2]]);
+    const double qt =
+        metric_quality(mesh.points[t[0]], mesh.points[t[1]], mesh.points[t[2]],
+                       metric.tensors[t[0]], metric.tensors[t[1]], metric.tensors[t[2]]);
     q.quality_min = std::min(q.quality_min, qt);
     q.quality_below_0_3 += qt < 0.3;
     qs += qt;
@@ -301,8 +308,8 @@ std::vector<double> metric_qualities(const Mesh& mesh, const Metric& metric) {
   std::vector<double> q(mesh.triangles.size());
   for (std::size_t k = 0; k < q.size(); ++k) {
     const auto& t = mesh.triangles[k];
-    q[k] = metric_quality(mesh.points[t[0]], mesh.points[t[1]], mesh.points[t[2]], metric.tensors[t[0]],
-                          metric.tensors[t[1]], metric.tensors[t[2]]);
+    q[k] = metric_quality(mesh.points[t[0]], mesh.points[t[1]], mesh.points[t[2]],
+                          metric.tensors[t[0]], metric.tensors[t[1]], metric.tensors[t[2]]);
   }
   return q;
 }
@@ -311,11 +318,11 @@ namespace {
 
 /// The field times a constant.
 class Scaled : public MetricField {
-public:
+ public:
   Scaled(const MetricField& f, double a) : f_(f), a_(a) {}
   Tensor2 at(const Point2& p, int& hint) const override { return a_ * f_.at(p, hint); }
 
-private:
+ private:
   const MetricField& f_;
   double a_;
 };
@@ -376,13 +383,15 @@ long match_count(WorkMesh& w, int target, int sweeps) {
 
 }  // namespace
 
-Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOptions& options, RemeshReport* report) {
+Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOptions& options,
+            RemeshReport* report) {
   const auto start = Clock::now();
   COADAPT_CHECK(options.density_correction > 0.5 && options.density_correction <= 2,
                 "remesh: density correction ", options.density_correction, " outside (0.5, 2]");
   const Scaled field(user_field, options.density_correction);
   input.validate("remesh input");
-  COADAPT_CHECK(options.max_passes >= 0 && options.smoothing_sweeps >= 0, "remesh: negative pass counts");
+  COADAPT_CHECK(options.max_passes >= 0 && options.smoothing_sweeps >= 0,
+                "remesh: negative pass counts");
   const double max_vertices =
       options.max_vertices > 0 ? options.max_vertices : vertex_budget(kRemeshBytesPerVertex);
   RemeshReport rep;
@@ -432,9 +441,10 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
     if (pass == 0 && asked < 0.5 * max_vertices) wp->reserve(static_cast<int>(1.1 * asked) + 1000);
     if (wp->n_live_vertices() > kUnrealisableFactor * asked + 2000) {
       rep.status = RemeshStatus::Degraded;
-      rep.message = detail::concat("the metric cannot be realised: ", wp->n_live_vertices(), " vertices after ",
-                                   pass + 1, " passes for a complexity asking for ", static_cast<long long>(asked),
-                                   " (anisotropy too strong for its variation?)");
+      rep.message = detail::concat(
+          "the metric cannot be realised: ", wp->n_live_vertices(), " vertices after ", pass + 1,
+          " passes for a complexity asking for ", static_cast<long long>(asked),
+          " (anisotropy too strong for its variation?)");
       rep.passes = pass + 1;
       unrealisable = true;
       break;
@@ -446,8 +456,9 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
     w.flip_sweeps(8, current);
     // While the mesh still grows by more than kGrowthShare per pass, one
     // smoothing sweep: the next pass's splits change most of it again.
-    const int sweeps = ns > w.n_live_vertices() / kGrowthShare ? std::min(1, options.smoothing_sweeps)
-                                                                : options.smoothing_sweeps;
+    const int sweeps = ns > w.n_live_vertices() / kGrowthShare
+                           ? std::min(1, options.smoothing_sweeps)
+                           : options.smoothing_sweeps;
     // The flips have converged on what the splits and collapses changed:
     // after the smoothing, only around what it moved (a later epoch).
     const int smoothed = ++w.epoch;
@@ -456,8 +467,8 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
     previous = current;
     rep.passes = pass + 1;
     if (options.progress)
-      options.progress(detail::concat("remesh pass ", pass + 1, ": ", w.n_live_vertices(), " vertices, ", ns,
-                                      " splits, ", nc, " collapses"));
+      options.progress(detail::concat("remesh pass ", pass + 1, ": ", w.n_live_vertices(),
+                                      " vertices, ", ns, " splits, ", nc, " collapses"));
     // Converged, or fewer than 0.2 % changes (kTailShare: a handful of
     // splits and collapses undoing each other); from 10⁴ vertices on, fewer
     // than 4 % (kCleanupShare). The clean-up after the ACVT optimisation
@@ -513,8 +524,8 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
     expected_now = -1;
     if (options.progress)
       options.progress(detail::concat("coarsening pass: ", r.n_live_vertices(), " vertices for ",
-                                      static_cast<long>(expected), " expected, ", nc, " + ", nc2, " collapses, ",
-                                      ns, " splits"));
+                                      static_cast<long>(expected), " expected, ", nc, " + ", nc2,
+                                      " collapses, ", ns, " splits"));
   }
   // Still more than 5 % too dense: small meshes (from 30 expected vertices;
   // the rounds start at 400), or rounds whose splits put the structure back.
@@ -534,7 +545,8 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
   // Exactly the count asked, when the passes ended close to it.
   const auto match_exact = [&](WorkMesh& x) {
     const int n = x.n_live_vertices(), target = options.exact_vertices;
-    if (target < 3 || unrealisable || std::abs(n - target) > options.exact_tolerance * target) return;
+    if (target < 3 || unrealisable || std::abs(n - target) > options.exact_tolerance * target)
+      return;
     rep.count_adjustment += match_count(x, target, options.smoothing_sweeps);
   };
   // Before the optimisation, which spreads the change over the mesh (the
@@ -554,7 +566,8 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
     rep.quality_min = quality_min(w);
   }
   retire(w);
-  rep.splits = done.splits, rep.collapses = done.collapses, rep.flips = done.flips, rep.moves = done.moves;
+  rep.splits = done.splits, rep.collapses = done.collapses, rep.flips = done.flips,
+  rep.moves = done.moves;
   Mesh out = w.to_mesh();
   detail::VertexMetric carried = w.live_metric();
   wp.reset();
@@ -608,12 +621,13 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
   return out;
 }
 
-int match_vertex_count(Mesh& mesh, const MetricField& metric, int target, const RemeshOptions& options,
-                       RemeshReport* report) {
+int match_vertex_count(Mesh& mesh, const MetricField& metric, int target,
+                       const RemeshOptions& options, RemeshReport* report) {
   const auto start = Clock::now();
   COADAPT_CHECK(target >= 3, "match_vertex_count: target ", target, " below 3 vertices");
   COADAPT_CHECK(options.density_correction > 0.5 && options.density_correction <= 2,
-                "match_vertex_count: density correction ", options.density_correction, " outside (0.5, 2]");
+                "match_vertex_count: density correction ", options.density_correction,
+                " outside (0.5, 2]");
   mesh.validate("match_vertex_count input");
   RemeshReport rep;
   if (mesh.n_vertices() != target) {

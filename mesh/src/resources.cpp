@@ -7,8 +7,8 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cstdlib>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <string>
 
@@ -48,10 +48,13 @@ double available_memory_bytes() {
   return bytes;
 }
 
-double vertex_budget(double bytes_per_vertex) { return available_memory_bytes() / bytes_per_vertex; }
+double vertex_budget(double bytes_per_vertex) {
+  return available_memory_bytes() / bytes_per_vertex;
+}
 
 void check_vertex_budget(double vertices, double bytes_per_vertex, const std::string& what) {
-  COADAPT_CHECK(std::isfinite(vertices) && vertices >= 0, what, ": vertex count ", vertices, " is not a number");
+  COADAPT_CHECK(std::isfinite(vertices) && vertices >= 0, what, ": vertex count ", vertices,
+                " is not a number");
   const double budget = vertex_budget(bytes_per_vertex);
   if (vertices <= budget) return;
   char need[64], have[64];
@@ -59,8 +62,8 @@ void check_vertex_budget(double vertices, double bytes_per_vertex, const std::st
   std::snprintf(have, sizeof have, "%.3g", available_memory_bytes() / (1u << 30));
   char count[64];
   std::snprintf(count, sizeof count, "%.3g", vertices);
-  throw InputError(detail::concat(what, ": about ", count, " vertices would need ", need, " GiB; ", have,
-                                  " GiB are available"));
+  throw InputError(detail::concat(what, ": about ", count, " vertices would need ", need, " GiB; ",
+                                  have, " GiB are available"));
 }
 
 }  // namespace coadapt

@@ -59,7 +59,8 @@ std::vector<int> reorder_for_locality(Mesh& mesh) {
     std::vector<std::pair<std::array<int, 3>, int>> sorted(nt);
     std::vector<int> fill(first.begin(), first.end() - 1);
     for (const auto& t : tris) sorted[fill[t.first[0]]++] = t;
-    for (int v = 0; v < nv; ++v) std::sort(sorted.begin() + first[v], sorted.begin() + first[v + 1]);
+    for (int v = 0; v < nv; ++v)
+      std::sort(sorted.begin() + first[v], sorted.begin() + first[v + 1]);
     for (std::size_t t = 0; t < nt; ++t) {
       out.triangles[t] = sorted[t].first;
       out.triangle_regions[t] = sorted[t].second;

@@ -4,13 +4,13 @@
 
 #include <cerrno>
 #include <charconv>
-#include <limits>
-#include <string_view>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "coadapt/common/error.hpp"
@@ -18,7 +18,7 @@
 namespace coadapt::detail {
 
 class TokenReader {
-public:
+ public:
   /// Reads `path` whole; `#` starts a comment to the end of the line.
   /// Tokens are views into that buffer: no allocation per token.
   explicit TokenReader(const std::string& path) : path_(path) {
@@ -41,7 +41,8 @@ public:
       } else {
         const char* b = p;
         while (p < end && !is_space(*p) && *p != '#') ++p;
-        tokens_.push_back({static_cast<std::size_t>(b - data_.data()), static_cast<std::size_t>(p - b), line});
+        tokens_.push_back(
+            {static_cast<std::size_t>(b - data_.data()), static_cast<std::size_t>(p - b), line});
       }
     }
     // The line count of std::getline: a final newline ends the last line.
@@ -77,8 +78,8 @@ public:
     char* e = nullptr;
     errno = 0;
     v = std::strtoll(text.c_str(), &e, 10);
-    COADAPT_CHECK(e && *e == '\0' && errno == 0, path_, ":", tok.line, ": expected an integer (", what,
-                  "), found '", text, "'");
+    COADAPT_CHECK(e && *e == '\0' && errno == 0, path_, ":", tok.line, ": expected an integer (",
+                  what, "), found '", text, "'");
     return v;
   }
   double next_double(const char* what) {
@@ -95,9 +96,10 @@ public:
       char* e = nullptr;
       errno = 0;
       v = std::strtod(text.c_str(), &e);
-      COADAPT_CHECK(e && *e == '\0' && errno != ERANGE, path_, ":", tok.line, ": expected a number (", what,
-                    "), found '", text, "'");
-      COADAPT_CHECK(std::isfinite(v), path_, ":", tok.line, ": ", what, " is not finite ('", text, "')");
+      COADAPT_CHECK(e && *e == '\0' && errno != ERANGE, path_, ":", tok.line,
+                    ": expected a number (", what, "), found '", text, "'");
+      COADAPT_CHECK(std::isfinite(v), path_, ":", tok.line, ": ", what, " is not finite ('", text,
+                    "')");
     }
     return v;
   }
@@ -105,8 +107,8 @@ public:
   long long next_int_in(const char* what, long long lo, long long hi) {
     const int l = line();
     const long long v = next_int(what);
-    COADAPT_CHECK(v >= lo && v <= hi, path_, ":", l, ": ", what, " = ", v, " outside [", lo,
-                  ", ", hi, "]");
+    COADAPT_CHECK(v >= lo && v <= hi, path_, ":", l, ": ", what, " = ", v, " outside [", lo, ", ",
+                  hi, "]");
     return v;
   }
   /// Next integer that fits an `int` (markers, references).
@@ -118,8 +120,8 @@ public:
   int next_integral_double(const char* what) {
     const int l = line();
     const double v = next_double(what);
-    COADAPT_CHECK(v == std::floor(v) && std::abs(v) <= 2147483647.0, path_, ":", l, ": ", what, " ", v,
-                  " is not an integer of at most 2^31 - 1 in size");
+    COADAPT_CHECK(v == std::floor(v) && std::abs(v) <= 2147483647.0, path_, ":", l, ": ", what, " ",
+                  v, " is not an integer of at most 2^31 - 1 in size");
     return static_cast<int>(v);
   }
   /// Skips the rest of the current line's tokens (used for optional columns).
@@ -127,7 +129,7 @@ public:
     while (!done() && tokens_[pos_].line == line_number) ++pos_;
   }
 
-private:
+ private:
   struct Token {
     std::size_t begin, length;
     int line;
@@ -135,7 +137,9 @@ private:
   static bool is_space(char c) {
     return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f';
   }
-  std::string_view view(const Token& t) const { return std::string_view(data_).substr(t.begin, t.length); }
+  std::string_view view(const Token& t) const {
+    return std::string_view(data_).substr(t.begin, t.length);
+  }
   std::string path_;
   std::string data_;
   std::vector<Token> tokens_;

@@ -15,8 +15,8 @@
 #include <queue>
 #include <unordered_map>
 
-#include "coadapt/mesh/domain.hpp"
 #include "coadapt/common/error.hpp"
+#include "coadapt/mesh/domain.hpp"
 
 namespace coadapt {
 
@@ -28,7 +28,7 @@ struct VertexInfo {
   int scratch = -1;
 };
 struct FaceInfo {
-  int id = -1;      ///< index in the output mesh
+  int id = -1;  ///< index in the output mesh
   int region = 0;
   bool outer = false;  ///< reachable from infinity without crossing a constraint
 };
@@ -88,8 +88,8 @@ Mesh triangulate(const Domain& domain, const TriangulateOptions& options) {
     // An equilateral triangle of side h has area 0.433 h²; refinement makes
     // edges shorter than the bound, so this estimate is low by a small factor.
     const double estimate = (x1 - x0) * (y1 - y0) / (0.433 * options.max_edge * options.max_edge);
-    COADAPT_CHECK(estimate < 2e8, "initial mesh size ", options.max_edge,
-                  " would give about ", estimate, " triangles (limit 2e8)");
+    COADAPT_CHECK(estimate < 2e8, "initial mesh size ", options.max_edge, " would give about ",
+                  estimate, " triangles (limit 2e8)");
   }
 
   CDT cdt;
@@ -110,16 +110,16 @@ Mesh triangulate(const Domain& domain, const TriangulateOptions& options) {
     const auto& p = domain.holes[h];
     const FH f = cdt.locate(K::Point_2(p[0], p[1]));
     COADAPT_CHECK(f != FH() && !cdt.is_infinite(f) && !f->info().outer, "hole ",
-                  static_cast<int>(h) + domain.first_number, " seed ",
-                  pt(p), " lies outside the domain");
+                  static_cast<int>(h) + domain.first_number, " seed ", pt(p),
+                  " lies outside the domain");
     seeds.emplace_back(p[0], p[1]);
   }
   for (std::size_t r = 0; r < domain.regions.size(); ++r) {
     const auto& p = domain.regions[r].seed;
     const FH f = cdt.locate(K::Point_2(p[0], p[1]));
     COADAPT_CHECK(f != FH() && !cdt.is_infinite(f) && !f->info().outer, "region ",
-                  static_cast<int>(r) + domain.first_number, " seed ",
-                  pt(p), " lies outside the domain");
+                  static_cast<int>(r) + domain.first_number, " seed ", pt(p),
+                  " lies outside the domain");
   }
 
   CGAL::refine_Delaunay_mesh_2(cdt, seeds.begin(), seeds.end(),
@@ -132,8 +132,7 @@ Mesh triangulate(const Domain& domain, const TriangulateOptions& options) {
     f->info().id = f->is_in_domain() ? n_faces++ : -1;
   }
   COADAPT_CHECK(n_faces > 0, "the domain encloses no area to mesh");
-  for (auto v = cdt.finite_vertices_begin(); v != cdt.finite_vertices_end(); ++v)
-    v->info().id = -1;
+  for (auto v = cdt.finite_vertices_begin(); v != cdt.finite_vertices_end(); ++v) v->info().id = -1;
   for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f) {
     if (f->info().id < 0) continue;
     for (int i = 0; i < 3; ++i) {

@@ -41,8 +41,7 @@ std::string check_elements(const std::vector<std::array<int, N>>& elements, int 
     }
     const auto s = sorted(el);
     for (std::size_t i = 1; i < N; ++i)
-      if (s[i] == s[i - 1])
-        return detail::concat(name, " ", e, " repeats vertex ", s[i]);
+      if (s[i] == s[i - 1]) return detail::concat(name, " ", e, " repeats vertex ", s[i]);
   }
   std::vector<std::pair<std::array<int, N>, std::size_t>> keys(elements.size());
   for (std::size_t e = 0; e < elements.size(); ++e) keys[e] = {sorted(elements[e]), e};
@@ -60,8 +59,8 @@ MeshCheck VolumeMesh::check() const {
   auto fail = [](std::string m) { return MeshCheck{false, std::move(m)}; };
   const int nv = n_vertices();
   if (vertex_refs.size() != points.size())
-    return fail(detail::concat("vertex_refs has ", vertex_refs.size(), " entries for ", nv,
-                               " vertices"));
+    return fail(
+        detail::concat("vertex_refs has ", vertex_refs.size(), " entries for ", nv, " vertices"));
   if (tetrahedron_regions.size() != tetrahedra.size())
     return fail(detail::concat("tetrahedron_regions has ", tetrahedron_regions.size(),
                                " entries for ", tetrahedra.size(), " tetrahedra"));
@@ -75,8 +74,8 @@ MeshCheck VolumeMesh::check() const {
   for (int v = 0; v < nv; ++v)
     for (const double c : points[v])
       if (!std::isfinite(c))
-        return fail(detail::concat("vertex ", v, " has a non-finite coordinate ",
-                                   point_str(points[v])));
+        return fail(
+            detail::concat("vertex ", v, " has a non-finite coordinate ", point_str(points[v])));
 
   std::vector<char> used(nv, 0);
   for (const std::string& m : {check_elements(tetrahedra, nv, "tetrahedron", "tetrahedra", used),
@@ -88,8 +87,7 @@ MeshCheck VolumeMesh::check() const {
         return fail(detail::concat("edge ", e, " (", edges[e][0], ", ", edges[e][1],
                                    ") is not an edge between two vertices of [0, ", nv, ")"));
   for (const int c : corners)
-    if (c < 0 || c >= nv)
-      return fail(detail::concat("corner ", c, " outside [0, ", nv, ")"));
+    if (c < 0 || c >= nv) return fail(detail::concat("corner ", c, " outside [0, ", nv, ")"));
   for (int v = 0; v < nv; ++v)
     if (!used[v]) return fail(detail::concat("vertex ", v, " is not used by any element"));
 
@@ -108,8 +106,8 @@ MeshCheck VolumeMesh::check() const {
   for (int f = 0; f < n_triangles(); ++f) {
     const auto& t = triangles[f];
     if (collinear3d(points[t[0]], points[t[1]], points[t[2]]))
-      return fail(detail::concat("triangle ", f, " is degenerate (collinear vertices ", t[0],
-                                 ", ", t[1], ", ", t[2], " at ", point_str(points[t[0]]), ")"));
+      return fail(detail::concat("triangle ", f, " is degenerate (collinear vertices ", t[0], ", ",
+                                 t[1], ", ", t[2], " at ", point_str(points[t[0]]), ")"));
   }
 
   // Edge use of a triangle set: at most `limit` triangles per edge (exactly
@@ -124,8 +122,9 @@ MeshCheck VolumeMesh::check() const {
       }
     for (const auto& [e, n] : count)
       if (n > 2 || (exact && n != 2))
-        return detail::concat("edge (", e[0], ", ", e[1], ") has ", n, " ", what,
-                              exact && n < 2 ? " (the boundary is not closed)" : " (non-manifold edge)");
+        return detail::concat(
+            "edge (", e[0], ", ", e[1], ") has ", n, " ", what,
+            exact && n < 2 ? " (the boundary is not closed)" : " (non-manifold edge)");
     return {};
   };
 
@@ -147,8 +146,8 @@ MeshCheck VolumeMesh::check() const {
       while (j < faces.size() && faces[j].first == faces[i].first) ++j;
       const auto& f = faces[i].first;
       if (j - i > 2)
-        return fail(detail::concat("face (", f[0], ", ", f[1], ", ", f[2], ") is shared by ",
-                                   j - i, " tetrahedra (non-manifold)"));
+        return fail(detail::concat("face (", f[0], ", ", f[1], ", ", f[2], ") is shared by ", j - i,
+                                   " tetrahedra (non-manifold)"));
       if (j - i == 2 && faces[i].second.second == faces[i + 1].second.second)
         return fail(detail::concat("tetrahedra ", faces[i].second.first, " and ",
                                    faces[i + 1].second.first, " overlap across face (", f[0], ", ",

@@ -23,13 +23,16 @@ struct RegionMoments {
     cyy24 += d * (ay * ay + by * by + cy * cy);
   }
   /// 24 M : ∫(y−z)(y−z)ᵀ, i.e. 24 × the region's energy for ρ = 1.
-  double energy24(const Tensor2& M) const { return M.m11 * cxx24 + 2 * M.m12 * cxy24 + M.m22 * cyy24; }
+  double energy24(const Tensor2& M) const {
+    return M.m11 * cxx24 + 2 * M.m12 * cxy24 + M.m22 * cyy24;
+  }
 };
 
 /// The region of z in triangle (z, pj, pk) by clipping: the triangle cut by
 /// the metric bisectors {y : 2 (q − z)ᵀ M y ≤ qᵀMq − zᵀMz} for q = pj, pk.
 /// Any positively oriented triangle, any SPD M.
-inline RegionMoments clipped_region(const Point2& z, const Point2& pj, const Point2& pk, const Tensor2& M) {
+inline RegionMoments clipped_region(const Point2& z, const Point2& pj, const Point2& pk,
+                                    const Tensor2& M) {
   RegionMoments mo;
   // In coordinates relative to z the bisector of q is 2 dᵀM y ≤ dᵀMd, d = q − z.
   double px[8] = {0, pj[0] - z[0], pk[0] - z[0]}, py[8] = {0, pj[1] - z[1], pk[1] - z[1]};
@@ -46,7 +49,8 @@ inline RegionMoments clipped_region(const Point2& z, const Point2& pj, const Poi
       if (fp <= 0) tx[nt] = px[q], ty[nt++] = py[q];
       if ((fp < 0) != (fq < 0) && fp != fq) {
         const double s = fp / (fp - fq);
-        if (s > 0 && s < 1) tx[nt] = px[q] + s * (px[r] - px[q]), ty[nt++] = py[q] + s * (py[r] - py[q]);
+        if (s > 0 && s < 1)
+          tx[nt] = px[q] + s * (px[r] - px[q]), ty[nt++] = py[q] + s * (py[r] - py[q]);
       }
     }
     np = nt;
@@ -54,7 +58,8 @@ inline RegionMoments clipped_region(const Point2& z, const Point2& pj, const Poi
     if (np == 0) return mo;
   }
   // The generator (the origin) stays first: fan from it.
-  for (int q = 1; q + 1 < np; ++q) mo.add(px[q] - px[0], py[q] - py[0], px[q + 1] - px[0], py[q + 1] - py[0]);
+  for (int q = 1; q + 1 < np; ++q)
+    mo.add(px[q] - px[0], py[q] - py[0], px[q + 1] - px[0], py[q + 1] - py[0]);
   return mo;
 }
 

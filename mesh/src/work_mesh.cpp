@@ -8,7 +8,6 @@
 
 namespace coadapt::detail {
 
-
 bool in_circumellipse(const Point2& a, const Point2& b, const Point2& c, const Point2& d,
                       const Tensor2& M) {
   const double ax = a[0] - d[0], ay = a[1] - d[1];
@@ -32,7 +31,8 @@ WorkMesh::WorkMesh(const Mesh& mesh, const MetricField& field, const VertexMetri
   kind = mesh.vertex_kinds;
   vmark = mesh.vertex_markers;
   hint.assign(nv, -1);
-  if (carried && static_cast<int>(carried->metric.size()) == nv && static_cast<int>(carried->hint.size()) == nv) {
+  if (carried && static_cast<int>(carried->metric.size()) == nv &&
+      static_cast<int>(carried->hint.size()) == nv) {
     m = carried->metric;
     hint = carried->hint;
   } else {
@@ -92,8 +92,10 @@ WorkMesh::WorkMesh(const Mesh& mesh, const MetricField& field, const VertexMetri
     for (int k = first[a]; k < first[a + 1]; ++k) {
       const int t = around[k];
       const int ia = local(t, a);
-      if (v[t][(ia + 1) % 3] == b) mk[t][(ia + 2) % 3] = mesh.edge_markers[e];
-      else if (v[t][(ia + 2) % 3] == b) mk[t][(ia + 1) % 3] = mesh.edge_markers[e];
+      if (v[t][(ia + 1) % 3] == b)
+        mk[t][(ia + 2) % 3] = mesh.edge_markers[e];
+      else if (v[t][(ia + 2) % 3] == b)
+        mk[t][(ia + 1) % 3] = mesh.edge_markers[e];
     }
   }
   live_vertices_ = nv;
@@ -112,7 +114,8 @@ VertexMetric WorkMesh::live_metric() const {
 void VertexMetric::renumber(const std::vector<int>& new_index) {
   std::vector<Tensor2> m(metric.size());
   std::vector<int> h(hint.size());
-  for (std::size_t a = 0; a < new_index.size(); ++a) m[new_index[a]] = metric[a], h[new_index[a]] = hint[a];
+  for (std::size_t a = 0; a < new_index.size(); ++a)
+    m[new_index[a]] = metric[a], h[new_index[a]] = hint[a];
   metric = std::move(m);
   hint = std::move(h);
 }
@@ -177,11 +180,14 @@ bool WorkMesh::segment_neighbours(int a, int& e1, int& e2) const {
   for (const int t : scratch_) {
     const int i = local(t, a);
     // Edge (a, v[i+1]) is edge i+2; edge (v[i+2], a) is edge i+1.
-    for (const auto& [edge, other] : {std::pair{(i + 2) % 3, (i + 1) % 3}, std::pair{(i + 1) % 3, (i + 2) % 3}}) {
+    for (const auto& [edge, other] :
+         {std::pair{(i + 2) % 3, (i + 1) % 3}, std::pair{(i + 1) % 3, (i + 2) % 3}}) {
       if (mk[t][edge] != vmark[a]) continue;
       const int x = v[t][other];
-      if (e1 < 0) e1 = x;
-      else if (x != e1 && e2 < 0) e2 = x;
+      if (e1 < 0)
+        e1 = x;
+      else if (x != e1 && e2 < 0)
+        e2 = x;
     }
   }
   return e1 >= 0 && e2 >= 0;
@@ -237,7 +243,8 @@ bool WorkMesh::split(int t, int i) {
   const int t2 = nab >= 0 ? nab / 3 : -1, j = nab >= 0 ? nab % 3 : 0;
   const int d = t2 >= 0 ? v[t2][j] : -1;
   const int nad = t2 >= 0 ? nb[t2][(j + 1) % 3] : -1, ndb = t2 >= 0 ? nb[t2][(j + 2) % 3] : -1;
-  const int ead = t2 >= 0 ? mk[t2][(j + 1) % 3] : kNone, edb = t2 >= 0 ? mk[t2][(j + 2) % 3] : kNone;
+  const int ead = t2 >= 0 ? mk[t2][(j + 1) % 3] : kNone,
+            edb = t2 >= 0 ? mk[t2][(j + 2) % 3] : kNone;
 
   // The metric midpoint: where the metric length from a is half the edge's,
   // with the length density interpolated linearly between the endpoints.
@@ -326,8 +333,10 @@ bool WorkMesh::collapse(int a, int b, double max_length, double min_quality_rati
   ring_b.erase(std::unique(ring_b.begin(), ring_b.end()), ring_b.end());
   int common = 0;
   for (std::size_t i = 0, j = 0; i < ring_a.size() && j < ring_b.size();) {
-    if (ring_a[i] < ring_b[j]) ++i;
-    else if (ring_a[i] > ring_b[j]) ++j;
+    if (ring_a[i] < ring_b[j])
+      ++i;
+    else if (ring_a[i] > ring_b[j])
+      ++j;
     else {
       if (ring_a[i] != b) ++common;
       ++i;

@@ -33,7 +33,7 @@ struct VertexMetric {
 };
 
 class WorkMesh {
-public:
+ public:
   /// \pre mesh.check().ok; vertex metrics (and location hints) are
   /// `*carried` when given (one per vertex), else sampled from `field`.
   WorkMesh(const Mesh& mesh, const MetricField& field, const VertexMetric* carried = nullptr);
@@ -110,7 +110,7 @@ public:
   int epoch = 1;
   OpStats stats;
 
-private:
+ private:
   int new_triangle();
   int new_vertex(const Point2& x, const Tensor2& metric, int hint_from);
   void touch(int a) { touched[a] = epoch; }

@@ -45,13 +45,13 @@ namespace coadapt {
 /// Silences std::cerr for its lifetime (deal.II's muParser wrapper prints
 /// parse errors there before throwing; coadapt reports them in one line).
 class SilenceCerr {
-public:
+ public:
   SilenceCerr() : old_(std::cerr.rdbuf(sink_.rdbuf())) {}
   ~SilenceCerr() { std::cerr.rdbuf(old_); }
   SilenceCerr(const SilenceCerr&) = delete;
   SilenceCerr& operator=(const SilenceCerr&) = delete;
 
-private:
+ private:
   std::ostringstream sink_;
   std::streambuf* old_;
 };

@@ -3,7 +3,6 @@
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
-
 #include <chrono>
 #include <cmath>
 
@@ -37,9 +36,8 @@ void run_cg(Solver& cg, const RowMat& A, const Eigen::VectorXd& b, Eigen::Vector
   report.solve_s = seconds_since(t);
   report.iterations = static_cast<int>(cg.iterations());
   const double rel = cg.error();
-  report.convergence_factor =
-      report.iterations > 0 ? std::pow(rel, 1.0 / report.iterations) : 0.0;
-  report.status = cg.info() == Eigen::Success ? SolveStatus::Converged
+  report.convergence_factor = report.iterations > 0 ? std::pow(rel, 1.0 / report.iterations) : 0.0;
+  report.status = cg.info() == Eigen::Success         ? SolveStatus::Converged
                   : cg.info() == Eigen::NoConvergence ? SolveStatus::NotConverged
                                                       : SolveStatus::Breakdown;
 }
@@ -86,11 +84,13 @@ void solve_eigen(const CsrMatrix& csr, const std::vector<double>& b_in, std::vec
       x = ldlt.solve(b);
       report.solve_s = seconds_since(t);
       report.iterations = 1;
-      report.status = ldlt.info() == Eigen::Success ? SolveStatus::Converged : SolveStatus::Breakdown;
+      report.status =
+          ldlt.info() == Eigen::Success ? SolveStatus::Converged : SolveStatus::Breakdown;
       report.parameters["method"] = "simplicial-ldlt";
       break;
     }
-    case SolverType::AmgPcg: COADAPT_VERIFY(false, "AMG is not an Eigen solver");
+    case SolverType::AmgPcg:
+      COADAPT_VERIFY(false, "AMG is not an Eigen solver");
   }
   Eigen::Map<Eigen::VectorXd>(x_in.data(), csr.n_rows) = x;
 }

@@ -47,11 +47,13 @@ inline std::uint64_t edge_key(unsigned a, unsigned b) {
 
 /// A scalar function of the problem as a deal.II Function.
 class ScalarFunction : public Function<2> {
-public:
+ public:
   explicit ScalarFunction(std::function<double(const Point2&)> f) : f_(std::move(f)) {}
-  double value(const Point<2>& p, const unsigned int = 0) const override { return f_(to_point2(p)); }
+  double value(const Point<2>& p, const unsigned int = 0) const override {
+    return f_(to_point2(p));
+  }
 
-private:
+ private:
   std::function<double(const Point2&)> f_;
 };
 
@@ -78,8 +80,8 @@ struct FeProblem::Impl {
 };
 
 FeProblem::FeProblem(const Mesh& mesh, const Problem& problem, const FeOptions& options) {
-  COADAPT_CHECK(options.degree == 1 || options.degree == 2, "Discretization/degree = ",
-                options.degree, " is not supported (1 or 2)");
+  COADAPT_CHECK(options.degree == 1 || options.degree == 2,
+                "Discretization/degree = ", options.degree, " is not supported (1 or 2)");
   const auto start = Clock::now();
   const auto check = mesh.check();
   COADAPT_CHECK(check.ok, "FE discretisation: invalid mesh: ", check.message);
@@ -88,7 +90,8 @@ FeProblem::FeProblem(const Mesh& mesh, const Problem& problem, const FeOptions& 
   auto& d = *impl_;
 
   std::vector<Point<2>> vertices(mesh.n_vertices());
-  for (int v = 0; v < mesh.n_vertices(); ++v) vertices[v] = Point<2>(mesh.points[v][0], mesh.points[v][1]);
+  for (int v = 0; v < mesh.n_vertices(); ++v)
+    vertices[v] = Point<2>(mesh.points[v][0], mesh.points[v][1]);
   std::vector<CellData<2>> cells(mesh.n_triangles(), CellData<2>(3));
   for (int t = 0; t < mesh.n_triangles(); ++t) {
     for (int i = 0; i < 3; ++i) cells[t].vertices[i] = static_cast<unsigned>(mesh.triangles[t][i]);
@@ -108,7 +111,8 @@ FeProblem::FeProblem(const Mesh& mesh, const Problem& problem, const FeOptions& 
   for (const auto& cell : d.tria.active_cell_iterators()) {
     for (const auto f : cell->face_indices()) {
       if (!cell->face(f)->at_boundary()) continue;
-      const auto it = marker_of.find(edge_key(cell->face(f)->vertex_index(0), cell->face(f)->vertex_index(1)));
+      const auto it =
+          marker_of.find(edge_key(cell->face(f)->vertex_index(0), cell->face(f)->vertex_index(1)));
       COADAPT_VERIFY(it != marker_of.end(), "boundary face without a marker");
       COADAPT_CHECK(it->second >= 0, "boundary marker ", it->second, " must be >= 0");
       cell->face(f)->set_boundary_id(static_cast<types::boundary_id>(it->second));
@@ -173,14 +177,16 @@ void FeProblem::assemble() {
       for (unsigned i = 0; i < n; ++i) {
         const double phi_i = fv.shape_value(i, q);
         for (unsigned j = 0; j <= i; ++j)
-          cell_matrix(i, j) += (k_grad[i] * fv.shape_grad(j, q) + c * phi_i * fv.shape_value(j, q)) * jxw;
+          cell_matrix(i, j) +=
+              (k_grad[i] * fv.shape_grad(j, q) + c * phi_i * fv.shape_value(j, q)) * jxw;
         cell_rhs(i) += f * phi_i * jxw;
       }
     }
     for (unsigned i = 0; i < n; ++i)
       for (unsigned j = i + 1; j < n; ++j) cell_matrix(i, j) = cell_matrix(j, i);
     for (const auto face : cell->face_indices()) {
-      if (!cell->face(face)->at_boundary() || !problem.is_neumann(static_cast<int>(cell->face(face)->boundary_id())))
+      if (!cell->face(face)->at_boundary() ||
+          !problem.is_neumann(static_cast<int>(cell->face(face)->boundary_id())))
         continue;
       ffv.reinit(cell, face);
       for (unsigned q = 0; q < face_quadrature.size(); ++q) {
@@ -258,7 +264,8 @@ namespace {
 std::vector<types::global_dof_index> vertex_dofs(const DoFHandler<2>& dof, int n_vertices) {
   std::vector<types::global_dof_index> out(n_vertices, numbers::invalid_dof_index);
   for (const auto& cell : dof.active_cell_iterators())
-    for (const auto v : cell->vertex_indices()) out[cell->vertex_index(v)] = cell->vertex_dof_index(v, 0);
+    for (const auto v : cell->vertex_indices())
+      out[cell->vertex_index(v)] = cell->vertex_dof_index(v, 0);
   return out;
 }
 }  // namespace
@@ -269,7 +276,8 @@ std::vector<double> FeProblem::vertex_values() const {
   const auto dofs = vertex_dofs(d.dof, d.mesh.n_vertices());
   std::vector<double> out(dofs.size());
   for (std::size_t a = 0; a < dofs.size(); ++a) {
-    COADAPT_VERIFY(dofs[a] != numbers::invalid_dof_index, "vertex ", a, " without a degree of freedom");
+    COADAPT_VERIFY(dofs[a] != numbers::invalid_dof_index, "vertex ", a,
+                   " without a degree of freedom");
     out[a] = d.solution_vec[dofs[a]];
   }
   return out;
@@ -286,7 +294,8 @@ NodalField FeProblem::nodal_field() const {
     for (const auto& cell : d.dof.active_cell_iterators())
       for (const auto e : cell->face_indices()) {
         const auto face = cell->face(e);
-        std::array<int, 2> key{static_cast<int>(face->vertex_index(0)), static_cast<int>(face->vertex_index(1))};
+        std::array<int, 2> key{static_cast<int>(face->vertex_index(0)),
+                               static_cast<int>(face->vertex_index(1))};
         if (key[0] > key[1]) std::swap(key[0], key[1]);
         const auto it = std::lower_bound(edges.begin(), edges.end(), key);
         COADAPT_VERIFY(it != edges.end() && *it == key, "cell edge missing from unique_edges");
@@ -309,7 +318,8 @@ void FeProblem::set_initial_guess(const std::function<double(const Point2&)>& f)
   const auto vertex_dof = vertex_dofs(d.dof, nv);
   std::vector<double> v(d.dof.n_dofs(), 0.0);
   for (int a = 0; a < nv; ++a) {
-    COADAPT_VERIFY(vertex_dof[a] != numbers::invalid_dof_index, "vertex ", a, " without a degree of freedom");
+    COADAPT_VERIFY(vertex_dof[a] != numbers::invalid_dof_index, "vertex ", a,
+                   " without a degree of freedom");
     v[vertex_dof[a]] = f(d.mesh.points[a]);
   }
   if (d.fe.degree == 2) {

@@ -30,7 +30,8 @@ int coarsen_type(const std::string& s) {
   if (s == "PMIS") return 8;
   if (s == "Falgout") return 6;
   if (s == "CLJP") return 0;
-  throw InputError("Solver/amg coarsening: unknown value '" + s + "' (HMIS | PMIS | Falgout | CLJP)");
+  throw InputError("Solver/amg coarsening: unknown value '" + s +
+                   "' (HMIS | PMIS | Falgout | CLJP)");
 }
 int interp_type(const std::string& s) {
   if (s == "ext+i") return 6;
@@ -80,12 +81,13 @@ struct Solvers {
 /// sizes: the energy-norm estimate of `LinearSolverOptions::energy_tolerance`
 /// needs s_j = α_j (r_j, z_j) = ‖x_{j+1} − x_j‖²_A of every step. The
 /// iteration is Hypre's (the same preconditioner call, z cleared first).
-void pcg_with_energy_estimate(HYPRE_ParCSRMatrix A, HYPRE_ParVector b, HYPRE_ParVector x, HYPRE_Solver amg,
-                              MPI_Comm comm, int ilower, int iupper, const LinearSolverOptions& options,
-                              SolveReport& report) {
+void pcg_with_energy_estimate(HYPRE_ParCSRMatrix A, HYPRE_ParVector b, HYPRE_ParVector x,
+                              HYPRE_Solver amg, MPI_Comm comm, int ilower, int iupper,
+                              const LinearSolverOptions& options, SolveReport& report) {
   IJVector ir, iz, ip, iq;
   HYPRE_ParVector r = nullptr, z = nullptr, p = nullptr, q = nullptr;
-  for (auto [v, out] : {std::pair{&ir, &r}, std::pair{&iz, &z}, std::pair{&ip, &p}, std::pair{&iq, &q}}) {
+  for (auto [v, out] :
+       {std::pair{&ir, &r}, std::pair{&iz, &z}, std::pair{&ip, &p}, std::pair{&iq, &q}}) {
     v->create(comm, ilower, iupper);
     HYPRE_IJVectorAssemble(v->v);
     HYPRE_IJVectorGetObject(v->v, reinterpret_cast<void**>(out));
@@ -150,9 +152,11 @@ void pcg_with_energy_estimate(HYPRE_ParCSRMatrix A, HYPRE_ParVector b, HYPRE_Par
   report.iterations = its;
   const double rel = b_norm > 0 ? r_norm.back() / b_norm : 0.0;
   report.convergence_factor = its > 0 ? std::pow(rel, 1.0 / its) : 0.0;
-  if (its >= 2 && r_norm[its - 2] > 0) report.asymptotic_factor = std::sqrt(r_norm[its] / r_norm[its - 2]);
+  if (its >= 2 && r_norm[its - 2] > 0)
+    report.asymptotic_factor = std::sqrt(r_norm[its] / r_norm[its - 2]);
   report.energy_error_estimate = energy_estimate();
-  if (report.status != SolveStatus::Breakdown && !std::isfinite(rel)) report.status = SolveStatus::Breakdown;
+  if (report.status != SolveStatus::Breakdown && !std::isfinite(rel))
+    report.status = SolveStatus::Breakdown;
 }
 
 }  // namespace

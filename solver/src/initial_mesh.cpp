@@ -12,7 +12,8 @@ namespace coadapt {
 namespace {
 
 bool ends_with(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
 }  // namespace
@@ -32,7 +33,8 @@ Mesh initial_mesh(const ProblemFile& file) {
     return triangulate(domain, options);
   } catch (const InputError& e) {
     // Name the file and the domain (triangulate knows neither).
-    throw InputError(detail::concat(file.path.empty() ? "problem" : file.path, ": Problem/domain '", spec, "': ", e.what()));
+    throw InputError(detail::concat(file.path.empty() ? "problem" : file.path, ": Problem/domain '",
+                                    spec, "': ", e.what()));
   }
 }
 

@@ -39,7 +39,8 @@ SolveReport solve_linear(const CsrMatrix& A, const std::vector<double>& b, std::
   COADAPT_CHECK(options.tolerance > 0 && options.max_iterations > 0,
                 "linear solver: tolerance and max iterations must be positive");
   COADAPT_CHECK(options.energy_tolerance >= 0 && std::isfinite(options.energy_tolerance),
-                "linear solver: energy tolerance must be finite and >= 0, not ", options.energy_tolerance);
+                "linear solver: energy tolerance must be finite and >= 0, not ",
+                options.energy_tolerance);
   if (static_cast<int>(x.size()) != A.n_rows) x.assign(A.n_rows, 0.0);
 
   SolveReport report;
@@ -67,10 +68,14 @@ SolveReport solve_linear(const CsrMatrix& A, const std::vector<double>& b, std::
   // best result there is, and it is what the caller gets.
   const std::vector<double> x0 = x;
   switch (options.type) {
-    case SolverType::AmgPcg: solve_hypre_amg_pcg(A, b, x, options, report); break;
+    case SolverType::AmgPcg:
+      solve_hypre_amg_pcg(A, b, x, options, report);
+      break;
     case SolverType::CgJacobi:
     case SolverType::CgIc:
-    case SolverType::Direct: solve_eigen(A, b, x, options, report); break;
+    case SolverType::Direct:
+      solve_eigen(A, b, x, options, report);
+      break;
   }
 
   if (!std::all_of(x.begin(), x.end(), [](double v) { return std::isfinite(v); })) {

@@ -32,7 +32,8 @@ enum class Kind { Text, Double, Integer, Selection, Bool };
 /// text (its default is the text of a default-constructed ProblemFile's:
 /// the option structs' in-class defaults are the only defaults).
 struct Binding {
-  std::function<void(ProblemFile&, const std::string&)> apply;  ///< from a value its pattern accepted
+  std::function<void(ProblemFile&, const std::string&)>
+      apply;  ///< from a value its pattern accepted
   std::function<std::string(const ProblemFile&)> text;
 };
 
@@ -59,7 +60,9 @@ std::string to_text(SolverType v) { return to_string(v); }
 
 void assign(std::string& m, const std::string& v) { m = v; }
 void assign(double& m, const std::string& v) { m = std::strtod(v.c_str(), nullptr); }
-void assign(int& m, const std::string& v) { m = static_cast<int>(std::strtol(v.c_str(), nullptr, 10)); }
+void assign(int& m, const std::string& v) {
+  m = static_cast<int>(std::strtol(v.c_str(), nullptr, 10));
+}
 void assign(bool& m, const std::string& v) { m = v == "true" || v == "yes"; }
 void assign(SolverType& m, const std::string& v) { m = parse_solver_type(v); }
 
@@ -79,149 +82,156 @@ const std::vector<Entry>& entries() {
     auto add = [&](Entry e) { t.push_back(std::move(e)); };
     // Problem
     add({"Problem", "domain", Kind::Text, 0, 0, nullptr,
-         "square(x0,x1,y0,y1) | lshape | square_with_hole(x0,x1,y0,y1,hx0,hx1,hy0,hy1) | FILE.poly | FILE.mesh | FILE.msh",
-         bind([](PF& f) -> auto& { return f.problem.domain; })});
+         "square(x0,x1,y0,y1) | lshape | square_with_hole(x0,x1,y0,y1,hx0,hx1,hy0,hy1) | FILE.poly "
+         "| FILE.mesh | FILE.msh",
+         bind([](PF & f) -> auto& { return f.problem.domain; })});
     add({"Problem", "constants", Kind::Text, 0, 0, nullptr,
          "name=value list usable in every expression (values may use earlier constants and pi)",
-         bind([](PF& f) -> auto& { return f.problem.constants; })});
+         bind([](PF & f) -> auto& { return f.problem.constants; })});
     add({"Problem", "diffusion", Kind::Text, 0, 0, nullptr,
          "K: one expression (isotropic) or K11; K12; K22 (SPD tensor), muParser syntax in x, y",
-         bind([](PF& f) -> auto& { return f.problem.diffusion; })});
+         bind([](PF & f) -> auto& { return f.problem.diffusion; })});
     add({"Problem", "reaction", Kind::Text, 0, 0, nullptr, "reaction coefficient c >= 0",
-         bind([](PF& f) -> auto& { return f.problem.reaction; })});
+         bind([](PF & f) -> auto& { return f.problem.reaction; })});
     add({"Problem", "rhs", Kind::Text, 0, 0, nullptr, "right-hand side f",
-         bind([](PF& f) -> auto& { return f.problem.rhs; })});
+         bind([](PF & f) -> auto& { return f.problem.rhs; })});
     add({"Problem", "exact solution", Kind::Text, 0, 0, nullptr,
          "exact solution u (empty when unknown): enables error norms and rates",
-         bind([](PF& f) -> auto& { return f.problem.exact_solution; })});
+         bind([](PF & f) -> auto& { return f.problem.exact_solution; })});
     add({"Problem", "exact gradient", Kind::Text, 0, 0, nullptr,
          "ux; uy (optional; otherwise differentiated numerically from the exact solution)",
-         bind([](PF& f) -> auto& { return f.problem.exact_gradient; })});
+         bind([](PF & f) -> auto& { return f.problem.exact_gradient; })});
     add({"Problem", "dirichlet markers", Kind::Text, 0, 0, nullptr,
          "all | none | comma list of boundary markers with Dirichlet data",
-         bind([](PF& f) -> auto& { return f.problem.dirichlet_markers; })});
+         bind([](PF & f) -> auto& { return f.problem.dirichlet_markers; })});
     add({"Problem", "dirichlet value", Kind::Text, 0, 0, nullptr,
          "Dirichlet data g (default: the exact solution, or 0 without one)",
-         bind([](PF& f) -> auto& { return f.problem.dirichlet_value; })});
+         bind([](PF & f) -> auto& { return f.problem.dirichlet_value; })});
     add({"Problem", "neumann markers", Kind::Text, 0, 0, nullptr,
-         "comma list of boundary markers with Neumann data (others without Dirichlet data get K grad u . n = 0)",
-         bind([](PF& f) -> auto& { return f.problem.neumann_markers; })});
+         "comma list of boundary markers with Neumann data (others without Dirichlet data get K "
+         "grad u . n = 0)",
+         bind([](PF & f) -> auto& { return f.problem.neumann_markers; })});
     add({"Problem", "neumann value", Kind::Text, 0, 0, nullptr, "Neumann data K grad u . n",
-         bind([](PF& f) -> auto& { return f.problem.neumann_value; })});
+         bind([](PF & f) -> auto& { return f.problem.neumann_value; })});
     add({"Problem", "solution bounds", Kind::Text, 0, 0, nullptr,
          "lo, hi: bounds the exact solution obeys (maximum principle); u_h outside them is counted",
-         bind([](PF& f) -> auto& { return f.problem.solution_bounds; })});
+         bind([](PF & f) -> auto& { return f.problem.solution_bounds; })});
     // Discretization
     add({"Discretization", "degree", Kind::Selection, 0, 0, "1|2",
          "polynomial degree of the FE_SimplexP Lagrange element",
-         bind([](PF& f) -> auto& { return f.discretization.degree; })});
+         bind([](PF & f) -> auto& { return f.discretization.degree; })});
     // Mesh
     add({"Mesh", "initial size", Kind::Double, 0, inf, nullptr,
          "longest edge of the initial CGAL quality mesh (> 0)",
-         bind([](PF& f) -> auto& { return f.mesh.initial_size; })});
+         bind([](PF & f) -> auto& { return f.mesh.initial_size; })});
     // Adaptation
     add({"Adaptation", "cycles", Kind::Integer, 1, 100, nullptr,
          "number of cycles (solve: cycle k has k uniform refinements)",
-         bind([](PF& f) -> auto& { return f.adaptation.cycles; })});
+         bind([](PF & f) -> auto& { return f.adaptation.cycles; })});
     add({"Adaptation", "initial complexity", Kind::Double, 0, inf, nullptr,
          "target vertex count of the first adapted mesh",
-         bind([](PF& f) -> auto& { return f.adaptation.initial_complexity; })});
+         bind([](PF & f) -> auto& { return f.adaptation.initial_complexity; })});
     add({"Adaptation", "complexity growth", Kind::Double, 1, inf, nullptr,
          "factor of the target vertex count from one cycle to the next",
-         bind([](PF& f) -> auto& { return f.adaptation.complexity_growth; })});
+         bind([](PF & f) -> auto& { return f.adaptation.complexity_growth; })});
     add({"Adaptation", "norm", Kind::Selection, 0, 0, "L2|H1|Linf",
-         "error norm the metric is optimal for", bind([](PF& f) -> auto& { return f.adaptation.norm; })});
-    add({"Adaptation", "hessian recovery", Kind::Selection, 0, 0,
-         "least-squares|l2-projection", "Hessian recovery method",
-         bind([](PF& f) -> auto& { return f.adaptation.hessian_recovery; })});
+         "error norm the metric is optimal for",
+         bind([](PF & f) -> auto& { return f.adaptation.norm; })});
+    add({"Adaptation", "hessian recovery", Kind::Selection, 0, 0, "least-squares|l2-projection",
+         "Hessian recovery method",
+         bind([](PF & f) -> auto& { return f.adaptation.hessian_recovery; })});
     add({"Adaptation", "h min", Kind::Double, 0, inf, nullptr, "smallest edge length",
-         bind([](PF& f) -> auto& { return f.adaptation.h_min; })});
+         bind([](PF & f) -> auto& { return f.adaptation.h_min; })});
     add({"Adaptation", "h max", Kind::Double, 0, inf, nullptr, "largest edge length",
-         bind([](PF& f) -> auto& { return f.adaptation.h_max; })});
+         bind([](PF & f) -> auto& { return f.adaptation.h_max; })});
     add({"Adaptation", "max anisotropy", Kind::Double, 1, inf, nullptr,
          "largest ratio of the metric's principal sizes",
-         bind([](PF& f) -> auto& { return f.adaptation.max_anisotropy; })});
+         bind([](PF & f) -> auto& { return f.adaptation.max_anisotropy; })});
     add({"Adaptation", "gradation", Kind::Double, 1, inf, nullptr,
          "largest growth of the size per unit metric length",
-         bind([](PF& f) -> auto& { return f.adaptation.gradation; })});
+         bind([](PF & f) -> auto& { return f.adaptation.gradation; })});
     add({"Adaptation", "estimator", Kind::Selection, 0, 0, "zz|residual",
          "error estimator reported as the estimate (both are computed)",
-         bind([](PF& f) -> auto& { return f.adaptation.estimator; })});
+         bind([](PF & f) -> auto& { return f.adaptation.estimator; })});
     add({"Adaptation", "gradient recovery", Kind::Selection, 0, 0, "ppr|averaging",
          "recovered gradient of the ZZ estimator: polynomial-preserving fit or ZZ patch averaging",
-         bind([](PF& f) -> auto& { return f.adaptation.gradient_recovery; })});
+         bind([](PF & f) -> auto& { return f.adaptation.gradient_recovery; })});
     add({"Adaptation", "acvt iterations", Kind::Integer, 0, 1000, nullptr,
          "ACVT (L-BFGS) iterations after remeshing each cycle",
-         bind([](PF& f) -> auto& { return f.adaptation.acvt_iterations; })});
+         bind([](PF & f) -> auto& { return f.adaptation.acvt_iterations; })});
     add({"Adaptation", "exact count tolerance", Kind::Double, 0, 0.25, nullptr,
-         "when a cycle's mesh ends within this share of its target count, split or collapse edges to exactly "
+         "when a cycle's mesh ends within this share of its target count, split or collapse edges "
+         "to exactly "
          "the target (0: counts as they come)",
-         bind([](PF& f) -> auto& { return f.adaptation.exact_count_tolerance; })});
+         bind([](PF & f) -> auto& { return f.adaptation.exact_count_tolerance; })});
     // Co-adaptation
     add({"Co-adaptation", "enabled", Kind::Bool, 0, 0, nullptr,
          "feed solver cost back into the mesh (false: error-driven metric only)",
-         bind([](PF& f) -> auto& { return f.coadaptation.enabled; })});
+         bind([](PF & f) -> auto& { return f.coadaptation.enabled; })});
     add({"Co-adaptation", "target iterations", Kind::Integer, 1, 100000, nullptr,
          "AMG-PCG iteration count the policy aims at",
-         bind([](PF& f) -> auto& { return f.coadaptation.target_iterations; })});
+         bind([](PF & f) -> auto& { return f.coadaptation.target_iterations; })});
     add({"Co-adaptation", "initial alignment", Kind::Double, 0, 1, nullptr,
          "K^-1 alignment weight w of the first adapted mesh (the policy changes it from there)",
-         bind([](PF& f) -> auto& { return f.coadaptation.initial_alignment; })});
+         bind([](PF & f) -> auto& { return f.coadaptation.initial_alignment; })});
     add({"Co-adaptation", "feedback", Kind::Bool, 0, 0, nullptr,
-         "let the policy change the targets from the solver's measurements (false: keep the initial ones; ablation)",
-         bind([](PF& f) -> auto& { return f.coadaptation.feedback; })});
+         "let the policy change the targets from the solver's measurements (false: keep the "
+         "initial ones; ablation)",
+         bind([](PF & f) -> auto& { return f.coadaptation.feedback; })});
     add({"Co-adaptation", "compare", Kind::Bool, 0, 0, nullptr,
          "adapt: also run the error-only loop (into OUTPUT/error-only) for the work-precision plot",
-         bind([](PF& f) -> auto& { return f.coadaptation.compare; })});
+         bind([](PF & f) -> auto& { return f.coadaptation.compare; })});
     add({"Co-adaptation", "min quality", Kind::Double, 0, 1, nullptr,
          "smallest metric element quality the policy accepts before it spends more ACVT iterations",
-         bind([](PF& f) -> auto& { return f.coadaptation.min_quality; })});
+         bind([](PF & f) -> auto& { return f.coadaptation.min_quality; })});
     add({"Co-adaptation", "warm start", Kind::Bool, 0, 0, nullptr,
          "start the solver from the previous cycle's solution (nested iteration)",
-         bind([](PF& f) -> auto& { return f.coadaptation.warm_start; })});
+         bind([](PF & f) -> auto& { return f.coadaptation.warm_start; })});
     add({"Co-adaptation", "stopping share", Kind::Double, 0, 1, nullptr,
-         "balanced stopping: end each AMG-PCG solve once the algebraic error (estimated in the energy norm, "
-         "bounded in the adaptation norm) is at most this share of the discretization error predicted from the "
+         "balanced stopping: end each AMG-PCG solve once the algebraic error (estimated in the "
+         "energy norm, "
+         "bounded in the adaptation norm) is at most this share of the discretization error "
+         "predicted from the "
          "previous cycle (0: solve to Solver/tolerance)",
-         bind([](PF& f) -> auto& { return f.coadaptation.stopping_share; })});
+         bind([](PF & f) -> auto& { return f.coadaptation.stopping_share; })});
     add({"Co-adaptation", "cg diagnostic iterations", Kind::Integer, 0, 10000000, nullptr,
          "iteration limit of the CG-Jacobi diagnostic solve on each cycle's matrix (0: skip it)",
-         bind([](PF& f) -> auto& { return f.coadaptation.cg_diagnostic_iterations; })});
+         bind([](PF & f) -> auto& { return f.coadaptation.cg_diagnostic_iterations; })});
     // Solver
     add({"Solver", "type", Kind::Selection, 0, 0, "amg-pcg|cg-jacobi|cg-ic|direct",
-         "linear solver: Hypre BoomerAMG-PCG, Eigen CG with Jacobi or incomplete Cholesky, sparse direct",
-         bind([](PF& f) -> auto& { return f.solver.type; })});
+         "linear solver: Hypre BoomerAMG-PCG, Eigen CG with Jacobi or incomplete Cholesky, sparse "
+         "direct",
+         bind([](PF & f) -> auto& { return f.solver.type; })});
     add({"Solver", "tolerance", Kind::Double, 0, 1, nullptr,
          "relative residual ||b - Ax|| / ||b|| to reach",
-         bind([](PF& f) -> auto& { return f.solver.tolerance; })});
-    add({"Solver", "max iterations", Kind::Integer, 1, 10000000, nullptr,
-         "iteration limit", bind([](PF& f) -> auto& { return f.solver.max_iterations; })});
+         bind([](PF & f) -> auto& { return f.solver.tolerance; })});
+    add({"Solver", "max iterations", Kind::Integer, 1, 10000000, nullptr, "iteration limit",
+         bind([](PF & f) -> auto& { return f.solver.max_iterations; })});
     add({"Solver", "amg strong threshold", Kind::Double, 0, 1, nullptr,
          "BoomerAMG strength threshold",
-         bind([](PF& f) -> auto& { return f.solver.amg.strong_threshold; })});
+         bind([](PF & f) -> auto& { return f.solver.amg.strong_threshold; })});
     add({"Solver", "amg coarsening", Kind::Selection, 0, 0, "HMIS|PMIS|Falgout|CLJP",
-         "BoomerAMG coarsening",
-         bind([](PF& f) -> auto& { return f.solver.amg.coarsening; })});
-    add({"Solver", "amg interpolation", Kind::Selection, 0, 0,
-         "ext+i|classical|standard|ext", "BoomerAMG interpolation",
-         bind([](PF& f) -> auto& { return f.solver.amg.interpolation; })});
+         "BoomerAMG coarsening", bind([](PF & f) -> auto& { return f.solver.amg.coarsening; })});
+    add({"Solver", "amg interpolation", Kind::Selection, 0, 0, "ext+i|classical|standard|ext",
+         "BoomerAMG interpolation",
+         bind([](PF & f) -> auto& { return f.solver.amg.interpolation; })});
     add({"Solver", "amg pmax", Kind::Integer, 0, 100, nullptr,
          "BoomerAMG interpolation truncation: elements per row (0: none)",
-         bind([](PF& f) -> auto& { return f.solver.amg.p_max; })});
+         bind([](PF & f) -> auto& { return f.solver.amg.p_max; })});
     add({"Solver", "amg smoother", Kind::Selection, 0, 0,
          "hybrid-sym-gs|l1-sym-gs|l1-jacobi|jacobi", "BoomerAMG smoother (symmetric, for PCG)",
-         bind([](PF& f) -> auto& { return f.solver.amg.smoother; })});
+         bind([](PF & f) -> auto& { return f.solver.amg.smoother; })});
     add({"Solver", "amg aggressive levels", Kind::Integer, 0, 10, nullptr,
          "BoomerAMG levels of aggressive coarsening",
-         bind([](PF& f) -> auto& { return f.solver.amg.aggressive_levels; })});
+         bind([](PF & f) -> auto& { return f.solver.amg.aggressive_levels; })});
     add({"Solver", "amg sweeps", Kind::Integer, 1, 10, nullptr,
          "BoomerAMG smoother sweeps per level",
-         bind([](PF& f) -> auto& { return f.solver.amg.sweeps; })});
+         bind([](PF & f) -> auto& { return f.solver.amg.sweeps; })});
     // Output
     add({"Output", "vtu", Kind::Bool, 0, 0, nullptr, "write cycle-K.vtu files",
-         bind([](PF& f) -> auto& { return f.output.vtu; })});
-    add({"Output", "plots", Kind::Bool, 0, 0, nullptr,
-         "write convergence.svg and mesh-K.svg", bind([](PF& f) -> auto& { return f.output.plots; })});
+         bind([](PF & f) -> auto& { return f.output.vtu; })});
+    add({"Output", "plots", Kind::Bool, 0, 0, nullptr, "write convergence.svg and mesh-K.svg",
+         bind([](PF & f) -> auto& { return f.output.plots; })});
     return t;
   }();
   return table;
@@ -236,12 +246,17 @@ const Entry* find_entry(const std::string& section, const std::string& key) {
 /// The pattern an entry's values must match, as messages name it.
 std::string pattern_text(const Entry& e) {
   switch (e.kind) {
-    case Kind::Text: return "any text";
+    case Kind::Text:
+      return "any text";
     case Kind::Double:
-      return detail::concat("a real number in [", e.lo, ", ", e.hi >= inf ? std::string("inf)") : detail::concat(e.hi, "]"));
-    case Kind::Integer: return detail::concat("an integer in [", e.lo, ", ", e.hi, "]");
-    case Kind::Selection: return std::string("one of ") + e.selection;
-    case Kind::Bool: return "true|false";
+      return detail::concat("a real number in [", e.lo, ", ",
+                            e.hi >= inf ? std::string("inf)") : detail::concat(e.hi, "]"));
+    case Kind::Integer:
+      return detail::concat("an integer in [", e.lo, ", ", e.hi, "]");
+    case Kind::Selection:
+      return std::string("one of ") + e.selection;
+    case Kind::Bool:
+      return "true|false";
   }
   return "";
 }
@@ -250,7 +265,8 @@ std::string pattern_text(const Entry& e) {
 /// decide: a whole number in range, one of the choices, true/false/yes/no.
 bool matches(const Entry& e, const std::string& v) {
   switch (e.kind) {
-    case Kind::Text: return true;
+    case Kind::Text:
+      return true;
     case Kind::Double: {
       std::istringstream in(v);
       double d;
@@ -270,7 +286,8 @@ bool matches(const Entry& e, const std::string& v) {
         if (c == v) return true;
       return false;
     }
-    case Kind::Bool: return v == "true" || v == "false" || v == "yes" || v == "no";
+    case Kind::Bool:
+      return v == "true" || v == "false" || v == "yes" || v == "no";
   }
   return false;
 }
@@ -278,14 +295,16 @@ bool matches(const Entry& e, const std::string& v) {
 /// Every entry's value as text, keyed "Section/key": the defaults, then what
 /// the file and the overrides set, each checked against its pattern.
 class Values {
-public:
+ public:
   Values() {
     for (const auto& e : entries()) values_[path(e)] = e.default_value();
   }
   /// Sets an entry; `where` prefixes the messages ("file:line: ").
-  void set(const std::string& where, const std::string& section, const std::string& key, const std::string& value) {
+  void set(const std::string& where, const std::string& section, const std::string& key,
+           const std::string& value) {
     const Entry* e = find_entry(section, key);
-    COADAPT_CHECK(e, where, "No entry with name <", key, "> was declared in the subsection <", section, ">");
+    COADAPT_CHECK(e, where, "No entry with name <", key, "> was declared in the subsection <",
+                  section, ">");
     const std::string v = trim(value);
     COADAPT_CHECK(matches(*e, v), where, "The entry value ", v, " for the entry named ", key,
                   " does not match the given pattern: ", pattern_text(*e));
@@ -295,7 +314,7 @@ public:
 
   static std::string path(const Entry& e) { return std::string(e.section) + "/" + e.key; }
 
-private:
+ private:
   std::map<std::string, std::string> values_;
 };
 
@@ -337,11 +356,13 @@ void parse_prm(Values& values, std::istream& in, const std::string& name) {
       in_section = false;
     } else if (word == "set") {
       const auto eq = rest.find('=');
-      COADAPT_CHECK(eq != std::string::npos, where, "expected 'set key = value', found '", text, "'");
+      COADAPT_CHECK(eq != std::string::npos, where, "expected 'set key = value', found '", text,
+                    "'");
       COADAPT_CHECK(in_section, where, "'set' outside a subsection");
       values.set(where, section, trim(rest.substr(0, eq)), rest.substr(eq + 1));
     } else {
-      throw InputError(detail::concat(where, "expected 'subsection', 'set' or 'end', found '", text, "'"));
+      throw InputError(
+          detail::concat(where, "expected 'subsection', 'set' or 'end', found '", text, "'"));
     }
   }
   COADAPT_CHECK(!in_section, name, ": subsection <", section, "> has no 'end'");
@@ -357,11 +378,13 @@ void parse_json(Values& values, std::istream& in, const std::string& name) {
   }
   COADAPT_CHECK(j.is_object(), name, ": expected an object of subsections");
   for (const auto& [section, keys] : j.items()) {
-    COADAPT_CHECK(is_section(section) && keys.is_object(), name, ": There is no subsection with name <", section, ">");
+    COADAPT_CHECK(is_section(section) && keys.is_object(), name,
+                  ": There is no subsection with name <", section, ">");
     for (const auto& [key, value] : keys.items()) {
-      COADAPT_CHECK(value.is_string() || value.is_number() || value.is_boolean(), name, ": ", section, "/", key,
-                    ": expected a string, a number or a boolean");
-      values.set(name + ": ", section, key, value.is_string() ? value.get<std::string>() : value.dump());
+      COADAPT_CHECK(value.is_string() || value.is_number() || value.is_boolean(), name, ": ",
+                    section, "/", key, ": expected a string, a number or a boolean");
+      values.set(name + ": ", section, key,
+                 value.is_string() ? value.get<std::string>() : value.dump());
     }
   }
 }
@@ -395,8 +418,8 @@ ProblemFile extract(const Values& values, const std::string& name) {
                 " must be > 0");
   COADAPT_CHECK(f.adaptation.h_min < f.adaptation.h_max, where("Adaptation/h min"), " = ",
                 f.adaptation.h_min, " must be smaller than h max = ", f.adaptation.h_max);
-  COADAPT_CHECK(f.adaptation.initial_complexity > 0, where("Adaptation/initial complexity"),
-                " = ", f.adaptation.initial_complexity, " must be > 0");
+  COADAPT_CHECK(f.adaptation.initial_complexity > 0, where("Adaptation/initial complexity"), " = ",
+                f.adaptation.initial_complexity, " must be > 0");
   COADAPT_CHECK(f.adaptation.initial_complexity <= 5e7, where("Adaptation/initial complexity"),
                 " = ", f.adaptation.initial_complexity, " exceeds the limit 5e7 vertices");
   COADAPT_CHECK(f.solver.tolerance > 0, where("Solver/tolerance"), " = ", f.solver.tolerance,
@@ -473,7 +496,8 @@ ProblemFile parse_problem_text(const std::string& text, const std::string& name,
 
 std::vector<std::pair<std::string, std::string>> parameter_values(const ProblemFile& file) {
   std::vector<std::pair<std::string, std::string>> values;
-  for (const auto& e : entries()) values.emplace_back(std::string(e.section) + "/" + e.key, e.binding.text(file));
+  for (const auto& e : entries())
+    values.emplace_back(std::string(e.section) + "/" + e.key, e.binding.text(file));
   return values;
 }
 
@@ -491,13 +515,22 @@ std::string parameter_documentation() {
     }
     std::string range;
     switch (e.kind) {
-      case Kind::Text: range = "text"; break;
-      case Kind::Double:
-        range = detail::concat("real in [", e.lo, ", ", e.hi >= inf ? std::string("inf)") : detail::concat(e.hi, "]"));
+      case Kind::Text:
+        range = "text";
         break;
-      case Kind::Integer: range = detail::concat("integer in [", e.lo, ", ", e.hi, "]"); break;
-      case Kind::Selection: range = std::string("one of ") + e.selection; break;
-      case Kind::Bool: range = "true|false"; break;
+      case Kind::Double:
+        range = detail::concat("real in [", e.lo, ", ",
+                               e.hi >= inf ? std::string("inf)") : detail::concat(e.hi, "]"));
+        break;
+      case Kind::Integer:
+        range = detail::concat("integer in [", e.lo, ", ", e.hi, "]");
+        break;
+      case Kind::Selection:
+        range = std::string("one of ") + e.selection;
+        break;
+      case Kind::Bool:
+        range = "true|false";
+        break;
     }
     out << "  # " << e.doc << "\n  # range: " << range << "\n  set " << e.key << " = "
         << e.default_value() << "\n";

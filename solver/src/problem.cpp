@@ -139,7 +139,9 @@ std::array<double, 2> Problem::exact_gradient(const Point2& p) const {
   }
   return g;
 }
-bool Problem::is_neumann(int marker) const { return impl_->neumann_markers.markers.count(marker) > 0; }
+bool Problem::is_neumann(int marker) const {
+  return impl_->neumann_markers.markers.count(marker) > 0;
+}
 bool Problem::is_dirichlet(int marker) const {
   const auto& d = impl_->dirichlet_markers;
   if (is_neumann(marker)) return false;
@@ -150,12 +152,15 @@ void Problem::check_markers(const Mesh& mesh) const {
   const std::set<int> present(mesh.edge_markers.begin(), mesh.edge_markers.end());
   auto check = [&](const MarkerSet& s, const char* key) {
     for (const int m : s.markers)
-      COADAPT_CHECK(present.count(m), "Problem/", key, ": the mesh has no boundary marker ", m,
-                    " (its markers: ", [&] {
-                      std::string l;
-                      for (const int p : present) l += (l.empty() ? "" : ",") + std::to_string(p);
-                      return l;
-                    }(), ")");
+      COADAPT_CHECK(
+          present.count(m), "Problem/", key, ": the mesh has no boundary marker ", m,
+          " (its markers: ",
+          [&] {
+            std::string l;
+            for (const int p : present) l += (l.empty() ? "" : ",") + std::to_string(p);
+            return l;
+          }(),
+          ")");
   };
   check(impl_->dirichlet_markers, "dirichlet markers");
   check(impl_->neumann_markers, "neumann markers");

@@ -25,7 +25,8 @@ ProblemFile suite_problem(const std::string& name, std::vector<std::string> sets
 }  // namespace
 
 TEST(Loop, PoissonAdaptsAtTheOptimalRatesWithAccurateEstimates) {
-  const ProblemFile f = suite_problem("poisson", {"Adaptation/cycles=6", "Adaptation/initial complexity=200"});
+  const ProblemFile f =
+      suite_problem("poisson", {"Adaptation/cycles=6", "Adaptation/initial complexity=200"});
   StudyOptions o;
   o.output_dir = test::temp_dir().string();
   const StudyReport r = run_adaptive_study(f, o);
@@ -84,7 +85,8 @@ TEST(Loop, InterleavedComparisonEqualsSeparateRuns) {
   const std::vector<std::string> sets{"Adaptation/cycles=4", "Adaptation/initial complexity=300"};
   auto eo_sets = sets;
   eo_sets.push_back("Co-adaptation/enabled=false");
-  const ProblemFile co = suite_problem("smooth-aniso", sets), eo = suite_problem("smooth-aniso", eo_sets);
+  const ProblemFile co = suite_problem("smooth-aniso", sets),
+                    eo = suite_problem("smooth-aniso", eo_sets);
   StudyOptions o;
   o.write_cycle_files = false;
   auto untimed = [](StudyReport r) {
@@ -95,7 +97,8 @@ TEST(Loop, InterleavedComparisonEqualsSeparateRuns) {
     return to_csv(r);
   };
   const auto [co_i, eo_i] = run_adaptive_comparison(co, o, eo, o);
-  const std::string co_csv = untimed(run_adaptive_study(co, o)), eo_csv = untimed(run_adaptive_study(eo, o));
+  const std::string co_csv = untimed(run_adaptive_study(co, o)),
+                    eo_csv = untimed(run_adaptive_study(eo, o));
   EXPECT_EQ(untimed(co_i), co_csv);
   EXPECT_EQ(untimed(eo_i), eo_csv);
   EXPECT_NE(co_csv, eo_csv);  // the co-adapted loop does differ
@@ -105,7 +108,8 @@ TEST(Loop, InterleavedComparisonEqualsSeparateRuns) {
 }
 
 TEST(Loop, SameInputGivesIdenticalTablesAndMeshes) {
-  const ProblemFile f = suite_problem("smooth-aniso", {"Adaptation/cycles=4", "Adaptation/initial complexity=300"});
+  const ProblemFile f =
+      suite_problem("smooth-aniso", {"Adaptation/cycles=4", "Adaptation/initial complexity=300"});
   std::string csv[2], mesh[2];
   for (int run = 0; run < 2; ++run) {
     StudyOptions o;
@@ -141,13 +145,15 @@ TEST(Loop, KelloggKeepsItsInterfacesAndRefinesAtTheSingularity) {
   ASSERT_EQ(r.cycles.size(), 5u);
   double r_min_initial = 0;
   for (std::size_t k = 0; k < r.cycles.size(); ++k) {
-    const Mesh m = read_mesh((std::filesystem::path(o.output_dir) / ("cycle-" + std::to_string(k) + ".mesh")).string());
+    const Mesh m = read_mesh(
+        (std::filesystem::path(o.output_dir) / ("cycle-" + std::to_string(k) + ".mesh")).string());
     double length = 0;
     for (std::size_t e = 0; e < m.edges.size(); ++e) {
       if (m.edge_markers[e] != 5) continue;
       const Point2& a = m.points[m.edges[e][0]];
       const Point2& b = m.points[m.edges[e][1]];
-      EXPECT_TRUE((a[0] == 0 && b[0] == 0) || (a[1] == 0 && b[1] == 0)) << "cycle " << k << " edge " << e;
+      EXPECT_TRUE((a[0] == 0 && b[0] == 0) || (a[1] == 0 && b[1] == 0))
+          << "cycle " << k << " edge " << e;
       length += std::hypot(b[0] - a[0], b[1] - a[1]);
     }
     EXPECT_NEAR(length, 4.0, 1e-12) << "cycle " << k;
@@ -216,7 +222,8 @@ TEST(Loop, BalancedStoppingSavesIterationsAndKeepsTheError) {
       const auto& f = full.cycles[k];
       // (Each cycle records the targets it decided for the next.)
       const PolicyNumbers &pb = *balanced.cycles[k - 1].policy, &pf = *full.cycles[k - 1].policy;
-      const bool targets = pb.a_max == pf.a_max && pb.alignment == pf.alignment && pb.k_delaunay == pf.k_delaunay;
+      const bool targets =
+          pb.a_max == pf.a_max && pb.alignment == pf.alignment && pb.k_delaunay == pf.k_delaunay;
       if (!targets) break;
       ++same;
       EXPECT_NEAR(*b.error_L2, *f.error_L2, 0.05 * *f.error_L2) << name << " cycle " << k;

@@ -8,8 +8,8 @@
 #include <sstream>
 
 #include "coadapt/adapt/adaptive_loop.hpp"
-#include "coadapt/adapt/policy.hpp"
 #include "coadapt/adapt/convergence_table.hpp"
+#include "coadapt/adapt/policy.hpp"
 #include "coadapt/adapt/recovery.hpp"
 #include "coadapt/mesh/io.hpp"
 #include "coadapt/solver/parameters.hpp"
@@ -18,7 +18,9 @@
 using namespace coadapt;
 
 namespace {
-ProblemFile file_with(const std::vector<std::string>& sets = {}) { return parse_problem_text("", "t.prm", sets); }
+ProblemFile file_with(const std::vector<std::string>& sets = {}) {
+  return parse_problem_text("", "t.prm", sets);
+}
 
 SolverObservation observe(int its, double rho, int violations = 0, double aniso = 2) {
   SolverObservation o;
@@ -70,7 +72,8 @@ TEST(Policy, FastCyclesRelaxAndSlowOnesUndoTheRelaxation) {
   q.update(observe(25, 0.4));
   EXPECT_EQ(q.amg().aggressive_levels, 0);
   q.update(observe(5, 0.01));
-  EXPECT_EQ(q.amg().aggressive_levels, 0) << "aggressive coarsening failed once (over the target): not again";
+  EXPECT_EQ(q.amg().aggressive_levels, 0)
+      << "aggressive coarsening failed once (over the target): not again";
   const auto on = q.update(observe(8, 0.1));
   EXPECT_NE(on.text.find("on target"), std::string::npos) << on.text;
 
@@ -100,7 +103,8 @@ TEST(Policy, UnalignedAnisotropicOperatorOnTheInitialMeshAlignsAhead) {
   CoadaptationPolicy p(file_with(), 1000.0);
   const auto d = p.update(observe(13, 0.147, 721));
   EXPECT_NE(d.text.find("on target"), std::string::npos) << d.text;
-  EXPECT_NE(d.text.find("K^-1 alignment 0 -> 1 before the iterations grow"), std::string::npos) << d.text;
+  EXPECT_NE(d.text.find("K^-1 alignment 0 -> 1 before the iterations grow"), std::string::npos)
+      << d.text;
   EXPECT_DOUBLE_EQ(p.shape().alignment, 1.0);
   EXPECT_DOUBLE_EQ(p.amg().strong_threshold, 0.5);
   EXPECT_DOUBLE_EQ(d.numbers.alignment.value(), 1.0);
@@ -170,7 +174,7 @@ TEST(Policy, ErrorGuardWatchesEveryEstimateGiven) {
   ASSERT_DOUBLE_EQ(p.shape().alignment, 1.0);
   auto o2 = observe(8, 0.05, 600);
   o2.n_dofs = 2000;
-  o2.estimate = 0.49 / 4;             // the residual: better
+  o2.estimate = 0.49 / 4;              // the residual: better
   o2.estimate_zz_energy = 0.14 * 1.3;  // ZZ: 1.3·√2 worse, scaled
   const auto d = p.update(o2);
   EXPECT_NE(d.text.find("error guard"), std::string::npos) << d.text;
@@ -231,7 +235,8 @@ TEST(Policy, ErrorGuardInL2NeedsBothL2EstimatesToGrow) {
     o2.estimate_interpolation_l2 = interpolation_grew ? 2.267e-3 * 0.6 : 5.942e-4;
     const auto d = p.update(o2);
     EXPECT_NEAR(d.numbers.scaled_estimate_ratio.value(), 2 * 1.297 / 1.478, 1e-12);
-    EXPECT_NEAR(d.numbers.scaled_interpolation_ratio.value(), 2 * o2.estimate_interpolation_l2.value() / 2.267e-3, 1e-12);
+    EXPECT_NEAR(d.numbers.scaled_interpolation_ratio.value(),
+                2 * o2.estimate_interpolation_l2.value() / 2.267e-3, 1e-12);
     if (interpolation_grew) {  // 1.2 and 1.75: the smaller, 1.2, is a growth
       EXPECT_NE(d.text.find("error guard: a_max back to"), std::string::npos) << d.text;
       EXPECT_NEAR(p.shape().max_anisotropy, 50 * std::sqrt(2.0), 1e-9);
@@ -264,12 +269,15 @@ TEST(Policy, BalancedStopsSwitchOnAggressiveCoarseningAndJudgeItOnTheIterationsD
   CoadaptationPolicy p(file_with({"Co-adaptation/initial alignment=1"}), 1000.0);
   const auto on = p.update(balanced(5, 9, 30));
   EXPECT_EQ(p.amg().aggressive_levels, 1) << on.text;
-  EXPECT_NE(on.text.find("balanced stop after 5 its: AMG aggressive coarsening on"), std::string::npos) << on.text;
+  EXPECT_NE(on.text.find("balanced stop after 5 its: AMG aggressive coarsening on"),
+            std::string::npos)
+      << on.text;
   const double a_max = p.shape().max_anisotropy;
   // Its counts, extrapolated to the tolerance, double (30 > T = 15): judged
   // on the 12 done instead, and no mesh step.
   const auto kept = p.update(balanced(12, 30, 30));
-  EXPECT_NE(kept.text.find("on target with aggressive coarsening (12 its done <= 20)"), std::string::npos)
+  EXPECT_NE(kept.text.find("on target with aggressive coarsening (12 its done <= 20)"),
+            std::string::npos)
       << kept.text;
   EXPECT_EQ(p.amg().aggressive_levels, 1);
   EXPECT_DOUBLE_EQ(p.shape().max_anisotropy, a_max);
@@ -277,10 +285,12 @@ TEST(Policy, BalancedStopsSwitchOnAggressiveCoarseningAndJudgeItOnTheIterationsD
   EXPECT_DOUBLE_EQ(kept.numbers.iterations_done.value(), 12);
   // 12 → 17 would reach 22 next cycle: off before it does, not again.
   const auto off = p.update(balanced(17, 40, 30));
-  EXPECT_NE(off.text.find("slow with aggressive coarsening (17 its done, growing; limit 20)"), std::string::npos)
+  EXPECT_NE(off.text.find("slow with aggressive coarsening (17 its done, growing; limit 20)"),
+            std::string::npos)
       << off.text;
   EXPECT_EQ(p.amg().aggressive_levels, 0);
-  EXPECT_DOUBLE_EQ(p.shape().max_anisotropy, a_max) << "the count was aggressive coarsening's: no mesh step";
+  EXPECT_DOUBLE_EQ(p.shape().max_anisotropy, a_max)
+      << "the count was aggressive coarsening's: no mesh step";
   p.update(balanced(5, 9, 30));
   EXPECT_EQ(p.amg().aggressive_levels, 0) << "failed once: not again";
 
@@ -304,7 +314,8 @@ TEST(Policy, ASecondSmootherSweepIsJudgedByItsPriceOnTheNextCycle) {
   // 14 iterations at 1.6 the price each are 22.4 of the 20 before: back to one.
   const auto judged = p.update(full(14));
   EXPECT_EQ(p.amg().sweeps, 1) << judged.text;
-  EXPECT_NE(judged.text.find("second smoother sweep did not pay (14 its x 1.6 >= 20 before)"), std::string::npos)
+  EXPECT_NE(judged.text.find("second smoother sweep did not pay (14 its x 1.6 >= 20 before)"),
+            std::string::npos)
       << judged.text;
   EXPECT_DOUBLE_EQ(judged.numbers.second_sweep_priced_iterations.value(), 1.6 * 14);
   EXPECT_DOUBLE_EQ(judged.numbers.second_sweep_iterations_before.value(), 20);
@@ -320,4 +331,3 @@ TEST(Policy, ASecondSmootherSweepIsJudgedByItsPriceOnTheNextCycle) {
   EXPECT_EQ(kept.text.find("did not pay"), std::string::npos) << kept.text;
   EXPECT_DOUBLE_EQ(kept.numbers.second_sweep_priced_iterations.value(), 1.6 * 12);
 }
-

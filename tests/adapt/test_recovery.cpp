@@ -55,7 +55,8 @@ Mesh without_marker(const Mesh& m, int marker) {
   plain.edges.clear();
   plain.edge_markers.clear();
   for (std::size_t e = 0; e < m.edges.size(); ++e)
-    if (m.edge_markers[e] != marker) plain.edges.push_back(m.edges[e]), plain.edge_markers.push_back(m.edge_markers[e]);
+    if (m.edge_markers[e] != marker)
+      plain.edges.push_back(m.edges[e]), plain.edge_markers.push_back(m.edge_markers[e]);
   return plain;
 }
 
@@ -65,7 +66,8 @@ TEST(Recovery, LeastSquaresHessianIsExactForQuadratics) {
   const Mesh mesh = cdt_mesh();
   const MeshTopology topo(mesh);
   // u = 3x² − 2xy + 5y² + x − y: H = [[6, −2], [−2, 10]] everywhere.
-  const auto u = nodal(topo, 1, [](double x, double y) { return 3 * x * x - 2 * x * y + 5 * y * y + x - y; });
+  const auto u =
+      nodal(topo, 1, [](double x, double y) { return 3 * x * x - 2 * x * y + 5 * y * y + x - y; });
   const auto H = recover_hessian(topo, u, HessianRecovery::LeastSquares);
   for (int v = 0; v < mesh.n_vertices(); ++v) {
     EXPECT_NEAR(H[v].m11, 6, 1e-7) << "vertex " << v;
@@ -86,12 +88,14 @@ TEST(Recovery, InterfacesCutTheHessianPatches) {
     return (m.points[tri[0]][0] + m.points[tri[1]][0] + m.points[tri[2]][0]) / 3;
   };
   const int left = centroid_x(0) < 0.5 ? topo.side(0) : 1 - topo.side(0);
-  for (int t = 0; t < m.n_triangles(); ++t) EXPECT_EQ(topo.side(t) == left, centroid_x(t) < 0.5) << t;
+  for (int t = 0; t < m.n_triangles(); ++t)
+    EXPECT_EQ(topo.side(t) == left, centroid_x(t) < 0.5) << t;
   // u = |x − 0.5| + 2x²: curvature 4 in x on both sides, a kink between them.
   const auto f = [](double x, double y) { return std::abs(x - 0.5) + 2 * x * x + 0 * y; };
   const auto H = recover_hessian(topo, nodal(topo, 1, f), HessianRecovery::LeastSquares);
   double worst = 0;
-  for (const auto& h : H) worst = std::max({worst, std::abs(h.m11 - 4), std::abs(h.m12), std::abs(h.m22)});
+  for (const auto& h : H)
+    worst = std::max({worst, std::abs(h.m11 - 4), std::abs(h.m12), std::abs(h.m22)});
   EXPECT_LT(worst, 1e-8);
   // The same mesh without its interface: one side, and the kink looks like
   // a curvature of order 1/h next to x = 0.5.
@@ -168,7 +172,8 @@ TEST(Recovery, P2FieldEvaluationAndCubicFitAreExact) {
     EXPECT_NEAR(H.m22, 1, 1e-8);
   }
   // u = x³ − 2x²y + y³: u_xxx = 6, u_xxy = −4, u_xyy = 0, u_yyy = 6.
-  const auto c = nodal(topo, 2, [](double x, double y) { return x * x * x - 2 * x * x * y + y * y * y; });
+  const auto c =
+      nodal(topo, 2, [](double x, double y) { return x * x * x - 2 * x * x * y + y * y * y; });
   const auto T = recover_third_derivatives(topo, c);
   for (int v = 0; v < mesh.n_vertices(); ++v) {
     EXPECT_NEAR(T[v][0], 6, 1e-6);
@@ -249,7 +254,8 @@ TEST(ErrorMetric, LpShapeExponentsAndNormalisation) {
   for (const auto& p : mesh.points) m.tensors.push_back(from_sizes(0.1 + p[0], 0.02 + p[1], 0.3));
   normalise_to_vertices(mesh, m, 5000, 1e-6, 1, 1e4);
   EXPECT_NEAR(expected_vertices_with_boundary(mesh, m), 5000, 0.01 * 5000);
-  EXPECT_LT(expected_vertices(complexity(mesh, m)), 0.99 * 5000);  // the boundary's share is off the interior
+  EXPECT_LT(expected_vertices(complexity(mesh, m)),
+            0.99 * 5000);  // the boundary's share is off the interior
   for (const auto& t : m.tensors) EXPECT_TRUE(is_spd(t));
   EXPECT_INPUT_ERROR(normalise_to_vertices(mesh, m, 100, 0.5, 0.1, 10), "h min");
 }
@@ -260,7 +266,8 @@ TEST(ErrorMetric, CubicErrorModelContainsEveryDirection) {
   ASSERT_TRUE(is_spd(M) || M.det() >= 0);
   for (int i = 0; i < 180; ++i) {
     const double th = M_PI * i / 180, c = std::cos(th), s = std::sin(th);
-    const double d = t[0] * c * c * c + 3 * t[1] * c * c * s + 3 * t[2] * c * s * s + t[3] * s * s * s;
+    const double d =
+        t[0] * c * c * c + 3 * t[1] * c * c * s + 3 * t[2] * c * s * s + t[3] * s * s * s;
     EXPECT_GE(M.quad(c, s), 0.97 * std::pow(std::abs(d), 2.0 / 3.0)) << "direction " << th;
   }
 }
@@ -273,9 +280,11 @@ TEST(ErrorMetric, DiffusionShapeAndAlignment) {
   const auto e = eigen(S);
   EXPECT_NEAR(std::sqrt(e.lambda1 / e.lambda2), std::sqrt(1000.0), 1e-6);
   EXPECT_LT(S.quad(1, 1), S.quad(1, -1));  // long along (1, 1)
-  EXPECT_NEAR(eigen(diffusion_shape(K, 0.5, 1e4)).lambda1 / eigen(diffusion_shape(K, 0.5, 1e4)).lambda2,
-              std::sqrt(1000.0), 1e-6);
-  EXPECT_NEAR(diffusion_shape(K, 1.0, 4).quad(1, 1) * 16, diffusion_shape(K, 1.0, 4).quad(1, -1), 1e-9);
+  EXPECT_NEAR(
+      eigen(diffusion_shape(K, 0.5, 1e4)).lambda1 / eigen(diffusion_shape(K, 0.5, 1e4)).lambda2,
+      std::sqrt(1000.0), 1e-6);
+  EXPECT_NEAR(diffusion_shape(K, 1.0, 4).quad(1, 1) * 16, diffusion_shape(K, 1.0, 4).quad(1, -1),
+              1e-9);
   EXPECT_INPUT_ERROR(diffusion_shape({1, 2, 1}, 1, 10), "not symmetric positive definite");
 
   const Mesh mesh = cdt_mesh(0.2);
@@ -293,5 +302,6 @@ TEST(ErrorMetric, DiffusionShapeAndAlignment) {
     EXPECT_LT(m.tensors[v].quad(1, 1), m.tensors[v].quad(1, -1));
   }
   const auto e2 = eigen(m.tensors[0]);
-  EXPECT_NEAR(std::sqrt(e2.lambda1 / e2.lambda2), std::pow(1000.0, 0.25), 1e-6);  // circle ∩ equal-area ellipse
+  EXPECT_NEAR(std::sqrt(e2.lambda1 / e2.lambda2), std::pow(1000.0, 0.25),
+              1e-6);  // circle ∩ equal-area ellipse
 }

@@ -5,26 +5,28 @@
 //   bench_foundation [--h 0.0063] [--refinements 2] [--repeat 2] [--json FILE]
 //
 // Prints a table and a JSON object; it asserts nothing (benchmarks are not tests).
-#include <algorithm>
 #include <HYPRE.h>
 #include <HYPRE_krylov.h>
 #include <HYPRE_parcsr_ls.h>
 #include <mpi.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <string>
 
-#include "coadapt/mesh/resources.hpp"
 #include "coadapt/mesh/domain.hpp"
+#include "coadapt/mesh/resources.hpp"
 #include "coadapt/solver/fe_problem.hpp"
 #include "coadapt/solver/mpi.hpp"
 
 using namespace coadapt;
 using Clock = std::chrono::steady_clock;
-static double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+static double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 struct RawResult {
   double setup_s, solve_s;
@@ -80,7 +82,8 @@ static RawResult raw_hypre(const CsrMatrix& A, const std::vector<double>& b, dou
   HYPRE_PCGSetTol(pcg, tol);
   HYPRE_PCGSetMaxIter(pcg, 1000);
   HYPRE_PCGSetTwoNorm(pcg, 1);
-  HYPRE_PCGSetPrecond(pcg, (HYPRE_PtrToSolverFcn)HYPRE_BoomerAMGSolve, (HYPRE_PtrToSolverFcn)HYPRE_BoomerAMGSetup, amg);
+  HYPRE_PCGSetPrecond(pcg, (HYPRE_PtrToSolverFcn)HYPRE_BoomerAMGSolve,
+                      (HYPRE_PtrToSolverFcn)HYPRE_BoomerAMGSetup, amg);
   HYPRE_ParCSRPCGSetup(pcg, par, pb, px);
   r.setup_s = since(t);
   t = Clock::now();
@@ -106,12 +109,17 @@ int main(int argc, char** argv) {
   std::string json;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--h" && i + 1 < argc) h = std::stod(argv[++i]);
-    else if (a == "--refinements" && i + 1 < argc) refinements = std::stoi(argv[++i]);
-    else if (a == "--repeat" && i + 1 < argc) repeat = std::stoi(argv[++i]);
-    else if (a == "--json" && i + 1 < argc) json = argv[++i];
+    if (a == "--h" && i + 1 < argc)
+      h = std::stod(argv[++i]);
+    else if (a == "--refinements" && i + 1 < argc)
+      refinements = std::stoi(argv[++i]);
+    else if (a == "--repeat" && i + 1 < argc)
+      repeat = std::stoi(argv[++i]);
+    else if (a == "--json" && i + 1 < argc)
+      json = argv[++i];
     else {
-      std::fprintf(stderr, "usage: bench_foundation [--h H] [--refinements R] [--repeat N] [--json FILE]\n");
+      std::fprintf(
+          stderr, "usage: bench_foundation [--h H] [--refinements R] [--repeat N] [--json FILE]\n");
       return 1;
     }
   }
@@ -175,28 +183,43 @@ int main(int argc, char** argv) {
 
   const int n = fe.n_dofs();
   if (mpi_rank() == 0) {
-    std::printf("coadapt foundation benchmark: P1 Poisson on (0,1)^2, %d DoFs, %d triangles, %d rank(s)\n",
-                n, mesh.n_triangles(), mpi_size());
-    std::printf("  mesh: CGAL CDT + Delaunay refinement (h=%g, %d vertices) %.3f s; %d uniform refinements %.3f s\n",
-                h, cdt_vertices, cdt_s, refinements, refine_s);
-    std::printf("  FE set-up (deal.II triangulation, DoFs, constraints, sparsity) %.3f s\n", fe_setup_s);
+    std::printf(
+        "coadapt foundation benchmark: P1 Poisson on (0,1)^2, %d DoFs, %d triangles, %d rank(s)\n",
+        n, mesh.n_triangles(), mpi_size());
+    std::printf(
+        "  mesh: CGAL CDT + Delaunay refinement (h=%g, %d vertices) %.3f s; %d uniform refinements "
+        "%.3f s\n",
+        h, cdt_vertices, cdt_s, refinements, refine_s);
+    std::printf("  FE set-up (deal.II triangulation, DoFs, constraints, sparsity) %.3f s\n",
+                fe_setup_s);
     std::printf("  assembly %.3f s (%.3f us per DoF)\n", assemble_s, 1e6 * assemble_s / n);
-    std::printf("  AMG-PCG to 1e-10, coadapt: setup %.3f s + solve %.3f s, %d iterations\n", c_setup, c_solve, c_its);
-    std::printf("  AMG-PCG to 1e-10, raw Hypre: setup %.3f s + solve %.3f s, %d iterations\n", r_setup, r_solve, r_its);
-    std::printf("  ratio coadapt / raw Hypre (setup+solve, best of %d): %.3f (target <= 1.2)\n", repeat,
-                best_coadapt / best_raw);
-    std::printf("  written-out PCG (balanced stop's, energy stop off): setup %.3f s + solve %.3f s, %d iterations; "
-                "per iteration / Hypre PCG's: %.3f\n",
-                o_setup, o_solve, o_its, (o_solve / std::max(1, o_its)) / (c_solve / std::max(1, c_its)));
-    std::printf("  error integration (L2 + H1, Witherden-Vincent, degree 2p+3) %.3f s: L2 %.3e, H1 %.3e\n", error_s, e.L2, e.H1);
+    std::printf("  AMG-PCG to 1e-10, coadapt: setup %.3f s + solve %.3f s, %d iterations\n",
+                c_setup, c_solve, c_its);
+    std::printf("  AMG-PCG to 1e-10, raw Hypre: setup %.3f s + solve %.3f s, %d iterations\n",
+                r_setup, r_solve, r_its);
+    std::printf("  ratio coadapt / raw Hypre (setup+solve, best of %d): %.3f (target <= 1.2)\n",
+                repeat, best_coadapt / best_raw);
+    std::printf(
+        "  written-out PCG (balanced stop's, energy stop off): setup %.3f s + solve %.3f s, %d "
+        "iterations; "
+        "per iteration / Hypre PCG's: %.3f\n",
+        o_setup, o_solve, o_its, (o_solve / std::max(1, o_its)) / (c_solve / std::max(1, c_its)));
+    std::printf(
+        "  error integration (L2 + H1, Witherden-Vincent, degree 2p+3) %.3f s: L2 %.3e, H1 %.3e\n",
+        error_s, e.L2, e.H1);
     char buf[2048];
-    std::snprintf(buf, sizeof buf,
-                  "{\"n_dofs\": %d, \"n_triangles\": %d, \"cdt_s\": %.4f, \"refine_s\": %.4f, \"fe_setup_s\": %.4f, "
-                  "\"assemble_s\": %.4f, \"assemble_us_per_dof\": %.4f, \"coadapt_setup_s\": %.4f, "
-                  "\"coadapt_solve_s\": %.4f, \"coadapt_iterations\": %d, \"raw_setup_s\": %.4f, \"raw_solve_s\": %.4f, "
-                  "\"raw_iterations\": %d, \"ratio\": %.4f, \"own_pcg_solve_s\": %.4f, \"own_pcg_iterations\": %d, \"error_s\": %.4f, \"error_L2\": %.4e, \"error_H1\": %.4e}\n",
-                  n, mesh.n_triangles(), cdt_s, refine_s, fe_setup_s, assemble_s, 1e6 * assemble_s / n, c_setup,
-                  c_solve, c_its, r_setup, r_solve, r_its, best_coadapt / best_raw, o_solve, o_its, error_s, e.L2, e.H1);
+    std::snprintf(
+        buf, sizeof buf,
+        "{\"n_dofs\": %d, \"n_triangles\": %d, \"cdt_s\": %.4f, \"refine_s\": %.4f, "
+        "\"fe_setup_s\": %.4f, "
+        "\"assemble_s\": %.4f, \"assemble_us_per_dof\": %.4f, \"coadapt_setup_s\": %.4f, "
+        "\"coadapt_solve_s\": %.4f, \"coadapt_iterations\": %d, \"raw_setup_s\": %.4f, "
+        "\"raw_solve_s\": %.4f, "
+        "\"raw_iterations\": %d, \"ratio\": %.4f, \"own_pcg_solve_s\": %.4f, "
+        "\"own_pcg_iterations\": %d, \"error_s\": %.4f, \"error_L2\": %.4e, \"error_H1\": %.4e}\n",
+        n, mesh.n_triangles(), cdt_s, refine_s, fe_setup_s, assemble_s, 1e6 * assemble_s / n,
+        c_setup, c_solve, c_its, r_setup, r_solve, r_its, best_coadapt / best_raw, o_solve, o_its,
+        error_s, e.L2, e.H1);
     std::printf("%s", buf);
     if (!json.empty()) std::ofstream(json) << buf;
   }

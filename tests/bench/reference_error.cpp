@@ -31,8 +31,9 @@ struct P1Solution {
       : mesh(read_mesh(mesh_path)), topo(mesh) {
     const VertexField s = read_medit_sol(sol_path);
     if (s.type != 1 || s.n_vertices() != mesh.n_vertices())
-      throw InputError(detail::concat(sol_path, ": expected one scalar per vertex of ", mesh_path, " (",
-                                      mesh.n_vertices(), "), got ", s.n_vertices(), " of type ", s.type));
+      throw InputError(detail::concat(sol_path, ": expected one scalar per vertex of ", mesh_path,
+                                      " (", mesh.n_vertices(), "), got ", s.n_vertices(),
+                                      " of type ", s.type));
     u.vertex_values = s.values;
   }
   Mesh mesh;
@@ -48,7 +49,9 @@ int main(int argc, char** argv) {
   if (argc > 2 && std::string(argv[1]) == "--diffusion") {
     if (std::sscanf(argv[2], "%lf,%lf,%lf", &K[0], &K[1], &K[2]) != 3 || !(K[0] > 0) ||
         !(K[0] * K[2] - K[1] * K[1] > 0)) {
-      std::fprintf(stderr, "reference_error: --diffusion wants K11,K12,K22 of an SPD tensor, got '%s'\n", argv[2]);
+      std::fprintf(stderr,
+                   "reference_error: --diffusion wants K11,K12,K22 of an SPD tensor, got '%s'\n",
+                   argv[2]);
       return 1;
     }
     energy = true;
@@ -57,7 +60,8 @@ int main(int argc, char** argv) {
   }
   if (argc < 5 || (argc - 1) % 2 != 0) {
     std::fprintf(stderr,
-                 "usage: reference_error [--diffusion K11,K12,K22] REF.mesh REF.sol A.mesh A.sol [B.mesh B.sol ...]\n");
+                 "usage: reference_error [--diffusion K11,K12,K22] REF.mesh REF.sol A.mesh A.sol "
+                 "[B.mesh B.sol ...]\n");
     return 1;
   }
   try {
@@ -70,13 +74,16 @@ int main(int argc, char** argv) {
       int hint = -1;
       for (int t = 0; t < ref.mesh.n_triangles(); ++t) {
         const auto& tri = ref.mesh.triangles[t];
-        const Point2 &a = ref.mesh.points[tri[0]], &b = ref.mesh.points[tri[1]], &c = ref.mesh.points[tri[2]];
+        const Point2 &a = ref.mesh.points[tri[0]], &b = ref.mesh.points[tri[1]],
+                     &c = ref.mesh.points[tri[2]];
         const double area = 0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]));
         for (const auto& q : triangle_quadrature_degree5()) {
-          const Point2 x{q.b[0] * a[0] + q.b[1] * b[0] + q.b[2] * c[0], q.b[0] * a[1] + q.b[1] * b[1] + q.b[2] * c[1]};
+          const Point2 x{q.b[0] * a[0] + q.b[1] * b[0] + q.b[2] * c[0],
+                         q.b[0] * a[1] + q.b[1] * b[1] + q.b[2] * c[1]};
           const PointLocation loc = locator.locate(x, hint);
           hint = loc.triangle;
-          const double e = field_value(ref.topo, ref.u, t, q.b) - field_value(h.topo, h.u, loc.triangle, loc.weights);
+          const double e = field_value(ref.topo, ref.u, t, q.b) -
+                           field_value(h.topo, h.u, loc.triangle, loc.weights);
           const auto gr = field_gradient(ref.topo, ref.u, t, q.b);
           const auto gh = field_gradient(h.topo, h.u, loc.triangle, loc.weights);
           l2 += q.w * area * e * e;
@@ -86,7 +93,8 @@ int main(int argc, char** argv) {
           ref_h1 += q.w * area * (gr[0] * gr[0] + gr[1] * gr[1]);
         }
       }
-      std::printf("%s: %d vertices  L2 %.4e  H1 %.4e", argv[k], h.mesh.n_vertices(), std::sqrt(l2), std::sqrt(h1));
+      std::printf("%s: %d vertices  L2 %.4e  H1 %.4e", argv[k], h.mesh.n_vertices(), std::sqrt(l2),
+                  std::sqrt(h1));
       if (energy) std::printf("  energy %.4e", std::sqrt(en));
       std::printf("  (|u_ref|_H1 %.4e)\n", std::sqrt(ref_h1));
     }

@@ -20,19 +20,23 @@ using namespace coadapt::test;
 
 TEST(Driver, SolveWritesEverythingInterfaceMdLists) {
   const auto dir = test::temp_dir();
-  const Outcome r = run_coadapt(dir, "solve " + problem("poisson") + " --set Adaptation/cycles=3 --output res --json copy.json");
+  const Outcome r =
+      run_coadapt(dir, "solve " + problem("poisson") +
+                           " --set Adaptation/cycles=3 --output res --json copy.json");
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("| cycle | vertices |"), std::string::npos);
-  for (const char* f : {"table.md", "table.csv", "report.json", "convergence.svg", "convergence.png", "cycle-0.mesh", "cycle-0.sol",
-                        "cycle-0.vtu", "cycle-2.mesh", "cycle-2.sol", "cycle-2.vtu", "mesh-2.svg"})
+  for (const char* f : {"table.md", "table.csv", "report.json", "convergence.svg",
+                        "convergence.png", "cycle-0.mesh", "cycle-0.sol", "cycle-0.vtu",
+                        "cycle-2.mesh", "cycle-2.sol", "cycle-2.vtu", "mesh-2.svg"})
     EXPECT_TRUE(fs::exists(dir / "res" / f)) << f;
   EXPECT_TRUE(fs::exists(dir / "copy.json"));
   const auto j = nlohmann::json::parse(slurp(dir / "res" / "report.json"));
   EXPECT_EQ(j["command"], "solve");
   ASSERT_EQ(j["cycles"].size(), 3u);
   const auto& c = j["cycles"][2];
-  for (const char* k : {"cycle", "n_vertices", "n_cells", "n_dofs", "error_L2", "error_H1", "error_energy", "estimate",
-                        "effectivity", "solver", "mesh_quality", "times", "coadaptation"})
+  for (const char* k :
+       {"cycle", "n_vertices", "n_cells", "n_dofs", "error_L2", "error_H1", "error_energy",
+        "estimate", "effectivity", "solver", "mesh_quality", "times", "coadaptation"})
     EXPECT_TRUE(c.contains(k)) << k;
   EXPECT_EQ(c["solver"]["type"], "amg-pcg");
   EXPECT_TRUE(c["solver"]["converged"].get<bool>());
@@ -103,8 +107,9 @@ TEST(Driver, BadInputExitsOneWithOneLine) {
 
 TEST(Driver, SolverFailureExitsTwoAndKeepsResults) {
   const auto dir = test::temp_dir();
-  const Outcome r = run_coadapt(dir, "solve " + problem("poisson") +
-                                 " --set Adaptation/cycles=2 --set 'Solver/max iterations=2' --output res --quiet");
+  const Outcome r = run_coadapt(
+      dir, "solve " + problem("poisson") +
+               " --set Adaptation/cycles=2 --set 'Solver/max iterations=2' --output res --quiet");
   EXPECT_EQ(r.status, 2) << r.err;
   EXPECT_NE(r.err.find("did not converge"), std::string::npos) << r.err;
   const auto j = nlohmann::json::parse(slurp(dir / "res" / "report.json"));
@@ -125,12 +130,14 @@ TEST(Driver, RemeshAndQuality) {
   const auto dir = test::temp_dir();
   ASSERT_EQ(run_coadapt(dir, "mesh " + problem("poisson") + " --out in.mesh").status, 0);
   const std::string size = " --size-expr '0.05; 0.004+2*(0.05-0.004)*abs(y-0.5); 0'";
-  const Outcome r = run_coadapt(dir, "remesh --mesh in.mesh" + size + " --out r/out.mesh --json r.json --quiet");
+  const Outcome r =
+      run_coadapt(dir, "remesh --mesh in.mesh" + size + " --out r/out.mesh --json r.json --quiet");
   ASSERT_EQ(r.status, 0) << r.err;
   for (const char* f : {"r/out.mesh", "r.json"}) EXPECT_TRUE(fs::exists(dir / f)) << f;
   const auto j = nlohmann::json::parse(slurp(dir / "r.json"));
-  for (const char* k : {"n_vertices", "n_triangles", "complexity", "unit_edge_fraction", "edge_length_min",
-                        "edge_length_mean", "edge_length_max", "quality_min", "quality_mean", "inverted", "time_s"})
+  for (const char* k :
+       {"n_vertices", "n_triangles", "complexity", "unit_edge_fraction", "edge_length_min",
+        "edge_length_mean", "edge_length_max", "quality_min", "quality_mean", "inverted", "time_s"})
     EXPECT_TRUE(j.contains(k)) << k;
   EXPECT_EQ(j["inverted"], 0);
   EXPECT_GE(j["unit_edge_fraction"].get<double>(), 0.97);
@@ -142,7 +149,8 @@ TEST(Driver, RemeshAndQuality) {
   const auto jq = nlohmann::json::parse(q.out);
   EXPECT_NEAR(jq["quality_mean"].get<double>(), j["quality_mean"].get<double>(), 1e-9);
   // A target vertex count.
-  const Outcome t = run_coadapt(dir, "remesh --mesh in.mesh" + size + " --vertices 3000 --out t.mesh --json t.json --quiet");
+  const Outcome t = run_coadapt(
+      dir, "remesh --mesh in.mesh" + size + " --vertices 3000 --out t.mesh --json t.json --quiet");
   ASSERT_EQ(t.status, 0) << t.err;
   const auto jt = nlohmann::json::parse(slurp(dir / "t.json"));
   EXPECT_EQ(jt["n_vertices"].get<int>(), 3000) << "exactly the count asked";
@@ -158,7 +166,8 @@ TEST(Driver, RemeshAndQuality) {
     f.values.insert(f.values.end(), {t.m11, t.m12, t.m22});
   }
   write_medit_sol(f, (dir / "m.sol").string());
-  EXPECT_EQ(run_coadapt(dir, "remesh --mesh in.mesh --metric m.sol --out s.mesh --quiet").status, 0);
+  EXPECT_EQ(run_coadapt(dir, "remesh --mesh in.mesh --metric m.sol --out s.mesh --quiet").status,
+            0);
 }
 
 TEST(Driver, RemeshWritesOnlyTheMeshAndTheJsonAskedFor) {
@@ -171,15 +180,21 @@ TEST(Driver, RemeshWritesOnlyTheMeshAndTheJsonAskedFor) {
     return names;
   };
   fs::create_directories(dir / "a");
-  ASSERT_EQ(run_coadapt(dir, "remesh --mesh in.mesh" + size + " --out a/out.mesh --quiet").status, 0);
+  ASSERT_EQ(run_coadapt(dir, "remesh --mesh in.mesh" + size + " --out a/out.mesh --quiet").status,
+            0);
   EXPECT_EQ(listing(dir / "a"), (std::set<std::string>{"out.mesh"}));
   fs::create_directories(dir / "b");
-  ASSERT_EQ(run_coadapt(dir, "remesh --mesh in.mesh" + size + " --out b/out.mesh --json b/r.json --quiet").status, 0);
+  ASSERT_EQ(
+      run_coadapt(dir, "remesh --mesh in.mesh" + size + " --out b/out.mesh --json b/r.json --quiet")
+          .status,
+      0);
   EXPECT_EQ(listing(dir / "b"), (std::set<std::string>{"out.mesh", "r.json"}));
   fs::create_directories(dir / "c");
-  const Outcome c = run_coadapt(dir, "remesh --mesh in.mesh" + size + " --out c/out.mesh --json c/r.json --vtu --svg --quiet");
+  const Outcome c = run_coadapt(dir, "remesh --mesh in.mesh" + size +
+                                         " --out c/out.mesh --json c/r.json --vtu --svg --quiet");
   ASSERT_EQ(c.status, 0) << c.err;
-  EXPECT_EQ(listing(dir / "c"), (std::set<std::string>{"out.mesh", "out.svg", "out.vtu", "r.json"}));
+  EXPECT_EQ(listing(dir / "c"),
+            (std::set<std::string>{"out.mesh", "out.svg", "out.vtu", "r.json"}));
   const auto j = nlohmann::json::parse(slurp(dir / "c" / "r.json"));
   EXPECT_EQ(j["outputs"].size(), 3u);
   EXPECT_EQ(slurp(dir / "c" / "out.vtu").rfind("<?xml", 0), 0u);
@@ -191,11 +206,13 @@ TEST(Driver, BadMetricsAreNamed) {
   ASSERT_EQ(run_coadapt(dir, "mesh " + problem("poisson") + " --out in.mesh").status, 0);
   const Mesh in = read_medit_mesh((dir / "in.mesh").string());
   VertexField bad{3, {}};
-  for (int v = 0; v < in.n_vertices(); ++v) bad.values.insert(bad.values.end(), {1.0, v == 7 ? 5.0 : 0.0, 1.0});
+  for (int v = 0; v < in.n_vertices(); ++v)
+    bad.values.insert(bad.values.end(), {1.0, v == 7 ? 5.0 : 0.0, 1.0});
   write_medit_sol(bad, (dir / "bad.sol").string());
   write_medit_sol({1, {0.1, 0.2}}, (dir / "short.sol").string());
   const std::vector<std::pair<std::string, std::string>> cases = {
-      {"--metric bad.sol", "bad.sol: vertex 8: tensor (1, 5, 1) is not symmetric positive definite"},
+      {"--metric bad.sol",
+       "bad.sol: vertex 8: tensor (1, 5, 1) is not symmetric positive definite"},
       {"--metric short.sol", "short.sol: 2 values for a mesh of"},
       {"--metric-expr '1; 2; 1'", "--metric-expr: tensor (1, 2, 1) at ("},
       {"--metric-expr '1; 0'", "--metric-expr: expected 3 expressions"},
@@ -206,7 +223,8 @@ TEST(Driver, BadMetricsAreNamed) {
   };
   for (const auto& [args, needle] : cases) {
     SCOPED_TRACE(args);
-    const Outcome r = run_coadapt(dir, "remesh --mesh in.mesh " + args + " --out never.mesh --quiet");
+    const Outcome r =
+        run_coadapt(dir, "remesh --mesh in.mesh " + args + " --out never.mesh --quiet");
     EXPECT_EQ(r.status, 1) << r.err;
     EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(dir / "never.mesh"));
@@ -231,11 +249,14 @@ std::string poly(const std::vector<Point2>& v, const std::vector<std::array<int,
                  const std::vector<Point2>& holes = {}) {
   std::ostringstream o;
   o << v.size() << " 2 0 1\n";
-  for (std::size_t i = 0; i < v.size(); ++i) o << i + 1 << ' ' << v[i][0] << ' ' << v[i][1] << " 1\n";
+  for (std::size_t i = 0; i < v.size(); ++i)
+    o << i + 1 << ' ' << v[i][0] << ' ' << v[i][1] << " 1\n";
   o << s.size() << " 1\n";
-  for (std::size_t i = 0; i < s.size(); ++i) o << i + 1 << ' ' << s[i][0] << ' ' << s[i][1] << " 1\n";
+  for (std::size_t i = 0; i < s.size(); ++i)
+    o << i + 1 << ' ' << s[i][0] << ' ' << s[i][1] << " 1\n";
   o << holes.size() << "\n";
-  for (std::size_t i = 0; i < holes.size(); ++i) o << i + 1 << ' ' << holes[i][0] << ' ' << holes[i][1] << "\n";
+  for (std::size_t i = 0; i < holes.size(); ++i)
+    o << i + 1 << ' ' << holes[i][0] << ' ' << holes[i][1] << "\n";
   return o.str();
 }
 
@@ -264,18 +285,25 @@ TEST(Driver, PlanarGraphFaultsAreNamed) {
     return s;
   };
   const std::vector<std::tuple<std::string, std::string, std::string>> cases = {
-      {"cross", poly({{0, 0}, {1, 1}, {1, 0}, {0, 1}}, ring), "segments 1 and 3 cross ((0, 0)-(1, 1) and (1, 0)-(0, 1))"},
-      {"overlap", poly(with(sq, {{0.5, 0}}), plus(ring, {{1, 5}, {5, 2}})), "segments 1 and 5 overlap"},
-      {"duplicate", poly(with(sq, {{1, 1}}), plus(ring, {{3, 5}})), "vertices 3 and 5 coincide at (1, 1)"},
-      {"dangling", poly(with(sq, {{0.5, 0.5}}), plus(ring, {{1, 5}})), "segment 5 ends at vertex 5 (0.5, 0.5) where no other segment continues it (dangling segment"},
+      {"cross", poly({{0, 0}, {1, 1}, {1, 0}, {0, 1}}, ring),
+       "segments 1 and 3 cross ((0, 0)-(1, 1) and (1, 0)-(0, 1))"},
+      {"overlap", poly(with(sq, {{0.5, 0}}), plus(ring, {{1, 5}, {5, 2}})),
+       "segments 1 and 5 overlap"},
+      {"duplicate", poly(with(sq, {{1, 1}}), plus(ring, {{3, 5}})),
+       "vertices 3 and 5 coincide at (1, 1)"},
+      {"dangling", poly(with(sq, {{0.5, 0.5}}), plus(ring, {{1, 5}})),
+       "segment 5 ends at vertex 5 (0.5, 0.5) where no other segment continues it (dangling "
+       "segment"},
       {"unclosed", poly(sq, {{1, 2}, {2, 3}, {3, 4}}), "the boundary is not closed"},
       {"hole", poly(sq, ring, {{2, 2}}), "': hole 1 seed (2, 2) lies outside the domain"},
       // A vertex on no segment, on the interior of segment 2 (the file numbers from 1).
-      {"onsegment", poly(with(sq, {{1, 0.25}}), ring), "vertex 5 (1, 0.25) lies on segment 2 ((1, 0)-(1, 1)) but is not one of its ends"},
+      {"onsegment", poly(with(sq, {{1, 0.25}}), ring),
+       "vertex 5 (1, 0.25) lies on segment 2 ((1, 0)-(1, 1)) but is not one of its ends"},
   };
   for (const auto& [name, text, needle] : cases) {
     test::write_text(dir / (name + ".poly"), text);
-    test::write_text(dir / (name + ".prm"), "subsection Problem\n  set domain = " + name + ".poly\nend\n");
+    test::write_text(dir / (name + ".prm"),
+                     "subsection Problem\n  set domain = " + name + ".poly\nend\n");
     expect_bad_input(dir, "mesh " + name + ".prm --out never", name + ".poly");
     expect_bad_input(dir, "mesh " + name + ".prm --out never", needle);
   }
@@ -285,13 +313,19 @@ TEST(Driver, MeshFaultsAreNamed) {
   const auto dir = test::temp_dir();
   const std::vector<Point2> v = {{0, 0}, {1, 0}, {1, 1}, {0, 1}, {2, 0.5}};
   const std::vector<std::tuple<std::string, std::string, std::string>> cases = {
-      {"inverted", medit2d(v, {{1, 2, 3}, {1, 4, 3}}), "inverted.mesh: invalid mesh: triangle 1 is inverted"},
-      {"degenerate", medit2d({{0, 0}, {1, 0}, {2, 0}, {0, 1}}, {{1, 2, 4}, {2, 3, 4}, {1, 3, 2}}), "is degenerate (collinear vertices"},
-      {"duplicated", medit2d({v[0], v[1], v[2], v[3]}, {{1, 2, 3}, {1, 3, 4}, {3, 1, 2}}), "triangles 0 and 2 are duplicates"},
-      {"fan", medit2d({{0, 0}, {1, 0}, {0.5, 1}, {0.5, -1}, {1.5, 0.5}}, {{1, 2, 3}, {2, 1, 4}, {1, 2, 5}}),
+      {"inverted", medit2d(v, {{1, 2, 3}, {1, 4, 3}}),
+       "inverted.mesh: invalid mesh: triangle 1 is inverted"},
+      {"degenerate", medit2d({{0, 0}, {1, 0}, {2, 0}, {0, 1}}, {{1, 2, 4}, {2, 3, 4}, {1, 3, 2}}),
+       "is degenerate (collinear vertices"},
+      {"duplicated", medit2d({v[0], v[1], v[2], v[3]}, {{1, 2, 3}, {1, 3, 4}, {3, 1, 2}}),
+       "triangles 0 and 2 are duplicates"},
+      {"fan",
+       medit2d({{0, 0}, {1, 0}, {0.5, 1}, {0.5, -1}, {1.5, 0.5}},
+               {{1, 2, 3}, {2, 1, 4}, {1, 2, 5}}),
        "edge (0, 1) is shared by 3 triangles (non-manifold)"},
       {"range", medit2d(v, {{1, 2, 9}}), "range.mesh:12: triangle vertex = 9 outside [1, 5]"},
-      {"text", "MeshVersionFormatted 2\nDimension 2\nVertices\n1\n0 zero 1\n", "text.mesh:5: expected a number (vertex y), found 'zero'"},
+      {"text", "MeshVersionFormatted 2\nDimension 2\nVertices\n1\n0 zero 1\n",
+       "text.mesh:5: expected a number (vertex y), found 'zero'"},
   };
   for (const auto& [name, text, needle] : cases) {
     test::write_text(dir / (name + ".mesh"), text);
@@ -299,21 +333,25 @@ TEST(Driver, MeshFaultsAreNamed) {
   }
   // 3D: a tetrahedron and its mirror image overlap across their common face.
   test::write_text(dir / "overlap3d.mesh",
-                   "MeshVersionFormatted 2\nDimension 3\nVertices\n5\n0 0 0 0\n1 0 0 0\n0 1 0 0\n0 0 1 0\n0.1 0.1 0.5 0\n"
+                   "MeshVersionFormatted 2\nDimension 3\nVertices\n5\n0 0 0 0\n1 0 0 0\n0 1 0 0\n0 "
+                   "0 1 0\n0.1 0.1 0.5 0\n"
                    "Tetrahedra\n2\n1 2 3 4 1\n1 2 3 5 1\nEnd\n");
-  expect_bad_input(dir, "convert overlap3d.mesh never.mesh", "overlap across face (0, 1, 2)", "never.mesh");
+  expect_bad_input(dir, "convert overlap3d.mesh never.mesh", "overlap across face (0, 1, 2)",
+                   "never.mesh");
 }
 
 TEST(Driver, MetricAndExpressionFaultsAreNamed) {
   const auto dir = test::temp_dir();
   ASSERT_EQ(run_coadapt(dir, "mesh " + problem("poisson") + " --out in.mesh").status, 0);
   const int nv = read_medit_mesh((dir / "in.mesh").string()).n_vertices();
-  for (const auto& [name, bad] : std::vector<std::pair<std::string, std::string>>{{"nan", "nan"}, {"inf", "inf"}}) {
+  for (const auto& [name, bad] :
+       std::vector<std::pair<std::string, std::string>>{{"nan", "nan"}, {"inf", "inf"}}) {
     std::ostringstream o;
     o << "MeshVersionFormatted 2\nDimension 2\nSolAtVertices\n" << nv << "\n1 3\n";
     for (int v = 0; v < nv; ++v) o << (v == 4 ? bad : "1") << " 0 1\n";
     test::write_text(dir / (name + ".sol"), o.str());
-    expect_bad_input(dir, "remesh --mesh in.mesh --metric " + name + ".sol --out never.mesh --quiet",
+    expect_bad_input(dir,
+                     "remesh --mesh in.mesh --metric " + name + ".sol --out never.mesh --quiet",
                      name + ".sol:10: vertex 5: solution value is not finite", "never.mesh");
   }
   // Wrong count, 3D metric on a 2D mesh.
@@ -325,9 +363,11 @@ TEST(Driver, MetricAndExpressionFaultsAreNamed) {
                    "m3.sol: a 3D metric (Dimension 3) for a 2D mesh", "never.mesh");
   // Expressions: unparsable, and NaN where evaluated.
   test::write_text(dir / "nan.prm", "subsection Problem\n  set rhs = sqrt(x - 0.5)\nend\n");
-  expect_bad_input(dir, "solve nan.prm --output never", "Problem/rhs: 'sqrt(x - 0.5)' evaluates to NaN at (");
+  expect_bad_input(dir, "solve nan.prm --output never",
+                   "Problem/rhs: 'sqrt(x - 0.5)' evaluates to NaN at (");
   test::write_text(dir / "parse.prm", "subsection Problem\n  set exact solution = x +* y\nend\n");
-  expect_bad_input(dir, "solve parse.prm --output never", "Problem/exact solution: cannot parse 'x +* y'");
+  expect_bad_input(dir, "solve parse.prm --output never",
+                   "Problem/exact solution: cannot parse 'x +* y'");
 }
 
 TEST(Driver, ImpossibleParametersAreRefused) {
@@ -335,21 +375,30 @@ TEST(Driver, ImpossibleParametersAreRefused) {
   test::write_text(dir / "ok.prm", "subsection Adaptation\n  set cycles = 3\nend\n");
   expect_bad_input(dir, "adapt ok.prm --set 'Adaptation/initial complexity=0' --output never",
                    "Adaptation/initial complexity = 0 must be > 0");
-  expect_bad_input(dir, "adapt ok.prm --set 'Adaptation/complexity growth=1e6' --set Adaptation/cycles=8 --output never",
-                   "Adaptation: the last cycle's target (initial complexity × complexity growth^(cycles−1))");
-  expect_bad_input(dir, "adapt ok.prm --set 'Adaptation/h min=0.5' --set 'Adaptation/h max=0.1' --output never",
-                   "Adaptation/h min = 0.5 must be smaller than h max = 0.1");
+  expect_bad_input(
+      dir,
+      "adapt ok.prm --set 'Adaptation/complexity growth=1e6' --set Adaptation/cycles=8 --output "
+      "never",
+      "Adaptation: the last cycle's target (initial complexity × complexity growth^(cycles−1))");
+  expect_bad_input(
+      dir, "adapt ok.prm --set 'Adaptation/h min=0.5' --set 'Adaptation/h max=0.1' --output never",
+      "Adaptation/h min = 0.5 must be smaller than h max = 0.1");
   expect_bad_input(dir, "solve ok.prm --set Adaptation/cycles=15 --output never",
                    "Adaptation/cycles: 14 uniform refinements");
   ASSERT_EQ(run_coadapt(dir, "mesh ok.prm --out in.mesh").status, 0);
-  expect_bad_input(dir, "remesh --mesh in.mesh --size-expr '0.1; 0.1; 0' --hmin 0.2 --hmax 0.1 --out never.mesh",
-                   "--hmin 0.2 is larger than --hmax 0.1", "never.mesh");
-  expect_bad_input(dir, "remesh --mesh in.mesh --size-expr '0.1; 0.1; 0' --vertices 1e13 --out never.mesh",
-                   "--vertices: about 1e+13 vertices would need", "never.mesh");
-  expect_bad_input(dir, "remesh --mesh in.mesh --size-expr '1e-9; 1e-9; 0' --out never.mesh",
-                   "the metric (complexity 1e+18; bound it with --hmin or scale it with --vertices)", "never.mesh");
-  expect_bad_input(dir, "remesh --mesh in.mesh --size-expr '0.1; 0.1; 0' --gradation 0.5 --out never.mesh",
-                   "--gradation: 0.5 must be > 1", "never.mesh");
+  expect_bad_input(
+      dir, "remesh --mesh in.mesh --size-expr '0.1; 0.1; 0' --hmin 0.2 --hmax 0.1 --out never.mesh",
+      "--hmin 0.2 is larger than --hmax 0.1", "never.mesh");
+  expect_bad_input(
+      dir, "remesh --mesh in.mesh --size-expr '0.1; 0.1; 0' --vertices 1e13 --out never.mesh",
+      "--vertices: about 1e+13 vertices would need", "never.mesh");
+  expect_bad_input(
+      dir, "remesh --mesh in.mesh --size-expr '1e-9; 1e-9; 0' --out never.mesh",
+      "the metric (complexity 1e+18; bound it with --hmin or scale it with --vertices)",
+      "never.mesh");
+  expect_bad_input(
+      dir, "remesh --mesh in.mesh --size-expr '0.1; 0.1; 0' --gradation 0.5 --out never.mesh",
+      "--gradation: 0.5 must be > 1", "never.mesh");
 }
 
 TEST(Driver, SolverBreakdownKeepsAFiniteResult) {
@@ -357,16 +406,18 @@ TEST(Driver, SolverBreakdownKeepsAFiniteResult) {
   // with status 2, the report names the solver status, and the written
   // solution is finite (the best iterate, not NaNs).
   const auto dir = test::temp_dir();
-  test::write_text(dir / "indefinite.prm",
-                   "subsection Problem\n  set reaction = -200\n  set rhs = 1\n  set exact solution =\nend\n"
-                   "subsection Adaptation\n  set cycles = 2\nend\n");
+  test::write_text(
+      dir / "indefinite.prm",
+      "subsection Problem\n  set reaction = -200\n  set rhs = 1\n  set exact solution =\nend\n"
+      "subsection Adaptation\n  set cycles = 2\nend\n");
   const Outcome r = run_coadapt(dir, "solve indefinite.prm --output res --quiet");
   EXPECT_EQ(r.status, 2) << r.err;
   EXPECT_NE(r.err.find("did not converge"), std::string::npos) << r.err;
   const auto j = nlohmann::json::parse(slurp(dir / "res" / "report.json"));
   const std::string status = j["cycles"][0]["solver"]["status"];
   EXPECT_TRUE(status == "not converged" || status == "breakdown") << status;
-  const VertexField u = read_medit_sol((dir / "res" / "cycle-0.sol").string());  // the reader rejects NaN
+  const VertexField u =
+      read_medit_sol((dir / "res" / "cycle-0.sol").string());  // the reader rejects NaN
   EXPECT_GT(u.n_vertices(), 0);
 }
 
@@ -374,7 +425,8 @@ TEST(Driver, AdaptTwiceGivesIdenticalFiles) {
   // Same input, same output: tables and reports without their timing
   // columns/keys, meshes and solutions byte for byte.
   const auto dir = test::temp_dir();
-  const std::string args = " --set Adaptation/cycles=4 --set 'Adaptation/initial complexity=300' --quiet --output ";
+  const std::string args =
+      " --set Adaptation/cycles=4 --set 'Adaptation/initial complexity=300' --quiet --output ";
   ASSERT_EQ(run_coadapt(dir, "adapt " + problem("boundary-layer") + args + "a").status, 0);
   ASSERT_EQ(run_coadapt(dir, "adapt " + problem("boundary-layer") + args + "b").status, 0);
   for (const std::string sub : {"", "error-only/"})
@@ -394,7 +446,8 @@ TEST(Driver, AdaptTwiceGivesIdenticalFiles) {
       std::string c;
       while (std::getline(ls, c, ',')) cells.push_back(c);
       if (keep.empty())
-        for (const auto& h : cells) keep.push_back(h.find("_s") == std::string::npos && h.find("time") == std::string::npos);
+        for (const auto& h : cells)
+          keep.push_back(h.find("_s") == std::string::npos && h.find("time") == std::string::npos);
       for (std::size_t i = 0; i < cells.size() && i < keep.size(); ++i)
         if (keep[i]) out += cells[i] + ",";
       out += "\n";

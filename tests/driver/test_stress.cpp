@@ -28,10 +28,13 @@ struct Case {
 int run_case(const fs::path& dir, const Case& c) {
   SCOPED_TRACE(c.name + ": remesh " + c.args);
   const std::string out = c.name + ".mesh";
-  const Outcome r = run_coadapt(dir, "remesh --mesh in.mesh " + c.args + " --out " + out + " --json " + c.name +
-                                         ".json --quiet", kTimeBound);
+  const Outcome r = run_coadapt(
+      dir,
+      "remesh --mesh in.mesh " + c.args + " --out " + out + " --json " + c.name + ".json --quiet",
+      kTimeBound);
   EXPECT_TRUE(r.status == 0 || r.status == 1 || r.status == 2)
-      << "status " << r.status << (r.status == 137 ? " (killed at the time bound)" : "") << "\n" << r.err;
+      << "status " << r.status << (r.status == 137 ? " (killed at the time bound)" : "") << "\n"
+      << r.err;
   if (r.status == 1) {
     EXPECT_EQ(count_lines(r.err), 1) << r.err;
     EXPECT_FALSE(fs::exists(dir / out)) << "output written for refused input";
@@ -63,7 +66,8 @@ TEST(Stress, ComplexitiesFromTenToAMillion) {
   // A smooth anisotropic metric (aspect up to 10, rotating), scaled to N vertices.
   const std::string metric = " --size-expr '0.05*(1+x); 0.05*(1+x)/(1+9*y); x+y' --acvt 5";
   for (double n = 10; n <= max_vertices(); n *= 10) {
-    const Case c{"n" + std::to_string(static_cast<long>(n)), metric + " --vertices " + std::to_string(static_cast<long>(n)), n};
+    const Case c{"n" + std::to_string(static_cast<long>(n)),
+                 metric + " --vertices " + std::to_string(static_cast<long>(n)), n};
     const int status = run_case(dir, c);
     if (n >= 1000) {
       EXPECT_EQ(status, 0) << c.name;  // ordinary sizes must simply work
@@ -78,15 +82,19 @@ TEST(Stress, ExtremeAnisotropyAndTinySizes) {
       // Anisotropy 10⁶, scaled to 2000 vertices: the long size is far beyond the domain.
       {"aniso_scaled", "--size-expr '1e-4; 100; 0.3' --vertices 2000", 0},
       // Anisotropy 10⁶ varying in direction, bounded by --max-anisotropy 1e6 and --hmin 1e-9.
-      {"aniso_rotating", "--size-expr '1e-3; 1e3; 6*x*y' --hmin 1e-9 --max-anisotropy 1e6 --vertices 3000", 0},
+      {"aniso_rotating",
+       "--size-expr '1e-3; 1e3; 6*x*y' --hmin 1e-9 --max-anisotropy 1e6 --vertices 3000", 0},
       // Anisotropy 10⁶ unscaled: 10⁸ vertices are refused up front.
       {"aniso_refused", "--size-expr '1e-7; 0.1; 0'", 0},
       // h_min = 1e-9 at a line singularity: refused unscaled, meshed when scaled.
       {"hmin_refused", "--size-expr '1e-9+abs(x-0.5); 1e-9+abs(x-0.5); 0' --hmin 1e-9", 0},
-      {"hmin_scaled", "--size-expr '1e-9+abs(x-0.5); 1e-9+abs(x-0.5); 0' --hmin 1e-9 --vertices 4000", 0},
+      {"hmin_scaled",
+       "--size-expr '1e-9+abs(x-0.5); 1e-9+abs(x-0.5); 0' --hmin 1e-9 --vertices 4000", 0},
       // Gradation of a 1e-9 point source.
-      {"hmin_graded", "--size-expr '1e-9+0.1*sqrt((x-0.3)^2+(y-0.6)^2); 1e-9+0.1*sqrt((x-0.3)^2+(y-0.6)^2); 0' "
-                      "--hmin 1e-9 --gradation 1.5 --vertices 5000", 0},
+      {"hmin_graded",
+       "--size-expr '1e-9+0.1*sqrt((x-0.3)^2+(y-0.6)^2); 1e-9+0.1*sqrt((x-0.3)^2+(y-0.6)^2); 0' "
+       "--hmin 1e-9 --gradation 1.5 --vertices 5000",
+       0},
   };
   for (const Case& c : cases) {
     const int status = run_case(dir, c);

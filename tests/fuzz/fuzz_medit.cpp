@@ -18,7 +18,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const VolumeMesh m = read_medit_volume_mesh(path);
     write_medit_volume_mesh(m, path);
     const VolumeMesh back = read_medit_volume_mesh(path);
-    fuzz::require(back.points == m.points && back.tetrahedra == m.tetrahedra, "3D medit round trip");
+    fuzz::require(back.points == m.points && back.tetrahedra == m.tetrahedra,
+                  "3D medit round trip");
   });
   fuzz::input_file(data, size, ".mesh");
   fuzz::expect_clean([&] {

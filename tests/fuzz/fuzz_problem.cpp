@@ -22,7 +22,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   // The same bytes as one expression list of x, y.
   fuzz::expect_clean([&] {
     const ExpressionList e(text, 1, "fuzz expression");
-    for (const Point2 x : {Point2{0.25, 0.5}, Point2{-1, 3}}) fuzz::require(std::isfinite(e(x)[0]), "value is finite");
+    for (const Point2 x : {Point2{0.25, 0.5}, Point2{-1, 3}})
+      fuzz::require(std::isfinite(e(x)[0]), "value is finite");
   });
   return 0;
 }

@@ -20,7 +20,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const auto byte = [&] { return k < size ? data[k++] : std::uint8_t(0); };
   Metric m;
   for (int v = 0; v < background.n_vertices(); ++v) {
-    const double h1 = std::pow(10.0, -2.0 * byte() / 255);               // [0.01, 1]
+    const double h1 = std::pow(10.0, -2.0 * byte() / 255);                     // [0.01, 1]
     const double h2 = std::min(1.0, h1 * std::pow(10.0, 2.0 * byte() / 255));  // anisotropy <= 100
     const double theta = 3.141592653589793 * byte() / 256;
     m.tensors.push_back(from_sizes(h1, h2, theta));

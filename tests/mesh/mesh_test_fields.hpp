@@ -12,18 +12,21 @@
 namespace coadapt::test {
 
 inline AnalyticMetric linear2d(double h0, double H) {
-  return AnalyticMetric([=](const Point2& p) { return from_sizes(H, h0 + 2 * (H - h0) * std::abs(p[1] - 0.5), 0.0); });
+  return AnalyticMetric([=](const Point2& p) {
+    return from_sizes(H, h0 + 2 * (H - h0) * std::abs(p[1] - 0.5), 0.0);
+  });
 }
 inline AnalyticMetric circle(double h0, double H) {
   return AnalyticMetric([=](const Point2& p) {
     const double dx = p[0] - 0.5, dy = p[1] - 0.5;
-    return from_sizes(h0 + 2 * (H - h0) * std::abs(std::hypot(dx, dy) - 0.5), H, std::atan2(dy, dx));
+    return from_sizes(h0 + 2 * (H - h0) * std::abs(std::hypot(dx, dy) - 0.5), H,
+                      std::atan2(dy, dx));
   });
 }
 
-inline // Largest P1 stiffness entry a_ij = Σ_T |T| ∇φᵢ·K∇φⱼ over the edges shared by
+// Largest P1 stiffness entry a_ij = Σ_T |T| ∇φᵢ·K∇φⱼ over the edges shared by
 // two triangles, relative to the largest diagonal entry; K constant.
-double largest_interior_offdiagonal(const Mesh& m, const Tensor2& K) {
+inline double largest_interior_offdiagonal(const Mesh& m, const Tensor2& K) {
   std::map<std::pair<int, int>, std::pair<double, int>> a;
   double diag = 0;
   for (const auto& t : m.triangles) {
@@ -35,7 +38,8 @@ double largest_interior_offdiagonal(const Mesh& m, const Tensor2& K) {
     }
     const double area2 = g[1][0] * g[2][1] - g[1][1] * g[2][0];  // 2|T|
     auto kdot = [&](int i, int j) {
-      return (g[i][0] * (K.m11 * g[j][0] + K.m12 * g[j][1]) + g[i][1] * (K.m12 * g[j][0] + K.m22 * g[j][1])) /
+      return (g[i][0] * (K.m11 * g[j][0] + K.m12 * g[j][1]) +
+              g[i][1] * (K.m12 * g[j][0] + K.m22 * g[j][1])) /
              (2 * area2);
     };
     for (int i = 0; i < 3; ++i) {

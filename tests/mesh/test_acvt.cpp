@@ -25,7 +25,8 @@ using detail::WorkMesh;
 // boundary, and the connectivity stays (nearly) K⁻¹-Delaunay; reconnecting
 // in M instead would undo it.
 TEST(Acvt, ReconnectionInAnotherMetricKeepsThatConnectivity) {
-  const Mesh input = triangulate(Domain::rectangle_with_hole(0, 1, 0, 1, 0.4, 0.6, 0.4, 0.6), {0.2});
+  const Mesh input =
+      triangulate(Domain::rectangle_with_hole(0, 1, 0, 1, 0.4, 0.6, 0.4, 0.6), {0.2});
   // Stretched along x, i.e. not aligned with K's directions (±45°).
   const AnalyticMetric M([](const Point2& p) {
     const double hy = 0.004 + 0.03 * std::abs(p[1] - 0.5);
@@ -133,14 +134,16 @@ double brute_force_energy(const Mesh& m, const Tensor2& M) {
     const Point2 &a = m.points[t[0]], &b = m.points[t[1]], &c = m.points[t[2]];
     const double area = signed_area(a, b, c) / (n * n);
     auto f = [&](double u, double v) {  // barycentric (1−u−v, u, v)
-      const Point2 y{a[0] + u * (b[0] - a[0]) + v * (c[0] - a[0]), a[1] + u * (b[1] - a[1]) + v * (c[1] - a[1])};
+      const Point2 y{a[0] + u * (b[0] - a[0]) + v * (c[0] - a[0]),
+                     a[1] + u * (b[1] - a[1]) + v * (c[1] - a[1])};
       double best = INFINITY;
-      for (const int k : t) best = std::min(best, M.quad(y[0] - m.points[k][0], y[1] - m.points[k][1]));
+      for (const int k : t)
+        best = std::min(best, M.quad(y[0] - m.points[k][0], y[1] - m.points[k][1]));
       return best;
     };
     for (int i = 0; i < n; ++i)
       for (int j = 0; i + j < n; ++j) {
-        e += area * f((i + 1.0 / 3) / n, (j + 1.0 / 3) / n);                      // upright sub-triangle
+        e += area * f((i + 1.0 / 3) / n, (j + 1.0 / 3) / n);  // upright sub-triangle
         if (i + j + 1 < n) e += area * f((i + 2.0 / 3) / n, (j + 2.0 / 3) / n);  // inverted one
       }
   }
@@ -178,15 +181,18 @@ TEST(Acvt, EnergyMatchesQuadratureOnObtuseAndAcuteTriangles) {
     int obtuse = 0;
     for (const auto& t : m.triangles)
       for (int i = 0; i < 3; ++i) {
-        const auto &p = m.points[t[i]], &q = m.points[t[(i + 1) % 3]], &s = m.points[t[(i + 2) % 3]];
-        const double d = M.m11 * (q[0] - p[0]) * (s[0] - p[0]) + M.m12 * ((q[0] - p[0]) * (s[1] - p[1]) + (q[1] - p[1]) * (s[0] - p[0])) +
+        const auto &p = m.points[t[i]], &q = m.points[t[(i + 1) % 3]],
+                   &s = m.points[t[(i + 2) % 3]];
+        const double d = M.m11 * (q[0] - p[0]) * (s[0] - p[0]) +
+                         M.m12 * ((q[0] - p[0]) * (s[1] - p[1]) + (q[1] - p[1]) * (s[0] - p[0])) +
                          M.m22 * (q[1] - p[1]) * (s[1] - p[1]);
         obtuse += d < 0;
       }
     ASSERT_GT(obtuse, 10) << "the test needs obtuse triangles";
     ASSERT_LT(obtuse, static_cast<int>(m.triangles.size()) - 10) << "and acute ones";
     const auto r = optimize_acvt(m, constant, a);
-    EXPECT_NEAR(r.energy[0], brute_force_energy(m, M), 2e-3 * r.energy[0]) << "M = " << M.m11 << " " << M.m12 << " " << M.m22;
+    EXPECT_NEAR(r.energy[0], brute_force_energy(m, M), 2e-3 * r.energy[0])
+        << "M = " << M.m11 << " " << M.m12 << " " << M.m22;
   }
 }
 
@@ -204,7 +210,8 @@ TEST(VoronoiRegions, ObtuseClosedFormMatchesClipping) {
     const Tensor2 M{l1 * c * c + l2 * s * s, (l1 - l2) * c * s, l1 * s * s + l2 * c * c};
     Point2 P[3];
     for (auto& p : P) p = {u(rng), u(rng)};
-    const double area2 = (P[1][0] - P[0][0]) * (P[2][1] - P[0][1]) - (P[1][1] - P[0][1]) * (P[2][0] - P[0][0]);
+    const double area2 =
+        (P[1][0] - P[0][0]) * (P[2][1] - P[0][1]) - (P[1][1] - P[0][1]) * (P[2][0] - P[0][0]);
     if (area2 < 1e-3) continue;  // positively oriented, not degenerate
     for (int o = 0; o < 3; ++o) {
       const Point2 &po = P[o], &pj = P[(o + 1) % 3], &pk = P[(o + 2) % 3];
@@ -241,5 +248,6 @@ TEST(VoronoiRegions, ObtuseClosedFormRefusesOtherTriangles) {
   // Obtuse at the origin, positively oriented; the same triangle in a
   // metric 100× coarser along x is acute there.
   EXPECT_TRUE(detail::obtuse_regions({0, 0}, {1, 0.2}, {-1, 0.2}, Tensor2{}, r[0], r[1], r[2]));
-  EXPECT_FALSE(detail::obtuse_regions({0, 0}, {1, 0.2}, {-1, 0.2}, Tensor2{1e-4, 0, 1}, r[0], r[1], r[2]));
+  EXPECT_FALSE(
+      detail::obtuse_regions({0, 0}, {1, 0.2}, {-1, 0.2}, Tensor2{1e-4, 0, 1}, r[0], r[1], r[2]));
 }

@@ -32,7 +32,8 @@ double min_angle_deg(const Mesh& m) {
 double max_edge(const Mesh& m) {
   double h = 0;
   for (const auto& e : unique_edges(m))
-    h = std::max(h, std::hypot(m.points[e[0]][0] - m.points[e[1]][0], m.points[e[0]][1] - m.points[e[1]][1]));
+    h = std::max(h, std::hypot(m.points[e[0]][0] - m.points[e[1]][0],
+                               m.points[e[0]][1] - m.points[e[1]][1]));
   return h;
 }
 
@@ -56,11 +57,20 @@ TEST(Triangulate, SquareMeetsSizeAndAngleBounds) {
     if (m.vertex_kinds[v] != VertexKind::Boundary) continue;
     const auto& p = m.points[v];
     switch (m.vertex_markers[v]) {
-      case 1: EXPECT_EQ(p[1], 0.0); break;
-      case 2: EXPECT_EQ(p[0], 1.0); break;
-      case 3: EXPECT_EQ(p[1], 1.0); break;
-      case 4: EXPECT_EQ(p[0], 0.0); break;
-      default: ADD_FAILURE() << "marker " << m.vertex_markers[v];
+      case 1:
+        EXPECT_EQ(p[1], 0.0);
+        break;
+      case 2:
+        EXPECT_EQ(p[0], 1.0);
+        break;
+      case 3:
+        EXPECT_EQ(p[1], 1.0);
+        break;
+      case 4:
+        EXPECT_EQ(p[0], 0.0);
+        break;
+      default:
+        ADD_FAILURE() << "marker " << m.vertex_markers[v];
     }
   }
 }
@@ -71,7 +81,8 @@ TEST(Triangulate, LshapeAndHole) {
   EXPECT_NEAR(l.area(), 3.0, 1e-12);
   EXPECT_EQ(markers(l), (std::set<int>{1, 2, 3, 4, 5, 6}));
 
-  const Mesh h = triangulate(Domain::rectangle_with_hole(0, 1, 0, 1, 4.0 / 9, 5.0 / 9, 4.0 / 9, 5.0 / 9), {0.05});
+  const Mesh h = triangulate(
+      Domain::rectangle_with_hole(0, 1, 0, 1, 4.0 / 9, 5.0 / 9, 4.0 / 9, 5.0 / 9), {0.05});
   ASSERT_TRUE(h.check().ok) << h.check().message;
   EXPECT_NEAR(h.area(), 1.0 - 1.0 / 81, 1e-12);
   EXPECT_EQ(markers(h), (std::set<int>{1, 2, 3, 4, 5}));
@@ -234,38 +245,53 @@ TEST(Poly, ReadsHolesMarkersRegions) {
 TEST(Poly, NodeFileAndErrorsWithLines) {
   const auto dir = test::temp_dir();
   test::write_text(dir / "b.node", "4 2 0 0\n0 0 0\n1 1 0\n2 1 1\n3 0 1\n");
-  const auto path = test::write_text(dir / "b.poly", "0 2 0 0\n4 0\n0 0 1\n1 1 2\n2 2 3\n3 3 0\n0\n");
+  const auto path =
+      test::write_text(dir / "b.poly", "0 2 0 0\n4 0\n0 0 1\n1 1 2\n2 2 3\n3 3 0\n0\n");
   EXPECT_NEAR(triangulate(read_poly(path), {0.3}).area(), 1.0, 1e-12);
 
   const auto bad = test::write_text(dir / "c.poly", "3 2 0 0\n0 0 0\n1 1 0\n2 x 1\n");
   EXPECT_INPUT_ERROR(read_poly(bad), "c.poly:4: expected a number (x)");
-  const auto range = test::write_text(dir / "d.poly", "3 2 0 0\n0 0 0\n1 1 0\n2 0 1\n3 0\n0 0 1\n1 1 7\n2 2 0\n0\n");
+  const auto range = test::write_text(
+      dir / "d.poly", "3 2 0 0\n0 0 0\n1 1 0\n2 0 1\n3 0\n0 0 1\n1 1 7\n2 2 0\n0\n");
   EXPECT_INPUT_ERROR(read_poly(range), "d.poly:7: segment endpoint = 7 outside [0, 2]");
   const auto truncated = test::write_text(dir / "e.poly", "3 2 0 0\n0 0 0\n1 1 0\n");
-  EXPECT_INPUT_ERROR(read_poly(truncated), "e.poly:1: 3 vertices announced, but the file ends before them");
+  EXPECT_INPUT_ERROR(read_poly(truncated),
+                     "e.poly:1: 3 vertices announced, but the file ends before them");
   // Counts beyond the data left fail before anything is allocated (fuzzing:
   // 99999998 vertices announced with 8 given took 1.6 GB first).
   const std::string square = "4 2 0 0\n0 0 0\n1 1 0\n2 1 1\n3 0 1\n";
   const auto many = test::write_text(dir / "f.poly", "99999998 2 0 1\n0 0 0 1\n1 1 0 1\n");
-  EXPECT_INPUT_ERROR(read_poly(many), "f.poly:1: 99999998 vertices announced, but the file ends before them");
+  EXPECT_INPUT_ERROR(read_poly(many),
+                     "f.poly:1: 99999998 vertices announced, but the file ends before them");
   const auto segments = test::write_text(dir / "g.poly", square + "90000000 0\n0 0 1\n");
-  EXPECT_INPUT_ERROR(read_poly(segments), "g.poly:6: 90000000 segments announced, but the file ends before them");
+  EXPECT_INPUT_ERROR(read_poly(segments),
+                     "g.poly:6: 90000000 segments announced, but the file ends before them");
   const auto ring = square + "4 0\n0 0 1\n1 1 2\n2 2 3\n3 3 0\n";
   const auto holes = test::write_text(dir / "h.poly", ring + "5000000\n0 0.5 0.5\n");
-  EXPECT_INPUT_ERROR(read_poly(holes), "h.poly:11: 5000000 holes announced, but the file ends before them");
+  EXPECT_INPUT_ERROR(read_poly(holes),
+                     "h.poly:11: 5000000 holes announced, but the file ends before them");
   const auto regions = test::write_text(dir / "i.poly", ring + "0\n7000000\n0 0.5 0.5 1 -1\n");
-  EXPECT_INPUT_ERROR(read_poly(regions), "i.poly:12: 7000000 regions announced, but the file ends before them");
-  EXPECT_NEAR(triangulate(read_poly(test::write_text(dir / "j.poly", ring + "0\n1\n0 0.5 0.5 1 -1\n")), {0.3}).area(), 1.0,
-              1e-12);
+  EXPECT_INPUT_ERROR(read_poly(regions),
+                     "i.poly:12: 7000000 regions announced, but the file ends before them");
+  EXPECT_NEAR(
+      triangulate(read_poly(test::write_text(dir / "j.poly", ring + "0\n1\n0 0.5 0.5 1 -1\n")),
+                  {0.3})
+          .area(),
+      1.0, 1e-12);
 }
 
 TEST(Poly, OutOfRangeNumbersAreRejected) {
   // Found by fuzz_poly (UBSan: a double outside int's range cast to int).
   const auto dir = coadapt::test::temp_dir();
-  const std::string head = "4 2 0 1\n1 0 0 1\n2 1 0 1\n3 1 1 1\n4 0 1 1\n4 1\n1 1 2 1\n2 2 3 1\n3 3 4 1\n4 4 1 1\n0\n";
-  EXPECT_INPUT_ERROR(coadapt::read_poly(coadapt::test::write_text(dir / "a.poly", head + "1\n1 0.5 0.5 2e34 -1\n")),
-                     "a.poly:13: regional attribute 2e+34 is not an integer of at most 2^31 - 1 in size");
-  EXPECT_INPUT_ERROR(coadapt::read_poly(coadapt::test::write_text(dir / "b.poly", "4 2 0 1\n1 0 0 1\n2 1 0 1\n3 1 1 1\n4 0 1 1\n"
-                                                                                    "4 1\n1 1 2 99999999999\n2 2 3 1\n3 3 4 1\n4 4 1 1\n0\n")),
+  const std::string head =
+      "4 2 0 1\n1 0 0 1\n2 1 0 1\n3 1 1 1\n4 0 1 1\n4 1\n1 1 2 1\n2 2 3 1\n3 3 4 1\n4 4 1 1\n0\n";
+  EXPECT_INPUT_ERROR(
+      coadapt::read_poly(
+          coadapt::test::write_text(dir / "a.poly", head + "1\n1 0.5 0.5 2e34 -1\n")),
+      "a.poly:13: regional attribute 2e+34 is not an integer of at most 2^31 - 1 in size");
+  EXPECT_INPUT_ERROR(coadapt::read_poly(coadapt::test::write_text(
+                         dir / "b.poly",
+                         "4 2 0 1\n1 0 0 1\n2 1 0 1\n3 1 1 1\n4 0 1 1\n"
+                         "4 1\n1 1 2 99999999999\n2 2 3 1\n3 3 4 1\n4 4 1 1\n0\n")),
                      "b.poly:7: segment marker = 99999999999 outside");
 }

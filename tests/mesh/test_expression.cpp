@@ -34,7 +34,8 @@ TEST(Expression, FaultsNameTheExpressionAndThePoint) {
     at("sqrt(x - 2)", 1, 0.5);
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("--test: 'sqrt(x - 2)' evaluates to NaN at (1, 0.5)"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("--test: 'sqrt(x - 2)' evaluates to NaN at (1, 0.5)"),
+              std::string::npos)
         << e.what();
   }
   EXPECT_THROW(at("sin(x", 0, 0), InputError);

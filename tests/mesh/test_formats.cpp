@@ -66,10 +66,12 @@ VolumeMesh kuhn_cube(int n) {
   const auto id = [n](int i, int j, int k) { return (k * (n + 1) + j) * (n + 1) + i; };
   for (int k = 0; k <= n; ++k)
     for (int j = 0; j <= n; ++j)
-      for (int i = 0; i <= n; ++i) m.points.push_back({double(i) / n, double(j) / n, double(k) / n});
+      for (int i = 0; i <= n; ++i)
+        m.points.push_back({double(i) / n, double(j) / n, double(k) / n});
   m.vertex_refs.assign(m.points.size(), 0);
   // Kuhn: the six monotone paths from corner 000 to 111.
-  static constexpr int paths[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+  static constexpr int paths[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2},
+                                      {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
   for (int k = 0; k < n; ++k)
     for (int j = 0; j < n; ++j)
       for (int i = 0; i < n; ++i)
@@ -81,7 +83,8 @@ VolumeMesh kuhn_cube(int n) {
             ++c[p[s]];
             t[s + 1] = id(c[0], c[1], c[2]);
           }
-          if (orient3d(m.points[t[0]], m.points[t[1]], m.points[t[2]], m.points[t[3]]) < 0) std::swap(t[2], t[3]);
+          if (orient3d(m.points[t[0]], m.points[t[1]], m.points[t[2]], m.points[t[3]]) < 0)
+            std::swap(t[2], t[3]);
           m.tetrahedra.push_back(t);
           m.tetrahedron_regions.push_back(i < n / 2 ? 1 : 2);
         }
@@ -107,7 +110,8 @@ VolumeMesh kuhn_cube(int n) {
     m.triangles.push_back(e.second);
     m.triangle_markers.push_back(marker);
   }
-  for (int c = 0; c < 8; ++c) m.corners.push_back(id((c & 1) * n, ((c >> 1) & 1) * n, ((c >> 2) & 1) * n));
+  for (int c = 0; c < 8; ++c)
+    m.corners.push_back(id((c & 1) * n, ((c >> 1) & 1) * n, ((c >> 2) & 1) * n));
   std::sort(m.corners.begin(), m.corners.end());
   m.edges.push_back({id(0, 0, 0), id(1, 0, 0)});
   m.edge_markers.push_back(7);
@@ -164,7 +168,8 @@ TEST(Formats, GmshReadsWhatCoadaptWritesInMedit) {
   EXPECT_EQ(from_gmsh.n_triangles(), m.n_triangles());
   EXPECT_NEAR(from_gmsh.area(), m.area(), 1e-12);
   std::vector<int> regions = from_gmsh.triangle_regions;
-  EXPECT_EQ(std::count(regions.begin(), regions.end(), 1), std::count(m.triangle_regions.begin(), m.triangle_regions.end(), 1));
+  EXPECT_EQ(std::count(regions.begin(), regions.end(), 1),
+            std::count(m.triangle_regions.begin(), m.triangle_regions.end(), 1));
 }
 
 TEST(Formats, VolumeMeshRoundTrips) {
@@ -213,7 +218,8 @@ TEST(Formats, VolumeMeshRoundTrips) {
     out << "MeshVersionFormatted 2\nDimension 3\nVertices\n" << neg.n_vertices() << "\n";
     for (const auto& p : neg.points) out << p[0] << ' ' << p[1] << ' ' << p[2] << " 0\n";
     out << "Tetrahedra\n" << neg.n_tetrahedra() << "\n";
-    for (const auto& t : neg.tetrahedra) out << t[0] + 1 << ' ' << t[1] + 1 << ' ' << t[2] + 1 << ' ' << t[3] + 1 << " 1\n";
+    for (const auto& t : neg.tetrahedra)
+      out << t[0] + 1 << ' ' << t[1] + 1 << ' ' << t[2] + 1 << ' ' << t[3] + 1 << " 1\n";
     out << "End\n";
   }
   EXPECT_NEAR(read_volume_mesh((dir / "neg.mesh").string()).volume(), 1.0, 1e-12);
@@ -230,15 +236,15 @@ TEST(Formats, MetricsIn3DUseMmgTensorOrder) {
   write_medit_sol(f, path);
   const std::string text = slurp(path);
   EXPECT_NE(text.find("Dimension 3"), std::string::npos);
-  EXPECT_NE(text.find("\n1 0.1 2 0.2 0.3 3\n"),
-            std::string::npos)
-      << text;
+  EXPECT_NE(text.find("\n1 0.1 2 0.2 0.3 3\n"), std::string::npos) << text;
   const VertexField g = read_medit_sol(path);
   EXPECT_EQ(g.dimension, 3);
   EXPECT_EQ(g.width(), 6);
   EXPECT_EQ(g.values, f.values);
   // A hand-written MMG file: diag(1, 2, 3) with m13 = 0.5 written as "1 0 2 0.5 0 3".
-  test::write_text(dir / "mmg.sol", "MeshVersionFormatted 2\nDimension 3\nSolAtVertices\n1\n1 3\n1 0 2 0.5 0 3\nEnd\n");
+  test::write_text(
+      dir / "mmg.sol",
+      "MeshVersionFormatted 2\nDimension 3\nSolAtVertices\n1\n1 3\n1 0 2 0.5 0 3\nEnd\n");
   const VertexField h = read_medit_sol((dir / "mmg.sol").string());
   EXPECT_EQ(h.values, (std::vector<double>{1, 0, 0.5, 2, 0, 3}));
   // Scalar 3D sizes round-trip too.
@@ -249,12 +255,13 @@ TEST(Formats, MetricsIn3DUseMmgTensorOrder) {
 TEST(Formats, MmgOutputSectionsAreSkipped) {
   const auto dir = test::temp_dir();
   // What mmg3d writes around the mesh proper: ridges, required entities, normals, tangents.
-  test::write_text(dir / "mmg.mesh",
-                   "MeshVersionFormatted 2\nDimension 3\nVertices\n4\n0 0 0 1\n1 0 0 1\n0 1 0 1\n0 0 1 1\n"
-                   "Edges\n1\n1 2 3\nRidges\n1\n1\nRequiredEdges\n1\n1\n"
-                   "Triangles\n1\n1 3 2 5\nRequiredTriangles\n1\n1\nTetrahedra\n1\n1 2 3 4 9\n"
-                   "Corners\n2\n1 2\nRequiredVertices\n1\n2\nNormals\n1\n0 0 -1\nNormalAtVertices\n1\n1 1\n"
-                   "Tangents\n1\n1 0 0\nTangentAtVertices\n1\n1 1\nEnd\n");
+  test::write_text(
+      dir / "mmg.mesh",
+      "MeshVersionFormatted 2\nDimension 3\nVertices\n4\n0 0 0 1\n1 0 0 1\n0 1 0 1\n0 0 1 1\n"
+      "Edges\n1\n1 2 3\nRidges\n1\n1\nRequiredEdges\n1\n1\n"
+      "Triangles\n1\n1 3 2 5\nRequiredTriangles\n1\n1\nTetrahedra\n1\n1 2 3 4 9\n"
+      "Corners\n2\n1 2\nRequiredVertices\n1\n2\nNormals\n1\n0 0 -1\nNormalAtVertices\n1\n1 1\n"
+      "Tangents\n1\n1 0 0\nTangentAtVertices\n1\n1 1\nEnd\n");
   const VolumeMesh m = read_volume_mesh((dir / "mmg.mesh").string());
   EXPECT_EQ(m.n_tetrahedra(), 1);
   EXPECT_EQ(m.tetrahedron_regions, std::vector<int>{9});
@@ -335,7 +342,9 @@ TEST(Formats, InvalidVolumeMeshesAreNamed) {
     for (const int v : t) used[v] = 1;
   VolumeMesh compact;
   for (int v = 0; v < two.n_vertices(); ++v)
-    if (used[v]) index[v] = compact.n_vertices(), compact.points.push_back(two.points[v]), compact.vertex_refs.push_back(0);
+    if (used[v])
+      index[v] = compact.n_vertices(), compact.points.push_back(two.points[v]),
+      compact.vertex_refs.push_back(0);
   for (auto t : two.tetrahedra) {
     for (auto& v : t) v = index[v];
     compact.tetrahedra.push_back(t);
@@ -355,31 +364,43 @@ TEST(Formats, BadGmshFilesAreNamed) {
   const auto dir = test::temp_dir();
   const std::string header = "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n";
   test::write_text(dir / "truncated.msh", header + "$Nodes\n1 3 1 3\n2 1 0 3\n1\n2\n");
-  test::write_text(dir / "p2.msh", header +
-                   "$Nodes\n1 6 1 6\n2 1 0 6\n1\n2\n3\n4\n5\n6\n0 0 0\n1 0 0\n0 1 0\n0.5 0 0\n0.5 0.5 0\n0 0.5 0\n"
-                   "$EndNodes\n$Elements\n1 1 1 1\n2 1 9 1\n1 1 2 3 4 5 6\n$EndElements\n");
-  test::write_text(dir / "lifted.msh", header +
-                   "$Nodes\n1 3 1 3\n2 1 0 3\n1\n2\n3\n0 0 0\n1 0 0\n0 1 0.5\n$EndNodes\n"
-                   "$Elements\n1 1 1 1\n2 1 2 1\n1 1 2 3\n$EndElements\n");
-  test::write_text(dir / "quad.msh", header +
-                   "$Nodes\n1 4 1 4\n2 1 0 4\n1\n2\n3\n4\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n$EndNodes\n"
-                   "$Elements\n1 1 1 1\n2 1 3 1\n1 1 2 3 4\n$EndElements\n");
-  test::write_text(dir / "flat.msh", header +
-                   "$Nodes\n1 3 1 3\n2 1 0 3\n1\n2\n3\n0 0 0\n1 0 0\n2 0 0\n$EndNodes\n"
-                   "$Elements\n1 1 1 1\n2 1 2 1\n1 1 2 3\n$EndElements\n");
-  EXPECT_INPUT_ERROR(read_gmsh_mesh((dir / "missing.msh").string()), "missing.msh: cannot open file");
-  EXPECT_INPUT_ERROR(read_gmsh_mesh((dir / "truncated.msh").string()), "truncated.msh: gmsh cannot read the file");
-  EXPECT_INPUT_ERROR(read_gmsh_mesh((dir / "p2.msh").string()), "element type 'Triangle 6' (gmsh type 9) is not supported");
+  test::write_text(dir / "p2.msh",
+                   header +
+                       "$Nodes\n1 6 1 6\n2 1 0 6\n1\n2\n3\n4\n5\n6\n0 0 0\n1 0 0\n0 1 0\n0.5 0 "
+                       "0\n0.5 0.5 0\n0 0.5 0\n"
+                       "$EndNodes\n$Elements\n1 1 1 1\n2 1 9 1\n1 1 2 3 4 5 6\n$EndElements\n");
+  test::write_text(dir / "lifted.msh",
+                   header +
+                       "$Nodes\n1 3 1 3\n2 1 0 3\n1\n2\n3\n0 0 0\n1 0 0\n0 1 0.5\n$EndNodes\n"
+                       "$Elements\n1 1 1 1\n2 1 2 1\n1 1 2 3\n$EndElements\n");
+  test::write_text(
+      dir / "quad.msh",
+      header +
+          "$Nodes\n1 4 1 4\n2 1 0 4\n1\n2\n3\n4\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n$EndNodes\n"
+          "$Elements\n1 1 1 1\n2 1 3 1\n1 1 2 3 4\n$EndElements\n");
+  test::write_text(dir / "flat.msh",
+                   header +
+                       "$Nodes\n1 3 1 3\n2 1 0 3\n1\n2\n3\n0 0 0\n1 0 0\n2 0 0\n$EndNodes\n"
+                       "$Elements\n1 1 1 1\n2 1 2 1\n1 1 2 3\n$EndElements\n");
+  EXPECT_INPUT_ERROR(read_gmsh_mesh((dir / "missing.msh").string()),
+                     "missing.msh: cannot open file");
+  EXPECT_INPUT_ERROR(read_gmsh_mesh((dir / "truncated.msh").string()),
+                     "truncated.msh: gmsh cannot read the file");
+  EXPECT_INPUT_ERROR(read_gmsh_mesh((dir / "p2.msh").string()),
+                     "element type 'Triangle 6' (gmsh type 9) is not supported");
   EXPECT_INPUT_ERROR(read_gmsh_mesh((dir / "lifted.msh").string()), "node 3 has z = 0.5");
   EXPECT_INPUT_ERROR(read_gmsh_mesh((dir / "quad.msh").string()), "(gmsh type 3) is not supported");
-  EXPECT_INPUT_ERROR(read_gmsh_mesh((dir / "flat.msh").string()), "flat.msh: invalid mesh: triangle 0 is degenerate");
+  EXPECT_INPUT_ERROR(read_gmsh_mesh((dir / "flat.msh").string()),
+                     "flat.msh: invalid mesh: triangle 0 is degenerate");
   EXPECT_INPUT_ERROR(read_mesh((dir / "x.stl").string()), "x.stl: unknown mesh format '.stl'");
-  EXPECT_INPUT_ERROR(write_mesh(two_region_mesh(), (dir / "x.obj").string()), "unknown mesh format '.obj' (.mesh, .msh or .vtu)");
+  EXPECT_INPUT_ERROR(write_mesh(two_region_mesh(), (dir / "x.obj").string()),
+                     "unknown mesh format '.obj' (.mesh, .msh or .vtu)");
   EXPECT_FALSE(fs::exists(dir / "x.obj"));
   // A mesh with marker 0 edges cannot be a Gmsh physical group; nothing is written.
   Mesh zero = two_region_mesh();
   zero.edge_markers[0] = 0;
-  EXPECT_INPUT_ERROR(write_gmsh_mesh(zero, (dir / "zero.msh").string()), "edge marker 0 cannot be written to Gmsh");
+  EXPECT_INPUT_ERROR(write_gmsh_mesh(zero, (dir / "zero.msh").string()),
+                     "edge marker 0 cannot be written to Gmsh");
   EXPECT_FALSE(fs::exists(dir / "zero.msh"));
   for (const auto& e : fs::directory_iterator(dir))
     EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << "temporary left: " << e.path();
@@ -387,32 +408,43 @@ TEST(Formats, BadGmshFilesAreNamed) {
 
 TEST(Formats, CorruptCountsFailBeforeAllocating) {
   const auto dir = test::temp_dir();
-  test::write_text(dir / "huge.mesh", "MeshVersionFormatted 2\nDimension 2\nVertices\n199999999\n0 0 1\n");
-  EXPECT_INPUT_ERROR(read_medit_mesh((dir / "huge.mesh").string()),
-                     "huge.mesh:3: 'vertices' announces 199999999 entries but the file ends before them");
-  test::write_text(dir / "huge.sol", "MeshVersionFormatted 2\nDimension 2\nSolAtVertices\n199999999\n1 3\n1 0 1\n");
+  test::write_text(dir / "huge.mesh",
+                   "MeshVersionFormatted 2\nDimension 2\nVertices\n199999999\n0 0 1\n");
+  EXPECT_INPUT_ERROR(
+      read_medit_mesh((dir / "huge.mesh").string()),
+      "huge.mesh:3: 'vertices' announces 199999999 entries but the file ends before them");
+  test::write_text(dir / "huge.sol",
+                   "MeshVersionFormatted 2\nDimension 2\nSolAtVertices\n199999999\n1 3\n1 0 1\n");
   EXPECT_INPUT_ERROR(read_medit_sol((dir / "huge.sol").string()), "announces 199999999 vertices");
-  test::write_text(dir / "tet2d.mesh", "MeshVersionFormatted 2\nDimension 2\nVertices\n1\n0 0 1\nTetrahedra\n0\n");
-  EXPECT_INPUT_ERROR(read_medit_mesh((dir / "tet2d.mesh").string()), "tet2d.mesh:6: 'Tetrahedra' in a Dimension 2 file");
+  test::write_text(dir / "tet2d.mesh",
+                   "MeshVersionFormatted 2\nDimension 2\nVertices\n1\n0 0 1\nTetrahedra\n0\n");
+  EXPECT_INPUT_ERROR(read_medit_mesh((dir / "tet2d.mesh").string()),
+                     "tet2d.mesh:6: 'Tetrahedra' in a Dimension 2 file");
 }
 
 TEST(Formats, ReadsFreeFemMeshes) {
   // What FreeFem++ 4.11's savemesh writes (square(2, 1)): BAMG's identifier,
   // geometry link and sub-domain sections around the medit sections.
   const auto dir = test::temp_dir();
-  test::write_text(dir / "ff.mesh",
-                   "MeshVersionFormatted 1\n\nDimension\n2\n\nIdentifier\n\";1, Date: 26/12/13 12:27 55s\"\n\n"
-                   "Geometry\n\"small.mesh.gmsh\"\n\nVertices\n6\n0 0 4\n0.5 0 1\n1 0 2\n0 1 4\n0.5 1 3\n1 1 3\n\n"
-                   "Edges\n6\n1 2 1\n2 3 1\n3 6 2\n5 4 3\n6 5 3\n4 1 4\n\nTriangles\n4\n1 2 5 0\n1 5 4 0\n2 3 6 0\n2 6 5 0\n\n"
-                   "SubDomainFromMesh\n1\n3 1 1 0\n\nSubDomainFromGeom\n1\n2 1 1 0\n\nVertexOnGeometricVertex\n6\n 1 1\n 2 2\n"
-                   " 3 3\n 4 4\n 5 5\n 6 6\n\nVertexOnGeometricEdge\n0\n\nEdgeOnGeometricEdge\n6\n1 1\n2 2\n3 3\n4 4\n5 5\n6 6\n\nEnd\n");
+  test::write_text(
+      dir / "ff.mesh",
+      "MeshVersionFormatted 1\n\nDimension\n2\n\nIdentifier\n\";1, Date: 26/12/13 12:27 55s\"\n\n"
+      "Geometry\n\"small.mesh.gmsh\"\n\nVertices\n6\n0 0 4\n0.5 0 1\n1 0 2\n0 1 4\n0.5 1 3\n1 1 "
+      "3\n\n"
+      "Edges\n6\n1 2 1\n2 3 1\n3 6 2\n5 4 3\n6 5 3\n4 1 4\n\nTriangles\n4\n1 2 5 0\n1 5 4 0\n2 3 6 "
+      "0\n2 6 5 0\n\n"
+      "SubDomainFromMesh\n1\n3 1 1 0\n\nSubDomainFromGeom\n1\n2 1 1 "
+      "0\n\nVertexOnGeometricVertex\n6\n 1 1\n 2 2\n"
+      " 3 3\n 4 4\n 5 5\n 6 6\n\nVertexOnGeometricEdge\n0\n\nEdgeOnGeometricEdge\n6\n1 1\n2 2\n3 "
+      "3\n4 4\n5 5\n6 6\n\nEnd\n");
   const Mesh m = read_mesh((dir / "ff.mesh").string());
   EXPECT_EQ(m.n_vertices(), 6);
   EXPECT_EQ(m.n_triangles(), 4);
   EXPECT_EQ(m.edge_markers, (std::vector<int>{1, 1, 2, 3, 3, 4}));
   EXPECT_NEAR(m.area(), 1.0, 1e-15);
   test::write_text(dir / "bad.mesh", "MeshVersionFormatted 1\nDimension 2\nIdentifier\nnoquote\n");
-  EXPECT_INPUT_ERROR(read_mesh((dir / "bad.mesh").string()), "bad.mesh:3: 'identifier' expects a quoted string, found 'noquote'");
+  EXPECT_INPUT_ERROR(read_mesh((dir / "bad.mesh").string()),
+                     "bad.mesh:3: 'identifier' expects a quoted string, found 'noquote'");
 }
 
 TEST(Formats, AnIndependentReaderOpensWhatCoadaptWrites) {
@@ -427,12 +459,16 @@ TEST(Formats, AnIndependentReaderOpensWhatCoadaptWrites) {
     const std::string f3 = (dir / (std::string("cube") + ext)).string();
     write_mesh(m2, f2);
     write_volume_mesh(m3, f3);
-    EXPECT_EQ(std::system(("/usr/bin/python3 " + script + " " + f2 + " " + std::to_string(m2.n_vertices()) +
-                           " triangle " + std::to_string(m2.n_triangles()) + " 6").c_str()),
+    EXPECT_EQ(std::system(("/usr/bin/python3 " + script + " " + f2 + " " +
+                           std::to_string(m2.n_vertices()) + " triangle " +
+                           std::to_string(m2.n_triangles()) + " 6")
+                              .c_str()),
               0)
         << f2;
-    EXPECT_EQ(std::system(("/usr/bin/python3 " + script + " " + f3 + " " + std::to_string(m3.n_vertices()) +
-                           " tetra " + std::to_string(m3.n_tetrahedra()) + " 1").c_str()),
+    EXPECT_EQ(std::system(("/usr/bin/python3 " + script + " " + f3 + " " +
+                           std::to_string(m3.n_vertices()) + " tetra " +
+                           std::to_string(m3.n_tetrahedra()) + " 1")
+                              .c_str()),
               0)
         << f3;
   }
@@ -444,7 +480,8 @@ TEST(Formats, AFileThatCorruptsGmshIsAnInputError) {
   // intact and the answer is an InputError naming the file (which one
   // depends on whether the child survives: under ASan it aborts).
   const std::string path = COADAPT_TESTS_DIR "/data/gmsh-heap-corruption.msh";
-  for (int i = 0; i < 3; ++i) EXPECT_INPUT_ERROR(read_gmsh_mesh(path), "gmsh-heap-corruption.msh: ");
+  for (int i = 0; i < 3; ++i)
+    EXPECT_INPUT_ERROR(read_gmsh_mesh(path), "gmsh-heap-corruption.msh: ");
   // And gmsh still works afterwards.
   const auto dir = test::temp_dir();
   write_gmsh_mesh(two_region_mesh(), (dir / "ok.msh").string());

@@ -72,43 +72,62 @@ End
 
 TEST(Medit, LocatedErrors) {
   const auto dir = test::temp_dir();
-  const auto head = std::string("MeshVersionFormatted 2\nDimension 2\nVertices\n3\n0 0 0\n1 0 0\n0 1 0\n");
-  EXPECT_INPUT_ERROR(read_medit_mesh(test::write_text(dir / "a.mesh", head + "Triangles\n1\n1 2 4 0\nEnd\n")),
-                     "a.mesh:10: triangle vertex = 4 outside [1, 3]");
-  EXPECT_INPUT_ERROR(read_medit_mesh(test::write_text(dir / "b.mesh", head + "Triangles\n1\n1 2 0 0\n")),
-                     "b.mesh:10: triangle vertex = 0 outside [1, 3]");
-  EXPECT_INPUT_ERROR(read_medit_mesh(test::write_text(dir / "c.mesh", head + "Triangles\n1\n1 2\n")),
-                     "c.mesh:8: 'triangles' announces 1 entries but the file ends before them");
+  const auto head =
+      std::string("MeshVersionFormatted 2\nDimension 2\nVertices\n3\n0 0 0\n1 0 0\n0 1 0\n");
+  EXPECT_INPUT_ERROR(
+      read_medit_mesh(test::write_text(dir / "a.mesh", head + "Triangles\n1\n1 2 4 0\nEnd\n")),
+      "a.mesh:10: triangle vertex = 4 outside [1, 3]");
+  EXPECT_INPUT_ERROR(
+      read_medit_mesh(test::write_text(dir / "b.mesh", head + "Triangles\n1\n1 2 0 0\n")),
+      "b.mesh:10: triangle vertex = 0 outside [1, 3]");
+  EXPECT_INPUT_ERROR(
+      read_medit_mesh(test::write_text(dir / "c.mesh", head + "Triangles\n1\n1 2\n")),
+      "c.mesh:8: 'triangles' announces 1 entries but the file ends before them");
   EXPECT_INPUT_ERROR(read_medit_mesh(test::write_text(dir / "d.mesh", head + "Foo\n1\n")),
                      "d.mesh:8: unknown medit keyword 'foo'");
-  EXPECT_INPUT_ERROR(read_medit_mesh(test::write_text(dir / "e.mesh", "MeshVersionFormatted 2\nDimension 2\nVertices\n1\n0 nan 0\n")),
-                     "e.mesh:5: vertex y is not finite");
-  EXPECT_INPUT_ERROR(read_medit_mesh(test::write_text(dir / "f.mesh", "Dimension 3\nVertices\n0\n")),
-                     "f.mesh: no vertices");
-  EXPECT_INPUT_ERROR(read_medit_mesh(test::write_text(dir / "z.mesh", "Dimension 3\nVertices\n3\n0 0 0 0\n1 0 0.5 0\n0 1 0 0\nTriangles\n1\n1 2 3 0\n")),
-                     "z.mesh: vertex 2 has z = 0.5; a 2D mesh must lie in the plane z = 0");
+  EXPECT_INPUT_ERROR(
+      read_medit_mesh(test::write_text(
+          dir / "e.mesh", "MeshVersionFormatted 2\nDimension 2\nVertices\n1\n0 nan 0\n")),
+      "e.mesh:5: vertex y is not finite");
+  EXPECT_INPUT_ERROR(
+      read_medit_mesh(test::write_text(dir / "f.mesh", "Dimension 3\nVertices\n0\n")),
+      "f.mesh: no vertices");
+  EXPECT_INPUT_ERROR(
+      read_medit_mesh(test::write_text(
+          dir / "z.mesh",
+          "Dimension 3\nVertices\n3\n0 0 0 0\n1 0 0.5 0\n0 1 0 0\nTriangles\n1\n1 2 3 0\n")),
+      "z.mesh: vertex 2 has z = 0.5; a 2D mesh must lie in the plane z = 0");
   // Degenerate triangle (collinear vertices).
-  EXPECT_INPUT_ERROR(read_medit_mesh(test::write_text(dir / "g.mesh",
-                         "MeshVersionFormatted 2\nDimension 2\nVertices\n4\n0 0 0\n1 0 0\n2 0 0\n0 1 0\nTriangles\n2\n1 2 4 0\n1 2 3 0\nEnd\n")),
-                     "g.mesh: invalid mesh: triangle 1 is degenerate");
+  EXPECT_INPUT_ERROR(
+      read_medit_mesh(test::write_text(dir / "g.mesh",
+                                       "MeshVersionFormatted 2\nDimension 2\nVertices\n4\n0 0 0\n1 "
+                                       "0 0\n2 0 0\n0 1 0\nTriangles\n2\n1 2 4 0\n1 2 3 0\nEnd\n")),
+      "g.mesh: invalid mesh: triangle 1 is degenerate");
   // Inverted element in an otherwise counter-clockwise mesh.
-  EXPECT_INPUT_ERROR(read_medit_mesh(test::write_text(dir / "h.mesh",
-                         "MeshVersionFormatted 2\nDimension 2\nVertices\n4\n0 0 0\n1 0 0\n1 1 0\n0 1 0\nTriangles\n2\n1 2 3 0\n1 4 3 0\nEnd\n")),
-                     "inverted");
+  EXPECT_INPUT_ERROR(
+      read_medit_mesh(test::write_text(dir / "h.mesh",
+                                       "MeshVersionFormatted 2\nDimension 2\nVertices\n4\n0 0 0\n1 "
+                                       "0 0\n1 1 0\n0 1 0\nTriangles\n2\n1 2 3 0\n1 4 3 0\nEnd\n")),
+      "inverted");
   EXPECT_INPUT_ERROR(read_medit_mesh((dir / "missing.mesh").string()), "cannot open");
-  EXPECT_INPUT_ERROR(read_medit_sol(test::write_text(dir / "a.sol", "MeshVersionFormatted 2\nDimension 2\nSolAtVertices\n3\n1 1\n1.0\n2.0\n")),
-                     "a.sol:3: 'SolAtVertices' announces 3 vertices of 1 values but the file ends before them");
-  EXPECT_INPUT_ERROR(read_medit_sol(test::write_text(dir / "b.sol", "MeshVersionFormatted 2\nDimension 2\nSolAtVertices\n1\n1 2\n1.0 2.0\n")),
-                     "b.sol:5: solution type 2 is not supported");
+  EXPECT_INPUT_ERROR(
+      read_medit_sol(test::write_text(
+          dir / "a.sol", "MeshVersionFormatted 2\nDimension 2\nSolAtVertices\n3\n1 1\n1.0\n2.0\n")),
+      "a.sol:3: 'SolAtVertices' announces 3 vertices of 1 values but the file ends before them");
+  EXPECT_INPUT_ERROR(
+      read_medit_sol(test::write_text(
+          dir / "b.sol", "MeshVersionFormatted 2\nDimension 2\nSolAtVertices\n1\n1 2\n1.0 2.0\n")),
+      "b.sol:5: solution type 2 is not supported");
 }
 
 TEST(Medit, FailedWriteLeavesNothing) {
   const auto dir = test::temp_dir();
   const auto target = dir / "x.mesh";
-  EXPECT_THROW(write_file_atomically(target.string(), [](std::ostream& o) {
-                 o << "partial";
-                 throw InputError("simulated failure");
-               }),
+  EXPECT_THROW(write_file_atomically(target.string(),
+                                     [](std::ostream& o) {
+                                       o << "partial";
+                                       throw InputError("simulated failure");
+                                     }),
                InputError);
   int files = 0;
   for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(dir)) ++files;

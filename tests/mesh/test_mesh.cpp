@@ -177,7 +177,8 @@ TEST(Predicates, OrientationAgreesWithExactArithmetic) {
     const double t = u(rng);
     Point2 r{p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])};
     for (int c = 0; c < 2; ++c)
-      for (int s = static_cast<int>(rng() % 3); s > 0; --s) r[c] = std::nextafter(r[c], (rng() & 1) ? 9.0 : -1.0);
+      for (int s = static_cast<int>(rng() % 3); s > 0; --s)
+        r[c] = std::nextafter(r[c], (rng() & 1) ? 9.0 : -1.0);
     const int e = exact(p, q, r);
     const double naive = (p[0] - r[0]) * (q[1] - r[1]) - (p[1] - r[1]) * (q[0] - r[0]);
     naive_flips += e != 0 && (naive > 0 ? 1 : naive < 0 ? -1 : 0) == -e;
@@ -199,8 +200,9 @@ TEST(Predicates, OrientationAgreesWithExactArithmetic) {
   }
   // Products that underflow or overflow.
   EXPECT_EQ(orient2d({1e-200, 1e-200}, {2e-200, 2e-200}, {3e-200, 3e-200}), 0);
-  EXPECT_EQ(orient2d({1e-200, 0}, {0, 1e-200}, {1e-200, 1e-200}), -1);  // clockwise, products underflow
-  EXPECT_EQ(orient2d({1e200, 0}, {0, 1e200}, {-1e200, 1e200}), 1);     // products overflow
+  EXPECT_EQ(orient2d({1e-200, 0}, {0, 1e-200}, {1e-200, 1e-200}),
+            -1);                                                    // clockwise, products underflow
+  EXPECT_EQ(orient2d({1e200, 0}, {0, 1e200}, {-1e200, 1e200}), 1);  // products overflow
 }
 
 TEST(Predicates, ExactOrientationOfNearlyCollinearPoints) {
@@ -223,7 +225,9 @@ TEST(Predicates, ExactOrientationOfNearlyCollinearPoints) {
 // projected onto the nearest triangle (a linear function is interpolated
 // exactly either way).
 TEST(PointLocator, FindsEveryPointAcrossHolesAndCorners) {
-  for (const Domain& d : {Domain::rectangle_with_hole(0, 1, 0, 1, 4.0 / 9, 5.0 / 9, 4.0 / 9, 5.0 / 9), Domain::lshape()}) {
+  for (const Domain& d :
+       {Domain::rectangle_with_hole(0, 1, 0, 1, 4.0 / 9, 5.0 / 9, 4.0 / 9, 5.0 / 9),
+        Domain::lshape()}) {
     const Mesh m = triangulate(d, {0.03});
     ASSERT_TRUE(m.check().ok);
     const PointLocator loc(m);

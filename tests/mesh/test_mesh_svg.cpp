@@ -14,7 +14,8 @@ TEST(MeshSvg, SmallMeshIsDrawnAsPolygons) {
   const Mesh m = square(0.2);
   const std::string svg = mesh_svg(m, std::vector<double>(m.n_triangles(), 0.5));
   std::size_t polygons = 0;
-  for (auto p = svg.find("<polygon"); p != std::string::npos; p = svg.find("<polygon", p + 1)) ++polygons;
+  for (auto p = svg.find("<polygon"); p != std::string::npos; p = svg.find("<polygon", p + 1))
+    ++polygons;
   EXPECT_EQ(polygons, static_cast<std::size_t>(m.n_triangles()));
   EXPECT_EQ(svg.find("<image"), std::string::npos);
 }

@@ -58,7 +58,8 @@ TEST(Metric, EdgeLengthIsTheLogarithmicMeanOfTheEndpointLengths) {
   // geometrically along the edge), also where it is evaluated by a series.
   const Point2 p{0.2, 0.3}, q{0.5, 0.1};
   const double ex = q[0] - p[0], ey = q[1] - p[1], e = std::hypot(ex, ey);
-  for (const double ratio : {1.0, 1 + 1e-12, 1.0001, 1.05, 1.2, 1.22, 1.2223, 1.25, 2.0, 10.0, 1e3}) {
+  for (const double ratio :
+       {1.0, 1 + 1e-12, 1.0001, 1.05, 1.2, 1.22, 1.2223, 1.25, 2.0, 10.0, 1e3}) {
     for (const bool swap : {false, true}) {
       const double hp = 0.01, hq = 0.01 / ratio;
       const Tensor2 mp = from_sizes(hp, hp, 0), mq = from_sizes(hq, hq, 0);
@@ -82,7 +83,8 @@ TEST(Metric, SpdChecks) {
   EXPECT_FALSE(is_spd({NAN, 0, 1}));
   EXPECT_FALSE(is_spd({INFINITY, 0, 1}));
   Metric m{{{1, 0, 1}, {4, 0, 4}, {1, 3, 1}}};
-  EXPECT_INPUT_ERROR(m.validate("a.sol"), "a.sol: vertex 3: tensor (1, 3, 1) is not symmetric positive definite");
+  EXPECT_INPUT_ERROR(m.validate("a.sol"),
+                     "a.sol: vertex 3: tensor (1, 3, 1) is not symmetric positive definite");
   m.tensors[2] = {1, NAN, 1};
   EXPECT_INPUT_ERROR(m.validate("a.sol"), "a.sol: vertex 3: tensor (1, nan, 1) is not finite");
   EXPECT_INPUT_ERROR(metric_from_sizes({0.1, -1}), "vertex 2: size -1 must be positive");
@@ -111,7 +113,8 @@ TEST(Metric, IntersectionIsContainedInBoth) {
 TEST(Metric, LogEuclideanInterpolationStaysSpd) {
   const auto a = random_tensors(200, 4), b = random_tensors(200, 5), c = random_tensors(200, 6);
   for (int i = 0; i < 200; ++i) {
-    for (const double t : {0.0, 0.1, 0.5, 0.9, 1.0}) EXPECT_TRUE(is_spd(interpolate(a[i], b[i], t)));
+    for (const double t : {0.0, 0.1, 0.5, 0.9, 1.0})
+      EXPECT_TRUE(is_spd(interpolate(a[i], b[i], t)));
     EXPECT_TRUE(is_spd(interpolate({0.2, 0.3, 0.5}, {a[i], b[i], c[i]})));
     const Tensor2 e = interpolate(a[i], b[i], 0.0);
     EXPECT_NEAR(e.m11, a[i].m11, 1e-9 * a[i].trace());
@@ -129,12 +132,18 @@ TEST(Metric, BoundsAndComplexity) {
   EXPECT_NEAR(1 / std::sqrt(e.lambda1), 1e-4, 1e-12);
   EXPECT_NEAR(1 / std::sqrt(e.lambda2), 1e-2, 1e-10);  // anisotropy capped at 100
   EXPECT_NEAR(e.theta, 0.4, 1e-9);
-  EXPECT_INPUT_ERROR([] { Metric m{{Tensor2{}}}; bound(m, 1, 0.5, 10); }(), "need 0 < h_min <= h_max");
+  EXPECT_INPUT_ERROR(
+      [] {
+        Metric m{{Tensor2{}}};
+        bound(m, 1, 0.5, 10);
+      }(),
+      "need 0 < h_min <= h_max");
 
   const Mesh mesh = triangulate(Domain::lshape(), {0.2});
   const Tensor2 c = from_sizes(0.01, 0.05, 1.0);
   Metric constant{std::vector<Tensor2>(mesh.n_vertices(), c)};
-  EXPECT_NEAR(complexity(mesh, constant), 3.0 * std::sqrt(c.det()), 1e-9 * 3.0 * std::sqrt(c.det()));
+  EXPECT_NEAR(complexity(mesh, constant), 3.0 * std::sqrt(c.det()),
+              1e-9 * 3.0 * std::sqrt(c.det()));
   // Scaling to a target vertex count.
   const double alpha = scale_for_vertices(complexity(mesh, constant), 1000);
   for (auto& t : constant.tensors) t = alpha * t;
@@ -195,5 +204,6 @@ TEST(MetricField, BackgroundInterpolation) {
   EXPECT_INPUT_ERROR(BackgroundMetric(mesh, bad), "vertex 6");
   const AnalyticMetric analytic([](const Point2& p) { return Tensor2{1, p[0], 1}; });
   EXPECT_NO_THROW(analytic.at({0.5, 0}, hint));
-  EXPECT_INPUT_ERROR(analytic.at({2, 0}, hint), "metric at (2, 0): tensor (1, 2, 1) is not symmetric positive definite");
+  EXPECT_INPUT_ERROR(analytic.at({2, 0}, hint),
+                     "metric at (2, 0): tensor (1, 2, 1) is not symmetric positive definite");
 }

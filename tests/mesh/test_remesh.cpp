@@ -85,18 +85,28 @@ TEST(Remesh, Linear2dFromStructuredMesh) {
   EXPECT_EQ(q.inverted, 0);
   // Boundary preserved: the area, the corners, the markers and their lines.
   EXPECT_NEAR(m.area(), 1.0, 1e-12);
-  EXPECT_EQ(std::set<int>(m.edge_markers.begin(), m.edge_markers.end()), (std::set<int>{1, 2, 3, 4}));
+  EXPECT_EQ(std::set<int>(m.edge_markers.begin(), m.edge_markers.end()),
+            (std::set<int>{1, 2, 3, 4}));
   std::set<std::pair<double, double>> corners;
   for (int v = 0; v < m.n_vertices(); ++v) {
     const auto& p = m.points[v];
     if (m.vertex_kinds[v] == VertexKind::Corner) corners.insert({p[0], p[1]});
     if (m.vertex_kinds[v] != VertexKind::Boundary) continue;
     switch (m.vertex_markers[v]) {
-      case 1: ASSERT_EQ(p[1], 0.0); break;
-      case 2: ASSERT_EQ(p[0], 1.0); break;
-      case 3: ASSERT_EQ(p[1], 1.0); break;
-      case 4: ASSERT_EQ(p[0], 0.0); break;
-      default: FAIL() << "marker " << m.vertex_markers[v];
+      case 1:
+        ASSERT_EQ(p[1], 0.0);
+        break;
+      case 2:
+        ASSERT_EQ(p[0], 1.0);
+        break;
+      case 3:
+        ASSERT_EQ(p[1], 1.0);
+        break;
+      case 4:
+        ASSERT_EQ(p[0], 0.0);
+        break;
+      default:
+        FAIL() << "marker " << m.vertex_markers[v];
     }
   }
   EXPECT_EQ(corners, (std::set<std::pair<double, double>>{{0, 0}, {1, 0}, {1, 1}, {0, 1}}));
@@ -114,7 +124,8 @@ TEST(Remesh, CircleOnLshapeWithHoleAndRegions) {
   EXPECT_GE(q.unit_edge_fraction, 0.97);
   EXPECT_GE(q.quality_mean, 0.94);
   EXPECT_GE(q.quality_min, 0.3);
-  EXPECT_EQ(std::set<int>(m.edge_markers.begin(), m.edge_markers.end()), (std::set<int>{1, 2, 3, 4, 5, 6}));
+  EXPECT_EQ(std::set<int>(m.edge_markers.begin(), m.edge_markers.end()),
+            (std::set<int>{1, 2, 3, 4, 5, 6}));
 
   const Mesh h = triangulate(Domain::rectangle_with_hole(0, 1, 0, 1, 0.3, 0.6, 0.3, 0.6), {0.2});
   const auto iso = AnalyticMetric([](const Point2& p) { return isotropic(0.01 + 0.05 * p[0]); });
@@ -159,7 +170,8 @@ TEST(Remesh, ExactVertexCount) {
     EXPECT_GE(q.quality_min, 0.4) << "factor " << f;
     EXPECT_EQ(q.inverted, 0);
     EXPECT_NEAR(m.area(), 1.0, 1e-12);
-    EXPECT_EQ(std::set<int>(m.edge_markers.begin(), m.edge_markers.end()), (std::set<int>{1, 2, 3, 4}));
+    EXPECT_EQ(std::set<int>(m.edge_markers.begin(), m.edge_markers.end()),
+              (std::set<int>{1, 2, 3, 4}));
     if (f == 1.04) {
       const Mesh again = remesh(input, field, o);
       EXPECT_EQ(again.points, m.points);
@@ -212,22 +224,25 @@ TEST(Remesh, BackgroundMetricFromVertices) {
 }
 
 TEST(Remesh, BadMetricIsRejectedWithThePoint) {
-  const AnalyticMetric bad([](const Point2& p) { return p[0] > 0.5 ? Tensor2{1, 2, 1} : isotropic(0.1); });
+  const AnalyticMetric bad([](const Point2& p) {
+    return p[0] > 0.5 ? Tensor2{1, 2, 1} : isotropic(0.1);
+  });
   EXPECT_INPUT_ERROR(remesh(structured_rectangle(4, 4), bad), "is not symmetric positive definite");
   const AnalyticMetric nan([](const Point2&) { return Tensor2{NAN, 0, 1}; });
   EXPECT_INPUT_ERROR(remesh(structured_rectangle(4, 4), nan), "metric at (");
 }
 
-
 TEST(Remesh, DelaunayReconnectInKInverseMakesAnMMatrix) {
   // dmp-aniso's K = R(π/4) diag(1000, 1) R(π/4)ᵀ on a domain with a hole; an
   // isotropic unit mesh has many positive off-diagonal entries for this K.
-  const Mesh input = triangulate(Domain::rectangle_with_hole(0, 1, 0, 1, 0.4, 0.6, 0.4, 0.6), {0.2});
+  const Mesh input =
+      triangulate(Domain::rectangle_with_hole(0, 1, 0, 1, 0.4, 0.6, 0.4, 0.6), {0.2});
   Mesh m = remesh(input, AnalyticMetric([](const Point2&) { return isotropic(0.02); }));
   const Tensor2 K{500.5, 499.5, 500.5};
   ASSERT_GT(largest_interior_offdiagonal(m, K), 0.1);
   const Mesh before = m;
-  const long flips = delaunay_reconnect(m, AnalyticMetric([&](const Point2&) { return inverse(K); }));
+  const long flips =
+      delaunay_reconnect(m, AnalyticMetric([&](const Point2&) { return inverse(K); }));
   EXPECT_GT(flips, m.n_triangles() / 4);
   ASSERT_TRUE(m.check().ok) << m.check().message;
   EXPECT_LE(largest_interior_offdiagonal(m, K), 1e-12);
@@ -239,7 +254,8 @@ TEST(Remesh, DelaunayReconnectInKInverseMakesAnMMatrix) {
   auto marked = [](const Mesh& x) {
     std::set<std::tuple<int, int, int>> s;
     for (int e = 0; e < x.n_edges(); ++e)
-      s.insert({std::min(x.edges[e][0], x.edges[e][1]), std::max(x.edges[e][0], x.edges[e][1]), x.edge_markers[e]});
+      s.insert({std::min(x.edges[e][0], x.edges[e][1]), std::max(x.edges[e][0], x.edges[e][1]),
+                x.edge_markers[e]});
     return s;
   };
   EXPECT_EQ(marked(m), marked(before));

@@ -29,7 +29,8 @@ TEST(WorkMesh, SplitEveryEdge) {
   std::vector<std::pair<int, int>> edges;
   for (int t = 0; t < w.n_triangle_slots(); ++t)
     for (int i = 0; i < 3; ++i)
-      if (w.nb[t][i] < 0 || w.nb[t][i] / 3 > t) edges.push_back({w.v[t][(i + 1) % 3], w.v[t][(i + 2) % 3]});
+      if (w.nb[t][i] < 0 || w.nb[t][i] / 3 > t)
+        edges.push_back({w.v[t][(i + 1) % 3], w.v[t][(i + 2) % 3]});
   long splits = 0;
   for (const auto& [a, b] : edges) {
     int t, i;
@@ -56,7 +57,8 @@ TEST(WorkMesh, CollapseManyVertices) {
   expect_valid(w, "collapses");
   // Corners never go.
   int corners = 0;
-  for (int a = 0; a < w.n_vertex_slots(); ++a) corners += !w.vdead[a] && w.kind[a] == VertexKind::Corner;
+  for (int a = 0; a < w.n_vertex_slots(); ++a)
+    corners += !w.vdead[a] && w.kind[a] == VertexKind::Corner;
   EXPECT_EQ(corners, 6);
 }
 

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   fe.assemble();
   const coadapt::SolveReport r = fe.solve({});
   const coadapt::ErrorNorms e = fe.errors();
-  std::printf("consumer: %d dofs, %d AMG iterations, L2 error %.3e\n", fe.n_dofs(), r.iterations, e.L2);
+  std::printf("consumer: %d dofs, %d AMG iterations, L2 error %.3e\n", fe.n_dofs(), r.iterations,
+              e.L2);
   return r.converged() && e.L2 < 1e-10 ? 0 : 1;
 }

@@ -9,11 +9,10 @@
 // rewrites the expected files (then review the diff and commit it).
 #include <gtest/gtest.h>
 
-#include <nlohmann/json.hpp>
-
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "coadapt/adapt/adaptive_loop.hpp"
 #include "coadapt/adapt/convergence_table.hpp"
@@ -28,13 +27,17 @@ namespace {
 
 bool update_expected = false;
 
-const std::vector<std::string> reduced = {
-    "Adaptation/cycles=5",        "Adaptation/initial complexity=250", "Adaptation/complexity growth=2",
-    "Co-adaptation/compare=false", "Output/vtu=false",                 "Output/plots=false",
-    "Co-adaptation/cg diagnostic iterations=0"};
+const std::vector<std::string> reduced = {"Adaptation/cycles=5",
+                                          "Adaptation/initial complexity=250",
+                                          "Adaptation/complexity growth=2",
+                                          "Co-adaptation/compare=false",
+                                          "Output/vtu=false",
+                                          "Output/plots=false",
+                                          "Co-adaptation/cg diagnostic iterations=0"};
 
 json run(const std::string& name) {
-  const ProblemFile f = read_problem_file(std::string(COADAPT_PROBLEMS_DIR) + "/" + name + ".prm", reduced);
+  const ProblemFile f =
+      read_problem_file(std::string(COADAPT_PROBLEMS_DIR) + "/" + name + ".prm", reduced);
   StudyOptions o;
   o.write_cycle_files = false;
   const StudyReport r = run_adaptive_study(f, o);
@@ -50,7 +53,8 @@ json run(const std::string& name) {
     row["error_L2"] = c.error_L2 ? json(*c.error_L2) : json(nullptr);
     row["error_H1"] = c.error_H1 ? json(*c.error_H1) : json(nullptr);
     // As report.json has it: the count the policy judged, else the loop's.
-    const auto& bv = c.policy && c.policy->bound_violations ? c.policy->bound_violations : c.diagnostics.bound_violations;
+    const auto& bv = c.policy && c.policy->bound_violations ? c.policy->bound_violations
+                                                            : c.diagnostics.bound_violations;
     row["bound_violations"] = bv ? json(*bv) : json(nullptr);
     doc["cycles"].push_back(row);
   }
@@ -67,16 +71,15 @@ void expect_relative(const json& got, const json& want, double tol, const std::s
   }
   ASSERT_FALSE(got.is_null()) << what;
   const double g = got.get<double>(), w = want.get<double>();
-  EXPECT_LE(std::abs(g - w), tol * std::abs(w)) << what << ": got " << g << ", expected " << w << " ±"
-                                                << 100 * tol << " %";
+  EXPECT_LE(std::abs(g - w), tol * std::abs(w))
+      << what << ": got " << g << ", expected " << w << " ±" << 100 * tol << " %";
 }
 
 class Regression : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(Regression, TableMatchesTheExpectedOne) {
   const std::string name = GetParam();
-  const std::filesystem::path path =
-      std::filesystem::path(COADAPT_EXPECTED_DIR) / (name + ".json");
+  const std::filesystem::path path = std::filesystem::path(COADAPT_EXPECTED_DIR) / (name + ".json");
   const json got = run(name);
   if (update_expected) {
     write_file_atomically(path.string(), [&](std::ostream& o) { o << got.dump(2) << "\n"; });
@@ -94,8 +97,8 @@ TEST_P(Regression, TableMatchesTheExpectedOne) {
     const std::string at = name + " cycle " + std::to_string(k);
     expect_relative(g["n_vertices"], w["n_vertices"], 0.10, at + " n_vertices");
     const int wi = w["iterations"].get<int>(), gi = g["iterations"].get<int>();
-    EXPECT_LE(std::abs(gi - wi), std::max(1.0, 0.2 * wi)) << at << " iterations: got " << gi << ", expected "
-                                                          << wi << " ±20 %";
+    EXPECT_LE(std::abs(gi - wi), std::max(1.0, 0.2 * wi))
+        << at << " iterations: got " << gi << ", expected " << wi << " ±20 %";
     expect_relative(g["estimate"], w["estimate"], 0.10, at + " estimate");
     expect_relative(g["error_L2"], w["error_L2"], 0.10, at + " error_L2");
     expect_relative(g["error_H1"], w["error_H1"], 0.10, at + " error_H1");
@@ -112,8 +115,9 @@ TEST_P(Regression, TableMatchesTheExpectedOne) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Suite, Regression,
-                         ::testing::Values("smooth-aniso", "boundary-layer", "lshape", "peak", "wavefront-mild",
-                                           "internal-layer", "dmp-aniso", "poisson", "variable-aniso"),
+                         ::testing::Values("smooth-aniso", "boundary-layer", "lshape", "peak",
+                                           "wavefront-mild", "internal-layer", "dmp-aniso",
+                                           "poisson", "variable-aniso"),
                          [](const auto& info) {
                            std::string s = info.param;
                            for (char& c : s)

@@ -46,8 +46,8 @@ TEST(FePatch, P1ReproducesLinear) {
   s.rhs = "0.5*(1 + 2*x - 3*y)";
   s.exact_solution = "1 + 2*x - 3*y";
   s.exact_gradient = "2; -3";
-  s.neumann_markers = "2";              // x = 1, n = (1, 0)
-  s.neumann_value = "2*2 + 0.5*(-3)";   // K∇u·n
+  s.neumann_markers = "2";             // x = 1, n = (1, 0)
+  s.neumann_value = "2*2 + 0.5*(-3)";  // K∇u·n
   const Problem problem(s);
   FeProblem fe(mesh, problem, {1});
   fe.assemble();

@@ -62,7 +62,8 @@ TEST(LinearSolver, AllSolversAgree) {
   FeProblem fe(mesh, problem, {2});
   fe.assemble();
   std::vector<std::vector<double>> x;
-  for (const auto type : {SolverType::Direct, SolverType::AmgPcg, SolverType::CgJacobi, SolverType::CgIc}) {
+  for (const auto type :
+       {SolverType::Direct, SolverType::AmgPcg, SolverType::CgJacobi, SolverType::CgIc}) {
     LinearSolverOptions o;
     o.type = type;
     o.tolerance = 1e-12;
@@ -144,7 +145,8 @@ TEST(LinearSolver, EnergyToleranceStopsAtTheAlgebraicErrorItEstimates) {
   s.diffusion = "c^2+e*n^2; (1-e)*n*c; n^2+e*c^2";
   s.rhs = "1 + x*y";
   const Problem problem(s);
-  const Mesh mesh = refine_uniform(refine_uniform(triangulate(Domain::rectangle(0, 1, 0, 1), {0.05})));
+  const Mesh mesh =
+      refine_uniform(refine_uniform(triangulate(Domain::rectangle(0, 1, 0, 1), {0.05})));
   FeProblem fe(mesh, problem, {1});
   fe.assemble();
   const CsrMatrix& A = fe.matrix();

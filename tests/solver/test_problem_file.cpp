@@ -12,7 +12,8 @@
 using namespace coadapt;
 
 TEST(ProblemFile, DefaultsAndOverrides) {
-  const ProblemFile f = parse_problem_text("", "empty.prm", {"Discretization/degree=2", "Solver/type=cg-ic"});
+  const ProblemFile f =
+      parse_problem_text("", "empty.prm", {"Discretization/degree=2", "Solver/type=cg-ic"});
   EXPECT_EQ(f.discretization.degree, 2);
   EXPECT_EQ(f.solver.type, SolverType::CgIc);
   EXPECT_DOUBLE_EQ(f.solver.tolerance, 1e-10);
@@ -23,8 +24,8 @@ TEST(ProblemFile, DefaultsAndOverrides) {
 }
 
 TEST(ProblemFile, ReadsEveryShippedProblem) {
-  for (const char* name : {"smooth-aniso", "poisson", "variable-aniso", "lshape", "peak", "boundary-layer",
-                           "wavefront-mild", "internal-layer", "dmp-aniso"}) {
+  for (const char* name : {"smooth-aniso", "poisson", "variable-aniso", "lshape", "peak",
+                           "boundary-layer", "wavefront-mild", "internal-layer", "dmp-aniso"}) {
     SCOPED_TRACE(name);
     const ProblemFile f = read_problem_file(test::problems_dir() + "/" + name + ".prm");
     const Problem p(f.problem);
@@ -50,7 +51,7 @@ TEST(ProblemFile, ExpressionsConstantsAndMarkers) {
   EXPECT_DOUBLE_EQ(p.rhs({0.75, 0}), 2 * M_PI);
   EXPECT_DOUBLE_EQ(p.rhs({0.25, 0}), -2 * M_PI);
   EXPECT_DOUBLE_EQ(p.dirichlet_value({0.5, 4}), 2.0);  // defaults to the exact solution
-  const auto g = p.exact_gradient({0.5, 0.25});       // numerical: no exact gradient given
+  const auto g = p.exact_gradient({0.5, 0.25});        // numerical: no exact gradient given
   EXPECT_NEAR(g[0], 0.25, 1e-9);
   EXPECT_NEAR(g[1], 0.5, 1e-9);
   EXPECT_TRUE(p.is_dirichlet(1));
@@ -62,37 +63,56 @@ TEST(ProblemFile, ExpressionsConstantsAndMarkers) {
 
 TEST(ProblemFile, BadInputIsNamed) {
   const auto dir = test::temp_dir();
-  auto file = [&](const char* name, const std::string& text) { return test::write_text(dir / name, text); };
+  auto file = [&](const char* name, const std::string& text) {
+    return test::write_text(dir / name, text);
+  };
   EXPECT_INPUT_ERROR(read_problem_file((dir / "none.prm").string()), "none.prm: no such file");
-  EXPECT_INPUT_ERROR(read_problem_file(file("a.prm", "subsection Problem\n  set domian = lshape\nend\n")),
-                     "a.prm:2: No entry with name <domian>");
-  EXPECT_INPUT_ERROR(read_problem_file(file("b.prm", "subsection Problem\n  set rhs = sin(pi*x\nend\n")),
-                     "b.prm: Problem/rhs: cannot parse 'sin(pi*x'");
-  EXPECT_INPUT_ERROR(read_problem_file(file("c.prm", "subsection Problem\n  set domain = circle(1)\nend\n")),
-                     "c.prm: Problem/domain: unknown domain 'circle(1)'");
-  EXPECT_INPUT_ERROR(read_problem_file(file("d.prm", "subsection Discretization\n  set degree = 3\nend\n")),
-                     "d.prm:2: The entry value 3 for the entry named degree does not match");
-  EXPECT_INPUT_ERROR(read_problem_file(file("e.prm", "subsection Problem\n  set rhs = foo*x\nend\n")),
-                     "Problem/rhs: cannot parse 'foo*x'");
-  EXPECT_INPUT_ERROR(read_problem_file(file("f.prm", "subsection Adaptation\n  set h min = 1\n  set h max = 0.5\nend\n")),
-                     "f.prm: Adaptation/h min = 1 must be smaller than h max = 0.5");
-  EXPECT_INPUT_ERROR(read_problem_file(file("g.prm", "subsection Adaptation\n  set initial complexity = 0\nend\n")),
+  EXPECT_INPUT_ERROR(
+      read_problem_file(file("a.prm", "subsection Problem\n  set domian = lshape\nend\n")),
+      "a.prm:2: No entry with name <domian>");
+  EXPECT_INPUT_ERROR(
+      read_problem_file(file("b.prm", "subsection Problem\n  set rhs = sin(pi*x\nend\n")),
+      "b.prm: Problem/rhs: cannot parse 'sin(pi*x'");
+  EXPECT_INPUT_ERROR(
+      read_problem_file(file("c.prm", "subsection Problem\n  set domain = circle(1)\nend\n")),
+      "c.prm: Problem/domain: unknown domain 'circle(1)'");
+  EXPECT_INPUT_ERROR(
+      read_problem_file(file("d.prm", "subsection Discretization\n  set degree = 3\nend\n")),
+      "d.prm:2: The entry value 3 for the entry named degree does not match");
+  EXPECT_INPUT_ERROR(
+      read_problem_file(file("e.prm", "subsection Problem\n  set rhs = foo*x\nend\n")),
+      "Problem/rhs: cannot parse 'foo*x'");
+  EXPECT_INPUT_ERROR(
+      read_problem_file(
+          file("f.prm", "subsection Adaptation\n  set h min = 1\n  set h max = 0.5\nend\n")),
+      "f.prm: Adaptation/h min = 1 must be smaller than h max = 0.5");
+  EXPECT_INPUT_ERROR(read_problem_file(file(
+                         "g.prm", "subsection Adaptation\n  set initial complexity = 0\nend\n")),
                      "Adaptation/initial complexity = 0 must be > 0");
-  EXPECT_INPUT_ERROR(read_problem_file(file("h.prm", "subsection Mesh\n  set initial size = 0\nend\n")),
-                     "Mesh/initial size = 0 must be > 0");
-  EXPECT_INPUT_ERROR(read_problem_file(file("i.prm", "subsection Problem\n  set diffusion = 1; 2\nend\n")),
-                     "expected 'K' or 'K11; K12; K22'");
-  EXPECT_INPUT_ERROR(read_problem_file(file("j.prm", "subsection Problem\n  set constants = a\nend\n")),
-                     "Problem/constants: 'a' is not of the form name=value");
+  EXPECT_INPUT_ERROR(
+      read_problem_file(file("h.prm", "subsection Mesh\n  set initial size = 0\nend\n")),
+      "Mesh/initial size = 0 must be > 0");
+  EXPECT_INPUT_ERROR(
+      read_problem_file(file("i.prm", "subsection Problem\n  set diffusion = 1; 2\nend\n")),
+      "expected 'K' or 'K11; K12; K22'");
+  EXPECT_INPUT_ERROR(
+      read_problem_file(file("j.prm", "subsection Problem\n  set constants = a\nend\n")),
+      "Problem/constants: 'a' is not of the form name=value");
   EXPECT_INPUT_ERROR(read_problem_file(file("k.prm", "subsection Problem\n  set rhs = 0/0\nend\n")),
                      "Problem/rhs: '0/0' evaluates to");
-  EXPECT_INPUT_ERROR(read_problem_file(file("l.prm", "subsection Problem\n  set dirichlet markers = 1,x\nend\n")),
-                     "Problem/dirichlet markers: 'x' is not a boundary marker");
-  EXPECT_INPUT_ERROR(read_problem_file(file("m.prm", "subsection Problem\n  set dirichlet markers = 1\n  set neumann markers = 1\nend\n")),
-                     "boundary marker 1 is both a Dirichlet and a Neumann marker");
+  EXPECT_INPUT_ERROR(
+      read_problem_file(file("l.prm", "subsection Problem\n  set dirichlet markers = 1,x\nend\n")),
+      "Problem/dirichlet markers: 'x' is not a boundary marker");
+  EXPECT_INPUT_ERROR(
+      read_problem_file(file(
+          "m.prm",
+          "subsection Problem\n  set dirichlet markers = 1\n  set neumann markers = 1\nend\n")),
+      "boundary marker 1 is both a Dirichlet and a Neumann marker");
   const auto ok = file("ok.prm", "");
-  EXPECT_INPUT_ERROR(read_problem_file(ok, {"Foo/bar=1"}), "--set 'Foo/bar=1': unknown parameter 'Foo/bar'");
-  EXPECT_INPUT_ERROR(read_problem_file(ok, {"Solver/tolerance=abc"}), "--set 'Solver/tolerance=abc': The string <abc>");
+  EXPECT_INPUT_ERROR(read_problem_file(ok, {"Foo/bar=1"}),
+                     "--set 'Foo/bar=1': unknown parameter 'Foo/bar'");
+  EXPECT_INPUT_ERROR(read_problem_file(ok, {"Solver/tolerance=abc"}),
+                     "--set 'Solver/tolerance=abc': The string <abc>");
   EXPECT_INPUT_ERROR(read_problem_file(ok, {"novalue"}), "expected Subsection/key=value");
 }
 
@@ -144,7 +164,8 @@ TEST(ProblemFile, DocumentedDefaultsAreTheStructDefaults) {
   ASSERT_EQ(documented.size(), defaults.size());
   for (const auto& [key, value] : defaults) EXPECT_EQ(documented.at(key), value) << key;
   EXPECT_EQ(coadapt::parameter_values(coadapt::parse_problem_text("", "empty.prm")), defaults);
-  EXPECT_EQ(coadapt::parameter_values(coadapt::parse_problem_text(doc, "documentation.prm")), defaults);
+  EXPECT_EQ(coadapt::parameter_values(coadapt::parse_problem_text(doc, "documentation.prm")),
+            defaults);
 }
 
 // The problem-file syntax (deal.II ParameterHandler's): comments, continued
@@ -164,24 +185,32 @@ TEST(ProblemFile, SyntaxOfTheTextFormat) {
       {"set rhs = 1\n", "t.prm:1: 'set' outside a subsection"},
       {"subsection Problem\n  set rhs\nend\n", "t.prm:2: expected 'set key = value'"},
       {"subsection Problem\n  rhs = 1\nend\n", "t.prm:2: expected 'subsection', 'set' or 'end'"},
-      {"subsection Problem\nsubsection Mesh\nend\nend\n", "t.prm:2: subsection <Mesh> inside subsection <Problem>"},
-      {"subsection Adaptation\n  set cycles = 2.5\nend\n", "t.prm:2: The entry value 2.5 for the entry named cycles"},
+      {"subsection Problem\nsubsection Mesh\nend\nend\n",
+       "t.prm:2: subsection <Mesh> inside subsection <Problem>"},
+      {"subsection Adaptation\n  set cycles = 2.5\nend\n",
+       "t.prm:2: The entry value 2.5 for the entry named cycles"},
       {"subsection Adaptation\n  set cycles = 0\nend\n", "an integer in [1, 100]"},
       {"subsection Co-adaptation\n  set enabled = maybe\nend\n", "named enabled does not match"},
   };
-  for (const auto& [text, needle] : bad) EXPECT_INPUT_ERROR(coadapt::parse_problem_text(text, "t.prm"), needle);
+  for (const auto& [text, needle] : bad)
+    EXPECT_INPUT_ERROR(coadapt::parse_problem_text(text, "t.prm"), needle);
 }
 
 TEST(ProblemFile, JsonNumbersAndBadJson) {
   const auto dir = test::temp_dir();
-  const auto ok = test::write_text(dir / "n.json", R"({"Adaptation": {"cycles": 3, "h min": 1e-4}, "Co-adaptation": {"enabled": false}})");
+  const auto ok = test::write_text(
+      dir / "n.json",
+      R"({"Adaptation": {"cycles": 3, "h min": 1e-4}, "Co-adaptation": {"enabled": false}})");
   const coadapt::ProblemFile f = coadapt::read_problem_file(ok);
   EXPECT_EQ(f.adaptation.cycles, 3);
   EXPECT_DOUBLE_EQ(f.adaptation.h_min, 1e-4);
   EXPECT_FALSE(f.coadaptation.enabled);
-  EXPECT_INPUT_ERROR(coadapt::read_problem_file(test::write_text(dir / "b.json", "{\"Problem\": ")), "b.json: not valid JSON");
-  EXPECT_INPUT_ERROR(coadapt::read_problem_file(test::write_text(dir / "k.json", R"({"Problem": {"domian": "x"}})")),
+  EXPECT_INPUT_ERROR(coadapt::read_problem_file(test::write_text(dir / "b.json", "{\"Problem\": ")),
+                     "b.json: not valid JSON");
+  EXPECT_INPUT_ERROR(coadapt::read_problem_file(
+                         test::write_text(dir / "k.json", R"({"Problem": {"domian": "x"}})")),
                      "k.json: No entry with name <domian>");
-  EXPECT_INPUT_ERROR(coadapt::read_problem_file(test::write_text(dir / "s.json", R"({"Nope": {}})")),
-                     "There is no subsection with name <Nope>");
+  EXPECT_INPUT_ERROR(
+      coadapt::read_problem_file(test::write_text(dir / "s.json", R"({"Nope": {}})")),
+      "There is no subsection with name <Nope>");
 }

@@ -11,12 +11,12 @@
 /// residual), runs the CG-Jacobi diagnostic on the same matrix, and lets the
 /// policy decide the next targets from what the solver measured.
 
+#include <memory>
+#include <utility>
+
 #include "coadapt/adapt/convergence_table.hpp"
 #include "coadapt/adapt/study.hpp"
 #include "coadapt/solver/parameters.hpp"
-
-#include <memory>
-#include <utility>
 
 namespace coadapt {
 
@@ -29,7 +29,7 @@ StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& opti
 /// The same loop a cycle at a time: `run_adaptive_study` is
 /// `while (!run.done()) run.step(); return run.finish();`.
 class AdaptiveRun {
-public:
+ public:
   /// Checks the problem and the memory budget, builds the initial mesh
   /// (cycle 0's mesh time).
   AdaptiveRun(const ProblemFile& file, const StudyOptions& options);
@@ -44,7 +44,7 @@ public:
   /// Writes convergence.svg (when asked) and hands over the report.
   StudyReport finish();
 
-private:
+ private:
   struct State;
   std::unique_ptr<State> state_;
 };

@@ -34,9 +34,9 @@ struct CycleRecord {
   SolveReport solver;
   MeshQualityRecord mesh_quality;
   CycleTimes times;
-  std::string decision;                         ///< co-adaptation decision, "" when none
-  CycleDiagnostics diagnostics;                 ///< what the loop measured beside the row
-  std::optional<PolicyNumbers> policy;          ///< the numbers behind the decision, when the policy ran
+  std::string decision;                 ///< co-adaptation decision, "" when none
+  CycleDiagnostics diagnostics;         ///< what the loop measured beside the row
+  std::optional<PolicyNumbers> policy;  ///< the numbers behind the decision, when the policy ran
 };
 
 /// A whole study: what `report.json` holds.

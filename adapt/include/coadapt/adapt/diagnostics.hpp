@@ -17,20 +17,25 @@ namespace coadapt {
 struct CycleDiagnostics {
   using Value = std::optional<double>;
   // next mesh
-  Value target_vertices, asked_vertices;     ///< the cycle's vertex target, and the count asked of the remesher
-  Value count_adjustment;                    ///< vertices split in (> 0) or collapsed out to reach the target
+  Value target_vertices,
+      asked_vertices;      ///< the cycle's vertex target, and the count asked of the remesher
+  Value count_adjustment;  ///< vertices split in (> 0) or collapsed out to reach the target
   Value k_delaunay_flips, k_delaunay_flips_after_acvt;  ///< flips to K⁻¹-Delaunay (K-Delaunay mode)
-  Value metric_quality_min, metric_quality_mean;        ///< the mesh against its metric, sampled again
+  Value metric_quality_min, metric_quality_mean;  ///< the mesh against its metric, sampled again
   // solve
-  Value stopping_predicted_estimate;  ///< balanced stop: the discretization error predicted for this cycle
-  Value stopping_energy_tolerance;    ///< balanced stop: the algebraic error it stops at (energy norm)
-  Value stopping_share;               ///< the realised algebraic / discretization error share
+  Value stopping_predicted_estimate;  ///< balanced stop: the discretization error predicted for
+                                      ///< this cycle
+  Value
+      stopping_energy_tolerance;  ///< balanced stop: the algebraic error it stops at (energy norm)
+  Value stopping_share;           ///< the realised algebraic / discretization error share
   Value stopping_share_before_resolve;
-  Value stopping_resolves, stopping_bounds_resolves;  ///< 1 when a balanced stop was solved on (why)
-  Value iterations_to_tolerance;      ///< the policy's count: extrapolated to Solver/tolerance
-  Value positive_offdiagonal;         ///< positive off-diagonal stiffness entries (M-matrix violations)
-  Value positive_offdiagonal_rows;    ///< rows with one
-  Value cg_jacobi_iterations, cg_jacobi_converged, cg_jacobi_convergence_factor;  ///< the CG diagnostic
+  Value stopping_resolves,
+      stopping_bounds_resolves;   ///< 1 when a balanced stop was solved on (why)
+  Value iterations_to_tolerance;  ///< the policy's count: extrapolated to Solver/tolerance
+  Value positive_offdiagonal;     ///< positive off-diagonal stiffness entries (M-matrix violations)
+  Value positive_offdiagonal_rows;  ///< rows with one
+  Value cg_jacobi_iterations, cg_jacobi_converged,
+      cg_jacobi_convergence_factor;  ///< the CG diagnostic
   // estimate
   Value estimate_zz, estimate_residual;  ///< H1 estimates
   Value estimate_zz_energy;              ///< the energy-norm ZZ estimate
@@ -48,16 +53,19 @@ struct PolicyNumbers {
   Value iterations, convergence_factor, target_iterations, target_convergence_factor;
   Value positive_offdiagonal_share, mesh_anisotropy_max, metric_quality_min, diffusion_anisotropy;
   Value bound_violations, iterations_done;
-  Value scaled_estimate_ratio, scaled_interpolation_ratio, scaled_zz_energy_ratio;  ///< the error guard
-  Value second_sweep_priced_iterations, second_sweep_iterations_before;         ///< the second sweep's price
-  Value aggressive_iteration_limit;                                             ///< rule 5's limit L
+  Value scaled_estimate_ratio, scaled_interpolation_ratio,
+      scaled_zz_energy_ratio;  ///< the error guard
+  Value second_sweep_priced_iterations,
+      second_sweep_iterations_before;  ///< the second sweep's price
+  Value aggressive_iteration_limit;    ///< rule 5's limit L
   // the targets for the next cycle
   Value a_max, alignment, k_delaunay, acvt_iterations;
   Value amg_strong_threshold, amg_aggressive_levels, amg_sweeps;
 };
 
 /// Each field's JSON name and member, in one list per struct.
-const std::vector<std::pair<const char*, std::optional<double> CycleDiagnostics::*>>& diagnostics_fields();
+const std::vector<std::pair<const char*, std::optional<double> CycleDiagnostics::*>>&
+diagnostics_fields();
 const std::vector<std::pair<const char*, std::optional<double> PolicyNumbers::*>>& policy_fields();
 
 }  // namespace coadapt

@@ -24,7 +24,8 @@ ErrorNorm parse_error_norm(const std::string& name);
 /// Q(d) ≥ |∂³u/∂d³|^{2/3} for all directions d, the tightest such ellipse
 /// through the direction of largest third derivative. Eigenvalues are
 /// floored at 1e-10 × the largest one of the field (no zero tensors).
-std::vector<Tensor2> error_model(const MeshTopology& topo, const NodalField& u, HessianRecovery method);
+std::vector<Tensor2> error_model(const MeshTopology& topo, const NodalField& u,
+                                 HessianRecovery method);
 
 /// The P2 error model tensor of one cubic form (see `error_model`).
 Tensor2 metric_from_cubic(const CubicForm& t);
@@ -44,8 +45,8 @@ Metric lp_shape(const std::vector<Tensor2>& Q, int degree, ErrorNorm norm);
 /// (2C/√3 + L_∂/2: `expected_vertices_with_boundary`),
 /// applying the bounds (sizes in [h_min, h_max], anisotropy ≤ max_anisotropy)
 /// after each scaling, a few fixed-point steps. Returns the final scale factor.
-double normalise_to_vertices(const Mesh& mesh, Metric& metric, double n_vertices, double h_min, double h_max,
-                             double max_anisotropy);
+double normalise_to_vertices(const Mesh& mesh, Metric& metric, double n_vertices, double h_min,
+                             double h_max, double max_anisotropy);
 
 /// The shape the P1 stiffness matrix wants: elements that are equilateral in
 /// the K⁻¹ metric make it an M-matrix (K-Delaunay / non-obtuse in K⁻¹).
@@ -59,7 +60,7 @@ Tensor2 diffusion_shape(const std::array<double, 3>& K, double weight, double ma
 /// Aligned elements make the operator look isotropic to AMG and pollute the
 /// L² error less (docs/policy.md, rule 1). (The maximum principle needs the
 /// K⁻¹-Delaunay connectivity instead: `delaunay_reconnect` in the K⁻¹ metric.)
-int intersect_diffusion_alignment(const Mesh& mesh, Metric& metric, const Problem& problem, double weight,
-                                  double max_anisotropy);
+int intersect_diffusion_alignment(const Mesh& mesh, Metric& metric, const Problem& problem,
+                                  double weight, double max_anisotropy);
 
 }  // namespace coadapt

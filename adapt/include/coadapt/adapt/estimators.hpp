@@ -40,7 +40,8 @@ ErrorEstimate zz_estimate(const MeshTopology& topo, const NodalField& u, Gradien
 /// shape-regular meshes it reduces to the classical h_K‖R‖ + h_e^{1/2}‖J‖.
 /// (K is taken as smooth inside a triangle: its derivatives are not in the
 /// element residual.)
-ErrorEstimate residual_estimate(const MeshTopology& topo, const NodalField& u, const Problem& problem);
+ErrorEstimate residual_estimate(const MeshTopology& topo, const NodalField& u,
+                                const Problem& problem);
 
 /// The L² version of the residual estimator (Kunert): η_L²,K = h_min,K η_K.
 /// Unlike the interpolation model and ZZ, it sees the pollution of strongly

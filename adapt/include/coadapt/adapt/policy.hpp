@@ -68,7 +68,7 @@ struct SolverObservation {
 struct ShapeTargets {
   double max_anisotropy = 1e4;  ///< a_max: cap of the metric's size ratio
   double alignment = 0;         ///< w ∈ [0, 1]: weight of the K⁻¹ alignment
-  bool k_delaunay = false;      ///< K⁻¹-Delaunay connectivity (M-matrix, maximum principle); w unused
+  bool k_delaunay = false;  ///< K⁻¹-Delaunay connectivity (M-matrix, maximum principle); w unused
   int acvt_iterations = AcvtOptions{}.iterations;  ///< ACVT iterations of the remesher
 };
 
@@ -78,7 +78,7 @@ struct PolicyDecision {
 };
 
 class CoadaptationPolicy {
-public:
+ public:
   /// \param diffusion_anisotropy the largest eigenvalue ratio of K over the domain (1: isotropic).
   CoadaptationPolicy(const ProblemFile& file, double diffusion_anisotropy);
 
@@ -88,7 +88,7 @@ public:
   /// Updates the targets after a cycle and says why.
   PolicyDecision update(const SolverObservation& obs);
 
-private:
+ private:
   /// How a cycle compares with the targets (computed before any rule acts).
   struct Judgement {
     double rho_target = 0, violation_share = 0;
@@ -106,17 +106,17 @@ private:
   void second_sweep_price(const SolverObservation& obs, PolicyNumbers& n, Actions& actions);
   void maximum_principle(const SolverObservation& obs, Actions& actions);
   bool feed_forward_alignment(const Judgement& j, Actions& actions);
-  std::string balanced_setup_judgement(const SolverObservation& obs, const Judgement& j, PolicyNumbers& n,
-                                       Actions& actions);
-  std::string tighten(const SolverObservation& obs, const Judgement& j, bool guard, bool aligned_ahead,
-                      Actions& actions);
+  std::string balanced_setup_judgement(const SolverObservation& obs, const Judgement& j,
+                                       PolicyNumbers& n, Actions& actions);
+  std::string tighten(const SolverObservation& obs, const Judgement& j, bool guard,
+                      bool aligned_ahead, Actions& actions);
   bool tighten_alignment(const Judgement& j, Actions& actions);
   bool tighten_anisotropy_cap(const SolverObservation& obs, Actions& actions);
   void tighten_amg(const SolverObservation& obs, const Judgement& j, Actions& actions);
   void tighten_quality(const SolverObservation& obs, Actions& actions);
   std::string relax(const SolverObservation& obs, bool guard, Actions& actions);
-  void balanced_setup_switch_on(const SolverObservation& obs, const Judgement& j, bool setup_rule_on,
-                                Actions& actions);
+  void balanced_setup_switch_on(const SolverObservation& obs, const Judgement& j,
+                                bool setup_rule_on, Actions& actions);
   void raise_threshold(Actions& actions);
 
   double tolerance_;

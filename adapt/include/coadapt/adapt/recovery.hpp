@@ -6,8 +6,8 @@
 /// patch, or double L² projection) and, for P2, third derivatives (cubic fit).
 
 #include <array>
-#include <string>
 #include <map>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -36,7 +36,7 @@ using CubicForm = std::array<double, 4>;
 /// Vertex → triangle adjacency and the P2 edge numbering of a mesh, shared by
 /// the recovery and estimator routines.
 class MeshTopology {
-public:
+ public:
   explicit MeshTopology(const Mesh& mesh);
   const Mesh& mesh() const { return mesh_; }
   /// Triangles around vertex v.
@@ -54,7 +54,7 @@ public:
   /// The sides of vertex v's triangles, ascending (one entry except at interfaces).
   void vertex_sides(int v, std::vector<int>& out) const;
 
-private:
+ private:
   const Mesh& mesh_;
   std::vector<int> side_;
   int n_sides_ = 1;
@@ -65,7 +65,8 @@ private:
 
 /// Value, gradient and Hessian of a P1/P2 nodal field inside triangle t at
 /// barycentric coordinates `b` (weights of the triangle's vertices).
-double field_value(const MeshTopology& topo, const NodalField& u, int t, const std::array<double, 3>& b);
+double field_value(const MeshTopology& topo, const NodalField& u, int t,
+                   const std::array<double, 3>& b);
 std::array<double, 2> field_gradient(const MeshTopology& topo, const NodalField& u, int t,
                                      const std::array<double, 3>& b);
 /// The (constant) Hessian of u on triangle t: zero for P1.
@@ -81,10 +82,12 @@ std::array<std::vector<double>, 2> recover_gradient(const MeshTopology& topo, co
 /// (interfaces, where u's gradient jumps): (vertex, side) → gradient of the
 /// fit on that side's patch alone. P1 with PPR; empty otherwise.
 using SidedGradients = std::map<std::pair<int, int>, std::array<double, 2>>;
-SidedGradients recover_sided_gradients(const MeshTopology& topo, const NodalField& u, GradientRecovery method);
+SidedGradients recover_sided_gradients(const MeshTopology& topo, const NodalField& u,
+                                       GradientRecovery method);
 
 /// Recovered Hessian at each vertex (symmetric, possibly indefinite).
-std::vector<Tensor2> recover_hessian(const MeshTopology& topo, const NodalField& u, HessianRecovery method);
+std::vector<Tensor2> recover_hessian(const MeshTopology& topo, const NodalField& u,
+                                     HessianRecovery method);
 
 /// Recovered third derivatives at each vertex by a least-squares cubic fit
 /// (for the P2 error model).

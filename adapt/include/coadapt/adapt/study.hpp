@@ -11,7 +11,6 @@
 
 namespace coadapt {
 
-
 struct StudyOptions {
   std::string output_dir = "out";  ///< where the cycle files go
   bool write_cycle_files = true;   ///< cycle-K.mesh/.sol/.vtu, mesh-K.svg

@@ -16,8 +16,8 @@ namespace coadapt {
 std::string convergence_svg(const StudyReport& report, int degree);
 
 /// work-precision.svg: the error (with an exact solution: in the norm of
-/// `Adaptation/norm`, L² or else H¹; without one: the estimate) against cumulative total work (mesh + assemble + solve +
-/// estimate seconds), co-adapted vs error-only; and cumulative solve time
+/// `Adaptation/norm`, L² or else H¹; without one: the estimate) against cumulative total work (mesh
+/// + assemble + solve + estimate seconds), co-adapted vs error-only; and cumulative solve time
 /// against n_dofs.
 std::string work_precision_svg(const StudyReport& coadapted, const StudyReport& error_only);
 

@@ -20,25 +20,25 @@ namespace coadapt {
 
 /// Base of every exception coadapt throws on purpose.
 class Error : public std::runtime_error {
-public:
+ public:
   explicit Error(const std::string& what) : std::runtime_error(what) {}
 };
 
 /// Bad input: a file, a value, an expression. Driver exit status 1.
 class InputError : public Error {
-public:
+ public:
   explicit InputError(const std::string& what) : Error(what) {}
 };
 
 /// A numerical failure without a usable result. Driver exit status 2.
 class NumericalError : public Error {
-public:
+ public:
   explicit NumericalError(const std::string& what) : Error(what) {}
 };
 
 /// A broken internal invariant (a bug). Driver exit status 3.
 class InternalError : public Error {
-public:
+ public:
   explicit InternalError(const std::string& what) : Error(what) {}
 };
 
@@ -75,17 +75,17 @@ std::string concat(const Args&... args) {
 
 /// Always-on check of run-time input; throws coadapt::InputError.
 /// Usage: COADAPT_CHECK(n > 0, "file ", name, ": vertex count ", n, " must be positive");
-#define COADAPT_CHECK(cond, ...)                                         \
-  do {                                                                   \
+#define COADAPT_CHECK(cond, ...)                                                      \
+  do {                                                                                \
     if (!(cond)) throw ::coadapt::InputError(::coadapt::detail::concat(__VA_ARGS__)); \
   } while (false)
 
 /// Always-on check of an internal invariant; throws coadapt::InternalError.
-#define COADAPT_VERIFY(cond, ...)                                        \
-  do {                                                                   \
-    if (!(cond))                                                         \
-      throw ::coadapt::InternalError(::coadapt::detail::concat(          \
-          __FILE__, ":", __LINE__, ": ", #cond, ": ", __VA_ARGS__));     \
+#define COADAPT_VERIFY(cond, ...)                                                              \
+  do {                                                                                         \
+    if (!(cond))                                                                               \
+      throw ::coadapt::InternalError(                                                          \
+          ::coadapt::detail::concat(__FILE__, ":", __LINE__, ": ", #cond, ": ", __VA_ARGS__)); \
   } while (false)
 
 #if defined(COADAPT_DEBUG)

@@ -16,11 +16,11 @@ enum class AcvtMethod { Lloyd, Lbfgs };
 /// Options of the ACVT optimisation (Du & Wang).
 struct AcvtOptions {
   AcvtMethod method = AcvtMethod::Lbfgs;
-  int iterations = 8;         ///< optimisation iterations (≥ 0)
+  int iterations = 8;  ///< optimisation iterations (≥ 0)
   /// Isotropic CVT as the special case: energy with M = I and density
   /// ρ = det M (= h⁻⁴ for M = h⁻² I, i.e. ρ = h^{−(d+2)}).
   bool isotropic = false;
-  bool reconnect = true;      ///< anisotropic Delaunay flips after each iteration (ACVDT)
+  bool reconnect = true;  ///< anisotropic Delaunay flips after each iteration (ACVDT)
   /// The reconnection's flips Delaunay in this metric instead of the
   /// optimised one (null: the optimised one); e.g. K⁻¹ for meshes whose
   /// connectivity must stay K⁻¹-Delaunay (M-matrix) while the generators

@@ -77,7 +77,8 @@ struct TriangulateOptions {
 
 /// Structured mesh of [x0,x1]×[y0,y1]: nx × ny squares, each cut into two
 /// triangles along alternating diagonals. Markers as `Domain::rectangle`.
-Mesh structured_rectangle(int nx, int ny, double x0 = 0, double x1 = 1, double y0 = 0, double y1 = 1);
+Mesh structured_rectangle(int nx, int ny, double x0 = 0, double x1 = 1, double y0 = 0,
+                          double y1 = 1);
 
 /// Quality mesh of a domain: CGAL constrained Delaunay triangulation and
 /// Delaunay refinement (`refine_Delaunay_mesh_2`). Input vertices become

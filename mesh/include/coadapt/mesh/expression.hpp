@@ -17,7 +17,7 @@ namespace coadapt {
 
 /// One scalar expression of x, y; a constant one is evaluated once.
 class Expression {
-public:
+ public:
   Expression();
   /// \param key names the expression in messages ("--…" as given, else "Problem/key").
   /// \throws InputError for an empty or unparsable expression, naming the key.
@@ -35,7 +35,7 @@ public:
   /// when it is NaN or infinite.
   double operator()(const Point2& p) const;
 
-private:
+ private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
@@ -47,7 +47,7 @@ std::map<std::string, double> parse_constants(const std::string& text);
 /// A list of expressions separated by ';' (e.g. `--metric-expr "m11; m12; m22"`),
 /// evaluated together.
 class ExpressionList {
-public:
+ public:
   /// \param text the expressions; \param n_expressions how many there must be;
   /// \param what names them in messages; \param constants "name=value, ...".
   /// \throws InputError for a wrong count or an expression that does not parse.
@@ -59,7 +59,7 @@ public:
   /// when a value is NaN or infinite.
   std::vector<double> operator()(const Point2& p) const;
 
-private:
+ private:
   std::vector<Expression> e_;
 };
 

@@ -26,7 +26,8 @@ void write_file_atomically(const std::string& path,
 /// The same for writers that need a file name (a library or a program
 /// writing the file itself): `writer(tmp)` must create the temporary `tmp`
 /// (`path` + ".tmp.PID" + `suffix`, e.g. an extension the writer needs).
-void write_path_atomically(const std::string& path, const std::function<void(const std::string&)>& writer,
+void write_path_atomically(const std::string& path,
+                           const std::function<void(const std::string&)>& writer,
                            const std::string& suffix = "");
 
 /// Reads an ASCII medit mesh (`MeshVersionFormatted 1|2`, `Dimension 2`, or

@@ -114,7 +114,7 @@ struct PointLocation {
 /// Hilbert-ordered mesh) and pass the previous triangle as the hint: each
 /// query is then O(1) on average.
 class PointLocator {
-public:
+ public:
   /// Copies the mesh and builds the triangle adjacency.
   explicit PointLocator(const Mesh& mesh);
   PointLocation locate(const Point2& p, int hint = -1) const;
@@ -123,7 +123,7 @@ public:
   /// Piecewise-linear interpolation of vertex values at p (updates `hint`).
   double interpolate(const std::vector<double>& vertex_values, const Point2& p, int& hint) const;
 
-private:
+ private:
   /// Walks from t towards p; true with t the triangle holding p.
   bool walk(const Point2& p, int& t) const;
   /// The triangle holding p, or else the one of least barycentric violation,
@@ -134,8 +134,10 @@ private:
   double violation(int t, const Point2& p) const;
 
   Mesh mesh_;
-  std::vector<std::array<int, 3>> neighbor_;  ///< triangle across the edge opposite vertex i, -1 at the boundary
-  std::vector<int> cell_start_, cell_tris_;   ///< per grid cell, the triangles with their centroid there (CSR)
+  std::vector<std::array<int, 3>>
+      neighbor_;  ///< triangle across the edge opposite vertex i, -1 at the boundary
+  std::vector<int> cell_start_,
+      cell_tris_;  ///< per grid cell, the triangles with their centroid there (CSR)
   int gx_ = 0, gy_ = 0;
   double x0_ = 0, y0_ = 0, cell_x_ = 1, cell_y_ = 1;
 };

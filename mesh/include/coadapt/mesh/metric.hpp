@@ -18,7 +18,9 @@ struct Tensor2 {
   double det() const { return m11 * m22 - m12 * m12; }
   double trace() const { return m11 + m22; }
   /// eᵀ M e.
-  double quad(double ex, double ey) const { return m11 * ex * ex + 2 * m12 * ex * ey + m22 * ey * ey; }
+  double quad(double ex, double ey) const {
+    return m11 * ex * ex + 2 * m12 * ex * ey + m22 * ey * ey;
+  }
   bool operator==(const Tensor2& o) const { return m11 == o.m11 && m12 == o.m12 && m22 == o.m22; }
 };
 
@@ -128,7 +130,7 @@ int gradate(const Mesh& mesh, Metric& metric, double beta, int max_sweeps = 50);
 
 /// A metric defined everywhere in the domain, for remeshing.
 class MetricField {
-public:
+ public:
   virtual ~MetricField() = default;
   /// The tensor at p. `hint` is a cache (a background triangle) the field may
   /// use and update; start it at -1.
@@ -139,14 +141,14 @@ public:
 /// Every value is checked: a non-SPD or non-finite tensor throws `InputError`
 /// naming the point and the value.
 class AnalyticMetric : public MetricField {
-public:
+ public:
   explicit AnalyticMetric(std::function<Tensor2(const Point2&)> f, double scale = 1.0)
       : f_(std::move(f)), scale_(scale) {}
   Tensor2 at(const Point2& p, int& hint) const override;
   /// A copy with all tensors multiplied by `factor`.
   AnalyticMetric scaled(double factor) const { return AnalyticMetric(f_, scale_ * factor); }
 
-private:
+ private:
   std::function<Tensor2(const Point2&)> f_;
   double scale_;
 };
@@ -156,7 +158,7 @@ private:
 /// from the hint). Points outside the background mesh (round-off at a
 /// boundary) take the value at the nearest point of the last triangle visited.
 class BackgroundMetric : public MetricField {
-public:
+ public:
   /// \pre metric.n_vertices() == mesh.n_vertices(); both are copied; the metric
   /// is validated.
   BackgroundMetric(const Mesh& mesh, const Metric& metric);
@@ -164,7 +166,7 @@ public:
   const Mesh& mesh() const { return locator_.mesh(); }
   const Metric& metric() const { return metric_; }
 
-private:
+ private:
   PointLocator locator_;
   Metric metric_;
   std::vector<Tensor2> log_;  ///< log of each vertex tensor

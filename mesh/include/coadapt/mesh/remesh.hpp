@@ -15,15 +15,15 @@ namespace coadapt {
 /// The measures of a mesh against a vertex metric (docs/benchmarks.md).
 struct MetricMeshQuality {
   int n_vertices = 0, n_triangles = 0;
-  double complexity = 0;            ///< ∫√det M over the mesh
-  double expected_vertices = 0;     ///< 2C/√3
-  double unit_edge_fraction = 0;    ///< share of edges with ℓ_M ∈ [1/√2, √2]
+  double complexity = 0;          ///< ∫√det M over the mesh
+  double expected_vertices = 0;   ///< 2C/√3
+  double unit_edge_fraction = 0;  ///< share of edges with ℓ_M ∈ [1/√2, √2]
   double edge_length_min = 0, edge_length_mean = 0, edge_length_max = 0;
   double quality_min = 0, quality_mean = 0;  ///< q_M with the mean vertex tensor
-  int inverted = 0;                 ///< triangles with orient2d ≤ 0 (exact)
-  int quality_below_0_3 = 0;        ///< triangles with q_M < 0.3
+  int inverted = 0;                          ///< triangles with orient2d ≤ 0 (exact)
+  int quality_below_0_3 = 0;                 ///< triangles with q_M < 0.3
   int n_edges = 0;
-  int edges_far = 0;                ///< edges with ℓ_M < 1/(2√2) or > 2√2
+  int edges_far = 0;  ///< edges with ℓ_M < 1/(2√2) or > 2√2
 };
 
 /// Measures `mesh` against the vertex metric `metric` (#V tensors).
@@ -35,9 +35,9 @@ std::vector<double> metric_qualities(const Mesh& mesh, const Metric& metric);
 enum class RemeshStatus { Converged, Degraded };
 
 struct RemeshOptions {
-  int max_passes = 30;        ///< split/collapse/flip/smooth passes at most (termination)
-  int smoothing_sweeps = 2;   ///< smoothing sweeps per pass
-  AcvtOptions acvt;           ///< the final ACVT optimisation (iterations = 0: none)
+  int max_passes = 30;       ///< split/collapse/flip/smooth passes at most (termination)
+  int smoothing_sweeps = 2;  ///< smoothing sweeps per pass
+  AcvtOptions acvt;          ///< the final ACVT optimisation (iterations = 0: none)
   /// The metric is multiplied by this factor while remeshing: unit meshes
   /// are not made of equilateral unit triangles, and without it they carry
   /// about 4.5 % more vertices than 2C/√3 (measured by bench_remesh).
@@ -58,7 +58,7 @@ struct RemeshOptions {
 
 struct RemeshReport {
   RemeshStatus status = RemeshStatus::Converged;
-  std::string message;        ///< what was not reached, when Degraded
+  std::string message;  ///< what was not reached, when Degraded
   int passes = 0;
   long splits = 0, collapses = 0, flips = 0, moves = 0;
   long count_adjustment = 0;  ///< vertices added (> 0) or removed by `exact_vertices`
@@ -91,8 +91,8 @@ Mesh remesh(const Mesh& mesh, const MetricField& metric, const RemeshOptions& op
 /// operation keeps the mesh valid (exact orientation), the result is
 /// validated. Returns the achieved count: `target` unless no valid split
 /// or collapse was left (then the report's status is Degraded, with why).
-int match_vertex_count(Mesh& mesh, const MetricField& metric, int target, const RemeshOptions& options = {},
-                       RemeshReport* report = nullptr);
+int match_vertex_count(Mesh& mesh, const MetricField& metric, int target,
+                       const RemeshOptions& options = {}, RemeshReport* report = nullptr);
 
 /// Reconnects `mesh` by Delaunay flips in `metric` (the interior edges that
 /// carry no marker; vertices stay) to a fixed point, at most `max_sweeps`
@@ -104,4 +104,3 @@ int match_vertex_count(Mesh& mesh, const MetricField& metric, int target, const 
 long delaunay_reconnect(Mesh& mesh, const MetricField& metric, int max_sweeps = 200);
 
 }  // namespace coadapt
-

@@ -50,7 +50,7 @@ struct NodalField {
 /// The mesh's boundary markers select the Dirichlet/Neumann data of `problem`.
 /// `mesh` and `problem` must outlive the object.
 class FeProblem {
-public:
+ public:
   /// Builds the deal.II triangulation and distributes the degrees of freedom.
   /// \pre `mesh.check().ok`. \throws InputError for degree ∉ {1, 2}.
   FeProblem(const Mesh& mesh, const Problem& problem, const FeOptions& options = {});
@@ -96,7 +96,7 @@ public:
   double setup_seconds() const;
   double assemble_seconds() const;
 
-private:
+ private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -75,9 +75,10 @@ struct SolveReport {
   /// Estimated ‖x* − x‖_A of the returned x (AMG-PCG with an energy
   /// tolerance and at least three iterations; else −1).
   double energy_error_estimate = -1;
-  bool stopped_on_energy = false;  ///< the energy tolerance, not the residual's, ended the iterations
-  double setup_s = 0;             ///< preconditioner set-up (AMG hierarchy, IC, factorisation)
-  double solve_s = 0;             ///< iterations
+  bool stopped_on_energy =
+      false;           ///< the energy tolerance, not the residual's, ended the iterations
+  double setup_s = 0;  ///< preconditioner set-up (AMG hierarchy, IC, factorisation)
+  double solve_s = 0;  ///< iterations
   std::map<std::string, std::string> parameters;  ///< the settings used
   bool converged() const { return status == SolveStatus::Converged; }
 };

@@ -7,7 +7,7 @@ namespace coadapt {
 /// Initialises MPI (when not yet initialised) and Hypre for the lifetime of
 /// the object, and finalises both at its end. One per program, in `main`.
 class MpiSession {
-public:
+ public:
   MpiSession(int& argc, char**& argv);
   ~MpiSession();
   MpiSession(const MpiSession&) = delete;

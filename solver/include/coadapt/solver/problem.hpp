@@ -34,7 +34,7 @@ struct ProblemSpec {
 /// Every evaluation checks its value: a NaN or infinite value throws
 /// `InputError` naming the expression and the point.
 class Problem {
-public:
+ public:
   /// Parses every expression. \throws InputError naming the key and the fault.
   explicit Problem(const ProblemSpec& spec);
   ~Problem();
@@ -67,7 +67,7 @@ public:
   /// that the mesh does not have is an error naming it).
   void check_markers(const Mesh& mesh) const;
 
-private:
+ private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
