@@ -18,7 +18,7 @@
 using namespace coadapt;
 using namespace coadapt::test;
 
-TEST(Driver, SolveWritesEverythingInterfaceMdLists) {
+TEST(Driver, SolveWritesEveryOutputTheCliDocLists) {
   const auto dir = test::temp_dir();
   const Outcome r =
       run_coadapt(dir, "solve " + problem("poisson") +

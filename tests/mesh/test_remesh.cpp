@@ -135,7 +135,7 @@ TEST(Remesh, CircleOnLshapeWithHoleAndRegions) {
   EXPECT_GE(measure(mh, sample(iso, mh)).quality_mean, 0.95);
 }
 
-TEST(Remesh, Deterministic) {
+TEST(Remesh, SameInputGivesTheSameMesh) {
   const Mesh input = structured_rectangle(10, 10);
   const auto field = circle(5e-3, 0.05);
   const Mesh a = remesh(input, field), b = remesh(input, field);
