@@ -143,7 +143,9 @@ std::string CommandLine::effective_options() const {
       if (opt->get_name() == "--help") continue;
       const auto values = opt->reduced_results();
       std::string v;
-      if (!values.empty()) {
+      if (opt->get_expected_max() == 0) {
+        v = opt->count() > 0 ? "true" : "false";  // a flag
+      } else if (!values.empty()) {
         for (std::size_t i = 0; i < values.size(); ++i) v += (i ? " " : "") + values[i];
       } else {
         v = opt->get_default_str();
