@@ -135,6 +135,12 @@ int run_adapt(ProblemFile file, const cli::StudyArgs& a, const std::string& comm
     std::tie(report, reference) =
         run_adaptive_comparison(file, options, error_only, reference_options);
     reference.command = command;
+    Comparison c = compare_at_equal_error(report, reference, file.adaptation.norm);
+    c.warm_start = file.coadaptation.baseline == "fair" && file.coadaptation.warm_start;
+    c.stopping = file.coadaptation.baseline == "fair" && file.coadaptation.stopping_share > 0
+                     ? "balanced"
+                     : "tolerance";
+    report.comparison = c;
   } else {
     report = run_adaptive_study(file, options);
   }

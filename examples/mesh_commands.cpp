@@ -83,7 +83,11 @@ nlohmann::json quality_json(const MetricMeshQuality& q) {
           {"quality_below_0_3", q.quality_below_0_3},
           {"n_edges", q.n_edges},
           {"edges_far", q.edges_far},
-          {"inverted", q.inverted}};
+          {"inverted", q.inverted},
+          {"alignment_max", q.alignment_max},
+          {"alignment_l2", q.alignment_l2},
+          {"equidistribution_max", q.equidistribution_max},
+          {"equidistribution_l2", q.equidistribution_l2}};
 }
 
 void write_json(const nlohmann::json& j, const std::string& path) {

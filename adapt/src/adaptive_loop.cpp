@@ -132,6 +132,7 @@ struct AdaptiveRun::State {
         options(o),
         writer(mpi_rank() == 0),
         coadapt(f.coadaptation.enabled),
+        solver_practice(f.coadaptation.enabled || f.coadaptation.baseline == "fair"),
         problem(f.problem),
         bounds(parse_bounds(f.problem.solution_bounds)),
         norm(parse_error_norm(f.adaptation.norm)),
@@ -198,6 +199,9 @@ struct AdaptiveRun::State {
   const StudyOptions options;
   const bool writer;
   const bool coadapt;
+  // Warm start and balanced stopping: the co-adapted loop's, and the
+  // error-only loop's too with the fair baseline.
+  const bool solver_practice;
   const Problem problem;
   const std::optional<std::array<double, 2>> bounds;
   const ErrorNorm norm;
@@ -352,7 +356,7 @@ void AdaptiveRun::State::assemble_and_solve(int k, CycleRecord& rec, CycleWork& 
   progress(k, detail::concat("solve (", fe.n_dofs(), " dofs)"));
   // The initial guess is part of the solve's cost (counted in solve_s).
   t = Clock::now();
-  if (coadapt && file.coadaptation.warm_start && k > 0) {
+  if (solver_practice && file.coadaptation.warm_start && k > 0) {
     // K-Delaunay mode: located in the unit mesh of the same vertices (the
     // same nodal values, a triangulation shaped by the error metric, not
     // stretched by K⁻¹: shorter walks); a piecewise-linear guess either way.
@@ -366,9 +370,10 @@ void AdaptiveRun::State::assemble_and_solve(int k, CycleRecord& rec, CycleWork& 
   // estimate predicts at this size (optimal rate r: η N^{r/2} constant).
   const double share = file.coadaptation.stopping_share;
   const int rate_order = norm == ErrorNorm::H1 ? degree : degree + 1;
-  w.c_stop = coadapt && share > 0 && w.solver.type == SolverType::AmgPcg && last_estimate > 0
-                 ? stopping_factor(problem, mesh, norm)
-                 : 0.0;
+  w.c_stop =
+      solver_practice && share > 0 && w.solver.type == SolverType::AmgPcg && last_estimate > 0
+          ? stopping_factor(problem, mesh, norm)
+          : 0.0;
   if (w.c_stop > 0) {
     const double predicted =
         last_estimate * std::pow(static_cast<double>(last_n_dofs) / fe.n_dofs(), 0.5 * rate_order);
@@ -524,6 +529,10 @@ void AdaptiveRun::State::measure_shape(CycleRecord& rec, CycleWork& w) {
   rec.mesh_quality.max_angle_deg = w.quality.max_angle_deg;
   if (metric_quality) {
     rec.mesh_quality.unit_edge_fraction = metric_quality->unit_edge_fraction;
+    rec.mesh_quality.alignment_max = metric_quality->alignment_max;
+    rec.mesh_quality.alignment_l2 = metric_quality->alignment_l2;
+    rec.mesh_quality.equidistribution_max = metric_quality->equidistribution_max;
+    rec.mesh_quality.equidistribution_l2 = metric_quality->equidistribution_l2;
     rec.diagnostics.metric_quality_min = metric_quality->quality_min;
     rec.diagnostics.metric_quality_mean = metric_quality->quality_mean;
   }

@@ -152,8 +152,75 @@ std::string to_markdown(const StudyReport& r) {
   return out.str();
 }
 
+namespace {
+
+/// Per cycle, the error in the adaptation norm, or the estimate without an
+/// exact solution; and which it is.
+std::pair<std::vector<double>, std::string> adaptation_errors(const StudyReport& r,
+                                                              const std::string& norm) {
+  std::vector<double> e;
+  const bool exact = !r.cycles.empty() && r.cycles.back().error_L2.has_value();
+  for (const auto& c : r.cycles) {
+    const auto& v = !exact ? c.estimate : norm == "H1" ? c.error_H1 : c.error_L2;
+    e.push_back(v ? *v : NAN);
+  }
+  return {e, exact ? (norm == "H1" ? "H1" : "L2") : "estimate"};
+}
+
+/// The cumulative cost at which `errors` first reach `target` from cycle 1
+/// on, log–log interpolated between cycles.
+std::optional<double> cost_to(const std::vector<double>& errors, const std::vector<double>& costs,
+                              double target) {
+  for (std::size_t k = 1; k < errors.size(); ++k) {
+    if (!(errors[k] <= target)) continue;
+    const double e0 = errors[k - 1], e1 = errors[k];
+    if (e0 <= target || e0 == e1) return costs[k];
+    const double w = (std::log(e0) - std::log(target)) / (std::log(e0) - std::log(e1));
+    return std::exp((1 - w) * std::log(costs[k - 1]) + w * std::log(costs[k]));
+  }
+  return std::nullopt;
+}
+
+std::vector<double> cumulative(const StudyReport& r, double CycleTimes::*phase) {
+  std::vector<double> out;
+  double t = 0;
+  for (const auto& c : r.cycles) out.push_back(t += c.times.*phase);
+  return out;
+}
+
+}  // namespace
+
+Comparison compare_at_equal_error(const StudyReport& co, const StudyReport& eo,
+                                  const std::string& norm) {
+  Comparison c;
+  const auto [ec, name] = adaptation_errors(co, norm);
+  const auto ee = adaptation_errors(eo, norm).first;
+  c.norm = name;
+  if (ec.empty() || ee.empty()) return c;
+  const double target = std::max(ec.back(), ee.back());
+  for (auto [phase, ratio] : {std::pair{&CycleTimes::total_s, &c.total_time_ratio},
+                              std::pair{&CycleTimes::solve_s, &c.solve_time_ratio}}) {
+    const auto tc = cost_to(ec, cumulative(co, phase), target),
+               te = cost_to(ee, cumulative(eo, phase), target);
+    if (tc && te && *tc > 0) *ratio = *te / *tc;
+  }
+  return c;
+}
+
 std::string comparison_markdown(const StudyReport& co, const StudyReport& eo) {
   std::ostringstream out;
+  if (co.comparison) {
+    const Comparison& c = *co.comparison;
+    out << "baseline: the error-only loop with " << (c.warm_start ? "warm start" : "cold start")
+        << " and "
+        << (c.stopping == "balanced" ? "balanced stopping" : "solves to Solver/tolerance")
+        << (c.stopping == "balanced"
+                ? " (fair: the same solver practice; only the mesh-shape and AMG feedback differ)"
+                : " (naive: Co-adaptation/baseline = naive)")
+        << "\nat equal error (" << c.norm << "): error-only / co-adapted cumulative total time "
+        << fmt("%.2f", c.total_time_ratio) << "x, solve time " << fmt("%.2f", c.solve_time_ratio)
+        << "x\n\n";
+  }
   const bool energy = energy_differs(co) || energy_differs(eo);
   out << "| cycle | vertices (co / err) | L2 error (co / err) | H1 error (co / err) | "
       << (energy ? "energy error (co / err) | " : "")
@@ -282,6 +349,10 @@ std::string to_json(const StudyReport& r, const std::string& version) {
     j["mesh_quality"] = {{"quality_min", num(c.mesh_quality.quality_min)},
                          {"quality_mean", num(c.mesh_quality.quality_mean)},
                          {"unit_edge_fraction", opt(c.mesh_quality.unit_edge_fraction)},
+                         {"alignment_max", opt(c.mesh_quality.alignment_max)},
+                         {"alignment_l2", opt(c.mesh_quality.alignment_l2)},
+                         {"equidistribution_max", opt(c.mesh_quality.equidistribution_max)},
+                         {"equidistribution_l2", opt(c.mesh_quality.equidistribution_l2)},
                          {"anisotropy_max", num(c.mesh_quality.anisotropy_max)},
                          {"max_angle_deg", num(c.mesh_quality.max_angle_deg)}};
     j["times"] = {{"mesh_s", c.times.mesh_s},
@@ -293,6 +364,14 @@ std::string to_json(const StudyReport& r, const std::string& version) {
     cycles.push_back(j);
   }
   doc["cycles"] = cycles;
+  if (r.comparison) {
+    const Comparison& c = *r.comparison;
+    doc["comparison"] = {{"baseline", {{"warm_start", c.warm_start}, {"stopping", c.stopping}}},
+                         {"equal_error",
+                          {{"total_time_ratio", opt(c.total_time_ratio)},
+                           {"solve_time_ratio", opt(c.solve_time_ratio)},
+                           {"norm", c.norm}}}};
+  }
   doc["rates"] = {{"error_L2", num(study_rate(r, "error_L2"))},
                   {"error_H1", num(study_rate(r, "error_H1"))},
                   {"error_energy", num(study_rate(r, "error_energy"))}};

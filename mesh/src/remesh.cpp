@@ -265,6 +265,51 @@ long smooth_pass(WorkMesh& w, int sweeps, double only_below = 2.0, int since = 0
 
 }  // namespace
 
+namespace {
+
+/// Huang's alignment and equidistribution measures (MetricMeshQuality).
+void huang_measures(const Mesh& mesh, const Metric& metric, MetricMeshQuality& q) {
+  const std::size_t n = mesh.triangles.size();
+  if (n == 0) return;
+  std::vector<double> density(n);  // det F_K √det M̄_K
+  double a2 = 0, mean = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto& t = mesh.triangles[k];
+    const Point2 &p0 = mesh.points[t[0]], &p1 = mesh.points[t[1]], &p2 = mesh.points[t[2]];
+    const Tensor2& m0 = metric.tensors[t[0]];
+    const Tensor2& m1 = metric.tensors[t[1]];
+    const Tensor2& m2 = metric.tensors[t[2]];
+    const Tensor2 M{(m0.m11 + m1.m11 + m2.m11) / 3, (m0.m12 + m1.m12 + m2.m12) / 3,
+                    (m0.m22 + m1.m22 + m2.m22) / 3};
+    // F = E R⁻¹, E = [p1 − p0, p2 − p0], R = [1, 1/2; 0, √3/2] (the unit
+    // equilateral triangle's edges).
+    const double e11 = p1[0] - p0[0], e21 = p1[1] - p0[1], e12 = p2[0] - p0[0], e22 = p2[1] - p0[1];
+    const double s = 2 / std::sqrt(3.0);
+    const double f11 = e11, f21 = e21, f12 = (e12 - 0.5 * e11) * s, f22 = (e22 - 0.5 * e21) * s;
+    const double det_f = f11 * f22 - f12 * f21;
+    const double sqrt_det_m = std::sqrt(std::max(0.0, M.m11 * M.m22 - M.m12 * M.m12));
+    // tr(FᵀMF): the sum over F's columns c of cᵀMc.
+    const double trace = M.m11 * (f11 * f11 + f12 * f12) + 2 * M.m12 * (f11 * f21 + f12 * f22) +
+                         M.m22 * (f21 * f21 + f22 * f22);
+    const double ali = det_f > 0 && sqrt_det_m > 0 ? trace / (2 * det_f * sqrt_det_m) : INFINITY;
+    q.alignment_max = std::max(q.alignment_max, ali);
+    a2 += ali * ali;
+    density[k] = std::abs(det_f) * sqrt_det_m;
+    mean += density[k];
+  }
+  q.alignment_l2 = std::sqrt(a2 / n);
+  mean /= n;
+  double e2 = 0;
+  for (const double d : density) {
+    const double eq = mean > 0 ? d / mean : 0;
+    q.equidistribution_max = std::max(q.equidistribution_max, eq);
+    e2 += eq * eq;
+  }
+  q.equidistribution_l2 = std::sqrt(e2 / n);
+}
+
+}  // namespace
+
 MetricMeshQuality measure(const Mesh& mesh, const Metric& metric) {
   COADAPT_CHECK(metric.n_vertices() == mesh.n_vertices(), "metric has ", metric.n_vertices(),
                 " tensors for ", mesh.n_vertices(), " vertices");
@@ -301,6 +346,7 @@ MetricMeshQuality measure(const Mesh& mesh, const Metric& metric) {
     qs += qt;
   }
   q.quality_mean = mesh.triangles.empty() ? 0 : qs / mesh.triangles.size();
+  huang_measures(mesh, metric, q);
   return q;
 }
 

@@ -194,6 +194,12 @@ const std::vector<Entry>& entries() {
          "predicted from the "
          "previous cycle (0: solve to Solver/tolerance)",
          bind([](PF & f) -> auto& { return f.coadaptation.stopping_share; })});
+    add({"Co-adaptation", "baseline", Kind::Selection, 0, 0, "fair|naive",
+         "the error-only loop's solver practice: fair = the co-adapted loop's warm start and "
+         "balanced stopping "
+         "(only the mesh-shape and AMG feedback differ); naive = cold start, solve to "
+         "Solver/tolerance",
+         bind([](PF & f) -> auto& { return f.coadaptation.baseline; })});
     add({"Co-adaptation", "cg diagnostic iterations", Kind::Integer, 0, 10000000, nullptr,
          "iteration limit of the CG-Jacobi diagnostic solve on each cycle's matrix (0: skip it)",
          bind([](PF & f) -> auto& { return f.coadaptation.cg_diagnostic_iterations; })});

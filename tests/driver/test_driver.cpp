@@ -457,12 +457,15 @@ TEST(Driver, AdaptTwiceGivesIdenticalFiles) {
   const std::string ta = strip_csv(slurp(dir / "a" / "table.csv"));
   EXPECT_EQ(ta, strip_csv(slurp(dir / "b" / "table.csv")));
   EXPECT_GT(ta.size(), 100u);
-  // report.json without times.
+  // report.json without times (and the time ratios of the comparison).
+  const auto ends_with = [](const std::string& k, const std::string& e) {
+    return k.size() >= e.size() && k.compare(k.size() - e.size(), e.size(), e) == 0;
+  };
   const std::function<void(nlohmann::json&)> strip = [&](nlohmann::json& j) {
     if (j.is_object()) {
       for (auto it = j.begin(); it != j.end();) {
         const std::string& k = it.key();
-        if (k == "times" || (k.size() > 2 && k.compare(k.size() - 2, 2, "_s") == 0))
+        if (k == "times" || ends_with(k, "_s") || ends_with(k, "_time_ratio"))
           it = j.erase(it);
         else
           strip(*it++);

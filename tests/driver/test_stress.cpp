@@ -78,28 +78,44 @@ TEST(Stress, ComplexitiesFromTenToAMillion) {
 TEST(Stress, ExtremeAnisotropyAndTinySizes) {
   const auto dir = temp_dir();
   ASSERT_EQ(run_coadapt(dir, "mesh " + problem("poisson") + " --out in.mesh").status, 0);
-  const std::vector<Case> cases = {
-      // Anisotropy 10⁶, scaled to 2000 vertices: the long size is far beyond the domain.
-      {"aniso_scaled", "--size-expr '1e-4; 100; 0.3' --vertices 2000", 0},
-      // Anisotropy 10⁶ varying in direction, bounded by --max-anisotropy 1e6 and --hmin 1e-9.
-      {"aniso_rotating",
-       "--size-expr '1e-3; 1e3; 6*x*y' --hmin 1e-9 --max-anisotropy 1e6 --vertices 3000", 0},
-      // Anisotropy 10⁶ unscaled: 10⁸ vertices are refused up front.
-      {"aniso_refused", "--size-expr '1e-7; 0.1; 0'", 0},
-      // h_min = 1e-9 at a line singularity: refused unscaled, meshed when scaled.
-      {"hmin_refused", "--size-expr '1e-9+abs(x-0.5); 1e-9+abs(x-0.5); 0' --hmin 1e-9", 0},
-      {"hmin_scaled",
-       "--size-expr '1e-9+abs(x-0.5); 1e-9+abs(x-0.5); 0' --hmin 1e-9 --vertices 4000", 0},
-      // Gradation of a 1e-9 point source.
-      {"hmin_graded",
-       "--size-expr '1e-9+0.1*sqrt((x-0.3)^2+(y-0.6)^2); 1e-9+0.1*sqrt((x-0.3)^2+(y-0.6)^2); 0' "
-       "--hmin 1e-9 --gradation 1.5 --vertices 5000",
-       0},
+  // Refused: exit 1 before any work. Meshed: a valid mesh of exactly the
+  // count asked. Degraded: the remesher says it could not reach the metric
+  // (exit 2) and writes its best valid mesh — anisotropy 10⁶ across the
+  // domain and a 10⁻⁹ line singularity are not meshed to the metric yet.
+  enum class Expect { Refused, Meshed, Degraded };
+  struct Extreme {
+    Case c;
+    Expect expect;
   };
-  for (const Case& c : cases) {
+  const std::vector<Extreme> cases = {
+      // Anisotropy 10⁶, scaled to 2000 vertices: the long size is far beyond the domain.
+      {{"aniso_scaled", "--size-expr '1e-4; 100; 0.3' --vertices 2000", 2000}, Expect::Degraded},
+      // Anisotropy 10⁶ varying in direction, bounded by --max-anisotropy 1e6 and --hmin 1e-9.
+      {{"aniso_rotating",
+        "--size-expr '1e-3; 1e3; 6*x*y' --hmin 1e-9 --max-anisotropy 1e6 --vertices 3000", 3000},
+       Expect::Degraded},
+      // Anisotropy 10⁶ unscaled: 10⁸ vertices are refused up front.
+      {{"aniso_refused", "--size-expr '1e-7; 0.1; 0'", 0}, Expect::Refused},
+      // h_min = 1e-9 at a line singularity: refused unscaled, meshed when scaled.
+      {{"hmin_refused", "--size-expr '1e-9+abs(x-0.5); 1e-9+abs(x-0.5); 0' --hmin 1e-9", 0},
+       Expect::Refused},
+      {{"hmin_scaled",
+        "--size-expr '1e-9+abs(x-0.5); 1e-9+abs(x-0.5); 0' --hmin 1e-9 --vertices 4000", 4000},
+       Expect::Degraded},
+      // Gradation of a 1e-9 point source.
+      {{"hmin_graded",
+        "--size-expr '1e-9+0.1*sqrt((x-0.3)^2+(y-0.6)^2); 1e-9+0.1*sqrt((x-0.3)^2+(y-0.6)^2); 0' "
+        "--hmin 1e-9 --gradation 1.5 --vertices 5000",
+        5000},
+       Expect::Meshed},
+  };
+  for (const auto& [c, expect] : cases) {
     const int status = run_case(dir, c);
-    if (c.name.find("refused") != std::string::npos) {
-      EXPECT_EQ(status, 1) << c.name;
-    }
+    // run_case checks the mesh written (valid, no inverted triangle) and,
+    // on status 0, the count.
+    EXPECT_EQ(status, expect == Expect::Refused ? 1 : expect == Expect::Meshed ? 0 : 2) << c.name;
+    if (expect == Expect::Degraded)
+      EXPECT_TRUE(fs::exists(dir / (c.name + ".mesh")))
+          << c.name << ": the best valid mesh is written";
   }
 }

@@ -266,3 +266,31 @@ TEST(Remesh, DelaunayReconnectInKInverseMakesAnMMatrix) {
   delaunay_reconnect(iso, AnalyticMetric([](const Point2&) { return isotropic(1.0); }));
   EXPECT_LE(largest_interior_offdiagonal(iso, Tensor2{1, 0, 1}), 1e-12);
 }
+
+// Huang's measures: 1 for a mesh of triangles equilateral in the metric and
+// of equal metric area; alignment grows with stretching in the metric,
+// equidistribution with unequal shares; both are invariant under scaling
+// the metric.
+TEST(Measure, HuangAlignmentAndEquidistribution) {
+  Mesh eq;
+  eq.points = {{0, 0}, {1, 0}, {0.5, std::sqrt(3.0) / 2}, {1.5, std::sqrt(3.0) / 2}};
+  eq.triangles = {{0, 1, 2}, {1, 3, 2}};
+  const Metric identity{std::vector<Tensor2>(4, Tensor2{1, 0, 1})};
+  const MetricMeshQuality q = measure(eq, identity);
+  EXPECT_NEAR(q.alignment_max, 1, 1e-12);
+  EXPECT_NEAR(q.alignment_l2, 1, 1e-12);
+  EXPECT_NEAR(q.equidistribution_max, 1, 1e-12);
+  EXPECT_NEAR(q.equidistribution_l2, 1, 1e-12);
+  // Stretched 4x along x in the metric: an element of aspect 4 in it.
+  const Metric stretched{std::vector<Tensor2>(4, Tensor2{16, 0, 1})};
+  const MetricMeshQuality s = measure(eq, stretched);
+  EXPECT_NEAR(s.alignment_max, (16 + 1) / (2 * 4.0), 1e-12);  // tr(FᵀMF)/(2 det F √det M), F = I
+  EXPECT_NEAR(s.equidistribution_max, 1, 1e-12);
+  const Metric scaled{std::vector<Tensor2>(4, Tensor2{1600, 0, 100})};
+  EXPECT_NEAR(measure(eq, scaled).alignment_max, s.alignment_max, 1e-12);
+  // Unequal metric areas: the second triangle twice the density.
+  const Metric unequal{{Tensor2{1, 0, 1}, Tensor2{1, 0, 1}, Tensor2{1, 0, 1}, Tensor2{7, 0, 7}}};
+  const MetricMeshQuality u = measure(eq, unequal);
+  EXPECT_GT(u.equidistribution_max, 1.2);
+  EXPECT_GT(u.equidistribution_l2, 1);
+}

@@ -17,6 +17,8 @@ namespace coadapt {
 struct MeshQualityRecord {
   double quality_min = 0, quality_mean = 0;
   std::optional<double> unit_edge_fraction;  ///< only when the mesh was built for a metric
+  /// Huang's alignment and equidistribution against that metric (max, L² average).
+  std::optional<double> alignment_max, alignment_l2, equidistribution_max, equidistribution_l2;
   double anisotropy_max = 0, max_angle_deg = 0;
 };
 
@@ -39,13 +41,31 @@ struct CycleRecord {
   std::optional<PolicyNumbers> policy;  ///< the numbers behind the decision, when the policy ran
 };
 
+/// A co-adapted loop against the error-only one (report.json's `comparison`).
+struct Comparison {
+  bool warm_start = false;  ///< the error-only loop's solver practice
+  std::string stopping;     ///< "balanced" | "tolerance"
+  std::string norm;         ///< the norm the errors are compared in: "L2", "H1" or "estimate"
+  /// Error-only's cumulative time over the co-adapted loop's to reach the
+  /// larger of the two final errors (log–log interpolated along each loop;
+  /// empty when a loop never reaches it).
+  std::optional<double> total_time_ratio, solve_time_ratio;
+};
+
 /// A whole study: what `report.json` holds.
 struct StudyReport {
   std::string command;  ///< "solve" | "adapt" | "demo"
   std::string problem;  ///< problem file, or "(embedded)"
   std::vector<std::pair<std::string, std::string>> parameters;
   std::vector<CycleRecord> cycles;
+  std::optional<Comparison> comparison;  ///< adapt with Co-adaptation/compare
 };
+
+/// The equal-error comparison of a co-adapted and an error-only study: the
+/// errors in `norm` ("L2" or "H1"; the estimates without an exact
+/// solution), cumulative costs from cycle 1 on (cycle 0 is the same in both).
+Comparison compare_at_equal_error(const StudyReport& coadapted, const StudyReport& error_only,
+                                  const std::string& norm);
 
 /// Least-squares slope of log(error) against log(n) over the points with
 /// both positive and finite; NaN with fewer than two such points.

@@ -24,6 +24,13 @@ struct MetricMeshQuality {
   int quality_below_0_3 = 0;                 ///< triangles with q_M < 0.3
   int n_edges = 0;
   int edges_far = 0;  ///< edges with ℓ_M < 1/(2√2) or > 2√2
+  /// Huang's measures with M̄_K, F_K the map from the unit equilateral
+  /// triangle: alignment tr(F_KᵀM̄_KF_K) / (2 det F_K √det M̄_K) ≥ 1 (1 for K
+  /// equilateral in M̄_K) and equidistribution det F_K √det M̄_K / its mean
+  /// over the mesh (1 where K holds its share of the complexity); their
+  /// largest value and L² average √(mean of the squares).
+  double alignment_max = 0, alignment_l2 = 0;
+  double equidistribution_max = 0, equidistribution_l2 = 0;
 };
 
 /// Measures `mesh` against the vertex metric `metric` (#V tensors).

@@ -53,6 +53,10 @@ struct CoadaptationOptions {
   /// linear (a global balance is not a local one; docs/policy.md).
   double stopping_share = 0.001;
   int cg_diagnostic_iterations = 3000;
+  /// The error-only loop's solver practice: "fair" gives it the co-adapted
+  /// loop's warm start and balanced stopping (only the mesh-shape and AMG
+  /// feedback differ); "naive" solves every cycle cold to Solver/tolerance.
+  std::string baseline = "fair";
 };
 struct OutputOptions {
   bool vtu = true;
