@@ -6,6 +6,7 @@
 
 #include <muParser.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <set>
@@ -96,7 +97,8 @@ Expression::Expression(Expression&&) noexcept = default;
 Expression& Expression::operator=(Expression&&) noexcept = default;
 
 Expression::Expression(const std::string& key, const std::string& text,
-                       const std::map<std::string, double>& constants)
+                       const std::map<std::string, double>& constants,
+                       const Definitions* definitions)
     : impl_(std::make_unique<Impl>()) {
   auto& d = *impl_;
   d.key = key;
@@ -119,8 +121,9 @@ Expression::Expression(const std::string& key, const std::string& text,
     p.DefineFun("erfc", mu_erfc, true);
     p.DefineOprt("|", mu_or, 1);
     p.DefineOprt("&", mu_and, 2);
-    p.SetExpr(d.text);
-    const auto ids = identifiers(d.text);
+    const std::string parsed = definitions ? definitions->expand(d.text) : d.text;
+    p.SetExpr(parsed);
+    const auto ids = identifiers(parsed);
     d.constant = !ids.count("x") && !ids.count("y");
     // Evaluate once: undefined names and type errors surface here.
     d.x = d.y = 0.5;
@@ -169,6 +172,84 @@ std::map<std::string, double> parse_constants(const std::string& text) {
     constants[name] = e({0, 0});
   }
   return constants;
+}
+
+namespace {
+
+/// `text` split at the commas outside parentheses.
+std::vector<std::string> split_top_level(const std::string& text) {
+  std::vector<std::string> parts(1);
+  int depth = 0;
+  for (const char c : text) {
+    if (c == '(') ++depth;
+    if (c == ')') --depth;
+    if (c == ',' && depth == 0)
+      parts.emplace_back();
+    else
+      parts.back() += c;
+  }
+  return parts;
+}
+
+bool is_identifier_char(char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }
+
+}  // namespace
+
+Definitions::Definitions(const std::string& text, const std::map<std::string, double>& constants,
+                         const std::string& key) {
+  if (detail::trim(text).empty()) return;
+  for (const std::string& raw : split_top_level(text)) {
+    const std::string item = detail::trim(raw);
+    if (item.empty()) continue;
+    std::size_t n = 0;
+    while (n < item.size() && is_identifier_char(item[n])) ++n;
+    const std::string name = item.substr(0, n);
+    std::size_t eq = n;
+    while (eq < item.size() && (item[eq] == ' ' || item[eq] == '\t')) ++eq;
+    COADAPT_CHECK(!name.empty() && !std::isdigit(static_cast<unsigned char>(name[0])) &&
+                      eq < item.size() && item[eq] == '=' &&
+                      (eq + 1 >= item.size() || item[eq + 1] != '='),
+                  key, ": '", item, "' is not of the form name = expression");
+    COADAPT_CHECK(name != "x" && name != "y" && name != "z", key, ": '", name, "' is a coordinate");
+    COADAPT_CHECK(!constants.count(name), key, ": '", name, "' is a constant already");
+    for (const auto& earlier : names_)
+      COADAPT_CHECK(earlier != name, key, ": '", name, "' is defined twice");
+    const std::string expansion = "(" + expand(detail::trim(item.substr(eq + 1))) + ")";
+    const Expression check(
+        key.rfind("--", 0) == 0 ? key : key.substr(key.find('/') + 1) + " " + name, expansion,
+        constants);
+    names_.push_back(name);
+    expansions_.push_back(expansion);
+  }
+}
+
+std::string Definitions::expand(const std::string& e) const {
+  if (names_.empty()) return e;
+  std::string out;
+  for (std::size_t i = 0; i < e.size();) {
+    if (std::isalpha(static_cast<unsigned char>(e[i])) || e[i] == '_') {
+      std::size_t j = i;
+      while (j < e.size() && is_identifier_char(e[j])) ++j;
+      const std::string word = e.substr(i, j - i);
+      const auto it = std::find(names_.begin(), names_.end(), word);
+      out += it == names_.end() ? word : expansions_[it - names_.begin()];
+      i = j;
+    } else if (std::isdigit(static_cast<unsigned char>(e[i])) || e[i] == '.') {
+      // A number, with its exponent (1e-3 is not the name e).
+      std::size_t j = i;
+      while (j < e.size() && (std::isdigit(static_cast<unsigned char>(e[j])) || e[j] == '.')) ++j;
+      if (j < e.size() && (e[j] == 'e' || e[j] == 'E')) {
+        ++j;
+        if (j < e.size() && (e[j] == '+' || e[j] == '-')) ++j;
+        while (j < e.size() && std::isdigit(static_cast<unsigned char>(e[j]))) ++j;
+      }
+      out += e.substr(i, j - i);
+      i = j;
+    } else {
+      out += e[i++];
+    }
+  }
+  return out;
 }
 
 ExpressionList::ExpressionList(const std::string& text, int n, const std::string& what,

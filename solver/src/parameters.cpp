@@ -88,6 +88,11 @@ const std::vector<Entry>& entries() {
     add({"Problem", "constants", Kind::Text, 0, 0, nullptr,
          "name=value list usable in every expression (values may use earlier constants and pi)",
          bind([](PF & f) -> auto& { return f.problem.constants; })});
+    add({"Problem", "definitions", Kind::Text, 0, 0, nullptr,
+         "name = expression list of named sub-expressions of x, y, usable in every expression "
+         "below (each may use "
+         "the names before it; a comma inside parentheses belongs to its expression)",
+         bind([](PF & f) -> auto& { return f.problem.definitions; })});
     add({"Problem", "diffusion", Kind::Text, 0, 0, nullptr,
          "K: one expression (isotropic) or K11; K12; K22 (SPD tensor), muParser syntax in x, y",
          bind([](PF & f) -> auto& { return f.problem.diffusion; })});

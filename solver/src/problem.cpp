@@ -45,6 +45,7 @@ MarkerSet parse_markers(const std::string& key, const std::string& text) {
 struct Problem::Impl {
   ProblemSpec spec;
   std::map<std::string, double> constants;
+  Definitions definitions;
   std::array<Expression, 3> diffusion;
   bool isotropic = true;
   Expression reaction, rhs, dirichlet, neumann, exact;
@@ -57,26 +58,29 @@ Problem::Problem(const ProblemSpec& spec) : impl_(std::make_unique<Impl>()) {
   auto& d = *impl_;
   d.spec = spec;
   d.constants = parse_constants(spec.constants);
+  d.definitions = Definitions(spec.definitions, d.constants);
+  const Definitions* defs = &d.definitions;
   const auto k = split(spec.diffusion, ';');
   if (k.size() == 1) {
-    d.diffusion[0] = Expression("diffusion", k[0], d.constants);
+    d.diffusion[0] = Expression("diffusion", k[0], d.constants, defs);
     d.isotropic = d.diffusion[0].constant();
   } else {
     COADAPT_CHECK(k.size() == 3, "Problem/diffusion: expected 'K' or 'K11; K12; K22', found ",
                   k.size(), " expressions in '", spec.diffusion, "'");
-    for (int i = 0; i < 3; ++i) d.diffusion[i] = Expression("diffusion", k[i], d.constants);
+    for (int i = 0; i < 3; ++i) d.diffusion[i] = Expression("diffusion", k[i], d.constants, defs);
     d.isotropic = false;
   }
-  d.reaction = Expression("reaction", spec.reaction, d.constants);
-  d.rhs = Expression("rhs", spec.rhs, d.constants);
+  d.reaction = Expression("reaction", spec.reaction, d.constants, defs);
+  d.rhs = Expression("rhs", spec.rhs, d.constants, defs);
   if (!trim(spec.exact_solution).empty())
-    d.exact = Expression("exact solution", spec.exact_solution, d.constants);
+    d.exact = Expression("exact solution", spec.exact_solution, d.constants, defs);
   if (!trim(spec.exact_gradient).empty()) {
     COADAPT_CHECK(d.exact.valid(), "Problem/exact gradient is given without an exact solution");
     const auto g = split(spec.exact_gradient, ';');
     COADAPT_CHECK(g.size() == 2, "Problem/exact gradient: expected 'ux; uy', found ", g.size(),
                   " expressions");
-    for (int i = 0; i < 2; ++i) d.gradient[i] = Expression("exact gradient", g[i], d.constants);
+    for (int i = 0; i < 2; ++i)
+      d.gradient[i] = Expression("exact gradient", g[i], d.constants, defs);
     d.has_gradient = true;
   }
   d.dirichlet_markers = parse_markers("dirichlet markers", spec.dirichlet_markers);
@@ -88,12 +92,12 @@ Problem::Problem(const ProblemSpec& spec) : impl_(std::make_unique<Impl>()) {
   const bool any_dirichlet = d.dirichlet_markers.all || !d.dirichlet_markers.markers.empty();
   if (any_dirichlet) {
     if (!trim(spec.dirichlet_value).empty())
-      d.dirichlet = Expression("dirichlet value", spec.dirichlet_value, d.constants);
+      d.dirichlet = Expression("dirichlet value", spec.dirichlet_value, d.constants, defs);
     else if (!d.exact.valid())
-      d.dirichlet = Expression("dirichlet value", "0", d.constants);
+      d.dirichlet = Expression("dirichlet value", "0", d.constants, defs);
   }
   d.neumann = Expression("neumann value", spec.neumann_value.empty() ? "0" : spec.neumann_value,
-                         d.constants);
+                         d.constants, defs);
 }
 
 Problem::~Problem() = default;

@@ -43,3 +43,24 @@ TEST(Expression, FaultsNameTheExpressionAndThePoint) {
   EXPECT_THROW(ExpressionList("1; 2", 3, "--test"), InputError);
   EXPECT_THROW(parse_constants("k = x + 1"), InputError);
 }
+
+// Named sub-expressions: expanded in parentheses, each may use the ones
+// before it, commas inside parentheses belong to the expression.
+TEST(Expression, DefinitionsExpandInParentheses) {
+  const auto constants = parse_constants("k=2");
+  const Definitions defs(
+      "r = sqrt(x^2+y^2), th = atan2(y, x) < 0 ? atan2(y, x)+2*pi : atan2(y, x), u = r^k*th",
+      constants);
+  EXPECT_EQ(defs.expand("2*r"), "2*(sqrt(x^2+y^2))");
+  EXPECT_EQ(defs.expand("r1 + 1e-3 + r"), "r1 + 1e-3 + (sqrt(x^2+y^2))")
+      << "whole names only; numbers untouched";
+  const Expression e("exact solution", "u + 1", constants, &defs);
+  EXPECT_NEAR(e({0, -2}), 4 * 1.5 * M_PI + 1, 1e-12);  // r = 2, th = 3π/2
+  EXPECT_FALSE(e.constant());
+  EXPECT_EQ(e.text(), "u + 1") << "messages show the text as given";
+  EXPECT_THROW(Definitions("r sqrt(x)", constants), InputError);
+  EXPECT_THROW(Definitions("x = 1", constants), InputError);
+  EXPECT_THROW(Definitions("k = x", constants), InputError);
+  EXPECT_THROW(Definitions("r = x, r = y", constants), InputError);
+  EXPECT_THROW(Definitions("r = sin(x", constants), InputError);
+}

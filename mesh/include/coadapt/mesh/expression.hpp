@@ -15,14 +15,19 @@
 
 namespace coadapt {
 
+class Definitions;
+
 /// One scalar expression of x, y; a constant one is evaluated once.
 class Expression {
  public:
   Expression();
   /// \param key names the expression in messages ("--…" as given, else "Problem/key").
   /// \throws InputError for an empty or unparsable expression, naming the key.
+  /// With `definitions`, their names are expanded before parsing (messages
+  /// show the text as given).
   Expression(const std::string& key, const std::string& text,
-             const std::map<std::string, double>& constants);
+             const std::map<std::string, double>& constants,
+             const Definitions* definitions = nullptr);
   ~Expression();
   Expression(Expression&&) noexcept;
   Expression& operator=(Expression&&) noexcept;
@@ -43,6 +48,25 @@ class Expression {
 /// "name=value, ..." (each value an expression of pi and the names before
 /// it) as a map that also holds pi and Pi.
 std::map<std::string, double> parse_constants(const std::string& text);
+
+/// Named sub-expressions of x and y, "name = expression, name = expression"
+/// (a comma inside parentheses belongs to its expression; each may use the
+/// names before it), substituted into other expressions in parentheses.
+class Definitions {
+ public:
+  Definitions() = default;
+  /// \throws InputError naming `key` for a malformed item, a name that is
+  /// taken (x, y, z, a constant, an earlier definition) or an expression
+  /// that does not parse.
+  Definitions(const std::string& text, const std::map<std::string, double>& constants,
+              const std::string& key = "Problem/definitions");
+  /// `expression` with every definition's name replaced by its expansion.
+  std::string expand(const std::string& expression) const;
+  bool empty() const { return names_.empty(); }
+
+ private:
+  std::vector<std::string> names_, expansions_;
+};
 
 /// A list of expressions separated by ';' (e.g. `--metric-expr "m11; m12; m22"`),
 /// evaluated together.

@@ -17,6 +17,7 @@ namespace coadapt {
 struct ProblemSpec {
   std::string domain = "square(0,1,0,1)";  ///< see `parse_domain`, or a `.mesh` file
   std::string constants;                   ///< "name=value, name=value"
+  std::string definitions;                 ///< "name = expression of x, y, ..." (see `Definitions`)
   std::string diffusion = "1";             ///< "K" (isotropic) or "K11; K12; K22"
   std::string reaction = "0";              ///< c ≥ 0
   std::string rhs = "0";                   ///< f
