@@ -50,20 +50,13 @@ class Progress {
   Clock::time_point start_ = Clock::now();
 };
 
-/// 2 (numerical failure, with a message) when a cycle's linear solve did not converge, else 0.
+/// 2 (numerical failure, with a message) when a cycle failed (study_failure), else 0.
 int exit_status(const StudyReport& report, const std::string& output) {
-  for (const auto& c : report.cycles) {
-    if (!c.solver.converged()) {
-      if (mpi_rank() == 0)
-        std::fprintf(stderr,
-                     "coadapt: the linear solver (%s) did not converge in cycle %d: %s after %d "
-                     "iterations, relative residual %.3g; results were written to %s/\n",
-                     to_string(c.solver.type).c_str(), c.cycle, to_string(c.solver.status).c_str(),
-                     c.solver.iterations, c.solver.relative_residual, output.c_str());
-      return 2;
-    }
-  }
-  return 0;
+  const StudyFailure f = study_failure(report);
+  if (f.status != 0 && mpi_rank() == 0)
+    std::fprintf(stderr, "coadapt: %s; results were written to %s/\n", f.message.c_str(),
+                 output.c_str());
+  return f.status;
 }
 
 /// Runs a uniform-refinement study and prints its table. Returns the exit status.

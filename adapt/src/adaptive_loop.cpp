@@ -334,6 +334,7 @@ void AdaptiveRun::State::next_mesh(int k, CycleRecord& rec) {
   last_asked = asked;
   mesh_s = seconds_since(t);
   remesh_note = rr.status == RemeshStatus::Degraded ? rr.message : "";
+  rec.remesh_message = remesh_note;
   // The policy's minimum metric quality: the remesher's own (in mesh_s).
   remesher_quality_min = rr.quality_min;
   // The mesh against its metric, sampled again: reports and pictures (not

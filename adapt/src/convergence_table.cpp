@@ -190,6 +190,25 @@ std::vector<double> cumulative(const StudyReport& r, double CycleTimes::*phase) 
 
 }  // namespace
 
+StudyFailure study_failure(const StudyReport& report) {
+  for (const auto& c : report.cycles) {
+    if (!c.solver.converged()) {
+      char buf[256];
+      std::snprintf(
+          buf, sizeof buf,
+          "the linear solver (%s) did not converge in cycle %d: %s after %d iterations, relative "
+          "residual %.3g",
+          to_string(c.solver.type).c_str(), c.cycle, to_string(c.solver.status).c_str(),
+          c.solver.iterations, c.solver.relative_residual);
+      return {2, buf};
+    }
+    if (!c.remesh_message.empty())
+      return {2, detail::concat("the remesher did not reach the metric in cycle ", c.cycle, ": ",
+                                c.remesh_message)};
+  }
+  return {};
+}
+
 Comparison compare_at_equal_error(const StudyReport& co, const StudyReport& eo,
                                   const std::string& norm) {
   Comparison c;
@@ -361,6 +380,8 @@ std::string to_json(const StudyReport& r, const std::string& version) {
                   {"estimate_s", c.times.estimate_s},
                   {"total_s", c.times.total_s}};
     j["coadaptation"] = coadaptation_json(c);
+    if (!c.remesh_message.empty())
+      j["remesher"] = {{"status", "degraded"}, {"message", c.remesh_message}};
     cycles.push_back(j);
   }
   doc["cycles"] = cycles;

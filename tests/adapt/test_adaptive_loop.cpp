@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "coadapt/adapt/adaptive_loop.hpp"
@@ -231,4 +232,27 @@ TEST(Loop, BalancedStoppingSavesIterationsAndKeepsTheError) {
     }
     EXPECT_GE(same, 3) << name;
   }
+}
+
+// The exit status of a study: 2 with a message naming the cycle when a solve
+// did not converge or the remesher could not reach the metric, else 0.
+TEST(Loop, StudyFailureNamesTheCycleAndTheCause) {
+  StudyReport r;
+  r.cycles.resize(3);
+  for (int k = 0; k < 3; ++k) r.cycles[k].cycle = k;
+  EXPECT_EQ(study_failure(r).status, 0);
+  r.cycles[2].remesh_message = "54154 vertices after 4 passes";
+  StudyFailure f = study_failure(r);
+  EXPECT_EQ(f.status, 2);
+  EXPECT_EQ(f.message,
+            "the remesher did not reach the metric in cycle 2: 54154 vertices after 4 passes");
+  r.cycles[1].solver.status = SolveStatus::NotConverged;
+  r.cycles[1].solver.iterations = 2000;
+  f = study_failure(r);
+  EXPECT_EQ(f.status, 2);
+  EXPECT_NE(f.message.find("did not converge in cycle 1"), std::string::npos) << f.message;
+  // The record reaches report.json.
+  const auto j = nlohmann::json::parse(to_json(r, "test"));
+  EXPECT_EQ(j["cycles"][2]["remesher"]["status"], "degraded");
+  EXPECT_FALSE(j["cycles"][0].contains("remesher"));
 }

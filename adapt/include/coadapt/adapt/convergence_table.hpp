@@ -36,8 +36,9 @@ struct CycleRecord {
   SolveReport solver;
   MeshQualityRecord mesh_quality;
   CycleTimes times;
-  std::string decision;                 ///< co-adaptation decision, "" when none
-  CycleDiagnostics diagnostics;         ///< what the loop measured beside the row
+  std::string decision;          ///< co-adaptation decision, "" when none
+  std::string remesh_message;    ///< why the remesher did not reach the metric ("" when it did)
+  CycleDiagnostics diagnostics;  ///< what the loop measured beside the row
   std::optional<PolicyNumbers> policy;  ///< the numbers behind the decision, when the policy ran
 };
 
@@ -60,6 +61,15 @@ struct StudyReport {
   std::vector<CycleRecord> cycles;
   std::optional<Comparison> comparison;  ///< adapt with Co-adaptation/compare
 };
+
+/// The first numerical failure of a study, for the exit status: 2 when a
+/// cycle's linear solve did not converge or its remesher could not reach
+/// the metric (the message names the cycle and what failed), else 0.
+struct StudyFailure {
+  int status = 0;
+  std::string message;
+};
+StudyFailure study_failure(const StudyReport& report);
 
 /// The equal-error comparison of a co-adapted and an error-only study: the
 /// errors in `norm` ("L2" or "H1"; the estimates without an exact
