@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <functional>
 #include <set>
 #include <sstream>
 
@@ -52,30 +53,40 @@ double mu_log(double v) { return std::log(v); }
 double mu_pow(double a, double b) { return std::pow(a, b); }
 double mu_erfc(double v) { return std::erfc(v); }
 
+/// `e` with each identifier w replaced by f(w); numbers, exponents included
+/// (1e-3 holds no name e), and everything else stay as they are.
+std::string map_identifiers(const std::string& e,
+                            const std::function<std::string(const std::string&)>& f) {
+  std::string out;
+  for (std::size_t i = 0; i < e.size();) {
+    const auto c = static_cast<unsigned char>(e[i]);
+    std::size_t j = i + 1;
+    if (std::isalpha(c) || c == '_') {
+      while (j < e.size() && (std::isalnum(static_cast<unsigned char>(e[j])) || e[j] == '_')) ++j;
+      out += f(e.substr(i, j - i));
+    } else {
+      if (std::isdigit(c) || c == '.') {
+        while (j < e.size() && (std::isdigit(static_cast<unsigned char>(e[j])) || e[j] == '.')) ++j;
+        if (j < e.size() && (e[j] == 'e' || e[j] == 'E')) {
+          ++j;
+          if (j < e.size() && (e[j] == '+' || e[j] == '-')) ++j;
+          while (j < e.size() && std::isdigit(static_cast<unsigned char>(e[j]))) ++j;
+        }
+      }
+      out += e.substr(i, j - i);
+    }
+    i = j;
+  }
+  return out;
+}
+
 /// Identifiers of an expression (to tell constants from functions of x, y).
 std::set<std::string> identifiers(const std::string& e) {
   std::set<std::string> ids;
-  for (std::size_t i = 0; i < e.size();) {
-    const auto c = static_cast<unsigned char>(e[i]);
-    if (std::isalpha(c) || c == '_') {
-      std::size_t j = i;
-      while (j < e.size() && (std::isalnum(static_cast<unsigned char>(e[j])) || e[j] == '_')) ++j;
-      ids.insert(e.substr(i, j - i));
-      i = j;
-    } else if (std::isdigit(c) || c == '.') {
-      // A number, with an exponent such as 1e-3.
-      std::size_t j = i;
-      while (j < e.size() && (std::isdigit(static_cast<unsigned char>(e[j])) || e[j] == '.')) ++j;
-      if (j < e.size() && (e[j] == 'e' || e[j] == 'E')) {
-        ++j;
-        if (j < e.size() && (e[j] == '+' || e[j] == '-')) ++j;
-        while (j < e.size() && std::isdigit(static_cast<unsigned char>(e[j]))) ++j;
-      }
-      i = j;
-    } else {
-      ++i;
-    }
-  }
+  map_identifiers(e, [&](const std::string& w) {
+    ids.insert(w);
+    return w;
+  });
   return ids;
 }
 
@@ -225,31 +236,10 @@ Definitions::Definitions(const std::string& text, const std::map<std::string, do
 
 std::string Definitions::expand(const std::string& e) const {
   if (names_.empty()) return e;
-  std::string out;
-  for (std::size_t i = 0; i < e.size();) {
-    if (std::isalpha(static_cast<unsigned char>(e[i])) || e[i] == '_') {
-      std::size_t j = i;
-      while (j < e.size() && is_identifier_char(e[j])) ++j;
-      const std::string word = e.substr(i, j - i);
-      const auto it = std::find(names_.begin(), names_.end(), word);
-      out += it == names_.end() ? word : expansions_[it - names_.begin()];
-      i = j;
-    } else if (std::isdigit(static_cast<unsigned char>(e[i])) || e[i] == '.') {
-      // A number, with its exponent (1e-3 is not the name e).
-      std::size_t j = i;
-      while (j < e.size() && (std::isdigit(static_cast<unsigned char>(e[j])) || e[j] == '.')) ++j;
-      if (j < e.size() && (e[j] == 'e' || e[j] == 'E')) {
-        ++j;
-        if (j < e.size() && (e[j] == '+' || e[j] == '-')) ++j;
-        while (j < e.size() && std::isdigit(static_cast<unsigned char>(e[j]))) ++j;
-      }
-      out += e.substr(i, j - i);
-      i = j;
-    } else {
-      out += e[i++];
-    }
-  }
-  return out;
+  return map_identifiers(e, [&](const std::string& word) {
+    const auto it = std::find(names_.begin(), names_.end(), word);
+    return it == names_.end() ? word : expansions_[it - names_.begin()];
+  });
 }
 
 ExpressionList::ExpressionList(const std::string& text, int n, const std::string& what,
