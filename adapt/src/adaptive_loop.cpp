@@ -182,7 +182,13 @@ struct AdaptiveRun::State {
     advance(std::move(rec), w);
   }
 
-  Metric next_metric(int k, double target, CycleRecord& rec);
+  /// The next metric, the count it is normalised to, and the excess over
+  /// that count expected of the remesher.
+  struct NextMetric {
+    Metric M;
+    double asked = 0, expected_excess = 0;
+  };
+  NextMetric next_metric(int k, double target, CycleRecord& rec);
   void next_mesh(int k, CycleRecord& rec);
   void assemble_and_solve(int k, CycleRecord& rec, CycleWork& w);
   void solve_on(int k, CycleRecord& rec, CycleWork& w, double energy_tolerance, const char* why,
@@ -234,7 +240,6 @@ struct AdaptiveRun::State {
   // between), scaled by √(N_last/N_next) like a boundary effect; the metric
   // is normalised to the target divided by 1 + estimate.
   double last_asked = 0, excess_estimate = 0;
-  double excess_estimate_expected = 0;  // this cycle's expected excess (next_metric)
   // Balanced stopping: the previous cycle's smallest estimate in the
   // adaptation norm and its dof count.
   double last_estimate = 0;
@@ -243,7 +248,8 @@ struct AdaptiveRun::State {
 
 // The Lp-optimal metric of the previous solution's error model, with the
 // policy's shape targets, normalised to the count the remesher is asked for.
-Metric AdaptiveRun::State::next_metric(int k, double target, CycleRecord& rec) {
+AdaptiveRun::State::NextMetric AdaptiveRun::State::next_metric(int k, double target,
+                                                               CycleRecord& rec) {
   progress(k, detail::concat("metric (", static_cast<long>(target), " vertices)"));
   Metric M = lp_shape(previous_Q, degree, norm);
   const ShapeTargets& shape = policy->shape();
@@ -270,20 +276,17 @@ Metric AdaptiveRun::State::next_metric(int k, double target, CycleRecord& rec) {
   }
   rec.diagnostics.target_vertices = target;
   rec.diagnostics.asked_vertices = asked;
-  // The count feedback's state moves on here: the measured excess is set
-  // by next_mesh once the remesher has counted.
-  excess_estimate_expected = expected_excess;
-  return M;
+  return {std::move(M), asked, expected_excess};
 }
 
 void AdaptiveRun::State::next_mesh(int k, CycleRecord& rec) {
   const auto t = Clock::now();
   const double target =
       file.adaptation.initial_complexity * std::pow(file.adaptation.complexity_growth, k - 1);
-  const Metric M = next_metric(k, target, rec);
-  const double asked = *rec.diagnostics.asked_vertices;
+  const NextMetric next = next_metric(k, target, rec);
+  const double asked = next.asked;
   progress(k, "remesh");
-  const BackgroundMetric background(previous_mesh, M);
+  const BackgroundMetric background(previous_mesh, next.M);
   const ShapeTargets& shape = policy->shape();
   RemeshOptions ro;
   ro.acvt.iterations = coadapt ? shape.acvt_iterations : file.adaptation.acvt_iterations;
@@ -330,7 +333,7 @@ void AdaptiveRun::State::next_mesh(int k, CycleRecord& rec) {
   const double measured_excess = (mesh.n_vertices() - rr.count_adjustment) / asked - 1;
   rec.diagnostics.count_adjustment = static_cast<double>(rr.count_adjustment);
   excess_estimate =
-      last_asked > 0 ? 0.5 * (excess_estimate_expected + measured_excess) : measured_excess;
+      last_asked > 0 ? 0.5 * (next.expected_excess + measured_excess) : measured_excess;
   last_asked = asked;
   mesh_s = seconds_since(t);
   remesh_note = rr.status == RemeshStatus::Degraded ? rr.message : "";

@@ -4,9 +4,6 @@
 
 #include <deal.II/base/exceptions.h>
 
-#include <iostream>
-#include <regex>
-#include <sstream>
 #include <string>
 
 namespace coadapt {
@@ -33,27 +30,7 @@ inline std::string dealii_message(const dealii::ExceptionBase& e) {
     out += c;
   }
   while (!out.empty() && (out.back() == '-' || out.back() == ' ')) out.pop_back();
-  // ParameterHandler's "Line <12> of file <a.prm>: " becomes the usual "a.prm:12: ".
-  static const std::regex location("Line <([0-9]+)> of file <([^>]*)>: ");
-  return std::regex_replace(out, location, "$2:$1: ");
+  return out;
 }
-
-}  // namespace coadapt
-
-namespace coadapt {
-
-/// Silences std::cerr for its lifetime (deal.II's muParser wrapper prints
-/// parse errors there before throwing; coadapt reports them in one line).
-class SilenceCerr {
- public:
-  SilenceCerr() : old_(std::cerr.rdbuf(sink_.rdbuf())) {}
-  ~SilenceCerr() { std::cerr.rdbuf(old_); }
-  SilenceCerr(const SilenceCerr&) = delete;
-  SilenceCerr& operator=(const SilenceCerr&) = delete;
-
- private:
-  std::ostringstream sink_;
-  std::streambuf* old_;
-};
 
 }  // namespace coadapt
