@@ -107,6 +107,17 @@ CommandLine::CommandLine() {
       ->check(at_least(1));
   remesh_cmd->add_option("--gradation", r.gradation, "size growth per unit metric length (Alauzet)")
       ->check(at_least(1, true));
+  remesh_cmd
+      ->add_option("--ridge-angle", r.ridge_angle,
+                   "degrees: where the boundary turns by more (or markers meet) is a corner, "
+                   "elsewhere a smooth curve that new boundary points follow")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 180.0));
+  remesh_cmd
+      ->add_option("--geometry", r.geometry,
+                   "a mesh of the same domain whose boundary new boundary points follow "
+                   "(default: the input's)")
+      ->check(CLI::ExistingFile);
   remesh_cmd->add_option("--json", r.json, "also write the report JSON to this file");
   remesh_cmd->add_flag("--vtu", r.vtu,
                        "also write OUT's stem .vtu: the mesh with its metric and quality");
@@ -120,6 +131,9 @@ CommandLine::CommandLine() {
       ->required()
       ->check(CLI::ExistingFile);
   add_metric_options(quality_cmd, quality.metric);
+  quality_cmd->add_option("--ridge-angle", quality.ridge_angle, "degrees (as remesh)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 180.0));
   quality_cmd->add_option("--json", quality.json, "also write the report JSON to this file");
 
   convert_cmd = app.add_subcommand(

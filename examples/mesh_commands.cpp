@@ -273,13 +273,18 @@ int run_remesh(const RemeshArgs& a) {
   COADAPT_CHECK(a.hmin == 0 || a.hmax == 0 || a.hmin <= a.hmax, "--hmin ", a.hmin,
                 " is larger than --hmax ", a.hmax);
   if (a.vertices > 0) check_vertex_budget(a.vertices, kRemeshBytesPerVertex, "--vertices");
-  const Mesh input = read_mesh(a.mesh);
+  const Mesh input = read_mesh(a.mesh, a.ridge_angle);
   const double read_s = seconds_since(start);
   auto t = Clock::now();
   RemeshMetric metric = prepare_metric(a, input);
   const double metric_s = seconds_since(t);
 
+  // The boundary to follow: a finer mesh of the same domain, so that chains
+  // of remeshes do not drift from a curve the input resolves coarsely.
+  std::optional<Mesh> geometry;
+  if (!a.geometry.empty()) geometry = read_mesh(a.geometry, a.ridge_angle);
   RemeshOptions o;
+  o.geometry = geometry ? &*geometry : nullptr;
   o.acvt.iterations = a.acvt;
   o.acvt.method = a.method == "lloyd" ? AcvtMethod::Lloyd : AcvtMethod::Lbfgs;
   if (!a.quiet && ::isatty(2))
@@ -338,7 +343,7 @@ int run_remesh(const RemeshArgs& a) {
 
 int run_quality(const QualityArgs& a) {
   const auto start = std::chrono::steady_clock::now();
-  const Mesh mesh = read_mesh(a.mesh);
+  const Mesh mesh = read_mesh(a.mesh, a.ridge_angle);
   const auto field = make_metric(a.metric, mesh, nullptr);
   const MetricMeshQuality q = measure(mesh, sample(*field, mesh));
   nlohmann::json j = quality_json(q);

@@ -16,10 +16,12 @@ struct MetricArgs {
 
 struct RemeshArgs {
   std::string mesh, out, json, method = "lbfgs";
+  std::string geometry;  ///< a mesh whose boundary new boundary points follow (empty: the input's)
   MetricArgs metric;
   int acvt = AcvtOptions{}.iterations;
   double vertices = 0;
   double hmin = 0, hmax = 0, max_anisotropy = 0, gradation = 0;  ///< 0: not given
+  double ridge_angle = kRidgeAngle;  ///< degrees: sharper turns of the boundary are corners
   bool vtu = false, svg = false;  ///< pictures beside --out, only when asked
   bool quiet = false;
 };
@@ -35,6 +37,7 @@ struct ConvertArgs {
 
 struct QualityArgs {
   std::string mesh, json;
+  double ridge_angle = kRidgeAngle;
   MetricArgs metric;
 };
 

@@ -5,6 +5,7 @@ find_library(GMSH_LIBRARY gmsh REQUIRED)
 
 add_library(coadapt_mesh
   src/acvt.cpp
+  src/boundary_reference.cpp
   src/domain.cpp
   src/expression.cpp
   src/gmsh_loader.cpp

@@ -153,6 +153,7 @@ struct AdaptiveRun::State {
     const auto t = Clock::now();
     progress(0, "initial mesh");
     mesh = initial_mesh(file);
+    geometry = mesh;
     mesh_s = seconds_since(t);
     problem.check_markers(mesh);
     policy = std::make_unique<CoadaptationPolicy>(file, diffusion_anisotropy(problem, mesh));
@@ -218,6 +219,7 @@ struct AdaptiveRun::State {
   int next = 0;  // the next cycle
   StudyReport report;
   Mesh mesh;
+  Mesh geometry;  // the initial mesh: its boundary is the curves every remesh follows
   double mesh_s = 0;
   std::unique_ptr<CoadaptationPolicy> policy;
   Mesh previous_mesh;
@@ -289,6 +291,7 @@ void AdaptiveRun::State::next_mesh(int k, CycleRecord& rec) {
   const BackgroundMetric background(previous_mesh, next.M);
   const ShapeTargets& shape = policy->shape();
   RemeshOptions ro;
+  ro.geometry = &geometry;
   ro.acvt.iterations = coadapt ? shape.acvt_iterations : file.adaptation.acvt_iterations;
   // Exactly the target when the count ends close to it (both loops: the
   // comparison is then at equal vertex counts).

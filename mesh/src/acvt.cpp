@@ -10,7 +10,7 @@
 // metric they are exactly the metric-space Voronoi diagram of the Delaunay
 // triangulation.
 // A_i = ∫ρM, b_i = ∫ρMx and E are integrated exactly for M constant on K.
-// Lloyd moves z_i to A_i⁻¹b_i (on its segment line for boundary generators);
+// Lloyd moves z_i to A_i⁻¹b_i (along its boundary curve for boundary generators);
 // the accelerated variant is L-BFGS on E with g_i = 2(A_i z_i − b_i),
 // preconditioned by the Lloyd block-diagonal (2A_i)⁻¹, so that its first
 // step is the Lloyd step.
@@ -204,6 +204,17 @@ class Acvt {
     return true;
   }
 
+  /// Where boundary vertex a, at z, lands when moved to x along its
+  /// segment direction: on its boundary curve (`curve_point`), with its
+  /// segment neighbours at `at(e)`. Interior vertices land at x.
+  template <class At>
+  Point2 land(int a, const Point2& z, const Point2& x, At at) const {
+    if (w_.kind[a] != VertexKind::Boundary) return x;
+    const Point2 &e1 = at(seg_[a][0]), &e2 = at(seg_[a][1]);
+    return w_.on_reference(detail::curve_point(e1, z, e2, x), w_.vmark[a],
+                           0.5 * std::hypot(e2[0] - e1[0], e2[1] - e1[1]));
+  }
+
   /// Moves a to x if its ball stays positively oriented (exact).
   bool try_move(int a, const Point2& x) {
     w_.ball(a, ball_);
@@ -250,12 +261,16 @@ class Acvt {
   std::vector<std::array<double, 2>> b_;
   std::vector<int> movable_;                ///< vertices that move
   std::vector<std::array<double, 2>> dir_;  ///< segment direction of boundary vertices
+  std::vector<std::array<int, 2>> seg_;     ///< segment neighbours of boundary vertices
+  std::vector<char> movable_flag_;          ///< per vertex slot: in movable_
   std::vector<int> ball_;
   std::vector<int> connectivity_hint_;  ///< point-location hints in o_.connectivity
 
  private:
   void classify() {
     dir_.assign(w_.n_vertex_slots(), {0, 0});
+    seg_.assign(w_.n_vertex_slots(), {-1, -1});
+    movable_flag_.assign(w_.n_vertex_slots(), 0);
     for (int a = 0; a < w_.n_vertex_slots(); ++a) {
       if (w_.vdead[a] || w_.kind[a] == VertexKind::Corner) continue;
       if (w_.kind[a] == VertexKind::Boundary) {
@@ -265,8 +280,10 @@ class Acvt {
         double dx = w_.p[e2][0] - w_.p[e1][0], dy = w_.p[e2][1] - w_.p[e1][1];
         const double l = std::hypot(dx, dy);
         dir_[a] = {dx / l, dy / l};
+        seg_[a] = {e1, e2};
       }
       movable_.push_back(a);
+      movable_flag_[a] = 1;
     }
   }
 };
@@ -283,8 +300,10 @@ void lloyd_sweep(Acvt& s, AcvtReport& r) {
     if (!s.centroid(a, c)) continue;
     const Point2 z = s.w_.p[a];
     bool moved = false;
+    const auto at = [&s](int v) -> const Point2& { return s.w_.p[v]; };
     for (const double alpha : {1.0, 0.5, 0.25}) {
-      if (s.try_move(a, {z[0] + alpha * (c[0] - z[0]), z[1] + alpha * (c[1] - z[1])})) {
+      if (s.try_move(a, s.land(a, z, {z[0] + alpha * (c[0] - z[0]), z[1] + alpha * (c[1] - z[1])},
+                               at))) {
         moved = true;
         break;
       }
@@ -449,14 +468,21 @@ void lbfgs(Acvt& s, const AcvtOptions& o, AcvtReport& r, Clock::time_point start
     const bool fixed_regions = !((it + 1) % every == 0 || it + 1 == o.iterations);
     double step = 1.0, f_new = f;
     bool accepted = false;
+    // Boundary vertices land on the curve through their neighbours' positions
+    // before the step (corners do not move).
+    const auto before = [&](int v) -> const Point2& {
+      return s.movable_flag_[v] ? base[v] : w.p[v];
+    };
     for (int trial = 0; trial < 12; ++trial, step *= 0.5) {
       for (std::size_t k = 0; k < mv.size(); ++k) {
         const int a = mv[k];
         if (first[k + 1] - first[k] == 2)
           w.p[a] = {base[a][0] + step * d[first[k]], base[a][1] + step * d[first[k] + 1]};
         else
-          w.p[a] = {base[a][0] + step * d[first[k]] * s.dir_[a][0],
-                    base[a][1] + step * d[first[k]] * s.dir_[a][1]};
+          w.p[a] = s.land(a, base[a],
+                          {base[a][0] + step * d[first[k]] * s.dir_[a][0],
+                           base[a][1] + step * d[first[k]] * s.dir_[a][1]},
+                          before);
       }
       f_new = fixed_regions ? s.energy_if_valid<true>() : s.energy_if_valid<false>();
       if (std::isnan(f_new)) {
@@ -540,17 +566,20 @@ void lbfgs(Acvt& s, const AcvtOptions& o, AcvtReport& r, Clock::time_point start
 
 AcvtReport optimize_acvt(Mesh& mesh, const MetricField& field, const AcvtOptions& o) {
   mesh.validate("ACVT input");
-  AcvtReport r = detail::optimize_acvt_unchecked(mesh, field, o);
+  const detail::BoundaryReference geometry(mesh);
+  AcvtReport r = detail::optimize_acvt_unchecked(mesh, field, o, nullptr, &geometry);
   const auto check = mesh.check();
   COADAPT_VERIFY(check.ok, "ACVT produced an invalid mesh: ", check.message);
   return r;
 }
 
 AcvtReport detail::optimize_acvt_unchecked(Mesh& mesh, const MetricField& field,
-                                           const AcvtOptions& o, VertexMetric* carried) {
+                                           const AcvtOptions& o, VertexMetric* carried,
+                                           const BoundaryReference* reference) {
   COADAPT_CHECK(o.iterations >= 0, "ACVT: iterations must be >= 0, got ", o.iterations);
   const auto start = Clock::now();
   WorkMesh w(mesh, field, carried);
+  w.reference = reference;
   AcvtReport r;
   Acvt state(w, o);
   r.energy.push_back(state.accumulate());

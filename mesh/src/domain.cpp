@@ -191,6 +191,34 @@ Domain Domain::rectangle_with_hole(double x0, double x1, double y0, double y1, d
   return d;
 }
 
+Domain Domain::disc(const Point2& centre, double radius) {
+  COADAPT_CHECK(radius > 0 && std::isfinite(radius) && std::isfinite(centre[0]) &&
+                    std::isfinite(centre[1]),
+                "disc: the radius must be positive and finite, got ", radius);
+  Domain d;
+  constexpr int n = 16;
+  for (int i = 0; i < n; ++i) {
+    const double t = 2 * M_PI * i / n;
+    d.vertices.push_back({centre[0] + radius * std::cos(t), centre[1] + radius * std::sin(t)});
+    d.segments.push_back({i, (i + 1) % n, 1});
+  }
+  d.circles.push_back({centre, radius, 1});
+  return d;
+}
+
+Domain Domain::annulus(const Point2& centre, double r_inner, double r_outer) {
+  COADAPT_CHECK(r_inner > 0 && r_inner < r_outer && std::isfinite(r_outer),
+                "annulus: need 0 < r_inner < r_outer, got ", r_inner, " and ", r_outer);
+  Domain d = disc(centre, r_outer);
+  const Domain inner = disc(centre, r_inner);
+  const int n = static_cast<int>(d.vertices.size());
+  d.vertices.insert(d.vertices.end(), inner.vertices.begin(), inner.vertices.end());
+  for (const auto& sgm : inner.segments) d.segments.push_back({n + sgm.a, n + sgm.b, 2});
+  d.circles.push_back({centre, r_inner, 2});
+  d.holes.push_back(centre);
+  return d;
+}
+
 Mesh structured_rectangle(int nx, int ny, double x0, double x1, double y0, double y1) {
   COADAPT_CHECK(nx >= 1 && ny >= 1 && static_cast<double>(nx) * ny <= 1e8,
                 "structured mesh: need 1 <= nx, ny and nx*ny <= 1e8, got ", nx, " x ", ny);
@@ -395,13 +423,26 @@ Domain parse_domain(const std::string& spec_in, const std::string& base_dir) {
   } else if (name == "square_with_hole") {
     const auto a = parse_args(spec, inner, 8);
     d = Domain::rectangle_with_hole(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7]);
+  } else if (name == "disc") {
+    const auto a = parse_args(spec, inner, 3);
+    d = Domain::disc({a[0], a[1]}, a[2]);
+  } else if (name == "annulus") {
+    const auto a = parse_args(spec, inner, 4);
+    d = Domain::annulus({a[0], a[1]}, a[2], a[3]);
   } else {
-    throw InputError(detail::concat(
-        "unknown domain '", spec,
-        "' (expected square(x0,x1,y0,y1), lshape, square_with_hole(...), FILE.poly or FILE.mesh)"));
+    throw InputError(detail::concat("unknown domain '", spec,
+                                    "' (expected square(x0,x1,y0,y1), lshape, square_with_hole(...), "
+                                    "disc(cx,cy,r), annulus(cx,cy,r1,r2), FILE.poly or FILE.mesh)"));
   }
   d.validate(spec);
   return d;
+}
+
+std::vector<BoundaryCircle> boundary_circles(const std::string& spec_in) {
+  const std::string spec = trim(spec_in);
+  const auto name = trim(spec.substr(0, spec.find('(')));
+  if (name != "disc" && name != "annulus") return {};
+  return parse_domain(spec).circles;
 }
 
 }  // namespace coadapt

@@ -429,7 +429,7 @@ int gmsh_dimension(const std::string& path) {
   return 2;
 }
 
-Mesh read_gmsh(const std::string& path) {
+Mesh read_gmsh(const std::string& path, double ridge_angle) {
   const RawGmsh raw = read_raw(path);
   check_blocks(path, raw);
   COADAPT_CHECK(!has_type(raw, 4), path,
@@ -463,7 +463,9 @@ Mesh read_gmsh(const std::string& path) {
   });
   for_each_element(raw, 15,
                    [&](const Block& b, std::size_t k) { required.push_back(at(b.nodes[k], b)); });
-  detail::finish_planar_mesh(mesh, required, has_edges, path);
+  // Point elements declare the corners (as medit's Corners).
+  detail::finish_planar_mesh(mesh, required, has_edges, has_type(raw, 15) ? 180 : ridge_angle,
+                             path);
   mesh.validate(path);
   return mesh;
 }

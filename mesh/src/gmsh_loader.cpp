@@ -33,7 +33,9 @@ const detail::GmshIo& detail::gmsh_io() {
 }
 
 int detail::gmsh_dimension(const std::string& path) { return gmsh_io().dimension(path); }
-Mesh read_gmsh_mesh(const std::string& path) { return detail::gmsh_io().read_mesh(path); }
+Mesh read_gmsh_mesh(const std::string& path, double ridge_angle) {
+  return detail::gmsh_io().read_mesh(path, ridge_angle);
+}
 VolumeMesh read_gmsh_volume_mesh(const std::string& path) {
   return detail::gmsh_io().read_volume_mesh(path);
 }

@@ -12,7 +12,7 @@ namespace coadapt::detail {
 
 struct GmshIo {
   int (*dimension)(const std::string& path);
-  Mesh (*read_mesh)(const std::string& path);
+  Mesh (*read_mesh)(const std::string& path, double ridge_angle);
   VolumeMesh (*read_volume_mesh)(const std::string& path);
   void (*write_mesh)(const Mesh& mesh, const std::string& path);
   void (*write_volume_mesh)(const VolumeMesh& mesh, const std::string& path);

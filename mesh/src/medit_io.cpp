@@ -95,6 +95,7 @@ struct RawMedit {
   std::vector<std::array<int, 4>> tetrahedra;
   std::vector<int> tetrahedron_refs;
   std::vector<int> required;
+  bool has_corners = false;  ///< a Corners or RequiredVertices section (even empty)
 };
 
 RawMedit read_raw_medit(const std::string& path) {
@@ -156,6 +157,7 @@ RawMedit read_raw_medit(const std::string& path) {
         raw.tetrahedron_refs.push_back(in.next_int32("tetrahedron reference"));
       }
     } else if (kw == "corners" || kw == "requiredvertices") {
+      raw.has_corners = true;
       const int n = count("vertex count", 1);
       for (int i = 0; i < n; ++i) raw.required.push_back(index("vertex"));
     } else if (kw == "ridges" || kw == "requirededges" || kw == "requiredtriangles" ||
@@ -231,7 +233,9 @@ void derive_boundary_edges(Mesh& mesh, int marker) {
 }
 
 void finish_planar_mesh(Mesh& mesh, const std::vector<int>& required, bool has_edges,
-                        const std::string& what) {
+                        double ridge_angle, const std::string& what) {
+  COADAPT_CHECK(ridge_angle >= 0 && ridge_angle <= 180, "ridge angle must lie in [0, 180] degrees, got ",
+                ridge_angle);
   for (const auto& t : mesh.triangles)
     for (const int v : t)
       COADAPT_CHECK(v >= 0 && v < mesh.n_vertices(), what, ": triangle vertex ", v, " outside [0, ",
@@ -248,7 +252,7 @@ void finish_planar_mesh(Mesh& mesh, const std::vector<int>& required, bool has_e
   for (const int v : required)
     COADAPT_CHECK(v >= 0 && v < mesh.n_vertices(), what, ": required vertex ", v, " outside [0, ",
                   mesh.n_vertices(), ")");
-  mesh.classify_vertices(required);
+  mesh.classify_vertices(required, ridge_angle);
 }
 
 void reorient_if_all_negative(VolumeMesh& mesh) {
@@ -273,7 +277,7 @@ int medit_dimension(const std::string& path) {
   return read_header(in);
 }
 
-Mesh read_medit_mesh(const std::string& path) {
+Mesh read_medit_mesh(const std::string& path, double ridge_angle) {
   RawMedit raw = read_raw_medit(path);
   COADAPT_CHECK(raw.tetrahedra.empty(), path, ": a 3D mesh with ", raw.tetrahedra.size(),
                 " tetrahedra; this command needs a 2D triangle mesh");
@@ -290,7 +294,10 @@ Mesh read_medit_mesh(const std::string& path) {
   mesh.triangle_regions = std::move(raw.triangle_refs);
   mesh.edges = std::move(raw.edges);
   mesh.edge_markers = std::move(raw.edge_refs);
-  detail::finish_planar_mesh(mesh, raw.required, raw.has_edges, path);
+  // Declared corners are the corners (with the points where markers meet):
+  // the angle test only classifies files that declare none.
+  detail::finish_planar_mesh(mesh, raw.required, raw.has_edges, raw.has_corners ? 180 : ridge_angle,
+                             path);
   // A corner joins several markers: keep the one the file gives when it is one of them.
   for (int e = 0; e < mesh.n_edges(); ++e)
     for (const int v : mesh.edges[e])

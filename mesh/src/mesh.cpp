@@ -168,7 +168,7 @@ void Mesh::validate(const std::string& what) const {
   COADAPT_CHECK(c.ok, what, ": invalid mesh: ", c.message);
 }
 
-void Mesh::classify_vertices(const std::vector<int>& required) {
+void Mesh::classify_vertices(const std::vector<int>& required, double ridge_angle) {
   const int nv = n_vertices();
   vertex_kinds.assign(nv, VertexKind::Interior);
   vertex_markers.assign(nv, 0);
@@ -186,7 +186,7 @@ void Mesh::classify_vertices(const std::vector<int>& required) {
     if (!corner) {
       const int a = edges[es[0]][0] == v ? edges[es[0]][1] : edges[es[0]][0];
       const int b = edges[es[1]][0] == v ? edges[es[1]][1] : edges[es[1]][0];
-      corner = orient2d(points[a], points[v], points[b]) != 0;
+      corner = turning_angle(points[a], points[v], points[b]) > ridge_angle;
     }
     vertex_kinds[v] = corner ? VertexKind::Corner : VertexKind::Boundary;
   }
@@ -194,6 +194,67 @@ void Mesh::classify_vertices(const std::vector<int>& required) {
     COADAPT_CHECK(v >= 0 && v < nv, "required vertex ", v, " outside [0, ", nv, ")");
     vertex_kinds[v] = VertexKind::Corner;
   }
+}
+
+double turning_angle(const Point2& a, const Point2& v, const Point2& b) {
+  const double ux = v[0] - a[0], uy = v[1] - a[1], wx = b[0] - v[0], wy = b[1] - v[1];
+  const double cross = ux * wy - uy * wx, dot = ux * wx + uy * wy;
+  return std::abs(std::atan2(cross, dot)) * 180 / M_PI;
+}
+
+double circle_curvature(const Point2& p0, const Point2& p1, const Point2& p2) {
+  const double ux = p1[0] - p0[0], uy = p1[1] - p0[1], wx = p2[0] - p1[0], wy = p2[1] - p1[1];
+  const double cross = ux * wy - uy * wx;
+  if (cross == 0) return 0;
+  return 2 * cross /
+         (std::hypot(ux, uy) * std::hypot(wx, wy) * std::hypot(p2[0] - p0[0], p2[1] - p0[1]));
+}
+
+Point2 arc_point(const Point2& a, const Point2& b, double kappa, double s) {
+  const double ex = b[0] - a[0], ey = b[1] - a[1];
+  const Point2 chord{a[0] + s * ex, a[1] + s * ey};
+  if (kappa == 0) return chord;
+  const double L = std::hypot(ex, ey);
+  // The arc's offset from the chord at s, as the difference of two square
+  // roots rewritten as a quotient (no cancellation for small kappa):
+  // d = κL²s(1 − s) / (√(1 − κ²(s − ½)²L²) + √(1 − κ²L²/4)).
+  const double u = s - 0.5, k2 = kappa * kappa * L * L;
+  const double d = kappa * L * L * s * (1 - s) /
+                   (std::sqrt(std::max(0.0, 1 - k2 * u * u)) + std::sqrt(std::max(0.0, 1 - k2 / 4)));
+  // A path turning left (κ > 0) has its centre on the left: the arc bulges
+  // to the right of a → b.
+  return {chord[0] + d * ey / L, chord[1] - d * ex / L};
+}
+
+Point2 boundary_arc_point(const Point2* prev, const Point2& a, const Point2& b,
+                          const Point2* next, double s) {
+  if (!prev && !next) return arc_point(a, b, 0, s);
+  const double ka = prev ? circle_curvature(*prev, a, b) : circle_curvature(a, b, *next);
+  const double kb = next ? circle_curvature(a, b, *next) : ka;
+  return arc_point(a, b, (1 - s) * ka + s * kb, s);
+}
+
+std::vector<std::array<int, 2>> boundary_neighbours(const Mesh& mesh) {
+  std::vector<std::array<int, 2>> along(mesh.n_vertices(), {-1, -1});
+  const auto add = [&](int v, int other, int marker) {
+    if (mesh.vertex_kinds[v] != VertexKind::Boundary || mesh.vertex_markers[v] != marker) return;
+    (along[v][0] < 0 ? along[v][0] : along[v][1]) = other;
+  };
+  for (int e = 0; e < mesh.n_edges(); ++e) {
+    add(mesh.edges[e][0], mesh.edges[e][1], mesh.edge_markers[e]);
+    add(mesh.edges[e][1], mesh.edges[e][0], mesh.edge_markers[e]);
+  }
+  return along;
+}
+
+Point2 boundary_edge_point(const Mesh& mesh, const std::vector<std::array<int, 2>>& along, int a,
+                           int b, double s) {
+  const auto beyond = [&](int v, int from) -> const Point2* {
+    if (mesh.vertex_kinds[v] != VertexKind::Boundary) return nullptr;
+    const int x = along[v][0] == from ? along[v][1] : along[v][0];
+    return x >= 0 && x != from ? &mesh.points[x] : nullptr;
+  };
+  return boundary_arc_point(beyond(a, b), mesh.points[a], mesh.points[b], beyond(b, a), s);
 }
 
 double Mesh::area() const {
@@ -238,6 +299,19 @@ Mesh refine_uniform(const Mesh& mesh) {
     const auto& q = mesh.points[e[1]];
     out.points.push_back({0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1])});
   }
+  // Midpoints of marked edges on their boundary curve (the chord's on a
+  // straight one).
+  std::vector<Point2> chord_midpoints;
+  {
+    const auto along = boundary_neighbours(mesh);
+    for (const auto& [a, b] : mesh.edges) {
+      Point2& x = out.points[midpoint_index(a, b)];
+      const Point2 y = boundary_edge_point(mesh, along, a, b, 0.5);
+      if (y == x) continue;
+      if (chord_midpoints.empty()) chord_midpoints = out.points;
+      x = y;
+    }
+  }
   out.vertex_kinds = mesh.vertex_kinds;
   out.vertex_markers = mesh.vertex_markers;
   out.vertex_kinds.resize(out.points.size(), VertexKind::Interior);
@@ -266,6 +340,9 @@ Mesh refine_uniform(const Mesh& mesh) {
     out.vertex_kinds[m] = VertexKind::Boundary;
     out.vertex_markers[m] = mesh.edge_markers[e];
   }
+  // A thin element at a concave boundary can be inverted by the curved
+  // midpoint: then the chords' midpoints (the input's geometry, refined).
+  if (!chord_midpoints.empty() && !out.check().ok) out.points = std::move(chord_midpoints);
   return out;
 }
 

@@ -45,12 +45,12 @@ int mesh_file_dimension(const std::string& path) {
   }
 }
 
-Mesh read_mesh(const std::string& path) {
+Mesh read_mesh(const std::string& path, double ridge_angle) {
   switch (format_of(path)) {
     case Format::Medit:
-      return read_medit_mesh(path);
+      return read_medit_mesh(path, ridge_angle);
     case Format::Gmsh:
-      return read_gmsh_mesh(path);
+      return read_gmsh_mesh(path, ridge_angle);
     default:
       unknown_format(path, false);
   }

@@ -217,12 +217,14 @@ long smooth_pass(WorkMesh& w, int sweeps, double only_below = 2.0, int since = 0
       for (const int t : ball) old_min = std::min(old_min, quality(t));
       if (old_min >= only_below) continue;
       Point2 target{0, 0};
+      int e1 = -1, e2 = -1;  // a boundary vertex's segment neighbours
+      double f = 0;          // and its move along the chord e1 → e2
       if (w.kind[a] == VertexKind::Interior) {
         // Mean of the points that make each ball triangle (a, p1, p2)
         // equilateral in M = M(a): with S = M^{1/2} and J the rotation by
         // 90°, x = (p1 + p2)/2 + (√3/2) S⁻¹JS (p2 − p1), and S⁻¹JS = JM/√det M.
         const Tensor2& M = w.m[a];
-        const double f = s3 / std::sqrt(M.det());
+        const double g = s3 / std::sqrt(M.det());
         double sx = 0, sy = 0;
         for (const int t : ball) {
           const int i = w.local(t, a);
@@ -230,25 +232,33 @@ long smooth_pass(WorkMesh& w, int sweeps, double only_below = 2.0, int since = 0
           const auto& p2 = w.p[w.v[t][(i + 2) % 3]];
           const double dx = p2[0] - p1[0], dy = p2[1] - p1[1];
           const double mx = M.m11 * dx + M.m12 * dy, my = M.m12 * dx + M.m22 * dy;
-          sx += 0.5 * (p1[0] + p2[0]) - f * my;
-          sy += 0.5 * (p1[1] + p2[1]) + f * mx;
+          sx += 0.5 * (p1[0] + p2[0]) - g * my;
+          sy += 0.5 * (p1[1] + p2[1]) + g * mx;
         }
         target = {sx / ball.size(), sy / ball.size()};
       } else {
-        // Along the segment, to where both boundary edges have equal metric length.
-        int e1, e2;
+        // Along the boundary curve, to where both boundary edges have equal
+        // metric length.
         if (!w.segment_neighbours(a, e1, e2)) continue;
         const double l1 = w.length(e1, a), l2 = w.length(a, e2);
-        const double f = 0.5 * (l2 - l1) / (l1 + l2);
-        target = {w.p[a][0] + f * (w.p[e2][0] - w.p[e1][0]),
-                  w.p[a][1] + f * (w.p[e2][1] - w.p[e1][1])};
+        f = 0.5 * (l2 - l1) / (l1 + l2);
       }
       const Point2 from = w.p[a];
+      // The point a fraction omega of the way to the target (on the curve
+      // for a boundary vertex).
+      const auto toward = [&](double omega) -> Point2 {
+        if (e1 < 0)
+          return {from[0] + omega * (target[0] - from[0]), from[1] + omega * (target[1] - from[1])};
+        const double g = omega * f, ex = w.p[e2][0] - w.p[e1][0], ey = w.p[e2][1] - w.p[e1][1];
+        return w.on_reference(
+            detail::curve_point(w.p[e1], from, w.p[e2], {from[0] + g * ex, from[1] + g * ey}),
+            w.vmark[a], 0.5 * std::hypot(ex, ey));
+      };
+      if (e1 >= 0) target = toward(1);
       // A move of under 1 % of a unit edge changes nothing that matters.
       if (w.m[a].quad(target[0] - from[0], target[1] - from[1]) < 1e-4) continue;
       for (const double omega : {1.0, 0.5}) {
-        const Point2 x{from[0] + omega * (target[0] - from[0]),
-                       from[1] + omega * (target[1] - from[1])};
+        const Point2 x = toward(omega);
         if (w.move(a, x, ball, old_min, &new_q)) {
           for (std::size_t k = 0; k < ball.size(); ++k) tq[ball[k]] = new_q[k];
           if (sweeps > 1)
@@ -442,7 +452,9 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
       options.max_vertices > 0 ? options.max_vertices : vertex_budget(kRemeshBytesPerVertex);
   RemeshReport rep;
   bool unrealisable = false;
+  const detail::BoundaryReference geometry(options.geometry ? *options.geometry : input);
   auto wp = std::make_unique<WorkMesh>(input, field);
+  wp->reference = &geometry;
   detail::OpStats done;  // operations of the working meshes already replaced
   auto retire = [&done](const WorkMesh& w) {
     done.splits += w.stats.splits, done.collapses += w.stats.collapses;
@@ -465,6 +477,7 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
     carried.renumber(reorder_for_locality(tmp));
     retire(w);
     wp = std::make_unique<WorkMesh>(tmp, field, &carried);
+    wp->reference = &geometry;
     if (asked > wp->n_live_vertices() && asked < 0.5 * max_vertices)
       wp->reserve(static_cast<int>(1.1 * asked) + 1000);
     ordered_at = wp->n_live_vertices();
@@ -556,8 +569,9 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
     AcvtOptions relax = options.acvt;
     relax.iterations = 5;
     retire(w);
-    detail::optimize_acvt_unchecked(tmp, field, relax, &carried);
+    detail::optimize_acvt_unchecked(tmp, field, relax, &carried, &geometry);
     wp = std::make_unique<WorkMesh>(tmp, field, &carried);
+    wp->reference = &geometry;
     WorkMesh& r = *wp;
     const int current = ++r.epoch;
     const long ns = split_pass(r, max_vertices);
@@ -621,7 +635,7 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
   const auto acvt_start = Clock::now();
   if (optimise) {
     if (options.progress) options.progress("ACVT optimisation");
-    rep.acvt = detail::optimize_acvt_unchecked(out, field, options.acvt, &carried);
+    rep.acvt = detail::optimize_acvt_unchecked(out, field, options.acvt, &carried, &geometry);
   }
   if (optimise) {
     // Clean-up after the optimisation: the few edges it stretched or shrank
@@ -629,6 +643,7 @@ Mesh remesh(const Mesh& input, const MetricField& user_field, const RemeshOption
     // The optimisation ended with a reconnection: flips only around what
     // the clean-up changes (epochs).
     WorkMesh c(out, field, &carried);
+    c.reference = &geometry;
     const int changed = ++c.epoch;
     split_pass(c);
     collapse_pass(c);

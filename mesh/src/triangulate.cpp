@@ -11,6 +11,8 @@
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstdint>
 #include <queue>
 #include <unordered_map>
@@ -69,14 +71,99 @@ void mark_outer(CDT& cdt) {
 
 std::string pt(const Point2& p) { return detail::concat("(", p[0], ", ", p[1], ")"); }
 
+/// The domain's boundary curves: which input vertices are smooth points of a
+/// curve (two segments of one marker turning by at most the ridge angle),
+/// their neighbours along it, and the circles of the markers.
+struct Curves {
+  std::vector<char> smooth;
+  std::vector<std::array<int, 2>> along;  ///< a smooth vertex's two neighbours
+  const Domain& domain;
+
+  /// With `keep`, the smooth vertices are those it flags and every vertex
+  /// beyond it (those a subdivision added); else the angle test decides.
+  Curves(const Domain& d, double ridge_angle, const std::vector<char>* keep = nullptr) : domain(d) {
+    const int n = static_cast<int>(d.vertices.size());
+    std::vector<std::vector<int>> at(n);
+    for (int k = 0; k < static_cast<int>(d.segments.size()); ++k) {
+      at[d.segments[k].a].push_back(k);
+      at[d.segments[k].b].push_back(k);
+    }
+    smooth.assign(n, 0);
+    along.assign(n, {-1, -1});
+    for (int v = 0; v < n; ++v) {
+      if (at[v].size() != 2) continue;
+      const Segment &s0 = d.segments[at[v][0]], &s1 = d.segments[at[v][1]];
+      if (s0.marker != s1.marker) continue;
+      const int a = s0.a == v ? s0.b : s0.a, b = s1.a == v ? s1.b : s1.a;
+      if (keep ? v < static_cast<int>(keep->size()) && !(*keep)[v]
+               : turning_angle(d.vertices[a], d.vertices[v], d.vertices[b]) > ridge_angle)
+        continue;
+      smooth[v] = 1;
+      along[v] = {a, b};
+    }
+  }
+
+  const BoundaryCircle* circle(int marker) const {
+    for (const auto& c : domain.circles)
+      if (c.marker == marker) return &c;
+    return nullptr;
+  }
+  /// Whether the segment (a, b) of `marker` is curved.
+  bool curved(int a, int b, int marker) const { return circle(marker) || smooth[a] || smooth[b]; }
+  /// The point at chord parameter t of the curve over the segment (a, b).
+  Point2 at(int a, int b, int marker, double t) const {
+    const auto& p = domain.vertices;
+    const Point2 x{p[a][0] + t * (p[b][0] - p[a][0]), p[a][1] + t * (p[b][1] - p[a][1])};
+    if (const auto* c = circle(marker)) return onto(*c, x);
+    const auto beyond = [&](int v, int from) -> const Point2* {
+      if (!smooth[v]) return nullptr;
+      return &p[along[v][0] == from ? along[v][1] : along[v][0]];
+    };
+    return boundary_arc_point(beyond(a, b), p[a], p[b], beyond(b, a), t);
+  }
+  static Point2 onto(const BoundaryCircle& c, const Point2& x) {
+    const double dx = x[0] - c.centre[0], dy = x[1] - c.centre[1], r = std::hypot(dx, dy);
+    return {c.centre[0] + c.radius * dx / r, c.centre[1] + c.radius * dy / r};
+  }
+};
+
+/// The domain with its curved segments subdivided on their curve into
+/// pieces of at most `max_edge` (CGAL then splits chords that are already
+/// close to the curve, and the projection of its points stays small).
+Domain subdivide_curves(const Domain& d, const Curves& curves, double max_edge) {
+  Domain out = d;
+  out.segments.clear();
+  for (const auto& sg : d.segments) {
+    const auto& p = d.vertices;
+    const double len = std::hypot(p[sg.b][0] - p[sg.a][0], p[sg.b][1] - p[sg.a][1]);
+    const int k = curves.curved(sg.a, sg.b, sg.marker)
+                      ? static_cast<int>(std::min(1e5, std::ceil(len / max_edge)))
+                      : 1;
+    int from = sg.a;
+    for (int i = 1; i < k; ++i) {
+      out.vertices.push_back(curves.at(sg.a, sg.b, sg.marker, static_cast<double>(i) / k));
+      const int v = static_cast<int>(out.vertices.size()) - 1;
+      out.segments.push_back({from, v, sg.marker});
+      from = v;
+    }
+    out.segments.push_back({from, sg.b, sg.marker});
+  }
+  return out;
+}
+
 }  // namespace
 
-Mesh triangulate(const Domain& domain, const TriangulateOptions& options) {
+Mesh triangulate(const Domain& input_domain, const TriangulateOptions& options) {
   COADAPT_CHECK(options.max_edge > 0 && std::isfinite(options.max_edge),
                 "initial mesh size must be positive and finite, got ", options.max_edge);
   COADAPT_CHECK(options.shape_bound > 0 && options.shape_bound <= 0.25,
                 "mesh shape bound must lie in (0, 0.25], got ", options.shape_bound);
-  domain.validate();
+  input_domain.validate();
+  COADAPT_CHECK(options.ridge_angle >= 0 && options.ridge_angle <= 180,
+                "ridge angle must lie in [0, 180] degrees, got ", options.ridge_angle);
+  const Curves input_curves(input_domain, options.ridge_angle);
+  const Domain domain = subdivide_curves(input_domain, input_curves, options.max_edge);
+  const Curves curves(domain, 0, &input_curves.smooth);
   {
     double x0 = domain.vertices[0][0], x1 = x0, y0 = domain.vertices[0][1], y1 = y0;
     for (const auto& p : domain.vertices) {
@@ -175,6 +262,7 @@ Mesh triangulate(const Domain& domain, const TriangulateOptions& options) {
     constrained_nbrs[b->info().scratch].push_back(a);
   }
   std::vector<int> steiner_marker(static_cast<std::size_t>(n_vertices), 0);
+  std::vector<std::pair<int, Point2>> chord_points;  // Steiner points moved onto a curve
   for (const auto& s : domain.segments) {
     const VH start = handles[s.a], goal = handles[s.b];
     bool found = false;
@@ -187,10 +275,22 @@ Mesh triangulate(const Domain& domain, const TriangulateOptions& options) {
         chain.push_back(nb[0] == chain[chain.size() - 2] ? nb[1] : nb[0]);
       }
       if (chain.back() != goal) continue;
+      const bool curved = curves.curved(s.a, s.b, s.marker);
+      const Point2 &pa = domain.vertices[s.a], &pb = domain.vertices[s.b];
+      const double ex = pb[0] - pa[0], ey = pb[1] - pa[1];
       for (std::size_t i = 0; i + 1 < chain.size(); ++i) {
         edge_marker[key(chain[i], chain[i + 1])] = s.marker;
         const int id = chain[i + 1]->info().id;
-        if (chain[i + 1]->info().input < 0 && id >= 0) steiner_marker[id] = s.marker;
+        if (chain[i + 1]->info().input < 0 && id >= 0) {
+          steiner_marker[id] = s.marker;
+          if (curved) {
+            // CGAL split the chord: the point goes onto the curve.
+            Point2& x = mesh.points[id];
+            const double t = ((x[0] - pa[0]) * ex + (x[1] - pa[1]) * ey) / (ex * ex + ey * ey);
+            chord_points.emplace_back(id, x);
+            x = curves.at(s.a, s.b, s.marker, t);
+          }
+        }
       }
       found = true;
       break;
@@ -221,7 +321,10 @@ Mesh triangulate(const Domain& domain, const TriangulateOptions& options) {
   for (auto v = cdt.finite_vertices_begin(); v != cdt.finite_vertices_end(); ++v) {
     const int id = v->info().id;
     if (id < 0) continue;
-    if (v->info().input >= 0) {
+    const int input = v->info().input;
+    if (input >= 0 && curves.smooth[input]) {
+      mesh.vertex_kinds[id] = VertexKind::Boundary;
+    } else if (input >= 0) {
       mesh.vertex_kinds[id] = VertexKind::Corner;
     } else if (steiner_marker[id] != 0) {
       mesh.vertex_kinds[id] = VertexKind::Boundary;
@@ -230,7 +333,7 @@ Mesh triangulate(const Domain& domain, const TriangulateOptions& options) {
   }
   for (int e = 0; e < mesh.n_edges(); ++e)
     for (const int v : mesh.edges[e])
-      if (mesh.vertex_kinds[v] == VertexKind::Corner && mesh.vertex_markers[v] == 0)
+      if (mesh.vertex_kinds[v] != VertexKind::Interior && mesh.vertex_markers[v] == 0)
         mesh.vertex_markers[v] = mesh.edge_markers[e];
 
   // Regions: flood fill from each seed without crossing constraints.
@@ -257,6 +360,10 @@ Mesh triangulate(const Domain& domain, const TriangulateOptions& options) {
     }
   }
 
+  // A point moved onto a concave curve can invert a thin triangle beside it
+  // (the subdivision makes that rare): those go back onto their chord.
+  if (!chord_points.empty() && !mesh.check().ok)
+    for (const auto& [id, x] : chord_points) mesh.points[id] = x;
   reorder_for_locality(mesh);
   const auto c = mesh.check();
   COADAPT_VERIFY(c.ok, "triangulate produced an invalid mesh: ", c.message);

@@ -193,6 +193,31 @@ bool WorkMesh::segment_neighbours(int a, int& e1, int& e2) const {
   return e1 >= 0 && e2 >= 0;
 }
 
+bool WorkMesh::keeps_curve_resolved(int a, int b) const {
+  int e1, e2;
+  if (!segment_neighbours(a, e1, e2)) return true;
+  const int e = e1 == b ? e2 : e1;  // a's neighbour on the other side
+  // The turn at x of the path from the neighbour of x other than `from`
+  // (when x is a curve point) to x to `to`.
+  const auto turn = [&](int x, int from, int to) {
+    int n1, n2;
+    if (kind[x] != VertexKind::Boundary || !segment_neighbours(x, n1, n2)) return 0.0;
+    const int n = n1 == from ? n2 : n1;
+    return turning_angle(p[n], p[x], p[to]);
+  };
+  return turn(b, a, e) <= kMaxCurveTurn && turn(e, a, b) <= kMaxCurveTurn;
+}
+
+Point2 WorkMesh::boundary_point(int a, int b, double s) const {
+  const auto beyond = [&](int x, int from) -> const Point2* {
+    int e1, e2;
+    if (kind[x] != VertexKind::Boundary || !segment_neighbours(x, e1, e2)) return nullptr;
+    const int y = e1 == from ? e2 : e1;
+    return y != from ? &p[y] : nullptr;
+  };
+  return boundary_arc_point(beyond(a, b), p[a], p[b], beyond(b, a), s);
+}
+
 int WorkMesh::new_triangle() {
   int t;
   if (!free_t_.empty()) {
@@ -256,7 +281,9 @@ bool WorkMesh::split(int t, int i) {
     s = (-la + std::sqrt(la * la + 0.5 * dl * (la + lb))) / dl;
     s = std::clamp(s, 0.2, 0.8);
   }
-  const Point2 x{p[a][0] + s * ex, p[a][1] + s * ey};
+  const Point2 x = eab != kNone
+                       ? on_reference(boundary_point(a, b, s), eab, std::hypot(ex, ey))
+                       : Point2{p[a][0] + s * ex, p[a][1] + s * ey};
   if (orient2d(p[c], p[a], x) <= 0 || orient2d(p[c], x, p[b]) <= 0) return false;
   if (t2 >= 0 && (orient2d(p[d], p[b], x) <= 0 || orient2d(p[d], x, p[a]) <= 0)) return false;
 
@@ -302,6 +329,7 @@ bool WorkMesh::collapse(int a, int b, double max_length, double min_quality_rati
   const int eab = mk[te][ie];
   if (kind[a] == VertexKind::Boundary) {
     if (eab == kNone || eab != vmark[a]) return false;
+    if (!keeps_curve_resolved(a, b)) return false;
   } else if (eab != kNone) {
     return false;
   }

@@ -12,12 +12,20 @@
 #include <climits>
 #include <vector>
 
+#include "boundary_reference.hpp"
 #include "coadapt/mesh/metric.hpp"
 #include "coadapt/mesh/remesh.hpp"
 
 namespace coadapt::detail {
 
 constexpr int kNone = INT_MIN;  // "edge not marked"
+
+/// The largest turn (degrees) a collapse may leave at a boundary curve's
+/// vertex: half the ridge angle, so that coarsening never makes a curve
+/// point look like a corner when the mesh is read back, and a circle keeps
+/// at least 16 edges (its new points come from arcs through its vertices,
+/// which must resolve it).
+constexpr double kMaxCurveTurn = kRidgeAngle / 2;
 
 struct OpStats {
   long splits = 0, collapses = 0, flips = 0, moves = 0;
@@ -63,8 +71,23 @@ class WorkMesh {
   bool segment_neighbours(int a, int& e1, int& e2) const;
   int local(int t, int a) const { return v[t][0] == a ? 0 : v[t][1] == a ? 1 : 2; }
 
+  /// x (a point placed on the boundary curve of `marker` by the local rule,
+  /// between vertices `length` apart) projected onto the reference geometry
+  /// when there is one and it is within a quarter of `length`.
+  Point2 on_reference(const Point2& x, int marker, double length) const {
+    return reference ? reference->project(x, marker, 0.25 * length) : x;
+  }
+  /// Whether collapsing boundary vertex a onto b keeps the boundary curve
+  /// turning by at most kMaxCurveTurn at the vertices beside the new edge.
+  bool keeps_curve_resolved(int a, int b) const;
+  /// The point at chord parameter s of the boundary curve between the ends
+  /// a and b of a marked edge (`boundary_arc_point` with their segment
+  /// neighbours beyond them).
+  Point2 boundary_point(int a, int b, double s) const;
+
   // --- operations (each returns false and changes nothing when invalid) ---
-  /// Splits edge i of t at its metric midpoint.
+  /// Splits edge i of t at its metric midpoint (on the boundary curve for a
+  /// marked edge).
   bool split(int t, int i);
   /// Moves vertex a onto b and removes it (edge (a, b) must exist). Checks
   /// kinds (corners stay, boundary vertices only along their segment), the
@@ -109,6 +132,9 @@ class WorkMesh {
   std::vector<int> touched;
   int epoch = 1;
   OpStats stats;
+  /// The boundary geometry new boundary points are projected onto (null: the
+  /// arcs through the working mesh's own boundary vertices).
+  const BoundaryReference* reference = nullptr;
 
  private:
   int new_triangle();
@@ -127,12 +153,23 @@ class WorkMesh {
   int stamp_counter_ = 0;
 };
 
+/// Where boundary vertex a, between its segment neighbours e1 and e2, lands
+/// when moved to x along the chord e1 → e2: the point of the circle through
+/// e1, a, e2 (the line, when they are collinear) at x's chord parameter.
+/// On a circular or straight boundary the vertex stays on it to rounding.
+inline Point2 curve_point(const Point2& e1, const Point2& a, const Point2& e2, const Point2& x) {
+  const double ex = e2[0] - e1[0], ey = e2[1] - e1[1];
+  const double u = ((x[0] - e1[0]) * ex + (x[1] - e1[1]) * ey) / (ex * ex + ey * ey);
+  return arc_point(e1, e2, circle_curvature(e1, a, e2), u);
+}
+
 /// `optimize_acvt` without validating its input and output (the remesher's
 /// mesh is valid by construction and checked once at the end). With
 /// `carried`, the field's metric at the vertices is taken from it (when it
 /// has one per vertex) and left in it for the optimised positions.
 AcvtReport optimize_acvt_unchecked(Mesh& mesh, const MetricField& field, const AcvtOptions& options,
-                                   VertexMetric* carried = nullptr);
+                                   VertexMetric* carried = nullptr,
+                                   const BoundaryReference* reference = nullptr);
 
 /// Metric Delaunay predicate (floating point, with a relative tolerance): true
 /// when d lies strictly inside the circumellipse of the counter-clockwise

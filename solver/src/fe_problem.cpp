@@ -10,6 +10,7 @@
 #include <deal.II/fe/fe_simplex_p.h>
 #include <deal.II/fe/fe_values.h>
 #include <deal.II/fe/mapping_fe.h>
+#include <deal.II/grid/manifold_lib.h>
 #include <deal.II/grid/tria.h>
 #include <deal.II/lac/affine_constraints.h>
 #include <deal.II/lac/dynamic_sparsity_pattern.h>
@@ -28,6 +29,7 @@
 #include <unordered_map>
 
 #include "coadapt/common/error.hpp"
+#include "coadapt/mesh/domain.hpp"
 #include "coadapt/mesh/io.hpp"
 #include "dealii_messages.hpp"
 
@@ -60,8 +62,11 @@ class ScalarFunction : public Function<2> {
 }  // namespace
 
 struct FeProblem::Impl {
-  Impl(const Mesh& m, const Problem& p, int degree)
-      : mesh(m), problem(p), fe(degree), mapping(FE_SimplexP<2>(1)), dof(tria) {}
+  /// A curved domain gets a mapping of the element's degree: P2 on a disc
+  /// with straight-sided triangles would lose its rate to the boundary's
+  /// O(h²) geometry error.
+  Impl(const Mesh& m, const Problem& p, int degree, bool curved)
+      : mesh(m), problem(p), fe(degree), mapping(FE_SimplexP<2>(curved ? degree : 1)), dof(tria) {}
 
   const Mesh& mesh;
   const Problem& problem;
@@ -86,7 +91,8 @@ FeProblem::FeProblem(const Mesh& mesh, const Problem& problem, const FeOptions& 
   const auto check = mesh.check();
   COADAPT_CHECK(check.ok, "FE discretisation: invalid mesh: ", check.message);
   problem.check_markers(mesh);
-  impl_ = std::make_unique<Impl>(mesh, problem, options.degree);
+  const auto circles = boundary_circles(problem.spec().domain);
+  impl_ = std::make_unique<Impl>(mesh, problem, options.degree, !circles.empty());
   auto& d = *impl_;
 
   std::vector<Point<2>> vertices(mesh.n_vertices());
@@ -116,8 +122,15 @@ FeProblem::FeProblem(const Mesh& mesh, const Problem& problem, const FeOptions& 
       COADAPT_VERIFY(it != marker_of.end(), "boundary face without a marker");
       COADAPT_CHECK(it->second >= 0, "boundary marker ", it->second, " must be >= 0");
       cell->face(f)->set_boundary_id(static_cast<types::boundary_id>(it->second));
+      for (const auto& c : circles)
+        if (c.marker == it->second)
+          cell->face(f)->set_manifold_id(static_cast<types::manifold_id>(c.marker));
     }
   }
+  // The mapping's edge midpoints on the circle (the vertices are on it).
+  for (const auto& c : circles)
+    d.tria.set_manifold(static_cast<types::manifold_id>(c.marker),
+                        SphericalManifold<2>(Point<2>(c.centre[0], c.centre[1])));
   d.dof.distribute_dofs(d.fe);
 
   ScalarFunction g([&problem](const Point2& p) { return problem.dirichlet_value(p); });

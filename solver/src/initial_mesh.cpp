@@ -24,10 +24,11 @@ Mesh initial_mesh(const ProblemFile& file) {
   if (ends_with(spec, ".mesh") || ends_with(spec, ".msh")) {
     fs::path p(spec);
     if (p.is_relative()) p = fs::path(file.base_dir) / p;
-    return read_mesh(p.string());
+    return read_mesh(p.string(), file.mesh.ridge_angle);
   }
   TriangulateOptions options;
   options.max_edge = file.mesh.initial_size;
+  options.ridge_angle = file.mesh.ridge_angle;
   const Domain domain = parse_domain(spec, file.base_dir);
   try {
     return triangulate(domain, options);

@@ -129,6 +129,10 @@ const std::vector<Entry>& entries() {
     add({"Mesh", "initial size", Kind::Double, 0, inf, nullptr,
          "longest edge of the initial CGAL quality mesh (> 0)",
          bind([](PF & f) -> auto& { return f.mesh.initial_size; })});
+    add({"Mesh", "ridge angle", Kind::Double, 0, 180, nullptr,
+         "degrees: where the boundary turns by more, or markers meet, a vertex is a corner; "
+         "elsewhere it is a point of a smooth curve that remeshing follows",
+         bind([](PF & f) -> auto& { return f.mesh.ridge_angle; })});
     // Adaptation
     add({"Adaptation", "cycles", Kind::Integer, 1, 100, nullptr,
          "number of cycles (solve: cycle k has k uniform refinements)",

@@ -23,6 +23,15 @@ struct RegionSeed {
   double max_area = -1;  ///< area bound of the region, <= 0: none
 };
 
+/// A boundary curve known exactly: the segments of `marker` are chords of
+/// the circle of `centre` and `radius`, and points placed on them are
+/// projected onto it.
+struct BoundaryCircle {
+  Point2 centre{};
+  double radius = 1;
+  int marker = 1;
+};
+
 /// A planar straight-line graph describing a meshing domain.
 ///
 /// The boundary is the union of `segments`; segments with the domain on both
@@ -34,6 +43,8 @@ struct Domain {
   std::vector<Segment> segments;
   std::vector<Point2> holes;
   std::vector<RegionSeed> regions;
+  /// Segments of these markers lie on circles (the built-in disc and annulus).
+  std::vector<BoundaryCircle> circles;
   /// The number of the first vertex, segment, hole and region in messages:
   /// the source file's own numbering (a .poly file numbers from 0 or 1).
   int first_number = 0;
@@ -53,6 +64,12 @@ struct Domain {
   /// re-entrant corner at the origin: 1 on y=0 (0<x<1), 2 on x=1, 3 on y=1,
   /// 4 on x=−1, 5 on y=−1, 6 on x=0 (−1<y<0).
   static Domain lshape();
+  /// The disc of `centre` and `radius`, as a 16-gon inscribed in its circle
+  /// (marker 1, a `BoundaryCircle`); meshing subdivides it on the circle.
+  static Domain disc(const Point2& centre, double radius);
+  /// The annulus r_inner < |x − centre| < r_outer: outer circle marker 1,
+  /// inner circle marker 2 (both `BoundaryCircle`s).
+  static Domain annulus(const Point2& centre, double r_inner, double r_outer);
   /// Rectangle (markers 1..4 as `rectangle`) minus the rectangular hole
   /// [hx0,hx1]×[hy0,hy1] (marker 5).
   static Domain rectangle_with_hole(double x0, double x1, double y0, double y1, double hx0,
@@ -65,14 +82,23 @@ struct Domain {
 Domain read_poly(const std::string& path);
 
 /// Parses a domain specification of the problem file: `square(x0,x1,y0,y1)`,
-/// `lshape`, `square_with_hole(x0,x1,y0,y1,hx0,hx1,hy0,hy1)` or a `.poly` file
-/// (relative paths are taken from `base_dir`). The result is validated.
+/// `lshape`, `square_with_hole(x0,x1,y0,y1,hx0,hx1,hy0,hy1)`, `disc(cx,cy,r)`,
+/// `annulus(cx,cy,r_inner,r_outer)` or a `.poly` file (relative paths are
+/// taken from `base_dir`). The result is validated.
 Domain parse_domain(const std::string& spec, const std::string& base_dir = ".");
+
+/// The exact circles of a domain specification (`disc`, `annulus`; none for
+/// the others), without reading any file: what the finite elements need to
+/// map curved boundary faces.
+std::vector<BoundaryCircle> boundary_circles(const std::string& spec);
 
 /// Options of the initial quality mesh.
 struct TriangulateOptions {
   double max_edge = 0.1;       ///< upper bound of the edge length (> 0)
   double shape_bound = 0.125;  ///< CGAL's B = sin²(min angle)/... bound: 0.125 ⇔ 20.7°
+  /// An input vertex where the boundary turns by more (degrees), or where
+  /// markers meet, is a `Corner`; the others are points of a smooth curve.
+  double ridge_angle = kRidgeAngle;
 };
 
 /// Structured mesh of [x0,x1]×[y0,y1]: nx × ny squares, each cut into two
@@ -82,8 +108,13 @@ Mesh structured_rectangle(int nx, int ny, double x0 = 0, double x1 = 1, double y
 
 /// Quality mesh of a domain: CGAL constrained Delaunay triangulation and
 /// Delaunay refinement (`refine_Delaunay_mesh_2`). Input vertices become
-/// `Corner`s, vertices added on a segment `Boundary` vertices of its marker;
-/// interface segments stay marked edges; regions come from the seeds.
+/// `Corner`s where markers meet or the boundary turns by more than the
+/// ridge angle, `Boundary` vertices elsewhere; vertices added on a segment
+/// are `Boundary` vertices of its marker, placed on the boundary curve: the
+/// circle of a `BoundaryCircle`, else the arcs through the smooth input
+/// vertices (`boundary_arc_point`), else the straight segment. Curved
+/// segments are subdivided on their curve to `max_edge` before CGAL sees
+/// them. Interface segments stay marked edges; regions come from the seeds.
 /// The result satisfies `check().ok`.
 Mesh triangulate(const Domain& domain, const TriangulateOptions& options = {});
 

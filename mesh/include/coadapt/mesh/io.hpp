@@ -36,10 +36,14 @@ void write_path_atomically(const std::string& path,
 /// `Required*`, `Normals`, `Tangents` sections and FreeFem/BAMG's
 /// `Identifier`, `Geometry`, `SubDomainFrom*`, `*OnGeometric*` are skipped).
 /// Edge references become boundary markers, triangle references regions;
-/// corners and required vertices become `Corner`s. A file without `Edges`
+/// corners and required vertices become `Corner`s, and so do vertices where
+/// markers meet. A file without either section also gets corners where the
+/// boundary turns by more than `ridge_angle` degrees (`Mesh::classify_vertices`);
+/// a file that declares its corners (as coadapt and MMG write them) keeps
+/// exactly those. A file without `Edges`
 /// gets its boundary edges with marker 1. A mesh wholly clockwise is
 /// reoriented. The result is validated; errors name the file and line.
-Mesh read_medit_mesh(const std::string& path);
+Mesh read_medit_mesh(const std::string& path, double ridge_angle = kRidgeAngle);
 
 /// Reads a `Dimension 3` medit mesh (`Vertices`, `Edges`, `Triangles`,
 /// `Tetrahedra`, `Corners`, `RequiredVertices`; MMG's other sections are
@@ -85,8 +89,9 @@ void write_medit_sol(const VertexField& field, const std::string& path);
 /// their curve, else the curve's tag), points (corners); every node at
 /// z = 0. Nodes no triangle uses are dropped; a wholly clockwise mesh is
 /// reoriented; a mesh without lines gets its boundary with marker 1. Other
-/// element types are rejected by name. The result is validated.
-Mesh read_gmsh_mesh(const std::string& path);
+/// element types are rejected by name. Corners as `read_medit_mesh`, point
+/// elements declaring them. The result is validated.
+Mesh read_gmsh_mesh(const std::string& path, double ridge_angle = kRidgeAngle);
 
 /// Reads a Gmsh `.msh` file as a 3D mesh: 4-node tetrahedra (region: the
 /// physical tag of their volume, 0 without one), triangles (marker), lines
@@ -110,7 +115,7 @@ int mesh_file_dimension(const std::string& path);
 
 /// Reads a 2D mesh from `.mesh` (medit) or `.msh` (Gmsh); other extensions
 /// are an `InputError` naming the file.
-Mesh read_mesh(const std::string& path);
+Mesh read_mesh(const std::string& path, double ridge_angle = kRidgeAngle);
 /// Reads a 3D mesh from `.mesh` or `.msh`.
 VolumeMesh read_volume_mesh(const std::string& path);
 

@@ -13,7 +13,8 @@ namespace coadapt {
 using Point2 = std::array<double, 2>;
 
 /// Topological role of a vertex. Corners never move; boundary vertices move
-/// only along their boundary segment; interior vertices move freely.
+/// only along their boundary curve (straight or curved, see
+/// `boundary_arc_point`); interior vertices move freely.
 enum class VertexKind : std::uint8_t { Interior = 0, Boundary = 1, Corner = 2 };
 
 /// Result of `Mesh::check()`: `ok` or the first fault found, located.
@@ -59,10 +60,14 @@ struct Mesh {
   void validate(const std::string& what = "mesh") const;
 
   /// Derives `vertex_kinds` and `vertex_markers` from the marked edges: a
-  /// vertex on marked edges of one marker that are collinear is `Boundary`;
-  /// one where markers change, the boundary turns, or that is listed in
-  /// `required` is a `Corner`; the rest are `Interior`.
-  void classify_vertices(const std::vector<int>& required = {});
+  /// vertex on two marked edges of one marker that turn by at most
+  /// `ridge_angle` degrees is `Boundary` (a point of a straight or curved
+  /// boundary line); one where markers change, where the boundary turns by
+  /// more (a ridge, as MMG's angle detection), or that is listed in
+  /// `required` is a `Corner`; the rest are `Interior`. The angle test, not
+  /// exact collinearity: vertices placed on a slanted line by floating-point
+  /// interpolation are off it by a rounding error, which must not freeze them.
+  void classify_vertices(const std::vector<int>& required = {}, double ridge_angle = 45);
 
   /// Total area (sum of the triangle areas).
   double area() const;
@@ -77,6 +82,46 @@ inline double signed_area(const Point2& a, const Point2& b, const Point2& c) {
   return 0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]));
 }
 
+/// MMG's default ridge angle (degrees): a boundary turning by more at a
+/// vertex has a corner there.
+inline constexpr double kRidgeAngle = 45;
+
+/// The angle (degrees, in [0, 180]) by which the path a → v → b turns at v:
+/// 0 when straight on.
+double turning_angle(const Point2& a, const Point2& v, const Point2& b);
+
+/// Signed curvature 1/R of the circle through p0, p1, p2: positive when the
+/// path p0 → p1 → p2 turns left, 0 when the points are collinear.
+double circle_curvature(const Point2& p0, const Point2& p1, const Point2& p2);
+
+/// The point at chord parameter s ∈ [0, 1] of the circular arc from a to b
+/// whose signed curvature (as `circle_curvature`, along a → b) is
+/// `kappa`: the chord point a + s(b − a) moved along the chord's normal
+/// by the arc's offset, computed in a form that is exact for kappa = 0 and
+/// loses no digits as kappa → 0.
+Point2 arc_point(const Point2& a, const Point2& b, double kappa, double s);
+
+/// New boundary points between two boundary vertices a and b: the point at
+/// chord parameter s of the arc from a to b whose curvature is blended
+/// linearly from that of the circle (prev, a, b) at a to that of the circle
+/// (a, b, next) at b, `prev` and `next` being the boundary neighbours beyond
+/// a and b (null at a corner: then the other circle alone; both null: the
+/// straight chord). Points of one circle give points on it to rounding, and
+/// collinear points the chord point, so that remeshing keeps boundary
+/// vertices on a circular or straight boundary across any number of file
+/// round trips; on other smooth curves the point is third-order accurate.
+Point2 boundary_arc_point(const Point2* prev, const Point2& a, const Point2& b,
+                          const Point2* next, double s);
+
+/// The neighbours of each `Boundary` vertex along the marked edges of its
+/// marker ({-1, -1} for other vertices).
+std::vector<std::array<int, 2>> boundary_neighbours(const Mesh& mesh);
+
+/// `boundary_arc_point` on the marked edge (a, b) of `mesh`, with the
+/// neighbours beyond a and b from `along` (= `boundary_neighbours(mesh)`).
+Point2 boundary_edge_point(const Mesh& mesh, const std::vector<std::array<int, 2>>& along, int a,
+                           int b, double s);
+
 /// Exact orientation predicate (CGAL): +1 counter-clockwise, -1 clockwise, 0 collinear.
 int orient2d(const Point2& a, const Point2& b, const Point2& c);
 
@@ -86,7 +131,8 @@ int incircle(const Point2& a, const Point2& b, const Point2& c, const Point2& d)
 
 /// Splits every triangle into four by its edge midpoints. Marked edges are
 /// split into two edges of the same marker; midpoints of marked edges become
-/// `Boundary` vertices of that marker; regions are inherited.
+/// `Boundary` vertices of that marker, placed on the boundary curve
+/// (`boundary_arc_point`); regions are inherited.
 /// The result satisfies `check().ok` when the input does.
 Mesh refine_uniform(const Mesh& mesh);
 

@@ -59,6 +59,11 @@ struct RemeshOptions {
   /// more than a few % costs quality).
   int exact_vertices = 0;
   double exact_tolerance = 0.05;
+  /// The mesh whose boundary the result follows: new boundary points are
+  /// projected onto the arcs through its boundary vertices (null: the
+  /// input's). The adaptation loop passes its initial mesh, so that the
+  /// geometry does not drift as the meshes coarsen and refine.
+  const Mesh* geometry = nullptr;
   /// Called with a one-line status at each pass.
   std::function<void(const std::string&)> progress;
 };

@@ -18,6 +18,7 @@ struct DiscretizationOptions {
 };
 struct MeshOptions {
   double initial_size = 0.1;
+  double ridge_angle = 45;  ///< degrees (`TriangulateOptions::ridge_angle`)
 };
 struct AdaptationOptions {
   int cycles = 8;
