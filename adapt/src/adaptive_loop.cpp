@@ -577,6 +577,24 @@ void AdaptiveRun::State::observe_and_decide(CycleRecord& rec, const CycleWork& w
     if (norm == ErrorNorm::H1) obs.estimate_zz_energy = w.zz_energy.total;
     if (norm != ErrorNorm::H1) obs.estimate_interpolation_l2 = w.interpolation.total;
     obs.n_dofs = rec.n_dofs;
+    // The prices of shape steps: the continuous model's error of the next
+    // metric's shape (from this solution's error model) with the step over
+    // without, at equal complexity.
+    const ShapeTargets& now = policy->shape();
+    const double a_now = std::min(now.max_anisotropy, file.adaptation.max_anisotropy);
+    const auto model_error = [this, &w](double a_cap, double alignment) {
+      Metric M = lp_shape(w.Q, degree, norm);
+      for (auto& t : M.tensors) t = bound(t, 1e-150, 1e150, a_cap);
+      if (alignment > 0) intersect_diffusion_alignment(mesh, M, problem, alignment, a_cap);
+      return model_error_at_equal_complexity(mesh, w.Q, M, degree, norm);
+    };
+    const double alignment_now = now.k_delaunay ? 0.0 : now.alignment;
+    obs.cap_error_ratio = [=](double a_cap) {
+      return model_error(a_cap, alignment_now) / model_error(a_now, alignment_now);
+    };
+    obs.alignment_error_ratio = [=](double alignment) {
+      return model_error(a_now, alignment) / model_error(a_now, alignment_now);
+    };
     if (rec.diagnostics.bound_violations)
       obs.bound_violations = static_cast<int>(*rec.diagnostics.bound_violations);
     if (file.coadaptation.feedback) {

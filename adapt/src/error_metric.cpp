@@ -106,6 +106,39 @@ double normalise_to_vertices(const Mesh& mesh, Metric& metric, double n_vertices
   return alpha;
 }
 
+double model_error_at_equal_complexity(const Mesh& mesh, const std::vector<Tensor2>& Q,
+                                       const Metric& metric, int degree, ErrorNorm norm) {
+  COADAPT_CHECK(Q.size() == metric.tensors.size() && Q.size() == mesh.points.size(),
+                "model error: ", Q.size(), " error tensors and ", metric.tensors.size(),
+                " metric tensors for ", mesh.points.size(), " vertices");
+  const int p = degree;
+  const int r = norm == ErrorNorm::H1 ? p : p + 1;
+  std::vector<double> e2(Q.size());
+  for (std::size_t v = 0; v < Q.size(); ++v) {
+    const Tensor2& M = metric.tensors[v];
+    const Tensor2 s = inverse(sqrt_tensor(M));
+    // tr(S Q S) with S = M^{−1/2}.
+    const Tensor2& q = Q[v];
+    const double a11 = s.m11 * q.m11 + s.m12 * q.m12, a12 = s.m11 * q.m12 + s.m12 * q.m22;
+    const double a21 = s.m12 * q.m11 + s.m22 * q.m12, a22 = s.m12 * q.m12 + s.m22 * q.m22;
+    const double trace = a11 * s.m11 + a12 * s.m12 + a21 * s.m12 + a22 * s.m22;
+    double e = std::pow(std::max(trace, 0.0), 0.5 * (p + 1));
+    if (norm == ErrorNorm::H1) e *= std::sqrt(std::max(eigen(M).lambda1, eigen(M).lambda2));
+    e2[v] = e * e;
+  }
+  double integral = 0;
+  for (const auto& t : mesh.triangles)
+    integral += signed_area(mesh.points[t[0]], mesh.points[t[1]], mesh.points[t[2]]) *
+                (e2[t[0]] + e2[t[1]] + e2[t[2]]) / 3;
+  return std::sqrt(std::max(integral, 0.0)) * std::pow(complexity(mesh, metric), 0.5 * r);
+}
+
+double ShapePrice::equal_error_time_ratio() const {
+  const double s = std::clamp(solve_share, 0.0, 1.0);
+  return std::pow(std::max(error_ratio, 0.0), 2.0 / std::max(1, rate_order)) *
+         (1 - s + s * solve_ratio);
+}
+
 Tensor2 diffusion_shape(const std::array<double, 3>& K, double weight, double max_anisotropy) {
   const Tensor2 k{K[0], K[1], K[2]};
   if (!is_spd(k))

@@ -34,6 +34,15 @@ constexpr double kMinAnisotropyCap = 4;
 // Rule 4's ACVT iterations: doubled from at least this, up to the maximum.
 constexpr int kMinAcvtIterations = 5;
 constexpr int kMaxAcvtIterations = 40;
+// The pricing of shape steps, in AMG-iteration equivalents of work on the
+// same mesh: BoomerAMG's set-up, and the rest of a cycle (remesh, assembly,
+// estimation). Measured on the suite's loops (docs/policy.md): the solve is
+// 10–35 % of a cycle at 6–20 iterations.
+constexpr double kSetupIterations = 5;
+constexpr double kOtherWorkIterations = 60;
+// Where the operator is isotropic a shape step may not cost accuracy at all
+// (beyond the model's own noise).
+constexpr double kNoAccuracyLoss = 1.001;
 
 std::string fmt(double x) {
   std::ostringstream o;
@@ -90,7 +99,7 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
   if (setup_rule_on)
     verdict = balanced_setup_judgement(obs, j, n, actions);
   else if (j.slow)
-    verdict = tighten(obs, j, guard, aligned_ahead, actions);
+    verdict = tighten(obs, j, guard, aligned_ahead, n, actions);
   else if (j.fast)
     verdict = relax(obs, guard, actions);
   else
@@ -267,7 +276,8 @@ std::string CoadaptationPolicy::balanced_setup_judgement(const SolverObservation
 
 // Slow cycle: rules 1–4, each step once per cycle.
 std::string CoadaptationPolicy::tighten(const SolverObservation& obs, const Judgement& j,
-                                        bool guard, bool aligned_ahead, Actions& actions) {
+                                        bool guard, bool aligned_ahead, PolicyNumbers& n,
+                                        Actions& actions) {
   const std::string verdict =
       !obs.converged ? "not converged"
       : j.over
@@ -277,8 +287,8 @@ std::string CoadaptationPolicy::tighten(const SolverObservation& obs, const Judg
                 std::to_string(target_) + ")";
   bool mesh_step = false;
   if (!aligned_ahead && !guard) {
-    mesh_step = tighten_alignment(j, actions);
-    if (!mesh_step && j.over) mesh_step = tighten_anisotropy_cap(obs, actions);
+    mesh_step = tighten_alignment(obs, j, n, actions);
+    if (!mesh_step && j.over) mesh_step = tighten_anisotropy_cap(obs, n, actions);
   }
   last_tightened_mesh_ = mesh_step || aligned_ahead;
   tighten_amg(obs, j, actions);
@@ -288,13 +298,19 @@ std::string CoadaptationPolicy::tighten(const SolverObservation& obs, const Judg
 
 // Rule 1, M-matrix: K⁻¹ alignment up by a step (a whole one above the
 // feed-forward share) while the stiffness matrix has positive off-diagonals.
-bool CoadaptationPolicy::tighten_alignment(const Judgement& j, Actions& actions) {
+bool CoadaptationPolicy::tighten_alignment(const SolverObservation& obs, const Judgement& j,
+                                           PolicyNumbers& n, Actions& actions) {
   if (alignment_rejected_ || shape_.k_delaunay || j.violation_share <= kAlignmentShare ||
       diffusion_anisotropy_ <= kNotIsotropic || shape_.alignment >= 1)
     return false;
   const double before = shape_.alignment;
-  shape_.alignment =
+  const double next =
       std::min(1.0, before + (j.violation_share > kFeedForwardShare ? 1.0 : kAlignmentStep));
+  if (obs.alignment_error_ratio &&
+      !priced_step_pays(price(obs.alignment_error_ratio(next), obs.iterations), "alignment", n,
+                        actions))
+    return false;
+  shape_.alignment = next;
   last_alignment_step_ = shape_.alignment - before;
   actions.push_back("M-matrix violations in " + fmt(100 * j.violation_share) +
                     " % of rows: K^-1 alignment " + fmt(before) + " -> " + fmt(shape_.alignment));
@@ -303,11 +319,16 @@ bool CoadaptationPolicy::tighten_alignment(const Judgement& j, Actions& actions)
 
 // Rule 2, anisotropy cap: halved while the elements are stretched, not below
 // kMinAnisotropyCap nor below what the error guard restored.
-bool CoadaptationPolicy::tighten_anisotropy_cap(const SolverObservation& obs, Actions& actions) {
+bool CoadaptationPolicy::tighten_anisotropy_cap(const SolverObservation& obs, PolicyNumbers& n,
+                                                Actions& actions) {
   const double tightened =
       std::max(kMinAnisotropyCap, std::min(shape_.max_anisotropy, obs.mesh_anisotropy_max) / 2);
   if (!(obs.mesh_anisotropy_max > kAnisotropic && shape_.max_anisotropy > kMinAnisotropyCap &&
         tightened >= anisotropy_floor_))
+    return false;
+  if (obs.cap_error_ratio &&
+      !priced_step_pays(price(obs.cap_error_ratio(tightened), obs.iterations), "anisotropy cap",
+                        n, actions))
     return false;
   const double before = shape_.max_anisotropy;
   shape_.max_anisotropy = tightened;
@@ -315,6 +336,34 @@ bool CoadaptationPolicy::tighten_anisotropy_cap(const SolverObservation& obs, Ac
   actions.push_back("element anisotropy " + fmt(obs.mesh_anisotropy_max) + ": a_max " +
                     fmt(before) + " -> " + fmt(shape_.max_anisotropy));
   return true;
+}
+
+ShapePrice CoadaptationPolicy::price(double error_ratio, int iterations) const {
+  ShapePrice p;
+  p.error_ratio = error_ratio;
+  const double its = std::max(1, iterations);
+  const double after = std::min<double>(its, target_);
+  p.solve_ratio = (kSetupIterations + after) / (kSetupIterations + its);
+  p.solve_share = (kSetupIterations + its) / (kOtherWorkIterations + kSetupIterations + its);
+  p.rate_order = guard_order_;
+  return p;
+}
+
+bool CoadaptationPolicy::priced_step_pays(const ShapePrice& p, const char* what, PolicyNumbers& n,
+                                          Actions& actions) const {
+  n.shape_error_ratio = p.error_ratio;
+  n.shape_solve_ratio = p.solve_ratio;
+  n.shape_solve_share = p.solve_share;
+  n.shape_equal_error_time_ratio = p.equal_error_time_ratio();
+  const bool isotropic = diffusion_anisotropy_ <= kNotIsotropic;
+  if (p.pays() && !(isotropic && p.error_ratio > kNoAccuracyLoss)) return true;
+  actions.push_back(std::string(what) + " step refused: predicted error x" + fmt(p.error_ratio) +
+                    ", solve x" + fmt(p.solve_ratio) + " (share " + fmt(p.solve_share) +
+                    "), total time at equal error x" + fmt(p.equal_error_time_ratio()) +
+                    (isotropic && p.error_ratio > kNoAccuracyLoss
+                         ? " (isotropic operator: no accuracy traded)"
+                         : ""));
+  return false;
 }
 
 // Rule 3, one AMG step: aggressive coarsening off; else the anisotropic

@@ -11,6 +11,7 @@
 #include "coadapt/adapt/convergence_table.hpp"
 #include "coadapt/adapt/policy.hpp"
 #include "coadapt/adapt/recovery.hpp"
+#include "coadapt/mesh/domain.hpp"
 #include "coadapt/mesh/io.hpp"
 #include "coadapt/solver/parameters.hpp"
 #include "test_util.hpp"
@@ -330,4 +331,88 @@ TEST(Policy, ASecondSmootherSweepIsJudgedByItsPriceOnTheNextCycle) {
   EXPECT_EQ(q.amg().sweeps, 2) << kept.text;
   EXPECT_EQ(kept.text.find("did not pay"), std::string::npos) << kept.text;
   EXPECT_DOUBLE_EQ(kept.numbers.second_sweep_priced_iterations.value(), 1.6 * 12);
+}
+
+// The price of a shape step: equal error costs error_ratio^{2/r} times the
+// vertices; the total time scales by that and by 1 − s + s·solve_ratio.
+TEST(Policy, ShapePriceIsTheTotalTimeAtEqualError) {
+  ShapePrice p;
+  p.error_ratio = 1.5, p.solve_ratio = 0.9, p.solve_share = 0.5, p.rate_order = 1;
+  EXPECT_NEAR(p.equal_error_time_ratio(), 2.25 * 0.95, 1e-12);
+  EXPECT_FALSE(p.pays());  // saves 10 % of the solve, costs 50 % in error
+  p.error_ratio = 1.05, p.solve_ratio = 1.0 / 3, p.rate_order = 2;
+  EXPECT_NEAR(p.equal_error_time_ratio(), 1.05 * (0.5 + 0.5 / 3), 1e-12);
+  EXPECT_TRUE(p.pays());  // saves 3x of the solve for 5 % in error
+  p.error_ratio = 1, p.solve_ratio = 1;
+  EXPECT_FALSE(p.pays());  // nothing gained: not taken
+}
+
+// The policy prices its anisotropy cap with the error model the loop gives
+// it and its own prediction of the solve's saving (the count brought to
+// the target at best, the set-up and the rest of the cycle counted too).
+TEST(Policy, AnisotropyCapIsTakenOnlyWhenItPaysAtEqualError) {
+  const auto file = file_with({"Co-adaptation/target iterations=15"});
+  // Anisotropic operator (the accuracy trade is allowed when it pays).
+  // 17 iterations against 15: the cap would save about 10 % of the solve;
+  // the model says it costs 50 % in error. Refused, with both numbers.
+  CoadaptationPolicy p(file, 100.0);
+  auto obs = observe(17, 0.22, 0, 100);
+  double asked_cap = 0;
+  obs.cap_error_ratio = [&](double a) {
+    asked_cap = a;
+    return 1.5;
+  };
+  const auto d = p.update(obs);
+  EXPECT_DOUBLE_EQ(asked_cap, 50);  // the step rule 2 would take
+  EXPECT_DOUBLE_EQ(p.shape().max_anisotropy, 1e4);
+  EXPECT_NE(d.text.find("anisotropy cap step refused: predicted error x1.5"), std::string::npos)
+      << d.text;
+  EXPECT_NEAR(d.numbers.shape_error_ratio.value(), 1.5, 1e-12);
+  EXPECT_NEAR(d.numbers.shape_solve_ratio.value(), 20.0 / 22, 1e-12);
+  EXPECT_GT(d.numbers.shape_equal_error_time_ratio.value(), 1);
+  // 55 iterations against 15: the cap would cut the solve 3x; 5 % in error. Taken.
+  CoadaptationPolicy q(file, 100.0);
+  auto slow = observe(55, 0.66, 0, 100);
+  slow.cap_error_ratio = [](double) { return 1.05; };
+  const auto e = q.update(slow);
+  EXPECT_DOUBLE_EQ(q.shape().max_anisotropy, 50);
+  EXPECT_NEAR(e.numbers.shape_solve_ratio.value(), 1.0 / 3, 1e-12);
+  EXPECT_LT(e.numbers.shape_equal_error_time_ratio.value(), 1);
+  // The same step where the operator is isotropic: no accuracy is traded.
+  CoadaptationPolicy r(file, 1.0);
+  const auto f = r.update(slow);
+  EXPECT_DOUBLE_EQ(r.shape().max_anisotropy, 1e4);
+  EXPECT_NE(f.text.find("isotropic operator: no accuracy traded"), std::string::npos) << f.text;
+  // ... unless the model predicts no loss (the cap costs nothing there).
+  CoadaptationPolicy s(file, 1.0);
+  auto free = slow;
+  free.cap_error_ratio = [](double) { return 1.0; };
+  s.update(free);
+  EXPECT_DOUBLE_EQ(s.shape().max_anisotropy, 50);
+}
+
+// The continuous model behind the cap's price: scale-free (a metric and
+// its multiple compare equal), the error-optimal shape best, and a cap on
+// a strongly anisotropic error model costing what the model's algebra says.
+TEST(Policy, ModelErrorComparesShapesAtEqualComplexity) {
+  const Mesh mesh = structured_rectangle(20, 20);
+  // Q = diag(100, 1): the optimal P1 elements are 10 times longer along y.
+  const std::vector<Tensor2> Q(mesh.n_vertices(), Tensor2{100, 0, 1});
+  for (const auto norm : {ErrorNorm::L2, ErrorNorm::H1}) {
+    Metric optimal = lp_shape(Q, 1, norm);
+    Metric scaled = optimal;
+    for (auto& t : scaled.tensors) t = 4.0 * t;
+    const double e = model_error_at_equal_complexity(mesh, Q, optimal, 1, norm);
+    EXPECT_NEAR(model_error_at_equal_complexity(mesh, Q, scaled, 1, norm) / e, 1, 1e-12);
+    // Capped at a size ratio of 2 (the optimum is 10): worse in both norms.
+    Metric capped = optimal;
+    for (auto& t : capped.tensors) t = bound(t, 1e-150, 1e150, 2);
+    const double ratio = model_error_at_equal_complexity(mesh, Q, capped, 1, norm) / e;
+    EXPECT_GT(ratio, 1.1) << (norm == ErrorNorm::L2 ? "L2" : "H1");
+    if (norm == ErrorNorm::L2) {
+      // Sizes (h_x, h_y) with h_y/h_x = a at fixed h_x h_y = 1: error
+      // 100 h_x² + h_y² = 100/a + a; optimum a = 10 gives 20, a = 2 gives 52.
+      EXPECT_NEAR(ratio, 52.0 / 20, 1e-9);
+    }
+  }
 }

@@ -58,6 +58,10 @@ struct PolicyNumbers {
   Value second_sweep_priced_iterations,
       second_sweep_iterations_before;  ///< the second sweep's price
   Value aggressive_iteration_limit;    ///< rule 5's limit L
+  /// The price of a shape step considered (anisotropy cap or alignment):
+  /// predicted error ratio at equal N, solve-time ratio, solve share, and
+  /// the total time at equal error with / without (taken when < 1).
+  Value shape_error_ratio, shape_solve_ratio, shape_solve_share, shape_equal_error_time_ratio;
   // the targets for the next cycle
   Value a_max, alignment, k_delaunay, acvt_iterations;
   Value amg_strong_threshold, amg_aggressive_levels, amg_sweeps;

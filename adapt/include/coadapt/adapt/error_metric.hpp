@@ -48,6 +48,35 @@ Metric lp_shape(const std::vector<Tensor2>& Q, int degree, ErrorNorm norm);
 double normalise_to_vertices(const Mesh& mesh, Metric& metric, double n_vertices, double h_min,
                              double h_max, double max_anisotropy);
 
+/// The continuous model's error of a metric M on the error model Q, at
+/// M's complexity C = ∫√det M: the element of M at x has the model error
+/// e = tr(M^{−1/2} Q M^{−1/2})^{(p+1)/2} (the error of u along each of its
+/// unit-length axes, summed), the gradient error e √λ_max(M); the norm is
+/// the L² norm of that over the mesh's triangles (P1 quadrature of the vertex
+/// values). Returned scaled to a common complexity, E C^{r/2} (r = p + 1 for
+/// L², p for H¹): what the error would be at one vertex count, so that two
+/// metrics of different shapes compare at equal cost.
+double model_error_at_equal_complexity(const Mesh& mesh, const std::vector<Tensor2>& Q,
+                                       const Metric& metric, int degree, ErrorNorm norm);
+
+/// The price of an element-shape decision (an anisotropy cap, an alignment
+/// weight): the predicted error with it over the error without, at equal
+/// vertex count, and the predicted solve time with it over the solve time
+/// without. With the error's rate r in the vertex count (e ∝ N^{−r/2}),
+/// equal error costs error_ratio^{2/r} times the vertices, and the total
+/// time (mesh, assembly, solve, all about linear in N) scales by that and
+/// by 1 − s + s·solve_ratio, s the solve's share of the total.
+struct ShapePrice {
+  double error_ratio = 1;  ///< predicted error with / without, at equal N
+  double solve_ratio = 1;  ///< predicted solve time with / without
+  double solve_share = 0;  ///< the solve's share of a cycle's work, in [0, 1]
+  int rate_order = 1;      ///< r: the error goes like N^{−r/2}
+  /// The total time to reach the same error, with / without.
+  double equal_error_time_ratio() const;
+  /// Taken only when it lowers the total time at equal error.
+  bool pays() const { return equal_error_time_ratio() < 1; }
+};
+
 /// The shape the P1 stiffness matrix wants: elements that are equilateral in
 /// the K⁻¹ metric make it an M-matrix (K-Delaunay / non-obtuse in K⁻¹).
 /// Returns the unit-determinant tensor (K⁻¹/√det K⁻¹)^w, its anisotropy ratio

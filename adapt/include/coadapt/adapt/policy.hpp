@@ -18,17 +18,22 @@
 /// - feed-forward: an unaligned anisotropic operator on the initial mesh is
 ///   aligned at once;
 /// - slow cycle: M-matrix alignment, anisotropy cap, one AMG step, ACVT
-///   iterations (rules 1–4);
+///   iterations (rules 1–4); the alignment and the cap change the element
+///   shapes and are priced first (`price`): taken only when the predicted
+///   total time at equal error falls, and where the operator is isotropic
+///   never at a predicted loss of accuracy;
 /// - fast cycle: relax the cap, cheaper AMG set-up;
 /// - balanced stop (rule 5): aggressive coarsening after short balanced solves.
 /// docs/policy.md gives each rule with its reasons and measurements. The
 /// decisions use counts only, never times (determinism).
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "coadapt/adapt/diagnostics.hpp"
+#include "coadapt/adapt/error_metric.hpp"
 #include "coadapt/solver/linear_solver.hpp"
 #include "coadapt/solver/parameters.hpp"
 
@@ -62,6 +67,13 @@ struct SolverObservation {
   /// `iterations_done` is what it took.
   bool balanced = false;
   int iterations_done = 0;
+  /// The continuous model's error of the next metric with a shape step
+  /// over its error without, at equal complexity (`model_error_at_equal_complexity`):
+  /// for an anisotropy cap a (against the current one), and for an
+  /// alignment weight w (against the current one). Unset: the step is
+  /// taken unpriced (rule tests that do not model the error).
+  std::function<double(double a_cap)> cap_error_ratio;
+  std::function<double(double alignment)> alignment_error_ratio;
 };
 
 /// Element-shape targets for the next metric.
@@ -109,15 +121,24 @@ class CoadaptationPolicy {
   std::string balanced_setup_judgement(const SolverObservation& obs, const Judgement& j,
                                        PolicyNumbers& n, Actions& actions);
   std::string tighten(const SolverObservation& obs, const Judgement& j, bool guard,
-                      bool aligned_ahead, Actions& actions);
-  bool tighten_alignment(const Judgement& j, Actions& actions);
-  bool tighten_anisotropy_cap(const SolverObservation& obs, Actions& actions);
+                      bool aligned_ahead, PolicyNumbers& n, Actions& actions);
+  bool tighten_alignment(const SolverObservation& obs, const Judgement& j, PolicyNumbers& n,
+                         Actions& actions);
+  bool tighten_anisotropy_cap(const SolverObservation& obs, PolicyNumbers& n, Actions& actions);
   void tighten_amg(const SolverObservation& obs, const Judgement& j, Actions& actions);
   void tighten_quality(const SolverObservation& obs, Actions& actions);
   std::string relax(const SolverObservation& obs, bool guard, Actions& actions);
   void balanced_setup_switch_on(const SolverObservation& obs, const Judgement& j,
                                 bool setup_rule_on, Actions& actions);
   void raise_threshold(Actions& actions);
+  /// The price of a shape step with predicted error ratio `error_ratio`
+  /// (at equal N) after a cycle of `iterations`: the step is assumed to bring
+  /// the count to the target at best (the solve's saving), the set-up and
+  /// the rest of the cycle's work counted in iteration equivalents.
+  ShapePrice price(double error_ratio, int iterations) const;
+  /// Whether a priced step is taken (recorded in `n`, explained in `actions` when not).
+  bool priced_step_pays(const ShapePrice& p, const char* what, PolicyNumbers& n,
+                        Actions& actions) const;
 
   double tolerance_;
   int target_;
