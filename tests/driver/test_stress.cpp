@@ -114,8 +114,9 @@ TEST(Stress, ExtremeAnisotropyAndTinySizes) {
     // run_case checks the mesh written (valid, no inverted triangle) and,
     // on status 0, the count.
     EXPECT_EQ(status, expect == Expect::Refused ? 1 : expect == Expect::Meshed ? 0 : 2) << c.name;
-    if (expect == Expect::Degraded)
+    if (expect == Expect::Degraded) {
       EXPECT_TRUE(fs::exists(dir / (c.name + ".mesh")))
           << c.name << ": the best valid mesh is written";
+    }
   }
 }

@@ -181,6 +181,18 @@ TEST(FeRates, SmoothAnisoP2) {
   EXPECT_LE(study_rate(r, "error_H1"), -0.95);
 }
 
+// A curved domain: the disc's boundary vertices on the circle (the mesher and
+// uniform refinement put them there) and a degree-2 mapping of the boundary
+// elements keep P2 at its rates; straight-sided triangles would leave an
+// O(h²) geometry error in H¹ (rate −0.5 in the DoFs).
+TEST(FeRates, DiscP2WithItsCurvedMapping) {
+  const auto r = study("disc-p2", {"Adaptation/cycles=4"});
+  EXPECT_LE(study_rate(r, "error_L2"), -1.45);
+  EXPECT_GE(study_rate(r, "error_L2"), -1.6);
+  EXPECT_LE(study_rate(r, "error_H1"), -0.95);
+  EXPECT_GE(study_rate(r, "error_H1"), -1.05);
+}
+
 TEST(FeRates, LshapeSingularRateUnderUniformRefinement) {
   // Uniform refinement cannot beat the corner singularity: H1 slope ≈ −1/3.
   const auto r = study("lshape", {"Adaptation/cycles=4"});
