@@ -22,7 +22,7 @@ struct RemeshArgs {
   double vertices = 0;
   double hmin = 0, hmax = 0, max_anisotropy = 0, gradation = 0;  ///< 0: not given
   double ridge_angle = kRidgeAngle;  ///< degrees: sharper turns of the boundary are corners
-  bool vtu = false, svg = false;  ///< pictures beside --out, only when asked
+  bool vtu = false, svg = false;     ///< pictures beside --out, only when asked
   bool quiet = false;
 };
 

@@ -327,8 +327,8 @@ bool CoadaptationPolicy::tighten_anisotropy_cap(const SolverObservation& obs, Po
         tightened >= anisotropy_floor_))
     return false;
   if (obs.cap_error_ratio &&
-      !priced_step_pays(price(obs.cap_error_ratio(tightened), obs.iterations), "anisotropy cap",
-                        n, actions))
+      !priced_step_pays(price(obs.cap_error_ratio(tightened), obs.iterations), "anisotropy cap", n,
+                        actions))
     return false;
   const double before = shape_.max_anisotropy;
   shape_.max_anisotropy = tightened;

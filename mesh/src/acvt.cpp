@@ -302,8 +302,8 @@ void lloyd_sweep(Acvt& s, AcvtReport& r) {
     bool moved = false;
     const auto at = [&s](int v) -> const Point2& { return s.w_.p[v]; };
     for (const double alpha : {1.0, 0.5, 0.25}) {
-      if (s.try_move(a, s.land(a, z, {z[0] + alpha * (c[0] - z[0]), z[1] + alpha * (c[1] - z[1])},
-                               at))) {
+      if (s.try_move(
+              a, s.land(a, z, {z[0] + alpha * (c[0] - z[0]), z[1] + alpha * (c[1] - z[1])}, at))) {
         moved = true;
         break;
       }

@@ -64,8 +64,12 @@ BoundaryReference::BoundaryReference(const Mesh& mesh) {
 }
 
 void BoundaryReference::cells_of(const Edge& e, int& i0, int& i1, int& j0, int& j1) const {
-  const auto ci = [&](double x) { return std::clamp(static_cast<int>((x - x0_) / cell_), 0, nx_ - 1); };
-  const auto cj = [&](double y) { return std::clamp(static_cast<int>((y - y0_) / cell_), 0, ny_ - 1); };
+  const auto ci = [&](double x) {
+    return std::clamp(static_cast<int>((x - x0_) / cell_), 0, nx_ - 1);
+  };
+  const auto cj = [&](double y) {
+    return std::clamp(static_cast<int>((y - y0_) / cell_), 0, ny_ - 1);
+  };
   i0 = ci(std::min(e.a[0], e.b[0])), i1 = ci(std::max(e.a[0], e.b[0]));
   j0 = cj(std::min(e.a[1], e.b[1])), j1 = cj(std::max(e.a[1], e.b[1]));
 }

@@ -192,9 +192,9 @@ Domain Domain::rectangle_with_hole(double x0, double x1, double y0, double y1, d
 }
 
 Domain Domain::disc(const Point2& centre, double radius) {
-  COADAPT_CHECK(radius > 0 && std::isfinite(radius) && std::isfinite(centre[0]) &&
-                    std::isfinite(centre[1]),
-                "disc: the radius must be positive and finite, got ", radius);
+  COADAPT_CHECK(
+      radius > 0 && std::isfinite(radius) && std::isfinite(centre[0]) && std::isfinite(centre[1]),
+      "disc: the radius must be positive and finite, got ", radius);
   Domain d;
   constexpr int n = 16;
   for (int i = 0; i < n; ++i) {
@@ -430,9 +430,10 @@ Domain parse_domain(const std::string& spec_in, const std::string& base_dir) {
     const auto a = parse_args(spec, inner, 4);
     d = Domain::annulus({a[0], a[1]}, a[2], a[3]);
   } else {
-    throw InputError(detail::concat("unknown domain '", spec,
-                                    "' (expected square(x0,x1,y0,y1), lshape, square_with_hole(...), "
-                                    "disc(cx,cy,r), annulus(cx,cy,r1,r2), FILE.poly or FILE.mesh)"));
+    throw InputError(
+        detail::concat("unknown domain '", spec,
+                       "' (expected square(x0,x1,y0,y1), lshape, square_with_hole(...), "
+                       "disc(cx,cy,r), annulus(cx,cy,r1,r2), FILE.poly or FILE.mesh)"));
   }
   d.validate(spec);
   return d;

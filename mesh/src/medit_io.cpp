@@ -234,8 +234,8 @@ void derive_boundary_edges(Mesh& mesh, int marker) {
 
 void finish_planar_mesh(Mesh& mesh, const std::vector<int>& required, bool has_edges,
                         double ridge_angle, const std::string& what) {
-  COADAPT_CHECK(ridge_angle >= 0 && ridge_angle <= 180, "ridge angle must lie in [0, 180] degrees, got ",
-                ridge_angle);
+  COADAPT_CHECK(ridge_angle >= 0 && ridge_angle <= 180,
+                "ridge angle must lie in [0, 180] degrees, got ", ridge_angle);
   for (const auto& t : mesh.triangles)
     for (const int v : t)
       COADAPT_CHECK(v >= 0 && v < mesh.n_vertices(), what, ": triangle vertex ", v, " outside [0, ",

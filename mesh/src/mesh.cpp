@@ -219,15 +219,16 @@ Point2 arc_point(const Point2& a, const Point2& b, double kappa, double s) {
   // roots rewritten as a quotient (no cancellation for small kappa):
   // d = κL²s(1 − s) / (√(1 − κ²(s − ½)²L²) + √(1 − κ²L²/4)).
   const double u = s - 0.5, k2 = kappa * kappa * L * L;
-  const double d = kappa * L * L * s * (1 - s) /
-                   (std::sqrt(std::max(0.0, 1 - k2 * u * u)) + std::sqrt(std::max(0.0, 1 - k2 / 4)));
+  const double d =
+      kappa * L * L * s * (1 - s) /
+      (std::sqrt(std::max(0.0, 1 - k2 * u * u)) + std::sqrt(std::max(0.0, 1 - k2 / 4)));
   // A path turning left (κ > 0) has its centre on the left: the arc bulges
   // to the right of a → b.
   return {chord[0] + d * ey / L, chord[1] - d * ex / L};
 }
 
-Point2 boundary_arc_point(const Point2* prev, const Point2& a, const Point2& b,
-                          const Point2* next, double s) {
+Point2 boundary_arc_point(const Point2* prev, const Point2& a, const Point2& b, const Point2* next,
+                          double s) {
   if (!prev && !next) return arc_point(a, b, 0, s);
   const double ka = prev ? circle_curvature(*prev, a, b) : circle_curvature(a, b, *next);
   const double kb = next ? circle_curvature(a, b, *next) : ka;

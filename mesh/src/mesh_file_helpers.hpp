@@ -16,8 +16,8 @@ void derive_boundary_edges(Mesh& mesh, int marker);
 /// `has_edges`, the marked edges: reorients a wholly clockwise mesh, derives
 /// missing boundary edges (marker 1) and classifies vertices (`required`
 /// become corners). Indices are checked; the caller validates.
-void finish_planar_mesh(Mesh& mesh, const std::vector<int>& required, bool has_edges, double ridge_angle,
-                        const std::string& what);
+void finish_planar_mesh(Mesh& mesh, const std::vector<int>& required, bool has_edges,
+                        double ridge_angle, const std::string& what);
 
 /// Swaps two vertices of every tetrahedron when all are negatively oriented
 /// (another tool's convention); mixed orientations are left for `check()`.

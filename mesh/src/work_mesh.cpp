@@ -281,9 +281,8 @@ bool WorkMesh::split(int t, int i) {
     s = (-la + std::sqrt(la * la + 0.5 * dl * (la + lb))) / dl;
     s = std::clamp(s, 0.2, 0.8);
   }
-  const Point2 x = eab != kNone
-                       ? on_reference(boundary_point(a, b, s), eab, std::hypot(ex, ey))
-                       : Point2{p[a][0] + s * ex, p[a][1] + s * ey};
+  const Point2 x = eab != kNone ? on_reference(boundary_point(a, b, s), eab, std::hypot(ex, ey))
+                                : Point2{p[a][0] + s * ex, p[a][1] + s * ey};
   if (orient2d(p[c], p[a], x) <= 0 || orient2d(p[c], x, p[b]) <= 0) return false;
   if (t2 >= 0 && (orient2d(p[d], p[b], x) <= 0 || orient2d(p[d], x, p[a]) <= 0)) return false;
 

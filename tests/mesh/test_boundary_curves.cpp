@@ -46,8 +46,9 @@ TEST(BoundaryArc, CirclesAndLinesAreReproduced) {
   EXPECT_NEAR(circle_curvature(p, a, b), 0.5, 1e-12);  // counter-clockwise: turns left
   EXPECT_NEAR(circle_curvature(b, a, p), -0.5, 1e-12);
   for (const double s : {0.0, 0.1, 0.5, 0.77, 1.0}) {
-    for (const auto& x : {boundary_arc_point(&p, a, b, &n, s), boundary_arc_point(nullptr, a, b, &n, s),
-                          boundary_arc_point(&p, a, b, nullptr, s)}) {
+    for (const auto& x :
+         {boundary_arc_point(&p, a, b, &n, s), boundary_arc_point(nullptr, a, b, &n, s),
+          boundary_arc_point(&p, a, b, nullptr, s)}) {
       EXPECT_NEAR(std::hypot(x[0] - 0.3, x[1] + 0.2), 2, 1e-14) << s;
     }
   }
@@ -170,7 +171,8 @@ TEST(BoundaryCurves, AnnulusStaysOnItsCirclesThroughFiveFileRoundTrips) {
 }
 
 TEST(BoundaryCurves, AirfoilKeepsItsTrailingEdgeAndFollowsItsShape) {
-  const Domain d = read_poly(std::string(COADAPT_TESTS_DIR) + "/../examples/problems/naca0012.poly");
+  const Domain d =
+      read_poly(std::string(COADAPT_TESTS_DIR) + "/../examples/problems/naca0012.poly");
   const Mesh start = triangulate(d, {0.2});
   // The box's four corners and the trailing edge; the leading edge is smooth.
   EXPECT_EQ(count_corners(start), 5);

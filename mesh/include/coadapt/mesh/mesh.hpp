@@ -110,8 +110,8 @@ Point2 arc_point(const Point2& a, const Point2& b, double kappa, double s);
 /// collinear points the chord point, so that remeshing keeps boundary
 /// vertices on a circular or straight boundary across any number of file
 /// round trips; on other smooth curves the point is third-order accurate.
-Point2 boundary_arc_point(const Point2* prev, const Point2& a, const Point2& b,
-                          const Point2* next, double s);
+Point2 boundary_arc_point(const Point2* prev, const Point2& a, const Point2& b, const Point2* next,
+                          double s);
 
 /// The neighbours of each `Boundary` vertex along the marked edges of its
 /// marker ({-1, -1} for other vertices).
