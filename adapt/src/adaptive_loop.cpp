@@ -5,6 +5,8 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <memory>
+#include <optional>
 #include <sstream>
 
 #include "coadapt/adapt/error_metric.hpp"
@@ -589,11 +591,17 @@ void AdaptiveRun::State::observe_and_decide(CycleRecord& rec, const CycleWork& w
       return model_error_at_equal_complexity(mesh, w.Q, M, degree, norm);
     };
     const double alignment_now = now.k_delaunay ? 0.0 : now.alignment;
+    // The current shape's error, computed once, on the first price asked.
+    auto current = std::make_shared<std::optional<double>>();
+    const auto current_error = [=]() {
+      if (!*current) *current = model_error(a_now, alignment_now);
+      return **current;
+    };
     obs.cap_error_ratio = [=](double a_cap) {
-      return model_error(a_cap, alignment_now) / model_error(a_now, alignment_now);
+      return model_error(a_cap, alignment_now) / current_error();
     };
     obs.alignment_error_ratio = [=](double alignment) {
-      return model_error(a_now, alignment) / model_error(a_now, alignment_now);
+      return model_error(a_now, alignment) / current_error();
     };
     if (rec.diagnostics.bound_violations)
       obs.bound_violations = static_cast<int>(*rec.diagnostics.bound_violations);

@@ -123,7 +123,10 @@ double model_error_at_equal_complexity(const Mesh& mesh, const std::vector<Tenso
     const double a21 = s.m12 * q.m11 + s.m22 * q.m12, a22 = s.m12 * q.m12 + s.m22 * q.m22;
     const double trace = a11 * s.m11 + a12 * s.m12 + a21 * s.m12 + a22 * s.m22;
     double e = std::pow(std::max(trace, 0.0), 0.5 * (p + 1));
-    if (norm == ErrorNorm::H1) e *= std::sqrt(std::max(eigen(M).lambda1, eigen(M).lambda2));
+    if (norm == ErrorNorm::H1) {
+      const auto ev = eigen(M);
+      e *= std::sqrt(std::max(ev.lambda1, ev.lambda2));
+    }
     e2[v] = e * e;
   }
   double integral = 0;

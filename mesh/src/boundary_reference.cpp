@@ -16,17 +16,9 @@ BoundaryReference::BoundaryReference(const Mesh& mesh) {
     r.a = mesh.points[a];
     r.b = mesh.points[b];
     r.marker = mesh.edge_markers[e];
-    // The curvatures `boundary_arc_point` blends, at either end.
-    const auto beyond = [&](int v, int from) -> const Point2* {
-      if (mesh.vertex_kinds[v] != VertexKind::Boundary) return nullptr;
-      const int x = along[v][0] == from ? along[v][1] : along[v][0];
-      return x >= 0 && x != from ? &mesh.points[x] : nullptr;
-    };
-    const Point2 *prev = beyond(a, b), *next = beyond(b, a);
-    if (prev || next) {
-      r.kappa_a = prev ? circle_curvature(*prev, r.a, r.b) : circle_curvature(r.a, r.b, *next);
-      r.kappa_b = next ? circle_curvature(r.a, r.b, *next) : r.kappa_a;
-    }
+    const auto [prev, next] = boundary_edge_beyond(mesh, along, a, b);
+    const auto [ka, kb] = boundary_arc_curvatures(prev, r.a, r.b, next);
+    r.kappa_a = ka, r.kappa_b = kb;
     for (const auto& p : {r.a, r.b}) {
       x0_ = std::min(x0_, p[0]), y0_ = std::min(y0_, p[1]);
       x1 = std::max(x1, p[0]), y1 = std::max(y1, p[1]);

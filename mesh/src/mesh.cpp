@@ -227,11 +227,16 @@ Point2 arc_point(const Point2& a, const Point2& b, double kappa, double s) {
   return {chord[0] + d * ey / L, chord[1] - d * ex / L};
 }
 
+std::array<double, 2> boundary_arc_curvatures(const Point2* prev, const Point2& a, const Point2& b,
+                                              const Point2* next) {
+  if (!prev && !next) return {0, 0};
+  const double ka = prev ? circle_curvature(*prev, a, b) : circle_curvature(a, b, *next);
+  return {ka, next ? circle_curvature(a, b, *next) : ka};
+}
+
 Point2 boundary_arc_point(const Point2* prev, const Point2& a, const Point2& b, const Point2* next,
                           double s) {
-  if (!prev && !next) return arc_point(a, b, 0, s);
-  const double ka = prev ? circle_curvature(*prev, a, b) : circle_curvature(a, b, *next);
-  const double kb = next ? circle_curvature(a, b, *next) : ka;
+  const auto [ka, kb] = boundary_arc_curvatures(prev, a, b, next);
   return arc_point(a, b, (1 - s) * ka + s * kb, s);
 }
 
@@ -248,14 +253,21 @@ std::vector<std::array<int, 2>> boundary_neighbours(const Mesh& mesh) {
   return along;
 }
 
-Point2 boundary_edge_point(const Mesh& mesh, const std::vector<std::array<int, 2>>& along, int a,
-                           int b, double s) {
+std::array<const Point2*, 2> boundary_edge_beyond(const Mesh& mesh,
+                                                  const std::vector<std::array<int, 2>>& along,
+                                                  int a, int b) {
   const auto beyond = [&](int v, int from) -> const Point2* {
     if (mesh.vertex_kinds[v] != VertexKind::Boundary) return nullptr;
     const int x = along[v][0] == from ? along[v][1] : along[v][0];
     return x >= 0 && x != from ? &mesh.points[x] : nullptr;
   };
-  return boundary_arc_point(beyond(a, b), mesh.points[a], mesh.points[b], beyond(b, a), s);
+  return {beyond(a, b), beyond(b, a)};
+}
+
+Point2 boundary_edge_point(const Mesh& mesh, const std::vector<std::array<int, 2>>& along, int a,
+                           int b, double s) {
+  const auto [prev, next] = boundary_edge_beyond(mesh, along, a, b);
+  return boundary_arc_point(prev, mesh.points[a], mesh.points[b], next, s);
 }
 
 double Mesh::area() const {

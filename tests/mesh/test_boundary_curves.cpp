@@ -127,7 +127,8 @@ double line_distance(const Point2& p, const Point2& a, const Point2& b) {
 }
 
 TEST(BoundaryCurves, SlantedTriangleSurvivesFiveFileRoundTrips) {
-  // Before: 3 → 25 → 115 frozen "corners" and a minimum quality of 0.28.
+  // Interpolated points are off the slanted sides by rounding errors: they
+  // must neither become corners nor leave their line.
   Domain d;
   d.vertices = {{0, 0}, {1, 0.3}, {0.2, 1}};
   d.segments = {{0, 1, 1}, {1, 2, 2}, {2, 0, 3}};
@@ -193,8 +194,8 @@ TEST(BoundaryCurves, AirfoilKeepsItsTrailingEdgeAndFollowsItsShape) {
   };
   // Off the true surface by at most 2e-5 (chord 1) when every remesh
   // follows the initial mesh's boundary (new points on the arcs through the
-  // stations), as the adaptation loop does; following each previous mesh
-  // instead, the nose's points drift by up to 1e-3 over three rounds.
+  // stations), as the adaptation loop does: a coarsened mesh's own arcs do
+  // not resolve the nose.
   const auto distance = [&](const Point2& p, int marker) {
     if (marker != 2) return 0.0;
     const Point2 q{p[0], std::abs(p[1])};  // the airfoil is symmetric

@@ -101,6 +101,12 @@ double circle_curvature(const Point2& p0, const Point2& p1, const Point2& p2);
 /// loses no digits as kappa → 0.
 Point2 arc_point(const Point2& a, const Point2& b, double kappa, double s);
 
+/// The curvatures at a and at b that `boundary_arc_point` blends: those of
+/// the circles (prev, a, b) and (a, b, next), the one given for both when
+/// the other is null, (0, 0) when both are.
+std::array<double, 2> boundary_arc_curvatures(const Point2* prev, const Point2& a, const Point2& b,
+                                              const Point2* next);
+
 /// New boundary points between two boundary vertices a and b: the point at
 /// chord parameter s of the arc from a to b whose curvature is blended
 /// linearly from that of the circle (prev, a, b) at a to that of the circle
@@ -117,8 +123,14 @@ Point2 boundary_arc_point(const Point2* prev, const Point2& a, const Point2& b, 
 /// marker ({-1, -1} for other vertices).
 std::vector<std::array<int, 2>> boundary_neighbours(const Mesh& mesh);
 
+/// The boundary neighbours beyond a and beyond b of the marked edge (a, b)
+/// of `mesh` (null at a corner), from `along` (= `boundary_neighbours(mesh)`).
+std::array<const Point2*, 2> boundary_edge_beyond(const Mesh& mesh,
+                                                  const std::vector<std::array<int, 2>>& along,
+                                                  int a, int b);
+
 /// `boundary_arc_point` on the marked edge (a, b) of `mesh`, with the
-/// neighbours beyond a and b from `along` (= `boundary_neighbours(mesh)`).
+/// neighbours `boundary_edge_beyond` gives.
 Point2 boundary_edge_point(const Mesh& mesh, const std::vector<std::array<int, 2>>& along, int a,
                            int b, double s);
 
