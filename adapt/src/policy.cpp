@@ -35,11 +35,13 @@ constexpr double kMinAnisotropyCap = 4;
 constexpr int kMinAcvtIterations = 5;
 constexpr int kMaxAcvtIterations = 40;
 // The pricing of shape steps, in AMG-iteration equivalents of work on the
-// same mesh: BoomerAMG's set-up, and the rest of a cycle (remesh, assembly,
-// estimation). Measured on the suite's loops (docs/policy.md): the solve is
-// 10–35 % of a cycle at 6–20 iterations.
+// same mesh: BoomerAMG's set-up, the rest of a cycle (remesh with the
+// default ACVT, assembly, estimation), and one more ACVT iteration. The solve
+// is about 10 % of a cycle at 17 iterations on the suite's last cycles, and
+// an ACVT iteration costs about two AMG iterations (docs/policy.md).
 constexpr double kSetupIterations = 5;
-constexpr double kOtherWorkIterations = 60;
+constexpr double kOtherWorkIterations = 200;
+constexpr double kAcvtIterationWork = 2;
 // Where the operator is isotropic a shape step may not cost accuracy at all
 // (beyond the model's own noise).
 constexpr double kNoAccuracyLoss = 1.001;
@@ -292,7 +294,7 @@ std::string CoadaptationPolicy::tighten(const SolverObservation& obs, const Judg
   }
   last_tightened_mesh_ = mesh_step || aligned_ahead;
   tighten_amg(obs, j, actions);
-  if (j.over) tighten_quality(obs, actions);
+  if (j.over) tighten_quality(obs, n, actions);
   return verdict;
 }
 
@@ -349,6 +351,14 @@ ShapePrice CoadaptationPolicy::price(double error_ratio, int iterations) const {
   return p;
 }
 
+ShapePrice CoadaptationPolicy::price_acvt(int iterations, int acvt_before, int acvt_after) const {
+  ShapePrice p = price(1.0, iterations);  // better elements cost no accuracy
+  const double its = std::max(1, iterations);
+  p.added_work_share = kAcvtIterationWork * (acvt_after - acvt_before) /
+                       (kOtherWorkIterations + kSetupIterations + its);
+  return p;
+}
+
 bool CoadaptationPolicy::priced_step_pays(const ShapePrice& p, const char* what, PolicyNumbers& n,
                                           Actions& actions) const {
   n.shape_error_ratio = p.error_ratio;
@@ -388,11 +398,15 @@ void CoadaptationPolicy::tighten_amg(const SolverObservation& obs, const Judgeme
 
 // Rule 4, minimum quality: more ACVT iterations while the metric quality
 // minimum is below Co-adaptation/min quality.
-void CoadaptationPolicy::tighten_quality(const SolverObservation& obs, Actions& actions) {
+void CoadaptationPolicy::tighten_quality(const SolverObservation& obs, PolicyNumbers& n,
+                                         Actions& actions) {
   if (!(obs.metric_quality_min < min_quality_ && shape_.acvt_iterations < kMaxAcvtIterations))
     return;
   const int before = shape_.acvt_iterations;
-  shape_.acvt_iterations = std::min(kMaxAcvtIterations, std::max(kMinAcvtIterations, 2 * before));
+  const int after = std::min(kMaxAcvtIterations, std::max(kMinAcvtIterations, 2 * before));
+  if (!priced_step_pays(price_acvt(obs.iterations, before, after), "ACVT iterations", n, actions))
+    return;
+  shape_.acvt_iterations = after;
   actions.push_back("quality min " + fmt(obs.metric_quality_min) + " < " + fmt(min_quality_) +
                     ": ACVT iterations " + std::to_string(before) + " -> " +
                     std::to_string(shape_.acvt_iterations));

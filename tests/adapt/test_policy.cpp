@@ -416,3 +416,23 @@ TEST(Policy, ModelErrorComparesShapesAtEqualComplexity) {
     }
   }
 }
+
+// Rule 4 (more ACVT iterations for a poor quality minimum) is priced too:
+// it costs no accuracy but lengthens every remesh, so it is taken only when
+// the count is far enough over the target for the saving to pay for that.
+TEST(Policy, MoreAcvtIterationsAreTakenOnlyWhenTheyPay) {
+  const auto file = file_with({"Co-adaptation/target iterations=15"});
+  auto near = observe(17, 0.22);
+  near.metric_quality_min = 0.1;
+  CoadaptationPolicy p(file, 1.0);
+  const auto d = p.update(near);
+  EXPECT_EQ(p.shape().acvt_iterations, AcvtOptions{}.iterations);
+  EXPECT_NE(d.text.find("ACVT iterations step refused"), std::string::npos) << d.text;
+  EXPECT_GT(d.numbers.shape_equal_error_time_ratio.value(), 1);
+  auto far = observe(60, 0.7);
+  far.metric_quality_min = 0.1;
+  CoadaptationPolicy q(file, 1.0);
+  const auto e = q.update(far);
+  EXPECT_EQ(q.shape().acvt_iterations, 2 * AcvtOptions{}.iterations);
+  EXPECT_LT(e.numbers.shape_equal_error_time_ratio.value(), 1);
+}

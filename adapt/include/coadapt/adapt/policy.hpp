@@ -18,10 +18,10 @@
 /// - feed-forward: an unaligned anisotropic operator on the initial mesh is
 ///   aligned at once;
 /// - slow cycle: M-matrix alignment, anisotropy cap, one AMG step, ACVT
-///   iterations (rules 1–4); the alignment and the cap change the element
-///   shapes and are priced first (`price`): taken only when the predicted
-///   total time at equal error falls, and where the operator is isotropic
-///   never at a predicted loss of accuracy;
+///   iterations (rules 1–4); the alignment, the cap and the ACVT iterations
+///   change the elements and are priced first (`price`, `price_acvt`): taken
+///   only when the predicted total time at equal error falls, and where the
+///   operator is isotropic never at a predicted loss of accuracy;
 /// - fast cycle: relax the cap, cheaper AMG set-up;
 /// - balanced stop (rule 5): aggressive coarsening after short balanced solves.
 /// docs/policy.md gives each rule with its reasons and measurements. The
@@ -126,7 +126,7 @@ class CoadaptationPolicy {
                          Actions& actions);
   bool tighten_anisotropy_cap(const SolverObservation& obs, PolicyNumbers& n, Actions& actions);
   void tighten_amg(const SolverObservation& obs, const Judgement& j, Actions& actions);
-  void tighten_quality(const SolverObservation& obs, Actions& actions);
+  void tighten_quality(const SolverObservation& obs, PolicyNumbers& n, Actions& actions);
   std::string relax(const SolverObservation& obs, bool guard, Actions& actions);
   void balanced_setup_switch_on(const SolverObservation& obs, const Judgement& j,
                                 bool setup_rule_on, Actions& actions);
@@ -136,6 +136,9 @@ class CoadaptationPolicy {
   /// the count to the target at best (the solve's saving), the set-up and
   /// the rest of the cycle's work counted in iteration equivalents.
   ShapePrice price(double error_ratio, int iterations) const;
+  /// The price of raising the ACVT iterations from `acvt_before` to
+  /// `acvt_after`: no error cost, the same saving, the remesher's added work.
+  ShapePrice price_acvt(int iterations, int acvt_before, int acvt_after) const;
   /// Whether a priced step is taken (recorded in `n`, explained in `actions` when not).
   bool priced_step_pays(const ShapePrice& p, const char* what, PolicyNumbers& n,
                         Actions& actions) const;
