@@ -27,6 +27,12 @@ namespace coadapt {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// Estimator grading: an element whose indicator is this many times the
+// mean's (in the norm, not squared) is under-resolved; a cycle raises a
+// metric by at most e^kMaxLogGradingStep.
+constexpr double kGradingExcess = 4;
+constexpr double kMaxLogGradingStep = 4.6;  // 100×
 double seconds_since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
@@ -161,6 +167,8 @@ struct AdaptiveRun::State {
     policy = std::make_unique<CoadaptationPolicy>(file, diffusion_anisotropy(problem, mesh));
   }
 
+  std::vector<double> log_grading(const CycleWork& w) const;
+
   void progress(int k, const std::string& phase) const {
     if (options.progress)
       options.progress(
@@ -235,6 +243,10 @@ struct AdaptiveRun::State {
   std::string remesh_note;
   double remesher_quality_min = 1;  // of the last remeshed mesh (1: the initial mesh)
   std::vector<Tensor2> previous_Q;  // error model of the previous solution
+  // Estimator grading: per vertex of the previous mesh, the factor its
+  // metric is multiplied by where the recovered Hessian under-resolved the
+  // solution (log, accumulated over the cycles; empty: none).
+  std::vector<double> previous_log_grading;
   // Vertex-count feedback: the remesher's excess over the count it was
   // asked for (the normalisation counts the boundary already; what remains
   // is the coarse mesh the complexity is integrated on, and corners). The
@@ -256,6 +268,9 @@ AdaptiveRun::State::NextMetric AdaptiveRun::State::next_metric(int k, double tar
                                                                CycleRecord& rec) {
   progress(k, detail::concat("metric (", static_cast<long>(target), " vertices)"));
   Metric M = lp_shape(previous_Q, degree, norm);
+  if (!previous_log_grading.empty())
+    for (std::size_t v = 0; v < M.tensors.size(); ++v)
+      M.tensors[v] = std::exp(previous_log_grading[v]) * M.tensors[v];
   const ShapeTargets& shape = policy->shape();
   const double a_max = coadapt ? std::min(shape.max_anisotropy, file.adaptation.max_anisotropy)
                                : file.adaptation.max_anisotropy;
@@ -643,8 +658,49 @@ void AdaptiveRun::State::write(int k, CycleWork& w) {
   }
 }
 
+// Estimator grading (Adaptation/estimator grading): where an element's
+// indicator exceeds kGradingExcess times the mean, the recovered Hessian
+// under-resolves the solution there (a point or line singularity, whose
+// derivatives no patch fit sees); the metric at its vertices is raised by
+// the factor that would equidistribute it, (η_K²/(kGradingExcess² η̄²))^{1/(r+1)}
+// (η_K² ∝ h^{2r+2} at a fixed solution), and the factors accumulate from cycle
+// to cycle (carried to the new mesh by interpolation) so that the grading
+// keeps deepening as the singularity demands. Elsewhere the Hessian metric
+// is left as it is: the factor is at least 1.
+std::vector<double> AdaptiveRun::State::log_grading(const CycleWork& w) const {
+  const ErrorEstimate& eta = norm == ErrorNorm::H1 ? w.residual : w.residual_l2;
+  const int nt = mesh.n_triangles();
+  if (eta.cell_squared.size() != static_cast<std::size_t>(nt) || nt == 0) return {};
+  double mean = 0;
+  for (const double e : eta.cell_squared) mean += e;
+  mean /= nt;
+  std::vector<double> log_g(mesh.n_vertices(), 0.0);
+  // Carried from the previous mesh.
+  if (!previous_log_grading.empty()) {
+    const PointLocator locator(previous_mesh);
+    int hint = -1;
+    for (int v = 0; v < mesh.n_vertices(); ++v)
+      log_g[v] = locator.interpolate(previous_log_grading, mesh.points[v], hint);
+  }
+  if (!(mean > 0)) return log_g;
+  const int r = norm == ErrorNorm::H1 ? degree : degree + 1;
+  std::vector<double> raise(mesh.n_vertices(), 0.0);
+  for (int t = 0; t < nt; ++t) {
+    const double excess = eta.cell_squared[t] / (kGradingExcess * kGradingExcess * mean);
+    if (!(excess > 1)) continue;
+    const double l = std::min(std::log(excess) / (r + 1), kMaxLogGradingStep);
+    for (const int v : mesh.triangles[t]) raise[v] = std::max(raise[v], l);
+  }
+  for (int v = 0; v < mesh.n_vertices(); ++v) log_g[v] += raise[v];
+  return log_g;
+}
+
 // This cycle becomes the previous one.
 void AdaptiveRun::State::advance(CycleRecord rec, CycleWork& w) {
+  if (file.adaptation.estimator_grading) {
+    std::vector<double> g = log_grading(w);
+    previous_log_grading = std::move(g);
+  }
   report.cycles.push_back(std::move(rec));
   previous_mesh = mesh;
   previous_unit_mesh = std::move(unit_mesh);

@@ -173,6 +173,10 @@ const std::vector<Entry>& entries() {
          "to exactly "
          "the target (0: counts as they come)",
          bind([](PF & f) -> auto& { return f.adaptation.exact_count_tolerance; })});
+    add({"Adaptation", "estimator grading", Kind::Bool, 0, 0, nullptr,
+         "raise the metric where an element's residual indicator is far above the mean "
+         "(singularities the recovered Hessian under-resolves), accumulated over the cycles",
+         bind([](PF & f) -> auto& { return f.adaptation.estimator_grading; })});
     // Co-adaptation
     add({"Co-adaptation", "enabled", Kind::Bool, 0, 0, nullptr,
          "feed solver cost back into the mesh (false: error-driven metric only)",

@@ -175,13 +175,42 @@ TEST(Loop, KelloggKeepsItsInterfacesAndRefinesAtTheSingularity) {
   EXPECT_LE(study_rate(r, "error_L2", 1), -0.4);
 }
 
+// Estimator grading: where the residual indicator is far above the mean
+// the recovered Hessian under-resolves the singularity; raising the metric
+// there, cycle after cycle, grades the mesh deeper into kellogg's r^0.1
+// and lshape's r^(2/3) corner. Against the Hessian metric alone, the same
+// counts (error-only loop, so that only the metric differs), the errors fall,
+// and a smooth solution (poisson) never triggers it.
+TEST(Loop, EstimatorGradingResolvesSingularitiesTheHessianMisses) {
+  StudyOptions o;
+  o.write_cycle_files = false;
+  const auto last = [&](const std::string& name, bool grading) {
+    const ProblemFile f = suite_problem(
+        name, {"Adaptation/cycles=6", "Co-adaptation/enabled=false",
+               std::string("Adaptation/estimator grading=") + (grading ? "true" : "false")});
+    return run_adaptive_study(f, o).cycles.back();
+  };
+  const auto kg = last("kellogg", true), kh = last("kellogg", false);
+  EXPECT_EQ(kg.n_vertices, kh.n_vertices);
+  EXPECT_LT(*kg.error_energy, 0.8 * *kh.error_energy);
+  EXPECT_LT(*kg.error_L2, 0.6 * *kh.error_L2);
+  const auto lg = last("lshape", true), lh = last("lshape", false);
+  EXPECT_LT(*lg.error_H1, 0.95 * *lh.error_H1);
+  const auto pg = last("poisson", true), ph = last("poisson", false);
+  EXPECT_DOUBLE_EQ(*pg.error_H1, *ph.error_H1);
+}
+
 // Balanced stopping: the co-adapted loop's AMG-PCG solves end at an
 // algebraic error of Co-adaptation/stopping share × the predicted
 // discretization error, not at Solver/tolerance.
 TEST(Loop, BalancedStoppingSavesIterationsAndKeepsTheError) {
   StudyOptions o;
   o.write_cycle_files = false;
-  const std::vector<std::string> sets{"Adaptation/cycles=5", "Adaptation/initial complexity=300"};
+  // The Hessian metric alone: the estimator grading reads indicators that
+  // carry each run's algebraic error and changes the two runs' meshes
+  // differently, so the sums would compare meshes, not stops.
+  const std::vector<std::string> sets{"Adaptation/cycles=5", "Adaptation/initial complexity=300",
+                                      "Adaptation/estimator grading=false"};
   for (const std::string name : {"poisson", "smooth-aniso"}) {
     auto full_sets = sets;
     full_sets.push_back("Co-adaptation/stopping share=0");
@@ -255,4 +284,45 @@ TEST(Loop, StudyFailureNamesTheCycleAndTheCause) {
   const auto j = nlohmann::json::parse(to_json(r, "test"));
   EXPECT_EQ(j["cycles"][2]["remesher"]["status"], "degraded");
   EXPECT_FALSE(j["cycles"][0].contains("remesher"));
+}
+
+// Mitchell's collection (examples/problems): re-entrant corners of two more
+// angles, the boundary and the interior line singularity, and multiple
+// difficulties in one solution. Per problem, after 6 cycles: the H¹ rate
+// from cycle 1, the last cycle's effectivity, and the accuracy the
+// co-adapted loop keeps against the error-only loop (fair baseline) at the
+// same vertex count — deterministic, unlike the times, which the suite
+// (scripts/suite) compares at equal error.
+struct CollectionCase {
+  const char* name;
+  double h1_rate_at_most;   ///< optimal: −0.5
+  double effectivity_lo, effectivity_hi;
+  double h1_ratio_at_most;  ///< co-adapted / error-only H¹ error, last cycle
+};
+
+TEST(Loop, MitchellCollectionRatesEffectivityAndKeptAccuracy) {
+  const CollectionCase cases[] = {
+      {"corner-5pi4", -0.55, 0.8, 1.25, 1.02},
+      {"corner-7pi4", -0.5, 0.8, 1.25, 1.02},
+      {"interior-line", -0.5, 0.8, 1.25, 1.06},
+      // Pre-asymptotic (four features resolved one after the other).
+      {"multiple-difficulties", -0.9, 0.8, 1.25, 1.12},
+      // Short of the target: x^0.6 needs elements near N^-5 wide at x = 0;
+      // the estimator grading reaches H1 ≈ N^-0.3, the ZZ estimate is half
+      // the error.
+      {"boundary-line", -0.3, 0.45, 0.65, 1.05},
+  };
+  StudyOptions o;
+  o.write_cycle_files = false;
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    const StudyReport co = run_adaptive_study(suite_problem(c.name, {"Adaptation/cycles=6"}), o);
+    const StudyReport err = run_adaptive_study(
+        suite_problem(c.name, {"Adaptation/cycles=6", "Co-adaptation/enabled=false"}), o);
+    EXPECT_LE(study_rate(co, "error_H1", 1), c.h1_rate_at_most);
+    EXPECT_GE(*co.cycles.back().effectivity, c.effectivity_lo);
+    EXPECT_LE(*co.cycles.back().effectivity, c.effectivity_hi);
+    ASSERT_EQ(co.cycles.back().n_vertices, err.cycles.back().n_vertices);
+    EXPECT_LE(*co.cycles.back().error_H1, c.h1_ratio_at_most * *err.cycles.back().error_H1);
+  }
 }

@@ -1,10 +1,13 @@
 // The problem file: defaults, overrides, JSON, and every kind of bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <sstream>
 
+#include "coadapt/mesh/mesh.hpp"
 #include "coadapt/solver/parameters.hpp"
 #include "coadapt/solver/problem.hpp"
 #include "test_util.hpp"
@@ -32,6 +35,51 @@ TEST(ProblemFile, ReadsEveryShippedProblem) {
     // Every shipped problem with an exact solution has f consistent with it:
     // checked by the convergence tests; here, only that everything evaluates.
     EXPECT_TRUE(std::isfinite(p.rhs({0.3, 0.7})));
+  }
+}
+
+// −∇·(K∇u) + cu = f for every shipped problem with an exact solution, by
+// finite differences of u (fluxes K∇u at half steps) at the initial mesh's
+// triangle centroids. Where two step sizes disagree, u is not smooth there
+// (a singular point, a line where derivatives jump): those points are
+// skipped, and most must remain.
+TEST(ProblemFile, RightHandSidesMatchTheExactSolutions) {
+  for (const auto& entry : std::filesystem::directory_iterator(test::problems_dir())) {
+    if (entry.path().extension() != ".prm") continue;
+    const std::string name = entry.path().stem().string();
+    SCOPED_TRACE(name);
+    const ProblemFile f = read_problem_file(entry.path().string());
+    const Problem p(f.problem);
+    if (!p.has_exact_solution()) continue;
+    const Mesh mesh = initial_mesh(f);
+    const auto lhs = [&](const Point2& x, double h) {
+      const auto flux = [&](const Point2& y, int d) {  // (K∇u)_d at y
+        const double ux =
+            (p.exact_solution({y[0] + h / 2, y[1]}) - p.exact_solution({y[0] - h / 2, y[1]})) / h;
+        const double uy =
+            (p.exact_solution({y[0], y[1] + h / 2}) - p.exact_solution({y[0], y[1] - h / 2})) / h;
+        const auto k = p.diffusion(y);
+        return d == 0 ? k[0] * ux + k[1] * uy : k[1] * ux + k[2] * uy;
+      };
+      const double div = (flux({x[0] + h / 2, x[1]}, 0) - flux({x[0] - h / 2, x[1]}, 0)) / h +
+                         (flux({x[0], x[1] + h / 2}, 1) - flux({x[0], x[1] - h / 2}, 1)) / h;
+      return -div + p.reaction(x) * p.exact_solution(x);
+    };
+    int checked = 0, skipped = 0;
+    for (const auto& t : mesh.triangles) {
+      const Point2 x{(mesh.points[t[0]][0] + mesh.points[t[1]][0] + mesh.points[t[2]][0]) / 3,
+                     (mesh.points[t[0]][1] + mesh.points[t[1]][1] + mesh.points[t[2]][1]) / 3};
+      const double a = lhs(x, 2e-3), b = lhs(x, 1e-3), f_x = p.rhs(x);
+      const double scale = std::max({1.0, std::abs(f_x), std::abs(b)});
+      // Second-order differences: the error drops 4x with the step.
+      if (std::abs(a - b) > 1e-3 * scale) {
+        ++skipped;
+        continue;
+      }
+      ++checked;
+      EXPECT_NEAR(b, f_x, 1e-3 * scale) << "at (" << x[0] << ", " << x[1] << ")";
+    }
+    EXPECT_GT(checked, 3 * skipped) << checked << " checked, " << skipped << " skipped";
   }
 }
 

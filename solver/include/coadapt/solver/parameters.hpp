@@ -36,6 +36,9 @@ struct AdaptationOptions {
   /// Each cycle's mesh has exactly the target count when the remesher ends
   /// within this share of it (0: counts as they come).
   double exact_count_tolerance = 0.08;
+  /// Raise the metric where the residual indicator exceeds the mean by far
+  /// (singularities the recovered Hessian under-resolves), both loops.
+  bool estimator_grading = true;
 };
 struct CoadaptationOptions {
   bool enabled = true;
