@@ -295,7 +295,7 @@ TEST(Loop, StudyFailureNamesTheCycleAndTheCause) {
 // (scripts/suite) compares at equal error.
 struct CollectionCase {
   const char* name;
-  double h1_rate_at_most;   ///< optimal: −0.5
+  double h1_rate_at_most;  ///< optimal: −0.5
   double effectivity_lo, effectivity_hi;
   double h1_ratio_at_most;  ///< co-adapted / error-only H¹ error, last cycle
 };
