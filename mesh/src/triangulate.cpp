@@ -162,7 +162,17 @@ Mesh triangulate(const Domain& input_domain, const TriangulateOptions& options) 
   COADAPT_CHECK(options.ridge_angle >= 0 && options.ridge_angle <= 180,
                 "ridge angle must lie in [0, 180] degrees, got ", options.ridge_angle);
   const Curves input_curves(input_domain, options.ridge_angle);
-  const Domain domain = subdivide_curves(input_domain, input_curves, options.max_edge);
+  // An arc through a coarse polygon's smooth vertices can bulge across
+  // another segment (a hole close to a side): then the polygon as given,
+  // its segments straight.
+  bool follow_curves = true;
+  Domain domain = subdivide_curves(input_domain, input_curves, options.max_edge);
+  try {
+    domain.validate();
+  } catch (const InputError&) {
+    domain = input_domain;
+    follow_curves = false;
+  }
   const Curves curves(domain, 0, &input_curves.smooth);
   {
     double x0 = domain.vertices[0][0], x1 = x0, y0 = domain.vertices[0][1], y1 = y0;
@@ -275,7 +285,7 @@ Mesh triangulate(const Domain& input_domain, const TriangulateOptions& options) 
         chain.push_back(nb[0] == chain[chain.size() - 2] ? nb[1] : nb[0]);
       }
       if (chain.back() != goal) continue;
-      const bool curved = curves.curved(s.a, s.b, s.marker);
+      const bool curved = follow_curves && curves.curved(s.a, s.b, s.marker);
       const Point2 &pa = domain.vertices[s.a], &pb = domain.vertices[s.b];
       const double ex = pb[0] - pa[0], ey = pb[1] - pa[1];
       for (std::size_t i = 0; i + 1 < chain.size(); ++i) {

@@ -171,6 +171,23 @@ TEST(BoundaryCurves, AnnulusStaysOnItsCirclesThroughFiveFileRoundTrips) {
       "disc", 2);
 }
 
+// A smooth polygon vertex makes its segments arcs; where an arc would cross
+// a hole close to the chord (found by fuzzing: CGAL refused the crossing
+// constraints), the polygon is meshed as given, its segments straight.
+TEST(BoundaryCurves, ArcAcrossAHoleFallsBackToTheStraightPolygon) {
+  Domain d;
+  d.vertices = {{0, 0},     {2, 0.5},   {4, 0},      {4, 4},     {0, 4},
+                {0.9, 0.3}, {1.1, 0.3}, {1.1, 0.45}, {0.9, 0.45}};
+  for (int i = 0; i < 5; ++i) d.segments.push_back({i, (i + 1) % 5, 1});
+  for (int i = 0; i < 4; ++i) d.segments.push_back({5 + i, 5 + (i + 1) % 4, 2});
+  d.holes.push_back({1, 0.4});
+  const Mesh m = triangulate(d, {0.05});
+  ASSERT_TRUE(m.check().ok) << m.check().message;
+  // The pentagon (16 − 1, the triangle under the vertex (2, 0.5)) minus the hole.
+  EXPECT_NEAR(m.area(), 16 - 1 - 0.2 * 0.15, 1e-12);
+  EXPECT_NE(std::find(m.points.begin(), m.points.end(), Point2{2, 0.5}), m.points.end());
+}
+
 TEST(BoundaryCurves, AirfoilKeepsItsTrailingEdgeAndFollowsItsShape) {
   const Domain d =
       read_poly(std::string(COADAPT_TESTS_DIR) + "/../examples/problems/naca0012.poly");
