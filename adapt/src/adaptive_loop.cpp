@@ -665,8 +665,9 @@ void AdaptiveRun::State::write(int k, CycleWork& w) {
 // the factor that would equidistribute it, (η_K²/(kGradingExcess² η̄²))^{1/(r+1)}
 // (η_K² ∝ h^{2r+2} at a fixed solution), and the factors accumulate from cycle
 // to cycle (carried to the new mesh by interpolation) so that the grading
-// keeps deepening as the singularity demands. Elsewhere the Hessian metric
-// is left as it is: the factor is at least 1.
+// keeps deepening as the singularity demands; where every triangle at a
+// graded vertex is below the mean, the factor falls back the same way.
+// The factor is at least 1: the Hessian metric is never coarsened.
 std::vector<double> AdaptiveRun::State::log_grading(const CycleWork& w) const {
   const ErrorEstimate& eta = norm == ErrorNorm::H1 ? w.residual : w.residual_l2;
   const int nt = mesh.n_triangles();
@@ -684,14 +685,22 @@ std::vector<double> AdaptiveRun::State::log_grading(const CycleWork& w) const {
   }
   if (!(mean > 0)) return log_g;
   const int r = norm == ErrorNorm::H1 ? degree : degree + 1;
-  std::vector<double> raise(mesh.n_vertices(), 0.0);
-  for (int t = 0; t < nt; ++t) {
-    const double excess = eta.cell_squared[t] / (kGradingExcess * kGradingExcess * mean);
-    if (!(excess > 1)) continue;
-    const double l = std::min(std::log(excess) / (r + 1), kMaxLogGradingStep);
-    for (const int v : mesh.triangles[t]) raise[v] = std::max(raise[v], l);
+  // Per vertex, the largest share η_K²/η̄² of its triangles.
+  std::vector<double> share(mesh.n_vertices(), 0.0);
+  for (int t = 0; t < nt; ++t)
+    for (const int v : mesh.triangles[t]) share[v] = std::max(share[v], eta.cell_squared[t] / mean);
+  const double excess_share = kGradingExcess * kGradingExcess;
+  for (int v = 0; v < mesh.n_vertices(); ++v) {
+    if (share[v] > excess_share) {
+      log_g[v] += std::min(std::log(share[v] / excess_share) / (r + 1), kMaxLogGradingStep);
+    } else if (share[v] < 1 && log_g[v] > 0) {
+      // Graded past what the indicators now ask for (every triangle at the
+      // vertex below the mean): give some back, so that the factors track
+      // the singularity instead of only growing.
+      log_g[v] = std::max(0.0, log_g[v] + std::max(std::log(std::max(share[v], 1e-300)) / (r + 1),
+                                                   -kMaxLogGradingStep));
+    }
   }
-  for (int v = 0; v < mesh.n_vertices(); ++v) log_g[v] += raise[v];
   return log_g;
 }
 
