@@ -125,8 +125,10 @@ CommandLine::CommandLine() {
                        "also write OUT's stem .svg: the mesh drawn, coloured by quality");
   remesh_cmd->add_flag("--quiet", r.quiet, "no progress display");
 
-  quality_cmd = app.add_subcommand("quality",
-                                   "measure a mesh against a metric (docs/benchmarks.md measures)");
+  quality_cmd = app.add_subcommand(
+      "quality",
+      "measure a 2D mesh against a metric (docs/benchmarks.md measures), or a 3D mesh's tetrahedra "
+      "(dihedral angles, radius and mean ratios; no metric)");
   quality_cmd->add_option("--mesh", quality.mesh, "mesh (.mesh or .msh)")
       ->required()
       ->check(CLI::ExistingFile);
@@ -135,6 +137,35 @@ CommandLine::CommandLine() {
       ->capture_default_str()
       ->check(CLI::Range(0.0, 180.0));
   quality_cmd->add_option("--json", quality.json, "also write the report JSON to this file");
+
+  tetmesh_cmd = app.add_subcommand(
+      "tetmesh",
+      "tetrahedral mesh of the volume a closed surface bounds: Delaunay insertion, conforming "
+      "recovery of the surface, refinement to the size, CVDT optimisation, sliver removal");
+  auto& t = tetmesh;
+  tetmesh_cmd->add_option("surface", t.surface, "closed surface (.mesh, .stl or .off)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  tetmesh_cmd->add_option("--out", t.out, "output mesh (.mesh, .msh or .vtu)")->required();
+  tetmesh_cmd->add_option("--size-expr", t.size_expr,
+                          "target edge length h(x, y, z) (default: the surface's edge lengths, "
+                          "interpolated)");
+  tetmesh_cmd->add_option("--recovery", t.recovery, "boundary recovery")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"conforming", "constrained"}));
+  tetmesh_cmd->add_option("--optimize", t.optimize, "optimisation after refinement")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"cvdt", "none"}));
+  tetmesh_cmd->add_option("--cvdt-iterations", t.cvdt_iterations, "Lloyd iterations")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1000));
+  tetmesh_cmd->add_option("--hole", t.holes, "a point x,y,z inside a hole (repeatable)");
+  tetmesh_cmd->add_option("--region", t.regions,
+                          "a point and reference x,y,z,ref of a region (repeatable; default: "
+                          "regions 1, 2, ... from the outside in)");
+  tetmesh_cmd->add_option("--json", t.json, "also write the report JSON to this file");
+  tetmesh_cmd->add_flag("--vtu", t.vtu, "also write OUT's stem .vtu");
+  tetmesh_cmd->add_flag("--quiet", t.quiet, "no progress display and no summary line");
 
   convert_cmd = app.add_subcommand(
       "convert",
@@ -146,7 +177,8 @@ CommandLine::CommandLine() {
 }
 
 bool CommandLine::needs_fem() const {
-  return !print_parameters && !(*mesh_cmd || *remesh_cmd || *quality_cmd || *convert_cmd);
+  return !print_parameters &&
+         !(*mesh_cmd || *remesh_cmd || *quality_cmd || *convert_cmd || *tetmesh_cmd);
 }
 
 std::string CommandLine::effective_options() const {

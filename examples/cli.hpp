@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "mesh_commands.hpp"
+#include "tet_commands.hpp"
 
 namespace coadapt::cli {
 
@@ -33,7 +34,9 @@ struct CommandLine {
   RemeshArgs remesh;
   QualityArgs quality;
   ConvertArgs convert;
-  CLI::App *demo_cmd, *solve_cmd, *adapt_cmd, *mesh_cmd, *remesh_cmd, *quality_cmd, *convert_cmd;
+  TetMeshArgs tetmesh;
+  CLI::App *demo_cmd, *solve_cmd, *adapt_cmd, *mesh_cmd, *remesh_cmd, *quality_cmd, *convert_cmd,
+      *tetmesh_cmd;
 
   CommandLine();
   CommandLine(const CommandLine&) = delete;

@@ -51,6 +51,7 @@ int main(int argc, char** argv) {
     if (*cl.mesh_cmd) return run_mesh(cl.mesh);
     if (*cl.remesh_cmd) return run_remesh(cl.remesh);
     if (*cl.quality_cmd) return run_quality(cl.quality);
+    if (*cl.tetmesh_cmd) return run_tetmesh(cl.tetmesh);
     return run_convert(cl.convert);
   });
 }

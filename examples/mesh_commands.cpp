@@ -21,6 +21,7 @@
 #include "coadapt/mesh/remesh.hpp"
 #include "coadapt/mesh/resources.hpp"
 #include "coadapt/solver/parameters.hpp"
+#include "tet_commands.hpp"
 
 namespace coadapt {
 
@@ -342,6 +343,7 @@ int run_remesh(const RemeshArgs& a) {
 }
 
 int run_quality(const QualityArgs& a) {
+  if (mesh_file_dimension(a.mesh) == 3) return run_quality_3d(a.mesh, a.json);
   const auto start = std::chrono::steady_clock::now();
   const Mesh mesh = read_mesh(a.mesh, a.ridge_angle);
   const auto field = make_metric(a.metric, mesh, nullptr);

@@ -19,6 +19,11 @@ add_library(coadapt_mesh
   src/remesh.cpp
   src/resources.cpp
   src/spatial_order.cpp
+  src/surface.cpp
+  src/tet_delaunay.cpp
+  src/tet_optimize.cpp
+  src/tet_quality.cpp
+  src/tetmesh.cpp
   src/triangulate.cpp
   src/volume_mesh.cpp
   src/vtu_io.cpp

@@ -95,7 +95,7 @@ std::set<std::string> identifiers(const std::string& e) {
 struct Expression::Impl {
   std::string key, text;
   mu::Parser parser;
-  double x = 0, y = 0;  // muParser reads the variables through these addresses
+  double x = 0, y = 0, z = 0;  // muParser reads the variables through these addresses
   bool constant = false;
   double value = 0;
 
@@ -109,7 +109,7 @@ Expression& Expression::operator=(Expression&&) noexcept = default;
 
 Expression::Expression(const std::string& key, const std::string& text,
                        const std::map<std::string, double>& constants,
-                       const Definitions* definitions)
+                       const Definitions* definitions, int dimension)
     : impl_(std::make_unique<Impl>()) {
   auto& d = *impl_;
   d.key = key;
@@ -119,6 +119,7 @@ Expression::Expression(const std::string& key, const std::string& text,
     auto& p = d.parser;
     p.DefineVar("x", &d.x);
     p.DefineVar("y", &d.y);
+    if (dimension == 3) p.DefineVar("z", &d.z);
     for (const auto& [name, value] : constants) p.DefineConst(name, value);
     p.DefineFun("if", mu_if, true);
     p.DefineFun("int", mu_int, true);
@@ -135,9 +136,9 @@ Expression::Expression(const std::string& key, const std::string& text,
     const std::string parsed = definitions ? definitions->expand(d.text) : d.text;
     p.SetExpr(parsed);
     const auto ids = identifiers(parsed);
-    d.constant = !ids.count("x") && !ids.count("y");
+    d.constant = !ids.count("x") && !ids.count("y") && !(dimension == 3 && ids.count("z"));
     // Evaluate once: undefined names and type errors surface here.
-    d.x = d.y = 0.5;
+    d.x = d.y = d.z = 0.5;
     d.value = p.Eval();
   } catch (const mu::Parser::exception_type& e) {
     throw InputError(detail::concat(d.prefix(), ": cannot parse '", d.text, "': ", e.GetMsg()));
@@ -159,6 +160,20 @@ double Expression::operator()(const Point2& p) const {
     throw InputError(detail::concat(d.prefix(), ": '", d.text, "' evaluates to ",
                                     std::isnan(v) ? "NaN" : (v > 0 ? "+inf" : "-inf"), " at (",
                                     p[0], ", ", p[1], ")"));
+  return v;
+}
+
+double Expression::at(const std::array<double, 3>& p) const {
+  auto& d = *impl_;
+  if (d.constant) return d.value;
+  d.x = p[0];
+  d.y = p[1];
+  d.z = p[2];
+  const double v = d.parser.Eval();
+  if (!std::isfinite(v))
+    throw InputError(detail::concat(d.prefix(), ": '", d.text, "' evaluates to ",
+                                    std::isnan(v) ? "NaN" : (v > 0 ? "+inf" : "-inf"), " at (",
+                                    p[0], ", ", p[1], ", ", p[2], ")"));
   return v;
 }
 
@@ -243,15 +258,22 @@ std::string Definitions::expand(const std::string& e) const {
 }
 
 ExpressionList::ExpressionList(const std::string& text, int n, const std::string& what,
-                               const std::string& constants) {
+                               const std::string& constants, int dimension) {
   const auto c = parse_constants(constants);
   const auto parts = detail::split(text, ';');
   COADAPT_CHECK(static_cast<int>(parts.size()) == n, what, ": expected ", n,
                 " expressions separated by ';', found ", parts.size(), " in '", text, "'");
-  for (const auto& part : parts) e_.emplace_back(what, part, c);
+  for (const auto& part : parts) e_.emplace_back(what, part, c, nullptr, dimension);
 }
 ExpressionList::~ExpressionList() = default;
 ExpressionList::ExpressionList(ExpressionList&&) noexcept = default;
+
+std::vector<double> ExpressionList::at(const std::array<double, 3>& p) const {
+  std::vector<double> out;
+  out.reserve(e_.size());
+  for (const auto& e : e_) out.push_back(e.at(p));
+  return out;
+}
 
 std::vector<double> ExpressionList::operator()(const Point2& p) const {
   std::vector<double> out;

@@ -21,3 +21,11 @@ set_tests_properties(bench.acvt_smoke PROPERTIES TIMEOUT 120)
 
 add_executable(reference_error reference_error.cpp)
 target_link_libraries(reference_error PRIVATE coadapt::adapt)
+
+add_executable(bench_tetmesh bench_tetmesh.cpp)
+target_link_libraries(bench_tetmesh PRIVATE coadapt::mesh CGAL::CGAL)
+target_include_directories(bench_tetmesh PRIVATE ${PROJECT_SOURCE_DIR}/mesh/src ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(bench_tetmesh PRIVATE COADAPT_BINARY="$<TARGET_FILE:coadapt>")
+add_dependencies(bench_tetmesh coadapt)
+add_test(NAME bench.tetmesh_smoke COMMAND bench_tetmesh --quick --no-peers)
+set_tests_properties(bench.tetmesh_smoke PROPERTIES TIMEOUT 300)

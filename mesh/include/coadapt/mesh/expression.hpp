@@ -25,9 +25,10 @@ class Expression {
   /// \throws InputError for an empty or unparsable expression, naming the key.
   /// With `definitions`, their names are expanded before parsing (messages
   /// show the text as given).
+  /// `dimension` 3 adds the variable z (3D expressions).
   Expression(const std::string& key, const std::string& text,
              const std::map<std::string, double>& constants,
-             const Definitions* definitions = nullptr);
+             const Definitions* definitions = nullptr, int dimension = 2);
   ~Expression();
   Expression(Expression&&) noexcept;
   Expression& operator=(Expression&&) noexcept;
@@ -39,6 +40,8 @@ class Expression {
   /// The value at p. \throws InputError naming the expression and the point
   /// when it is NaN or infinite.
   double operator()(const Point2& p) const;
+  /// The value at a point of space (z is 0 for a 2D expression).
+  double at(const std::array<double, 3>& p) const;
 
  private:
   struct Impl;
@@ -76,12 +79,13 @@ class ExpressionList {
   /// \param what names them in messages; \param constants "name=value, ...".
   /// \throws InputError for a wrong count or an expression that does not parse.
   ExpressionList(const std::string& text, int n_expressions, const std::string& what,
-                 const std::string& constants = "");
+                 const std::string& constants = "", int dimension = 2);
   ~ExpressionList();
   ExpressionList(ExpressionList&&) noexcept;
   /// The values at p. \throws InputError naming the expression and the point
   /// when a value is NaN or infinite.
   std::vector<double> operator()(const Point2& p) const;
+  std::vector<double> at(const std::array<double, 3>& p) const;
 
  private:
   std::vector<Expression> e_;

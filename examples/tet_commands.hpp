@@ -1,0 +1,23 @@
+#pragma once
+// `coadapt tetmesh`: a closed surface → a tetrahedral mesh (mesh layer only).
+#include <string>
+#include <vector>
+
+namespace coadapt {
+
+struct TetMeshArgs {
+  std::string surface, out, size_expr, json;
+  std::string recovery = "conforming", optimize = "cvdt";
+  int cvdt_iterations = 8;
+  std::vector<std::string> holes, regions;  ///< "x,y,z" and "x,y,z,ref"
+  bool vtu = false, quiet = false;
+};
+
+/// Exit status as in docs/cli.md.
+int run_tetmesh(const TetMeshArgs& a);
+
+/// The 3D figures of `coadapt quality --mesh` on a 3D mesh (JSON to stdout
+/// and to `json` when given).
+int run_quality_3d(const std::string& mesh, const std::string& json);
+
+}  // namespace coadapt
