@@ -26,20 +26,16 @@ std::vector<double> numbers(const std::string& text, std::size_t n, const char* 
                   "' is not ", n, " numbers separated by commas");
     out.push_back(v);
   }
-  COADAPT_CHECK(out.size() == n, what, ": '", text, "' is not ", n,
-                " numbers separated by commas");
+  COADAPT_CHECK(out.size() == n, what, ": '", text, "' is not ", n, " numbers separated by commas");
   return out;
 }
 
 nlohmann::json quality_json(const TetQuality& q) {
-  return {{"n_tetrahedra", q.n_tetrahedra},
-          {"dihedral_min_deg", q.dihedral_min},
-          {"dihedral_max_deg", q.dihedral_max},
-          {"radius_ratio_min", q.radius_ratio_min},
-          {"radius_ratio_mean", q.radius_ratio_mean},
-          {"mean_ratio_min", q.mean_ratio_min},
-          {"mean_ratio_mean", q.mean_ratio_mean},
-          {"tetrahedra_below_10_deg", q.below_10_degrees}};
+  return {
+      {"n_tetrahedra", q.n_tetrahedra},           {"dihedral_min_deg", q.dihedral_min},
+      {"dihedral_max_deg", q.dihedral_max},       {"radius_ratio_min", q.radius_ratio_min},
+      {"radius_ratio_mean", q.radius_ratio_mean}, {"mean_ratio_min", q.mean_ratio_min},
+      {"mean_ratio_mean", q.mean_ratio_mean},     {"tetrahedra_below_10_deg", q.below_10_degrees}};
 }
 
 void write_json_file(const nlohmann::json& j, const std::string& path) {
@@ -127,8 +123,8 @@ int run_tetmesh(const TetMeshArgs& a) {
         "wrote %s: %d vertices, %d tetrahedra (%d regions), %d boundary triangles; Steiner "
         "points after recovery %d on the surface, %d inside; dihedral %.1f..%.1f deg, mean ratio "
         "min %.3f mean %.3f; %.0f tetrahedra/s\n",
-        a.out.c_str(), r.vertices, r.tetrahedra, r.regions, r.boundary_triangles,
-        r.steiner_surface, r.steiner_interior, r.quality.dihedral_min, r.quality.dihedral_max,
+        a.out.c_str(), r.vertices, r.tetrahedra, r.regions, r.boundary_triangles, r.steiner_surface,
+        r.steiner_interior, r.quality.dihedral_min, r.quality.dihedral_max,
         r.quality.mean_ratio_min, r.quality.mean_ratio_mean,
         r.tetrahedra / times["total"].get<double>());
   return 0;

@@ -3,12 +3,14 @@
 #include <string>
 #include <vector>
 
+#include "coadapt/mesh/tetmesh.hpp"
+
 namespace coadapt {
 
 struct TetMeshArgs {
   std::string surface, out, size_expr, json;
   std::string recovery = "conforming", optimize = "cvdt";
-  int cvdt_iterations = 8;
+  int cvdt_iterations = TetMeshOptions{}.cvdt_iterations;
   std::vector<std::string> holes, regions;  ///< "x,y,z" and "x,y,z,ref"
   bool vtu = false, quiet = false;
 };

@@ -208,7 +208,8 @@ void write_surface(const Surface& s, const std::string& path) {
     o << "solid coadapt\n";
     for (const auto& t : s.triangles) {
       const Point3 &a = s.points[t[0]], &b = s.points[t[1]], &c = s.points[t[2]];
-      const Point3 u{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v{c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+      const Point3 u{b[0] - a[0], b[1] - a[1], b[2] - a[2]},
+          v{c[0] - a[0], c[1] - a[1], c[2] - a[2]};
       Point3 n{u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
       const double l = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
       if (l > 0)
@@ -234,13 +235,13 @@ void check_surface(const Surface& s, const std::string& what) {
   {
     std::vector<int> order(nv);
     for (int v = 0; v < nv; ++v) order[v] = v;
-    std::sort(order.begin(), order.end(),
-              [&](int a, int b) { return s.points[a] < s.points[b] || (s.points[a] == s.points[b] && a < b); });
+    std::sort(order.begin(), order.end(), [&](int a, int b) {
+      return s.points[a] < s.points[b] || (s.points[a] == s.points[b] && a < b);
+    });
     for (int i = 1; i < nv; ++i)
-      COADAPT_CHECK(s.points[order[i]] != s.points[order[i - 1]], what, ": vertices ",
-                    order[i - 1], " and ", order[i], " are at the same point (",
-                    s.points[order[i]][0], ", ", s.points[order[i]][1], ", ",
-                    s.points[order[i]][2], ")");
+      COADAPT_CHECK(s.points[order[i]] != s.points[order[i - 1]], what, ": vertices ", order[i - 1],
+                    " and ", order[i], " are at the same point (", s.points[order[i]][0], ", ",
+                    s.points[order[i]][1], ", ", s.points[order[i]][2], ")");
   }
   std::vector<char> used(nv, 0);
   for (int t = 0; t < nt; ++t) {

@@ -319,7 +319,8 @@ int Delaunay3::fill_cavity(int vp, const std::vector<int>& tets, const std::vect
         locals_.push_back(v);
       }
     }
-  if (static_cast<std::size_t>(k) * k > edge_table_.size()) edge_table_.resize(static_cast<std::size_t>(k) * k);
+  if (static_cast<std::size_t>(k) * k > edge_table_.size())
+    edge_table_.resize(static_cast<std::size_t>(k) * k);
   int any = -1;
   for (int f = 0; f < nb; ++f) {
     const int t = new_tet();
@@ -384,16 +385,20 @@ void Delaunay3::retriangulate() {
   reset_super();
   delaunay = true;
   const int n = n_vertices() - kSuper;
-  std::vector<K::Point_3> kp(n);
-  for (int i = 0; i < n; ++i) kp[i] = P(points_[kSuper + i]);
-  std::vector<std::size_t> order(n);
-  std::iota(order.begin(), order.end(), 0);
-  using Pmap = CGAL::Pointer_property_map<K::Point_3>::type;
-  using Traits = CGAL::Spatial_sort_traits_adapter_3<K, Pmap>;
-  CGAL::spatial_sort(order.begin(), order.end(), Traits(CGAL::make_property_map(kp)),
-                     CGAL::Hilbert_sort_middle_policy());
+  // The vertices moved little since the last order was made (Lloyd steps):
+  // it is kept while their number is the same.
+  if (static_cast<int>(order_.size()) != n) {
+    std::vector<K::Point_3> kp(n);
+    for (int i = 0; i < n; ++i) kp[i] = P(points_[kSuper + i]);
+    order_.resize(n);
+    std::iota(order_.begin(), order_.end(), 0);
+    using Pmap = CGAL::Pointer_property_map<K::Point_3>::type;
+    using Traits = CGAL::Spatial_sort_traits_adapter_3<K, Pmap>;
+    CGAL::spatial_sort(order_.begin(), order_.end(), Traits(CGAL::make_property_map(kp)),
+                       CGAL::Hilbert_sort_middle_policy());
+  }
   int hint = 0;
-  for (const std::size_t i : order) insert_existing(kSuper + static_cast<int>(i), hint);
+  for (const std::size_t i : order_) insert_existing(kSuper + static_cast<int>(i), hint);
 }
 
 std::vector<int> Delaunay3::insert_all(const std::vector<Point3>& points) {
@@ -422,7 +427,7 @@ std::vector<int> Delaunay3::insert_all(const std::vector<Point3>& points) {
 }
 
 std::vector<int> Delaunay3::replace_tets(const std::vector<int>& old,
-                                        const std::vector<std::array<int, 4>>& fresh) {
+                                         const std::vector<std::array<int, 4>>& fresh) {
   auto key = [](int a, int b, int c) {
     if (a > b) std::swap(a, b);
     if (b > c) std::swap(b, c);
@@ -476,7 +481,8 @@ std::vector<int> Delaunay3::replace_tets(const std::vector<int>& old,
     }
     for (const int v : q) vertex_tet_[v] = t;
   }
-  if (!inner.empty()) throw InternalError("replace_tets: the new tetrahedra do not tile the region");
+  if (!inner.empty())
+    throw InternalError("replace_tets: the new tetrahedra do not tile the region");
   delaunay = false;
   last_ = ids.back();
   return ids;

@@ -150,6 +150,7 @@ class Delaunay3 {
   // Scratch of fill_cavity: local numbers of the cavity's vertices, and
   // the new tetrahedra's faces through p by local edge.
   std::vector<int> local_, locals_, edge_table_;
+  std::vector<std::size_t> order_;  // insertion order of retriangulate()
   std::vector<int> slots_, outside_;
   std::vector<std::array<int, 4>> faces_;
 };

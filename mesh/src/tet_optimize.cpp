@@ -9,7 +9,9 @@ namespace coadapt::detail {
 
 namespace {
 
-inline Point3 sub(const Point3& a, const Point3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+inline Point3 sub(const Point3& a, const Point3& b) {
+  return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+}
 inline Point3 cross(const Point3& a, const Point3& b) {
   return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
 }
@@ -184,8 +186,8 @@ bool flip44(Delaunay3& dt, int a, int b, const SliverGuards& g, bool force) {
   bool applied = false;
   for (int s = 0; s < 2 && !applied; ++s) {
     const int p = cyc[s], q = cyc[s + 2], r1 = cyc[s + 1], r2 = cyc[(s + 3) % 4];
-    std::vector<std::array<int, 4>> fresh = {{p, q, r1, a}, {p, q, r1, b}, {p, q, r2, a},
-                                             {p, q, r2, b}};
+    std::vector<std::array<int, 4>> fresh = {
+        {p, q, r1, a}, {p, q, r1, b}, {p, q, r2, a}, {p, q, r2, b}};
     applied = apply_if_better(dt, ring, fresh, force);
     if (applied) return true;
     edge_ring(dt, a, b, ring);  // unchanged: recompute for the second try
@@ -289,8 +291,8 @@ bool insert_to_improve(Delaunay3& dt, int t, const SliverGuards& g) {
     if (!(nn > 0)) continue;
     const Point3 m{(a[0] + b[0] + c[0]) / 3, (a[1] + b[1] + c[1]) / 3, (a[2] + b[2] + c[2]) / 3};
     for (const double s : {0.3, 0.6})
-      cand.push_back({m[0] + s * len * n[0] / nn, m[1] + s * len * n[1] / nn,
-                      m[2] + s * len * n[2] / nn});
+      cand.push_back(
+          {m[0] + s * len * n[0] / nn, m[1] + s * len * n[1] / nn, m[2] + s * len * n[2] / nn});
   }
   // A cap (two surface faces meeting at a flat crease): points above the
   // crease's midpoint split its dihedral angle.
@@ -342,8 +344,9 @@ bool insert_to_improve(Delaunay3& dt, int t, const SliverGuards& g) {
       if (n >= 0 && std::binary_search(cav.begin(), cav.end(), n >> 2)) ok = false;
       const auto& w = dt.tet(bf >> 2).v;
       const int i = bf & 3;
-      q_new = std::min(q_new, min_dihedral_sine(dt.point(w[kTetFace[i][0]]), dt.point(w[kTetFace[i][1]]),
-                                                dt.point(w[kTetFace[i][2]]), c));
+      q_new = std::min(q_new,
+                       min_dihedral_sine(dt.point(w[kTetFace[i][0]]), dt.point(w[kTetFace[i][1]]),
+                                         dt.point(w[kTetFace[i][2]]), c));
     }
     if (!ok) continue;
     for (const int u : cav) q_cav = std::min(q_cav, quality(dt, dt.tet(u).v));

@@ -97,7 +97,8 @@ double edges_in_size_share(const VolumeMesh& m, const std::function<double(const
   edges.reserve(7 * m.tetrahedra.size());
   for (const auto& t : m.tetrahedra)
     for (int i = 0; i < 4; ++i)
-      for (int j = i + 1; j < 4; ++j) edges.emplace_back(std::min(t[i], t[j]), std::max(t[i], t[j]));
+      for (int j = i + 1; j < 4; ++j)
+        edges.emplace_back(std::min(t[i], t[j]), std::max(t[i], t[j]));
   std::sort(edges.begin(), edges.end());
   edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
   if (edges.empty()) return 0;
@@ -133,8 +134,7 @@ MeshCheck check_tetmesh(const VolumeMesh& mesh, const Surface& surface, Recovery
     }
   std::vector<std::array<int, 3>> boundary;
   for (const auto& [k, ts] : faces)
-    if (ts.second < 0 ||
-        mesh.tetrahedron_regions[ts.first] != mesh.tetrahedron_regions[ts.second])
+    if (ts.second < 0 || mesh.tetrahedron_regions[ts.first] != mesh.tetrahedron_regions[ts.second])
       boundary.push_back(k);
 
   // Input triangles in a uniform grid of their bounding boxes.
@@ -194,13 +194,15 @@ MeshCheck check_tetmesh(const VolumeMesh& mesh, const Surface& surface, Recovery
   for (const auto& k : boundary) {
     const Point3 &a = mesh.points[k[0]], &b = mesh.points[k[1]], &c = mesh.points[k[2]];
     const Point3 g{(a[0] + b[0] + c[0]) / 3, (a[1] + b[1] + c[1]) / 3, (a[2] + b[2] + c[2]) / 3};
-    const auto& cand = grid[(cell_of(g[0], 0) * cells + cell_of(g[1], 1)) * cells + cell_of(g[2], 2)];
+    const auto& cand =
+        grid[(cell_of(g[0], 0) * cells + cell_of(g[1], 1)) * cells + cell_of(g[2], 2)];
     int host = -1;
     for (const int t : cand)
       if (on_triangle(g, t)) {
         // All three corners on the host's plane (they may lie in a coplanar neighbour).
         const auto& T = surface.triangles[t];
-        const Point3 &p = surface.points[T[0]], &q = surface.points[T[1]], &r = surface.points[T[2]];
+        const Point3 &p = surface.points[T[0]], &q = surface.points[T[1]],
+                     &r = surface.points[T[2]];
         const V3 n = cross(sub(q, p), sub(r, p));
         const double nn = norm(n);
         if (std::abs(dot(sub(a, p), n)) <= tol * nn && std::abs(dot(sub(b, p), n)) <= tol * nn &&

@@ -6,6 +6,8 @@
 // recovered again by points on it, as in Delaunay refinement. The surface is
 // a set of planar facets, each with its own 2D constrained Delaunay
 // triangulation (CGAL) that says which faces ought to exist.
+#include "coadapt/mesh/tetmesh.hpp"
+
 #include <CGAL/Constrained_Delaunay_triangulation_2.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Projection_traits_3.h>
@@ -20,7 +22,6 @@
 #include <unordered_map>
 
 #include "coadapt/common/error.hpp"
-#include "coadapt/mesh/tetmesh.hpp"
 #include "tet_delaunay.hpp"
 #include "tet_optimize.hpp"
 
@@ -47,11 +48,16 @@ using detail::Delaunay3;
 constexpr double kSliverDegrees = 18;
 /// sin 5°: the refinement splits flatter tetrahedra by their circumcentre.
 constexpr double kFlatSine = 0.0872;
+/// Surface splits one tetrahedron's circumcentre may cause before the
+/// refinement leaves that tetrahedron alone.
+constexpr int kMaxSurfaceSplits = 4;
 using detail::kTetFace;
 
 inline K::Point_3 P(const Point3& p) { return K::Point_3(p[0], p[1], p[2]); }
 inline Point3 Q(const K::Point_3& p) { return {p.x(), p.y(), p.z()}; }
-inline Point3 sub(const Point3& a, const Point3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+inline Point3 sub(const Point3& a, const Point3& b) {
+  return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+}
 inline double dot(const Point3& a, const Point3& b) {
   return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
@@ -431,8 +437,7 @@ void Mesher::split_facet_at(int f, const Point3& c, CDT::Face_handle hint, const
   int li = 0;
   const auto loc = cdt.locate(P(c), lt, li, hint);
   const bool inside = (lt == CDT::FACE || lt == CDT::EDGE) && !cdt.is_infinite(loc) &&
-                      loc->info().in &&
-                      !(lt == CDT::EDGE && loc->is_constrained(li));
+                      loc->info().in && !(lt == CDT::EDGE && loc->is_constrained(li));
   // Subsegments the point encroaches (in their diametral ball) are split
   // instead: the point would otherwise land too close to them.
   std::vector<std::uint64_t> encroached;
@@ -574,15 +579,24 @@ void Mesher::refine_volume() {
   // has 0.61·h) or whose radius–edge ratio exceeds the bound get their
   // circumcentre, unless it encroaches the surface: then the surface is
   // split there first.
-  std::deque<std::pair<int, std::array<int, 4>>> q;
+  // Entries carry the tetrahedron's vertices (to skip dead ones) and how
+  // often its point was refused for the surface: after kMaxSurfaceSplits
+  // such splits the tetrahedron is left to the optimisation, so that a
+  // circumcentre near a fine surface feature cannot refine it without end.
+  struct Entry {
+    int t;
+    std::array<int, 4> v;
+    int tries;
+  };
+  std::deque<Entry> q;
   for (int t = 0; t < static_cast<int>(dt_.tets().size()); ++t)
-    if (dt_.alive(t) && dt_.tag(t) > 0) q.emplace_back(t, dt_.tet(t).v);
+    if (dt_.alive(t) && dt_.tag(t) > 0) q.push_back({t, dt_.tet(t).v, 0});
   const double B2 = o_.radius_edge * o_.radius_edge;
   std::vector<int> cav, bnd, star;
   track_created_ = true;
   created_.clear();
   while (!q.empty()) {
-    const auto [t, verts] = q.front();
+    const auto [t, verts, tries] = q.front();
     q.pop_front();
     if (!dt_.alive(t) || dt_.tet(t).v != verts || dt_.tag(t) <= 0) continue;
     const auto& v = verts;
@@ -630,8 +644,7 @@ void Mesher::refine_volume() {
         const FKey k = fkey(a, b, d);
         const int f = subfacet(k);
         if (f < 0) continue;
-        const Point3 cc =
-            Q(CGAL::circumcenter(P(dt_.point(a)), P(dt_.point(b)), P(dt_.point(d))));
+        const Point3 cc = Q(CGAL::circumcenter(P(dt_.point(a)), P(dt_.point(b)), P(dt_.point(d))));
         const int n = dt_.tet(u).n[i];
         if (dist2(c, cc) < dist2(cc, dt_.point(a)) || (n >= 0 && in_cavity(n >> 2))) {
           face_f = f;
@@ -653,9 +666,10 @@ void Mesher::refine_volume() {
         }
       }
       recover();
-      if (dt_.alive(t) && dt_.tet(t).v == verts) q.emplace_back(t, verts);
+      if (dt_.alive(t) && dt_.tet(t).v == verts && tries + 1 < kMaxSurfaceSplits)
+        q.push_back({t, verts, tries + 1});
       for (const int u : created_)
-        if (dt_.alive(u)) q.emplace_back(u, dt_.tet(u).v);
+        if (dt_.alive(u)) q.push_back({u, dt_.tet(u).v, 0});
       created_.clear();
       continue;
     }
@@ -666,7 +680,7 @@ void Mesher::refine_volume() {
     dt_.fill_cavity(vc, cav, bnd);
     check_budget();
     dt_.vertex_star(vc, star);
-    for (const int u : star) q.emplace_back(u, dt_.tet(u).v);
+    for (const int u : star) q.push_back({u, dt_.tet(u).v, 0});
   }
   track_created_ = false;
 }
@@ -844,23 +858,24 @@ VolumeMesh Mesher::output() const {
 double Mesher::size_share() const {
   // Edges of the meshed regions against the size at their midpoint (the
   // size function, or the vertices' interpolated sizes).
-  std::unordered_map<std::uint64_t, char> seen;
-  long long in = 0, all = 0;
+  std::vector<std::uint64_t> edges;
   for (int t = 0; t < static_cast<int>(dt_.tets().size()); ++t) {
     if (!dt_.alive(t) || dt_.tag(t) <= 0) continue;
     const auto& v = dt_.tet(t).v;
     for (int i = 0; i < 4; ++i)
-      for (int j = i + 1; j < 4; ++j) {
-        if (!seen.emplace(ekey(v[i], v[j]), 1).second) continue;
-        const Point3 &a = dt_.point(v[i]), &b = dt_.point(v[j]);
-        const Point3 m{0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), 0.5 * (a[2] + b[2])};
-        const double h = size_at(m, 0.5 * (h_[v[i]] + h_[v[j]]));
-        const double l = std::sqrt(dist2(a, b)) / h;
-        in += l >= std::sqrt(0.5) && l <= std::sqrt(2.0);
-        ++all;
-      }
+      for (int j = i + 1; j < 4; ++j) edges.push_back(ekey(v[i], v[j]));
   }
-  return all ? static_cast<double>(in) / static_cast<double>(all) : 0;
+  std::sort(edges.begin(), edges.end());
+  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+  long long in = 0;
+  for (const auto e : edges) {
+    const int a = static_cast<int>(e >> 32), b = static_cast<int>(e & 0xffffffffu);
+    const Point3 &pa = dt_.point(a), &pb = dt_.point(b);
+    const Point3 m{0.5 * (pa[0] + pb[0]), 0.5 * (pa[1] + pb[1]), 0.5 * (pa[2] + pb[2])};
+    const double l = std::sqrt(dist2(pa, pb)) / size_at(m, 0.5 * (h_[a] + h_[b]));
+    in += l >= std::sqrt(0.5) && l <= std::sqrt(2.0);
+  }
+  return edges.empty() ? 0 : static_cast<double>(in) / static_cast<double>(edges.size());
 }
 
 VolumeMesh Mesher::run(TetMeshReport& rep) {

@@ -81,8 +81,9 @@ double tetgen_number(const std::string& text, const std::string& label) {
 
 void kernel(const std::vector<double>& sizes, const fs::path& dir) {
   std::printf("\n## Delaunay kernel: N random points in the unit cube\n\n");
-  std::printf("| points | tets | coadapt s | CGAL s | TetGen Delaunay s | TetGen process s |"
-              " coadapt tets/s | CGAL/coadapt | TetGen/coadapt |\n");
+  std::printf(
+      "| points | tets | coadapt s | CGAL s | TetGen Delaunay s | TetGen process s |"
+      " coadapt tets/s | CGAL/coadapt | TetGen/coadapt |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|\n");
   for (const double dn : sizes) {
     const int n = static_cast<int>(dn);
@@ -108,7 +109,8 @@ void kernel(const std::vector<double>& sizes, const fs::path& dir) {
         std::ofstream o(node);
         o.precision(17);
         o << n << " 3 0 0\n";
-        for (int i = 0; i < n; ++i) o << i + 1 << ' ' << pts[i][0] << ' ' << pts[i][1] << ' ' << pts[i][2] << '\n';
+        for (int i = 0; i < n; ++i)
+          o << i + 1 << ' ' << pts[i][0] << ' ' << pts[i][1] << ' ' << pts[i][2] << '\n';
       }
       std::string out;
       tg_process = run("tetgen -NEFV " + node.string(), &out);
@@ -131,8 +133,9 @@ void quality(const std::vector<Case>& cases, const std::string& coadapt, const f
       "\n## Quality meshing, whole processes on the same surface file\n\n"
       "coadapt: `coadapt tetmesh S --size-expr h`; TetGen: `tetgen -pq1.2/15 -a V` with V = "
       "h^3/(6 sqrt 2), the regular tetrahedron of edge h.\n\n");
-  std::printf("| case | mesher | s | tets | tets/s | Steiner on surface | dihedral min | "
-              "dihedral max | below 10 deg | mean ratio min | mean ratio mean |\n");
+  std::printf(
+      "| case | mesher | s | tets | tets/s | Steiner on surface | dihedral min | "
+      "dihedral max | below 10 deg | mean ratio min | mean ratio mean |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
   const bool tetgen = have("tetgen");
   for (const auto& c : cases) {
@@ -191,13 +194,20 @@ int main(int argc, char** argv) {
   bool quick = false, peers = true;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--points" && i + 1 < argc) points = parse_list(argv[++i]);
-    else if (a == "--sizes" && i + 1 < argc) sizes = parse_list(argv[++i]);
-    else if (a == "--coadapt" && i + 1 < argc) coadapt = argv[++i];
-    else if (a == "--quick") quick = true;
-    else if (a == "--no-peers") peers = false;
+    if (a == "--points" && i + 1 < argc)
+      points = parse_list(argv[++i]);
+    else if (a == "--sizes" && i + 1 < argc)
+      sizes = parse_list(argv[++i]);
+    else if (a == "--coadapt" && i + 1 < argc)
+      coadapt = argv[++i];
+    else if (a == "--quick")
+      quick = true;
+    else if (a == "--no-peers")
+      peers = false;
     else {
-      std::fprintf(stderr, "usage: bench_tetmesh [--points N,...] [--sizes h,...] [--coadapt PATH] [--quick] [--no-peers]\n");
+      std::fprintf(stderr,
+                   "usage: bench_tetmesh [--points N,...] [--sizes h,...] [--coadapt PATH] "
+                   "[--quick] [--no-peers]\n");
       return 1;
     }
   }
@@ -225,7 +235,8 @@ int main(int argc, char** argv) {
     cases.push_back({"cube-8-inclusions", inc, quick ? 0.15 : 0.04});
   }
   if (!quick)
-    for (const int n : {4, 8}) cases.push_back({"chazelle-" + std::to_string(n), test::chazelle_surface(n), 0.1});
+    for (const int n : {4, 8})
+      cases.push_back({"chazelle-" + std::to_string(n), test::chazelle_surface(n), 0.1});
   quality(cases, coadapt, dir);
   return 0;
 }

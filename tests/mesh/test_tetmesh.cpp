@@ -4,16 +4,15 @@
 // validated from the written file by an independent routine.
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <gtest/gtest.h>
-
 #include <sys/wait.h>
 
 #include <cstdlib>
-#include <map>
-#include <set>
-#include <sstream>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <random>
+#include <set>
+#include <sstream>
 
 #include "coadapt/common/error.hpp"
 #include "coadapt/mesh/io.hpp"
@@ -61,9 +60,9 @@ TEST(TetPredicates, FilteredSignsEqualCgalsOnRandomAndNearDegenerateInput) {
     if (o > 0)
       ASSERT_EQ(detail::insphere_filtered(a, b, c, d, e),
                 static_cast<int>(CGAL::side_of_oriented_sphere(P(a), P(b), P(c), P(d), P(e))))
-          << "(" << a[0] << " " << a[1] << " " << a[2] << ") (" << b[0] << " " << b[1] << " " << b[2]
-          << ") (" << c[0] << " " << c[1] << " " << c[2] << ") (" << d[0] << " " << d[1] << " "
-          << d[2] << ") (" << e[0] << " " << e[1] << " " << e[2] << ")";
+          << "(" << a[0] << " " << a[1] << " " << a[2] << ") (" << b[0] << " " << b[1] << " "
+          << b[2] << ") (" << c[0] << " " << c[1] << " " << c[2] << ") (" << d[0] << " " << d[1]
+          << " " << d[2] << ") (" << e[0] << " " << e[1] << " " << e[2] << ")";
   }
   EXPECT_GT(zeros, 100);  // the degenerate cases were exercised
 }
@@ -79,8 +78,7 @@ TEST(TetDelaunay, RandomPointsHaveEmptyCircumspheres) {
     for (int v = 0; v < m.n_vertices(); ++v) {
       if (v == t[0] || v == t[1] || v == t[2] || v == t[3]) continue;
       ASSERT_NE(CGAL::side_of_oriented_sphere(P(m.points[t[0]]), P(m.points[t[1]]),
-                                              P(m.points[t[2]]), P(m.points[t[3]]),
-                                              P(m.points[v])),
+                                              P(m.points[t[2]]), P(m.points[t[3]]), P(m.points[v])),
                 CGAL::ON_POSITIVE_SIDE);
     }
 }
@@ -156,7 +154,8 @@ double hull_volume(const detail::Delaunay3& dt) { return dt.to_volume_mesh().vol
 TEST(TetFlips, TwoThreeAndThreeTwoAreInversesAndKeepTheVolume) {
   detail::Delaunay3 dt({-1, -1, -1}, {1, 1, 2});
   // Two tetrahedra on the triangle (a, b, c); the edge (d, e) crosses it.
-  for (const Point3& p : std::vector<Point3>{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0.3, 0.3, 1}, {0.3, 0.3, -1}})
+  for (const Point3& p :
+       std::vector<Point3>{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0.3, 0.3, 1}, {0.3, 0.3, -1}})
     dt.insert(p);
   for (int t = 0; t < static_cast<int>(dt.tets().size()); ++t)
     if (dt.alive(t)) dt.set_tag(t, dt.has_super_vertex(t) ? 0 : 1);
@@ -183,8 +182,8 @@ TEST(TetFlips, TwoThreeAndThreeTwoAreInversesAndKeepTheVolume) {
 
 TEST(TetFlips, FourFourTurnsTheOctahedronsDiagonal) {
   detail::Delaunay3 dt({-1, -1, -1}, {1, 1, 1});
-  for (const Point3& p : std::vector<Point3>{{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0},
-                                             {0, 0, 1}, {0, 0, -1}})
+  for (const Point3& p :
+       std::vector<Point3>{{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}})
     dt.insert(p);
   for (int t = 0; t < static_cast<int>(dt.tets().size()); ++t)
     if (dt.alive(t)) dt.set_tag(t, dt.has_super_vertex(t) ? 0 : 1);
@@ -214,7 +213,8 @@ TEST(TetFlips, FourFourTurnsTheOctahedronsDiagonal) {
 TEST(TetFlips, AFlipThatWouldInvertIsRefused) {
   detail::Delaunay3 dt({-1, -1, -1}, {2, 2, 2});
   // The edge (d, e) passes outside the triangle (a, b, c): 2-3 invalid.
-  for (const Point3& p : std::vector<Point3>{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1.5, 1.5, 1}, {1.5, 1.5, -1}})
+  for (const Point3& p :
+       std::vector<Point3>{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1.5, 1.5, 1}, {1.5, 1.5, -1}})
     dt.insert(p);
   for (int t = 0; t < static_cast<int>(dt.tets().size()); ++t)
     if (dt.alive(t)) dt.set_tag(t, dt.has_super_vertex(t) ? 0 : 1);
@@ -229,7 +229,8 @@ TEST(TetFlips, AFlipThatWouldInvertIsRefused) {
       if (n < 0 || dt.tag(n >> 2) != 1) continue;
       // Only the face (0, 1, 2) + 4 (ids 4, 5, 6) is tried: d, e are 7, 8.
       int on = 0;
-      for (int k = 0; k < 3; ++k) on += v[detail::kTetFace[i][k]] >= 4 && v[detail::kTetFace[i][k]] <= 6;
+      for (int k = 0; k < 3; ++k)
+        on += v[detail::kTetFace[i][k]] >= 4 && v[detail::kTetFace[i][k]] <= 6;
       if (on != 3) continue;
       ++tried;
       EXPECT_FALSE(detail::flip23(dt, t, i, g, true));
@@ -365,17 +366,21 @@ TEST(TetMesh, RegionsFromNestingSeedsAndHoles) {
   r.report = {};
   const VolumeMesh holed = tetmesh(nested, o, &r.report);
   EXPECT_EQ(r.report.regions, 1);
-  EXPECT_NEAR(holed.volume(), r.mesh.volume() - [&] {
-    double v = 0;
-    for (int t = 0; t < r.mesh.n_tetrahedra(); ++t)
-      if (r.mesh.tetrahedron_regions[t] == 2) {
-        VolumeMesh one;
-        one.points = r.mesh.points;
-        one.tetrahedra = {r.mesh.tetrahedra[t]};
-        v += one.volume();
-      }
-    return v;
-  }(), 1e-9);
+  EXPECT_NEAR(
+      holed.volume(),
+      r.mesh.volume() -
+          [&] {
+            double v = 0;
+            for (int t = 0; t < r.mesh.n_tetrahedra(); ++t)
+              if (r.mesh.tetrahedron_regions[t] == 2) {
+                VolumeMesh one;
+                one.points = r.mesh.points;
+                one.tetrahedra = {r.mesh.tetrahedra[t]};
+                v += one.volume();
+              }
+            return v;
+          }(),
+      1e-9);
   o.holes.clear();
   o.region_seeds = {{{0, 0, 0}, 7}, {{0.75, 0, 0}, 3}};
   const VolumeMesh seeded = tetmesh(nested, o);
@@ -399,7 +404,8 @@ TEST(TetMesh, HardInputsCompleteValid) {
   // Schönhardt's prism, Chazelle-type notches, a thin slab, a torus: each
   // completes with a valid mesh whose boundary is the input surface.
   mesh_and_validate(test::schoenhardt_surface(), TetMeshOptions{}, "schoenhardt");
-  for (const int n : {4, 8}) mesh_and_validate(test::chazelle_surface(n), TetMeshOptions{}, "chazelle");
+  for (const int n : {4, 8})
+    mesh_and_validate(test::chazelle_surface(n), TetMeshOptions{}, "chazelle");
   mesh_and_validate(test::box_surface({0, 0, 0}, {1, 1, 0.004}, 1), TetMeshOptions{}, "slab");
   const auto torus = mesh_and_validate(test::torus_surface(1, 0.3, 48, 16), sized(0.1), "torus");
   EXPECT_GT(torus.report.quality.dihedral_min, 5);
@@ -428,7 +434,8 @@ TEST(TetMesh, ConstrainedRecoveryIsRefusedClearly) {
 
 int run(const std::string& args, std::string* err = nullptr) {
   const fs::path e = scratch("stderr.txt");
-  const int rc = std::system((std::string(COADAPT_BINARY) + " " + args + " 2> " + e.string() + " > /dev/null").c_str());
+  const int rc = std::system(
+      (std::string(COADAPT_BINARY) + " " + args + " 2> " + e.string() + " > /dev/null").c_str());
   if (err) {
     std::ifstream in(e);
     std::stringstream ss;
@@ -441,9 +448,10 @@ int run(const std::string& args, std::string* err = nullptr) {
 TEST(TetMeshCommand, MeshesReportsAndMeasures) {
   const fs::path out = scratch("cli.mesh"), json = scratch("cli.json"), qjson = scratch("q.json");
   fs::remove(out);
-  ASSERT_EQ(run(std::string("tetmesh ") + COADAPT_TESTS_DIR + "/../examples/surfaces/sphere.mesh --out " +
-                out.string() + " --json " + json.string() + " --size-expr '0.15 + 0.05 * x' --quiet"),
-            0);
+  ASSERT_EQ(
+      run(std::string("tetmesh ") + COADAPT_TESTS_DIR + "/../examples/surfaces/sphere.mesh --out " +
+          out.string() + " --json " + json.string() + " --size-expr '0.15 + 0.05 * x' --quiet"),
+      0);
   ASSERT_TRUE(fs::exists(out));
   std::ifstream in(json);
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -467,14 +475,15 @@ TEST(TetMeshCommand, BadInputExitsOneAndWritesNothing) {
   EXPECT_EQ(run("tetmesh " + bad.string() + " --out " + out.string(), &err), 1);
   EXPECT_NE(err.find("not closed"), std::string::npos) << err;
   EXPECT_FALSE(fs::exists(out));
-  EXPECT_EQ(run(std::string("tetmesh ") + COADAPT_TESTS_DIR + "/../examples/surfaces/sphere.mesh --out " +
-                    out.string() + " --size-expr '-1'",
+  EXPECT_EQ(run(std::string("tetmesh ") + COADAPT_TESTS_DIR +
+                    "/../examples/surfaces/sphere.mesh --out " + out.string() + " --size-expr '-1'",
                 &err),
             1);
   EXPECT_NE(err.find("must be positive"), std::string::npos) << err;
   EXPECT_FALSE(fs::exists(out));
-  EXPECT_EQ(run(std::string("tetmesh ") + COADAPT_TESTS_DIR + "/../examples/surfaces/schoenhardt.off --out " +
-                    out.string() + " --recovery constrained",
+  EXPECT_EQ(run(std::string("tetmesh ") + COADAPT_TESTS_DIR +
+                    "/../examples/surfaces/schoenhardt.off --out " + out.string() +
+                    " --recovery constrained",
                 &err),
             1);
   EXPECT_NE(err.find("constrained recovery"), std::string::npos) << err;

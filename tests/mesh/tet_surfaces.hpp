@@ -64,8 +64,9 @@ inline Surface box_surface(Point3 lo, Point3 hi, int n) {
 /// An icosphere: the icosahedron subdivided `level` times, on the sphere.
 inline Surface sphere_surface(Point3 c, double r, int level, int ref = 1) {
   const double t = (1 + std::sqrt(5.0)) / 2;
-  std::vector<Point3> p = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                           {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  std::vector<Point3> p = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0},
+                           {0, -1, t}, {0, 1, t}, {0, -1, -t}, {0, 1, -t},
+                           {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
   std::vector<std::array<int, 3>> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
                                        {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
                                        {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
@@ -106,8 +107,8 @@ inline Surface torus_surface(double R, double r, int n, int m) {
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < m; ++j) {
       const double u = 2 * pi * i / n, v = 2 * pi * j / m;
-      s.points.push_back(
-          {(R + r * std::cos(v)) * std::cos(u), (R + r * std::cos(v)) * std::sin(u), r * std::sin(v)});
+      s.points.push_back({(R + r * std::cos(v)) * std::cos(u), (R + r * std::cos(v)) * std::sin(u),
+                          r * std::sin(v)});
     }
   auto id = [&](int i, int j) { return ((i + n) % n) * m + (j + m) % m; };
   for (int i = 0; i < n; ++i)
@@ -125,7 +126,8 @@ inline Surface torus_surface(double R, double r, int n, int m) {
 inline Surface schoenhardt_surface() {
   const double pi = 3.14159265358979323846;
   Surface s;
-  for (int k = 0; k < 3; ++k) s.points.push_back({std::cos(2 * pi * k / 3), std::sin(2 * pi * k / 3), 0});
+  for (int k = 0; k < 3; ++k)
+    s.points.push_back({std::cos(2 * pi * k / 3), std::sin(2 * pi * k / 3), 0});
   for (int k = 0; k < 3; ++k)
     s.points.push_back({std::cos(2 * pi * k / 3 + pi / 6), std::sin(2 * pi * k / 3 + pi / 6), 1});
   s.triangles = {{0, 2, 1}, {3, 4, 5}};
@@ -201,7 +203,8 @@ inline Surface chazelle_surface(int n) {
   for (int j = 0; j < ny; ++j) b.push_back(bot[j]), t.push_back(top[j]);
   wall(b, t, true);
   b.clear(), t.clear();
-  for (int j = 0; j < ny; ++j) b.push_back(bot[(nx - 1) * ny + j]), t.push_back(top[(nx - 1) * ny + j]);
+  for (int j = 0; j < ny; ++j)
+    b.push_back(bot[(nx - 1) * ny + j]), t.push_back(top[(nx - 1) * ny + j]);
   wall(b, t, false);
   s.refs.assign(s.triangles.size(), 1);
   return s;

@@ -54,7 +54,7 @@ struct TetMeshOptions {
   /// Refine to the size and radius–edge bound (false: recovery only).
   bool refine = true;
   /// Lloyd (CVDT) iterations after refinement; 0: none.
-  int cvdt_iterations = 8;
+  int cvdt_iterations = 4;
   /// Largest circumradius / shortest edge accepted by the refinement.
   double radius_edge = 2.0;
   /// Points inside holes (their component gets no tetrahedra) and region
@@ -87,9 +87,9 @@ struct TetMeshReport {
   int steiner_surface = 0, steiner_interior = 0;  ///< after recovery (before refinement)
   int vertices = 0, tetrahedra = 0, boundary_triangles = 0, regions = 0;
   int cvdt_iterations = 0;
-  std::vector<double> cvdt_energy;  ///< Σ ρ-weighted second moment per iteration
+  std::vector<double> cvdt_energy;                  ///< Σ ρ-weighted second moment per iteration
   int flips = 0, moves = 0, sliver_insertions = 0;  ///< of the sliver removal
-  double size_share = 0;            ///< edges_in_size_share against the size used
+  double size_share = 0;                            ///< edges_in_size_share against the size used
   TetQuality quality;
   std::vector<std::pair<std::string, double>> times;  ///< seconds per phase
 };
