@@ -340,7 +340,11 @@ TEST(TetMesh, SphereAndCubeMeetTheQualityTargets) {
   for (const auto& [name, s] : std::vector<std::pair<std::string, Surface>>{
            {"sphere", test::sphere_surface({0, 0, 0}, 1, 3)},
            {"cube-grid", test::box_surface({0, 0, 0}, {1, 1, 1}, 8)}}) {
-    const auto r = mesh_and_validate(s, sized(0.08), name);
+    // Small meshes are mostly boundary layer: 8 Lloyd iterations (the
+    // default 4 reach 0.86 at 10^5 tetrahedra and more, 0.84 here).
+    TetMeshOptions o = sized(0.08);
+    o.cvdt_iterations = 8;
+    const auto r = mesh_and_validate(s, o, name);
     const auto& q = r.report.quality;
     EXPECT_GE(q.dihedral_min, 15) << name;
     EXPECT_LE(q.dihedral_max, 160) << name;
