@@ -154,6 +154,7 @@ class Mesher {
   }
   bool on_surface(int v) const { return kind_[v] > 0; }
 
+  void plan_facets();
   void build_facets();
   void mark_domain(Facet& F);
   void register_faces_around(int f, CDT::Vertex_handle v);
@@ -187,7 +188,11 @@ class Mesher {
   Delaunay3 dt_;
   std::vector<double> h_;          // size at each vertex (kernel ids)
   std::vector<signed char> kind_;  // 0 interior, 1 input vertex, 2 Steiner point on the surface
-  std::vector<int> input_id_;      // surface vertex → kernel id
+  std::vector<int> input_id_;      // surface vertex → kernel id (−1: inside a facet, dropped)
+  std::vector<int> facet_of_;      // input triangle → facet
+  std::vector<std::vector<int>> facet_tris_;                       // facet → input triangles
+  std::unordered_map<std::uint64_t, std::vector<int>> edge_tris_;  // input edge → triangles
+  std::vector<char> on_segment_;                                   // input vertex on a segment
   std::vector<Facet> facets_;
   std::unordered_map<std::uint64_t, std::vector<int>> segs_;  // subsegment → facets it bounds
   std::unordered_map<FKey, int, FKeyHash> subfacets_;         // → facet (checked on use)
@@ -233,7 +238,7 @@ void Mesher::mark_domain(Facet& F) {
     if (!cdt.is_infinite(f)) f->info().in = (l % 2) == 1;
 }
 
-void Mesher::build_facets() {
+void Mesher::plan_facets() {
   const int nt = static_cast<int>(s_.triangles.size());
   // Adjacent coplanar triangles of one reference form a facet (conforming
   // mode): their shared edge is no constraint.
@@ -243,10 +248,9 @@ void Mesher::build_facets() {
     while (parent[x] != x) x = parent[x] = parent[parent[x]];
     return x;
   };
-  std::unordered_map<std::uint64_t, std::vector<int>> edge_tris;
   for (int t = 0; t < nt; ++t)
     for (int k = 0; k < 3; ++k)
-      edge_tris[ekey(s_.triangles[t][k], s_.triangles[t][(k + 1) % 3])].push_back(t);
+      edge_tris_[ekey(s_.triangles[t][k], s_.triangles[t][(k + 1) % 3])].push_back(t);
   auto coplanar_neighbours = [&](int t, int u) {
     if (s_.refs[t] != s_.refs[u]) return false;
     const auto& T = s_.triangles[t];
@@ -256,17 +260,31 @@ void Mesher::build_facets() {
     return true;
   };
   if (o_.recovery == Recovery::Conforming)
-    for (const auto& [e, ts] : edge_tris)
+    for (const auto& [e, ts] : edge_tris_)
       if (ts.size() == 2 && coplanar_neighbours(ts[0], ts[1])) parent[find(ts[0])] = find(ts[1]);
   std::unordered_map<int, int> facet_of_root;
-  std::vector<int> facet_of(nt);
-  std::vector<std::vector<int>> tris;
+  facet_of_.resize(nt);
   for (int t = 0; t < nt; ++t) {
-    const auto [it, fresh] = facet_of_root.emplace(find(t), static_cast<int>(tris.size()));
-    if (fresh) tris.emplace_back();
-    tris[it->second].push_back(t);
-    facet_of[t] = it->second;
+    const auto [it, fresh] = facet_of_root.emplace(find(t), static_cast<int>(facet_tris_.size()));
+    if (fresh) facet_tris_.emplace_back();
+    facet_tris_[it->second].push_back(t);
+    facet_of_[t] = it->second;
   }
+  // A vertex inside a facet (no segment at it) is not needed: the facet is
+  // planar and is recovered from its boundary. Dropping it removes the
+  // feature a nearly collinear CAD triangle puts there.
+  on_segment_.assign(s_.points.size(), 0);
+  for (const auto& [e, ts] : edge_tris_)
+    if (facet_of_[ts[0]] != facet_of_[ts[1]]) {
+      on_segment_[e >> 32] = 1;
+      on_segment_[e & 0xffffffffu] = 1;
+    }
+}
+
+void Mesher::build_facets() {
+  const auto& tris = facet_tris_;
+  const auto& facet_of = facet_of_;
+  auto& edge_tris = edge_tris_;
   facets_.resize(tris.size());
   for (std::size_t f = 0; f < tris.size(); ++f) {
     Facet& F = facets_[f];
@@ -278,7 +296,7 @@ void Mesher::build_facets() {
     for (const int t : tris[f])
       for (const int sv : s_.triangles[t]) {
         const int v = input_id_[sv];
-        if (F.vh.count(v)) continue;
+        if (v < 0 || F.vh.count(v)) continue;
         const auto h = F.cdt->insert(P(dt_.point(v)));
         h->info() = v;
         F.vh[v] = h;
@@ -883,7 +901,14 @@ VolumeMesh Mesher::run(TetMeshReport& rep) {
   const int nsv = static_cast<int>(s_.points.size());
   h_.assign(Delaunay3::kSuper, 0);
   kind_.assign(Delaunay3::kSuper, -1);
-  input_id_ = dt_.insert_all(s_.points);
+  plan_facets();
+  std::vector<Point3> kept;
+  std::vector<int> kept_of;
+  for (int v = 0; v < nsv; ++v)
+    if (on_segment_[v]) kept.push_back(s_.points[v]), kept_of.push_back(v);
+  input_id_.assign(nsv, -1);
+  const std::vector<int> ids = dt_.insert_all(kept);
+  for (std::size_t k = 0; k < kept.size(); ++k) input_id_[kept_of[k]] = ids[k];
   // Ids follow insertion order: size and kind by id.
   h_.resize(dt_.n_vertices(), 0);
   kind_.resize(dt_.n_vertices(), 1);
@@ -897,7 +922,7 @@ VolumeMesh Mesher::run(TetMeshReport& rep) {
         cnt[T[k]] += 1, cnt[T[(k + 1) % 3]] += 1;
       }
     for (int v = 0; v < nsv; ++v)
-      h_[input_id_[v]] = size_at(s_.points[v], sum[v] / std::max(1, cnt[v]));
+      if (input_id_[v] >= 0) h_[input_id_[v]] = size_at(s_.points[v], sum[v] / std::max(1, cnt[v]));
   }
   phase(rep, "delaunay", t);
   build_facets();

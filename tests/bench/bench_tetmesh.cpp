@@ -172,7 +172,9 @@ void quality(const std::vector<Case>& cases, const std::string& coadapt, const f
     if (tetgen) {
       const double V = c.h * c.h * c.h / (6 * std::sqrt(2.0));
       std::ostringstream tcmd;
-      tcmd << "cd " << dir << " && tetgen -pq1.2/15 -g -Q -a" << V << ' ' << off.filename();
+      // TetGen's refinement can run away on some inputs: 10 minutes at most.
+      tcmd << "cd " << dir << " && timeout 600 tetgen -pq1.2/15 -g -Q -a" << V << ' '
+           << off.filename();
       const double ts = run(tcmd.str());
       const fs::path tout = dir / (c.name + ".1.mesh");
       if (ts < 0 || !fs::exists(tout)) {

@@ -358,6 +358,41 @@ TEST(TetMesh, SphereAndCubeMeetTheQualityTargets) {
   }
 }
 
+TEST(TetMesh, SliversOfAFlatFaceDoNotCapTheQuality) {
+  // A cube whose faces are fans around a point 10^-4 from an edge, as CAD
+  // exports leave them: coplanar triangles of one reference merge into one
+  // facet, so their thin triangles are no constraint.
+  Surface s;
+  const Point3 lo{0, 0, 0}, hi{1, 1, 1};
+  const Surface box = test::box_surface(lo, hi, 1);
+  s.points = box.points;
+  for (std::size_t t = 0; t < box.triangles.size(); t += 2) {
+    // The face's quad (p00, p10, p11, p01) from its two triangles.
+    const auto& A = box.triangles[t];
+    const auto& B = box.triangles[t + 1];
+    const int p00 = A[0], p11 = A[2] == B[1] ? A[2] : A[1], pa = A[2] == B[1] ? A[1] : A[2],
+              pb = B[2] == p11 ? B[1] : B[2];
+    // A point near the edge (p00, pa), the fan around it.
+    const Point3 &x = s.points[p00], &y = s.points[pa];
+    const Point3& z = s.points[p11];
+    Point3 q;
+    for (int k = 0; k < 3; ++k) q[k] = 0.5 * (x[k] + y[k]) + 1e-4 * (z[k] - y[k]);
+    const int c = static_cast<int>(s.points.size());
+    s.points.push_back(q);
+    for (const auto& [u, v] :
+         std::vector<std::pair<int, int>>{{p00, pa}, {pa, p11}, {p11, pb}, {pb, p00}}) {
+      // Keep the face's orientation: (u, v) runs as in the quad's triangles.
+      s.triangles.push_back({u, v, c});
+      s.refs.push_back(box.refs[t]);
+    }
+  }
+  ASSERT_NO_THROW(check_surface(s, "fan cube"));
+  TetMeshOptions o = sized(0.1);
+  const auto r = mesh_and_validate(s, o, "fan-cube");
+  EXPECT_EQ(r.report.facets, 6);
+  EXPECT_GE(r.report.quality.dihedral_min, 15);
+}
+
 TEST(TetMesh, RegionsFromNestingSeedsAndHoles) {
   Surface nested = test::sphere_surface({0, 0, 0}, 1, 2, 1);
   test::append(nested, test::sphere_surface({0, 0, 0}, 0.5, 2, 2));
