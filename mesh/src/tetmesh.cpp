@@ -48,6 +48,10 @@ using detail::Delaunay3;
 constexpr double kSliverDegrees = 18;
 /// sin 5°: the refinement splits flatter tetrahedra by their circumcentre.
 constexpr double kFlatSine = 0.0872;
+/// The radius–edge rule splits tetrahedra whose shortest edge is at least
+/// this fraction of the size: finer, near small input features, it would
+/// cascade.
+constexpr double kSkinnyEdge = 0.1;
 /// Surface splits one tetrahedron's circumcentre may cause before the
 /// refinement leaves that tetrahedron alone.
 constexpr int kMaxSurfaceSplits = 4;
@@ -626,7 +630,7 @@ void Mesher::refine_volume() {
       for (int j = i + 1; j < 4; ++j)
         lmin2 = std::min(lmin2, dist2(dt_.point(v[i]), dt_.point(v[j])));
     const bool big = R2 > 0.5625 * h * h;
-    const bool skinny = R2 > B2 * lmin2 && lmin2 > 0.09 * h * h;
+    const bool skinny = R2 > B2 * lmin2 && lmin2 > kSkinnyEdge * kSkinnyEdge * h * h;
     // Flat tetrahedra whatever their size: the sliver removal cannot fix
     // those with all corners on the surface.
     const bool flat = !big && !skinny &&
