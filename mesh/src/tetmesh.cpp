@@ -170,7 +170,8 @@ class Mesher {
 
   int insert_point(const Point3& p, int hint, double h, signed char kind);
   void queue_destroyed(const std::vector<int>& cavity);
-  void split_segment(std::uint64_t key);
+  bool split_segment(std::uint64_t key);
+  void recover_verified();
   void fix_subfacet(int f, const FKey& k);
   void split_facet_at(int f, const Point3& c, CDT::Face_handle hint, const FKey& missing);
   void recover();
@@ -422,9 +423,9 @@ int Mesher::insert_point(const Point3& p, int hint, double h, signed char kind) 
   return vp;
 }
 
-void Mesher::split_segment(std::uint64_t key) {
+bool Mesher::split_segment(std::uint64_t key) {
   const auto it = segs_.find(key);
-  if (it == segs_.end()) return;
+  if (it == segs_.end()) return false;
   const int a = static_cast<int>(key >> 32), b = static_cast<int>(key & 0xffffffffu);
   const Point3 &pa = dt_.point(a), &pb = dt_.point(b);
   const Point3 m{0.5 * (pa[0] + pb[0]), 0.5 * (pa[1] + pb[1]), 0.5 * (pa[2] + pb[2])};
@@ -450,6 +451,7 @@ void Mesher::split_segment(std::uint64_t key) {
     F.vh[vm] = v;
     register_faces_around(f, v);
   }
+  return true;
 }
 
 void Mesher::split_facet_at(int f, const Point3& c, CDT::Face_handle hint, const FKey& missing) {
@@ -474,8 +476,9 @@ void Mesher::split_facet_at(int f, const Point3& c, CDT::Face_handle hint, const
     }
   }
   if (!encroached.empty()) {
-    for (const auto k : encroached) split_segment(k);
-    return;
+    bool split = false;
+    for (const auto k : encroached) split |= split_segment(k);
+    if (split) return;
   }
   if (!inside) {
     // Outside the facet or on its boundary: split the missing face's
@@ -488,10 +491,7 @@ void Mesher::split_facet_at(int f, const Point3& c, CDT::Face_handle hint, const
       if (l > lbest) lbest = l, best = k;
     }
     const int a = v[best], b = v[(best + 1) % 3];
-    if (is_segment(a, b)) {
-      split_segment(ekey(a, b));
-      return;
-    }
+    if (is_segment(a, b) && split_segment(ekey(a, b))) return;
     const Point3 &pa = dt_.point(a), &pb = dt_.point(b);
     const Point3 m{0.5 * (pa[0] + pb[0]), 0.5 * (pa[1] + pb[1]), 0.5 * (pa[2] + pb[2])};
     CDT::Face_handle fh;
@@ -555,6 +555,26 @@ void Mesher::recover() {
       continue;
     }
     return;
+  }
+}
+
+void Mesher::recover_verified() {
+  // recover() works from the queue of what insertions destroyed; a full
+  // check at the end of each phase catches anything that queue missed.
+  for (int round = 0;; ++round) {
+    recover();
+    for (const auto& [k, fs] : segs_) {
+      const int a = static_cast<int>(k >> 32), b = static_cast<int>(k & 0xffffffffu);
+      if (!has_edge(a, b)) seg_queue_.push_back(k);
+    }
+    const std::vector<std::pair<FKey, int>> all(subfacets_.begin(), subfacets_.end());
+    for (const auto& [k, f] : all)
+      if (subfacet(k) == f && !has_face(k.a, k.b, k.c)) face_queue_.emplace_back(f, k);
+    if (seg_queue_.empty() && face_queue_.empty()) return;
+    if (round >= 8)
+      throw NumericalError(detail::concat("tetmesh: the surface recovery did not converge (",
+                                          seg_queue_.size(), " edges and ", face_queue_.size(),
+                                          " faces still missing)"));
   }
 }
 
@@ -837,7 +857,7 @@ double Mesher::lloyd_step() {
   dt_.retriangulate();
   for (const auto& [k, fs] : segs_) seg_queue_.push_back(k);
   for (const auto& [k, f] : subfacets_) face_queue_.emplace_back(f, k);
-  recover();
+  recover_verified();
   flood_regions();
   return energy;
 }
@@ -933,7 +953,7 @@ VolumeMesh Mesher::run(TetMeshReport& rep) {
   rep.facets = static_cast<int>(facets_.size());
   for (const auto& [k, fs] : segs_) seg_queue_.push_back(k);
   for (const auto& [k, f] : subfacets_) face_queue_.emplace_back(f, k);
-  recover();
+  recover_verified();
   flood_regions();
   for (int v = Delaunay3::kSuper; v < dt_.n_vertices(); ++v) {
     rep.steiner_surface += kind_[v] == 2;
@@ -942,8 +962,10 @@ VolumeMesh Mesher::run(TetMeshReport& rep) {
   phase(rep, "recovery", t);
   if (o_.refine) {
     refine_surface();
+    recover_verified();
     flood_regions();
     refine_volume();
+    recover_verified();
     flood_regions();
     phase(rep, "refinement", t);
   }
@@ -995,7 +1017,10 @@ VolumeMesh tetmesh(const Surface& surface, const TetMeshOptions& options, TetMes
     for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], p[k]), hi[k] = std::max(hi[k], p[k]);
   Mesher mesher(surface, options, lo, hi);
   VolumeMesh m = mesher.run(rep);
-  m.validate("tetmesh output");
+  if (m.tetrahedra.empty())
+    throw NumericalError("tetmesh: no tetrahedron lies inside the surface (its recovery failed)");
+  if (const MeshCheck c = m.check(); !c.ok)
+    throw InternalError("tetmesh: the output is invalid: " + c.message);
   rep.vertices = m.n_vertices();
   rep.tetrahedra = m.n_tetrahedra();
   rep.boundary_triangles = m.n_triangles();
