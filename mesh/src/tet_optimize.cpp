@@ -370,12 +370,16 @@ SliverStats remove_slivers(Delaunay3& dt, const SliverGuards& g, double target_d
                            int passes) {
   SliverStats st;
   const double target = std::sin(target_degrees * 3.14159265358979323846 / 180);
+  std::size_t previous_bad = ~std::size_t{0};
   for (int pass = 0; pass < passes; ++pass) {
     std::vector<std::pair<int, std::array<int, 4>>> bad;
     for (int t = 0; t < static_cast<int>(dt.tets().size()); ++t)
       if (dt.alive(t) && dt.tag(t) > 0 && quality(dt, dt.tet(t).v) < target)
         bad.emplace_back(t, dt.tet(t).v);
-    if (bad.empty()) break;
+    // Stop when a pass no longer lowers the count: the rest are beyond
+    // these operations, and trying them again costs without end.
+    if (bad.empty() || bad.size() >= previous_bad) break;
+    previous_bad = bad.size();
     ++st.passes;
     int changed = 0;
     for (const auto& [t, verts] : bad) {

@@ -48,9 +48,9 @@ using detail::Delaunay3;
 constexpr double kSliverDegrees = 18;
 /// sin 5°: the refinement splits flatter tetrahedra by their circumcentre.
 constexpr double kFlatSine = 0.0872;
-/// The radius–edge rule splits tetrahedra whose shortest edge is at least
-/// this fraction of the size: finer, near small input features, it would
-/// cascade.
+/// The radius–edge and flatness rules split tetrahedra whose shortest edge
+/// is at least this fraction of the size: finer, near small input features,
+/// they would cascade.
 constexpr double kSkinnyEdge = 0.1;
 /// Surface splits one tetrahedron's circumcentre may cause before the
 /// refinement leaves that tetrahedron alone.
@@ -653,7 +653,7 @@ void Mesher::refine_volume() {
     const bool skinny = R2 > B2 * lmin2 && lmin2 > kSkinnyEdge * kSkinnyEdge * h * h;
     // Flat tetrahedra whatever their size: the sliver removal cannot fix
     // those with all corners on the surface.
-    const bool flat = !big && !skinny &&
+    const bool flat = !big && !skinny && lmin2 > kSkinnyEdge * kSkinnyEdge * h * h &&
                       detail::min_dihedral_sine(dt_.point(v[0]), dt_.point(v[1]), dt_.point(v[2]),
                                                 dt_.point(v[3])) < kFlatSine;
     if (!big && !skinny && !flat) continue;

@@ -78,8 +78,8 @@ class TokenReader {
     char* e = nullptr;
     errno = 0;
     v = std::strtoll(text.c_str(), &e, 10);
-    COADAPT_CHECK(e && *e == '\0' && errno == 0, path_, ":", tok.line, ": expected an integer (",
-                  what, "), found '", text, "'");
+    COADAPT_CHECK(e == text.c_str() + text.size() && errno == 0, path_, ":", tok.line,
+                  ": expected an integer (", what, "), found '", text, "'");
     return v;
   }
   double next_double(const char* what) {
@@ -96,7 +96,7 @@ class TokenReader {
       char* e = nullptr;
       errno = 0;
       v = std::strtod(text.c_str(), &e);
-      COADAPT_CHECK(e && *e == '\0' && errno != ERANGE, path_, ":", tok.line,
+      COADAPT_CHECK(e == text.c_str() + text.size() && errno != ERANGE, path_, ":", tok.line,
                     ": expected a number (", what, "), found '", text, "'");
       COADAPT_CHECK(std::isfinite(v), path_, ":", tok.line, ": ", what, " is not finite ('", text,
                     "')");

@@ -451,6 +451,13 @@ TEST(TetMesh, HardInputsCompleteValid) {
   EXPECT_GE(torus.report.quality.mean_ratio_mean, 0.75);
 }
 
+TEST(TetMesh, FlatTetrahedraNearASmallFeatureDoNotCascade) {
+  // Found by fuzz_surface: a twisted prism whose flat tetrahedra, split by
+  // their circumcentres, made flatter ones without end at h = 0.6.
+  const Surface s = read_surface(std::string(COADAPT_TESTS_DIR) + "/data/flat-cascade.off");
+  mesh_and_validate(s, sized(0.6), "flat-cascade");
+}
+
 TEST(TetMesh, DeterministicAndRecoveryOnlyMode) {
   const Surface s = test::sphere_surface({0, 0, 0}, 1, 2);
   const VolumeMesh a = tetmesh(s, sized(0.2)), b = tetmesh(s, sized(0.2));
