@@ -24,15 +24,54 @@ double quality(const Delaunay3& dt, const std::array<int, 4>& v) {
   return min_dihedral_sine(dt.point(v[0]), dt.point(v[1]), dt.point(v[2]), dt.point(v[3]));
 }
 
-/// The tetrahedra around edge (a, b) (from the star of a).
-void edge_ring(const Delaunay3& dt, int a, int b, std::vector<int>& ring) {
-  static thread_local std::vector<int> star;
-  dt.vertex_star(a, star);
+/// The tetrahedra around edge (a, b): rotation through the faces that
+/// hold the edge, from a tetrahedron containing it (any, found from the
+/// star of a when `start` does not hold it). Empty when the ring is open.
+void edge_ring(const Delaunay3& dt, int a, int b, std::vector<int>& ring, int start = -1) {
   ring.clear();
-  for (const int t : star) {
+  auto holds = [&](int t) {
     const auto& v = dt.tet(t).v;
-    if (v[0] == b || v[1] == b || v[2] == b || v[3] == b) ring.push_back(t);
+    return (v[0] == a || v[1] == a || v[2] == a || v[3] == a) &&
+           (v[0] == b || v[1] == b || v[2] == b || v[3] == b);
+  };
+  if (start < 0 || !dt.alive(start) || !holds(start)) {
+    static thread_local std::vector<int> star;
+    dt.vertex_star(a, star);
+    start = -1;
+    for (const int t : star)
+      if (holds(t)) {
+        start = t;
+        break;
+      }
+    if (start < 0) return;
   }
+  // x, y: the other two vertices of the current tetrahedron; cross the
+  // face opposite x (it holds a, b, y).
+  int x = -1, y = -1;
+  for (const int v : dt.tet(start).v)
+    if (v != a && v != b) (x < 0 ? x : y) = v;
+  int cur = start;
+  ring.push_back(start);
+  for (int steps = 0; steps < 128; ++steps) {
+    const auto& v = dt.tet(cur).v;
+    int ix = 0;
+    while (v[ix] != x) ++ix;
+    const int n = dt.tet(cur).n[ix];
+    if (n < 0) {
+      ring.clear();
+      return;
+    }
+    const int u = n >> 2;
+    if (u == start) return;
+    ring.push_back(u);
+    int z = -1;
+    for (const int w : dt.tet(u).v)
+      if (w != a && w != b && w != y) z = w;
+    x = y;
+    y = z;
+    cur = u;
+  }
+  ring.clear();  // not closed within 128 steps: leave it
 }
 
 /// May the edge (a, b) with this ring be removed? Same tag, not a segment,
@@ -133,9 +172,9 @@ bool flip23(Delaunay3& dt, int t, int face, const SliverGuards& g, bool force) {
   return apply_if_better(dt, {t, u}, fresh, force);
 }
 
-bool flip32(Delaunay3& dt, int a, int b, const SliverGuards& g, bool force) {
+bool flip32(Delaunay3& dt, int a, int b, const SliverGuards& g, bool force, int start) {
   static thread_local std::vector<int> ring;
-  edge_ring(dt, a, b, ring);
+  edge_ring(dt, a, b, ring, start);
   if (ring.size() != 3 || !removable(dt, a, b, ring, g)) return false;
   std::vector<int> others;
   for (const int t : ring)
@@ -152,9 +191,9 @@ bool flip32(Delaunay3& dt, int a, int b, const SliverGuards& g, bool force) {
   return apply_if_better(dt, ring, fresh, force);
 }
 
-bool flip44(Delaunay3& dt, int a, int b, const SliverGuards& g, bool force) {
+bool flip44(Delaunay3& dt, int a, int b, const SliverGuards& g, bool force, int start) {
   static thread_local std::vector<int> ring;
-  edge_ring(dt, a, b, ring);
+  edge_ring(dt, a, b, ring, start);
   if (ring.size() != 4 || !removable(dt, a, b, ring, g)) return false;
   // The ring's four other vertices in cyclic order: consecutive ones share
   // a tetrahedron.
@@ -190,7 +229,6 @@ bool flip44(Delaunay3& dt, int a, int b, const SliverGuards& g, bool force) {
         {p, q, r1, a}, {p, q, r1, b}, {p, q, r2, a}, {p, q, r2, b}};
     applied = apply_if_better(dt, ring, fresh, force);
     if (applied) return true;
-    edge_ring(dt, a, b, ring);  // unchanged: recompute for the second try
   }
   return false;
 }
@@ -376,9 +414,11 @@ SliverStats remove_slivers(Delaunay3& dt, const SliverGuards& g, double target_d
     for (int t = 0; t < static_cast<int>(dt.tets().size()); ++t)
       if (dt.alive(t) && dt.tag(t) > 0 && quality(dt, dt.tet(t).v) < target)
         bad.emplace_back(t, dt.tet(t).v);
-    // Stop when a pass no longer lowers the count: the rest are beyond
-    // these operations, and trying them again costs without end.
-    if (bad.empty() || bad.size() >= previous_bad) break;
+    // Stop when a pass lowers the count by less than 2 %: the rest are
+    // beyond these operations, and trying them again costs without end.
+    if (bad.empty() || (previous_bad != ~std::size_t{0} &&
+                        static_cast<double>(bad.size()) > 0.98 * static_cast<double>(previous_bad)))
+      break;
     previous_bad = bad.size();
     ++st.passes;
     int changed = 0;
@@ -388,8 +428,8 @@ SliverStats remove_slivers(Delaunay3& dt, const SliverGuards& g, double target_d
       for (int i = 0; i < 4 && !done; ++i) done = flip23(dt, t, i, g) && ++st.flips23;
       for (int i = 0; i < 4 && !done; ++i)
         for (int j = i + 1; j < 4 && !done; ++j) {
-          done = flip32(dt, verts[i], verts[j], g) && ++st.flips32;
-          if (!done) done = flip44(dt, verts[i], verts[j], g) && ++st.flips44;
+          done = flip32(dt, verts[i], verts[j], g, false, t) && ++st.flips32;
+          if (!done) done = flip44(dt, verts[i], verts[j], g, false, t) && ++st.flips44;
         }
       for (int i = 0; i < 4 && !done; ++i)
         if (g.movable(verts[i])) done = move_vertex(dt, verts[i]) && ++st.moves;

@@ -39,8 +39,9 @@ SliverStats remove_slivers(Delaunay3& dt, const SliverGuards& guards, double tar
 /// it was valid, improved the minimum quality and was applied; `force`
 /// applies any valid one.
 bool flip23(Delaunay3& dt, int t, int face, const SliverGuards& g, bool force = false);
-bool flip32(Delaunay3& dt, int a, int b, const SliverGuards& g, bool force = false);
-bool flip44(Delaunay3& dt, int a, int b, const SliverGuards& g, bool force = false);
+/// `start`: a tetrahedron holding the edge (a, b), if known.
+bool flip32(Delaunay3& dt, int a, int b, const SliverGuards& g, bool force = false, int start = -1);
+bool flip44(Delaunay3& dt, int a, int b, const SliverGuards& g, bool force = false, int start = -1);
 /// Inserts an interior point near tetrahedron t (its centroid, or a
 /// surface face's centroid moved inwards) in a cavity that never crosses
 /// the surface and is star-shaped, when that raises the local minimum.

@@ -20,6 +20,7 @@
 #include <memory>
 #include <numeric>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "coadapt/common/error.hpp"
 #include "tet_delaunay.hpp"
@@ -973,8 +974,18 @@ VolumeMesh Mesher::run(TetMeshReport& rep) {
   rep.cvdt_iterations = o_.cvdt_iterations;
   if (o_.cvdt_iterations > 0) phase(rep, "cvdt", t);
   if (o_.refine) {
+    // The surface is final from here on: its faces in a plain set (one
+    // lookup each, no check against the facet triangulations).
+    std::unordered_set<FKey, FKeyHash> surface;
+    const std::vector<std::pair<FKey, int>> all(subfacets_.begin(), subfacets_.end());
+    for (const auto& [k, f] : all)
+      if (subfacet(k) == f) surface.insert(k);
     detail::SliverGuards g;
-    g.constraint_face = [this](int tt, int i) { return is_constraint_face(tt, i); };
+    g.constraint_face = [this, &surface](int tt, int i) {
+      const auto& v = dt_.tet(tt).v;
+      const int a = v[kTetFace[i][0]], b = v[kTetFace[i][1]], c = v[kTetFace[i][2]];
+      return on_surface(a) && on_surface(b) && on_surface(c) && surface.count(fkey(a, b, c)) > 0;
+    };
     g.segment = [this](int a, int b) { return on_surface(a) && on_surface(b) && is_segment(a, b); };
     g.movable = [this](int v) { return kind_[v] == 0; };
     g.added = [this](int v) {

@@ -27,8 +27,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     double feature = 1e300;
     for (std::size_t i = 0; i < s.points.size(); ++i)
       for (std::size_t j = i + 1; j < s.points.size(); ++j) {
-        const double d = std::hypot(s.points[i][0] - s.points[j][0], s.points[i][1] - s.points[j][1],
-                                    s.points[i][2] - s.points[j][2]);
+        const double d =
+            std::hypot(s.points[i][0] - s.points[j][0], s.points[i][1] - s.points[j][1],
+                       s.points[i][2] - s.points[j][2]);
         feature = std::min(feature, d);
       }
     if (!(feature >= 1e-2 * extent)) return;
