@@ -414,9 +414,10 @@ SliverStats remove_slivers(Delaunay3& dt, const SliverGuards& g, double target_d
     for (int t = 0; t < static_cast<int>(dt.tets().size()); ++t)
       if (dt.alive(t) && dt.tag(t) > 0 && quality(dt, dt.tet(t).v) < target)
         bad.emplace_back(t, dt.tet(t).v);
-    // Stop when a pass lowers the count by less than 2 %: the rest are
-    // beyond these operations, and trying them again costs without end.
-    if (bad.empty() || (previous_bad != ~std::size_t{0} &&
+    // Where there are many, stop when a pass lowers the count by less
+    // than 2 %: the rest are beyond these operations, and trying them
+    // again costs without end.
+    if (bad.empty() || (previous_bad != ~std::size_t{0} && previous_bad > 500 &&
                         static_cast<double>(bad.size()) > 0.98 * static_cast<double>(previous_bad)))
       break;
     previous_bad = bad.size();
