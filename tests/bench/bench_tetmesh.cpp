@@ -13,6 +13,7 @@
 // - growth of the quality meshing with the size.
 //
 //   bench_tetmesh [--points N,N,...] [--sizes h,h,...] [--coadapt PATH] [--quick] [--no-peers]
+//                 [--growth h,h,...]   (the sphere at each size, coadapt alone: time, RSS)
 #include <CGAL/Delaunay_triangulation_3.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
@@ -188,12 +189,43 @@ void quality(const std::vector<Case>& cases, const std::string& coadapt, const f
   }
 }
 
+void growth(const std::vector<double>& sizes, const std::string& coadapt, const fs::path& dir) {
+  std::printf("\n## Growth: `coadapt tetmesh` on the unit sphere from 10^4 to 10^7 tetrahedra\n\n");
+  std::printf("| h | s | tets | tets/s | peak RSS MB | dihedral min | mean ratio mean |\n");
+  std::printf("|---|---|---|---|---|---|---|\n");
+  const fs::path off = dir / "growth-sphere.off";
+  write_surface(test::sphere_surface({0, 0, 0}, 1, 3), off.string());
+  for (const double h : sizes) {
+    const fs::path out = dir / "growth.mesh", json = dir / "growth.json";
+    // GNU time reports the peak resident set (Debian package `time`).
+    const bool timed = fs::exists("/usr/bin/time");
+    std::ostringstream cmd;
+    cmd << (timed ? "/usr/bin/time -f %M " : "") << coadapt << " tetmesh " << off << " --out "
+        << out << " --json " << json << " --quiet --size-expr " << h;
+    std::string text;
+    const double s = run(cmd.str(), &text);
+    if (s < 0) {
+      std::printf("| %g | failed | | | | | |\n", h);
+      continue;
+    }
+    const double rss_kb = timed && text.size() > 1
+                              ? std::atof(text.c_str() + (text.rfind('\n', text.size() - 2) + 1))
+                              : -1024;
+    const VolumeMesh m = read_volume_mesh(out.string());
+    const auto q = tet_quality(m);
+    std::printf("| %g | %.2f | %d | %.0f | %.0f | %.1f | %.3f |\n", h, s, m.n_tetrahedra(),
+                m.n_tetrahedra() / s, rss_kb / 1024, q.dihedral_min, q.mean_ratio_mean);
+    std::fflush(stdout);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::vector<double> points = {1e5, 1e6}, sizes = {0.1, 0.05, 0.025};
   std::string coadapt = COADAPT_BINARY;
   bool quick = false, peers = true;
+  std::vector<double> growth_sizes;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--points" && i + 1 < argc)
@@ -206,10 +238,12 @@ int main(int argc, char** argv) {
       quick = true;
     else if (a == "--no-peers")
       peers = false;
+    else if (a == "--growth" && i + 1 < argc)
+      growth_sizes = parse_list(argv[++i]);
     else {
       std::fprintf(stderr,
                    "usage: bench_tetmesh [--points N,...] [--sizes h,...] [--coadapt PATH] "
-                   "[--quick] [--no-peers]\n");
+                   "[--quick] [--no-peers] [--growth h,h,...]\n");
       return 1;
     }
   }
@@ -240,5 +274,6 @@ int main(int argc, char** argv) {
     for (const int n : {4, 8})
       cases.push_back({"chazelle-" + std::to_string(n), test::chazelle_surface(n), 0.1});
   quality(cases, coadapt, dir);
+  if (!growth_sizes.empty()) growth(growth_sizes, coadapt, dir);
   return 0;
 }
