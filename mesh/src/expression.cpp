@@ -97,6 +97,7 @@ struct Expression::Impl {
   mu::Parser parser;
   double x = 0, y = 0, z = 0;  // muParser reads the variables through these addresses
   bool constant = false;
+  bool three_d = false;
   double value = 0;
 
   std::string prefix() const { return key.rfind("--", 0) == 0 ? key : "Problem/" + key; }
@@ -119,7 +120,8 @@ Expression::Expression(const std::string& key, const std::string& text,
     auto& p = d.parser;
     p.DefineVar("x", &d.x);
     p.DefineVar("y", &d.y);
-    if (dimension == 3) p.DefineVar("z", &d.z);
+    d.three_d = dimension == 3;
+    if (d.three_d) p.DefineVar("z", &d.z);
     for (const auto& [name, value] : constants) p.DefineConst(name, value);
     p.DefineFun("if", mu_if, true);
     p.DefineFun("int", mu_int, true);
@@ -150,18 +152,7 @@ Expression::Expression(const std::string& key, const std::string& text,
 bool Expression::constant() const { return impl_->constant; }
 const std::string& Expression::text() const { return impl_->text; }
 
-double Expression::operator()(const Point2& p) const {
-  auto& d = *impl_;
-  if (d.constant) return d.value;
-  d.x = p[0];
-  d.y = p[1];
-  const double v = d.parser.Eval();
-  if (!std::isfinite(v))
-    throw InputError(detail::concat(d.prefix(), ": '", d.text, "' evaluates to ",
-                                    std::isnan(v) ? "NaN" : (v > 0 ? "+inf" : "-inf"), " at (",
-                                    p[0], ", ", p[1], ")"));
-  return v;
-}
+double Expression::operator()(const Point2& p) const { return at({p[0], p[1], 0.0}); }
 
 double Expression::at(const std::array<double, 3>& p) const {
   auto& d = *impl_;
@@ -170,10 +161,13 @@ double Expression::at(const std::array<double, 3>& p) const {
   d.y = p[1];
   d.z = p[2];
   const double v = d.parser.Eval();
-  if (!std::isfinite(v))
+  if (!std::isfinite(v)) {
+    // A 2D expression's point is named in two coordinates.
+    const std::string at = d.three_d ? detail::concat("(", p[0], ", ", p[1], ", ", p[2], ")")
+                                     : detail::concat("(", p[0], ", ", p[1], ")");
     throw InputError(detail::concat(d.prefix(), ": '", d.text, "' evaluates to ",
-                                    std::isnan(v) ? "NaN" : (v > 0 ? "+inf" : "-inf"), " at (",
-                                    p[0], ", ", p[1], ", ", p[2], ")"));
+                                    std::isnan(v) ? "NaN" : (v > 0 ? "+inf" : "-inf"), " at ", at));
+  }
   return v;
 }
 

@@ -104,6 +104,20 @@ inline int insphere(const Point3& pa, const Point3& pb, const Point3& pc, const 
 
 bool lex_less(const Point3* a, const Point3* b) { return *a < *b; }
 
+/// Indices of `points[first…]` in BRIO/Hilbert order (CGAL's spatial sort).
+std::vector<std::size_t> hilbert_order(const std::vector<Point3>& points, std::size_t first = 0) {
+  const std::size_t n = points.size() - first;
+  std::vector<K::Point_3> kp(n);
+  for (std::size_t i = 0; i < n; ++i) kp[i] = P(points[first + i]);
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  using Pmap = CGAL::Pointer_property_map<K::Point_3>::type;
+  using Traits = CGAL::Spatial_sort_traits_adapter_3<K, Pmap>;
+  CGAL::spatial_sort(order.begin(), order.end(), Traits(CGAL::make_property_map(kp)),
+                     CGAL::Hilbert_sort_middle_policy());
+  return order;
+}
+
 }  // namespace
 
 int orient_filtered(const Point3& a, const Point3& b, const Point3& c, const Point3& d) {
@@ -300,7 +314,6 @@ int Delaunay3::fill_cavity(int vp, const std::vector<int>& tets, const std::vect
     faces_[k] = {v[kTetFace[i][0]], v[kTetFace[i][1]], v[kTetFace[i][2]], tag_[t]};
     outside[k] = tets_[t].n[i];
   }
-  slots_.clear();
   for (const int t : tets) {
     tets_[t].v = {-1, -1, -1, -1};
     free_.push_back(t);
@@ -387,30 +400,14 @@ void Delaunay3::retriangulate() {
   const int n = n_vertices() - kSuper;
   // The vertices moved little since the last order was made (Lloyd steps):
   // it is kept while their number is the same.
-  if (static_cast<int>(order_.size()) != n) {
-    std::vector<K::Point_3> kp(n);
-    for (int i = 0; i < n; ++i) kp[i] = P(points_[kSuper + i]);
-    order_.resize(n);
-    std::iota(order_.begin(), order_.end(), 0);
-    using Pmap = CGAL::Pointer_property_map<K::Point_3>::type;
-    using Traits = CGAL::Spatial_sort_traits_adapter_3<K, Pmap>;
-    CGAL::spatial_sort(order_.begin(), order_.end(), Traits(CGAL::make_property_map(kp)),
-                       CGAL::Hilbert_sort_middle_policy());
-  }
+  if (static_cast<int>(order_.size()) != n) order_ = hilbert_order(points_, kSuper);
   int hint = 0;
   for (const std::size_t i : order_) insert_existing(kSuper + static_cast<int>(i), hint);
 }
 
 std::vector<int> Delaunay3::insert_all(const std::vector<Point3>& points) {
   const std::size_t n = points.size();
-  std::vector<K::Point_3> kp(n);
-  for (std::size_t i = 0; i < n; ++i) kp[i] = P(points[i]);
-  std::vector<std::size_t> order(n);
-  std::iota(order.begin(), order.end(), 0);
-  using Pmap = CGAL::Pointer_property_map<K::Point_3>::type;
-  using Traits = CGAL::Spatial_sort_traits_adapter_3<K, Pmap>;
-  CGAL::spatial_sort(order.begin(), order.end(), Traits(CGAL::make_property_map(kp)),
-                     CGAL::Hilbert_sort_middle_policy());
+  const std::vector<std::size_t> order = hilbert_order(points);
   points_.reserve(points_.size() + n);
   vertex_tet_.reserve(points_.size() + n);
   local_.reserve(points_.size() + n);

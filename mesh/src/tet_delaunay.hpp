@@ -151,7 +151,7 @@ class Delaunay3 {
   // the new tetrahedra's faces through p by local edge.
   std::vector<int> local_, locals_, edge_table_;
   std::vector<std::size_t> order_;  // insertion order of retriangulate()
-  std::vector<int> slots_, outside_;
+  std::vector<int> outside_;
   std::vector<std::array<int, 4>> faces_;
 };
 

@@ -841,7 +841,6 @@ double Mesher::lloyd_step() {
       }
     }
   }
-  int moved = 0;
   for (int v = Delaunay3::kSuper; v < nv; ++v) {
     if (kind_[v] != 0 || !(mass[v] > 0)) continue;
     const Point3 c{moment[v][0] / mass[v], moment[v][1] / mass[v], moment[v][2] / mass[v]};
@@ -851,10 +850,7 @@ double Mesher::lloyd_step() {
     const int t = dt_.locate(c, t0);
     if (dt_.tag(t) != dt_.tag(t0)) continue;
     dt_.points()[v] = c;
-    ++moved;
   }
-  (void)moved;
-  std::vector<int> tags;
   dt_.retriangulate();
   for (const auto& [k, fs] : segs_) seg_queue_.push_back(k);
   for (const auto& [k, f] : subfacets_) face_queue_.emplace_back(f, k);

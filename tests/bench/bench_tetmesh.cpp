@@ -261,15 +261,7 @@ int main(int argc, char** argv) {
     cases.push_back({name, test::sphere_surface({0, 0, 0}, 1, 3), h});
   }
   cases.push_back({"torus", test::torus_surface(1, 0.3, 64, 24), quick ? 0.15 : 0.05});
-  {
-    Surface inc = test::box_surface({0, 0, 0}, {1, 1, 1}, 2);
-    for (int i = 0; i < 2; ++i)
-      for (int j = 0; j < 2; ++j)
-        for (int k = 0; k < 2; ++k)
-          test::append(inc, test::sphere_surface({0.25 + 0.5 * i, 0.25 + 0.5 * j, 0.25 + 0.5 * k},
-                                                 0.15, 2, 7));
-    cases.push_back({"cube-8-inclusions", inc, quick ? 0.15 : 0.04});
-  }
+  cases.push_back({"cube-8-inclusions", test::cube_with_inclusions(), quick ? 0.15 : 0.04});
   if (!quick)
     for (const int n : {4, 8})
       cases.push_back({"chazelle-" + std::to_string(n), test::chazelle_surface(n), 0.1});

@@ -34,8 +34,6 @@ fs::path scratch(const std::string& name) {
   return d / name;
 }
 
-double volume_of(const VolumeMesh& m) { return m.volume(); }
-
 TEST(TetPredicates, FilteredSignsEqualCgalsOnRandomAndNearDegenerateInput) {
   std::mt19937_64 g(7);
   std::uniform_real_distribution<double> u(-1, 1);
@@ -93,7 +91,7 @@ TEST(TetDelaunay, CoSphericalGridTerminatesAndTilesTheCube) {
   const VolumeMesh m = delaunay_tetrahedralization(pts);
   EXPECT_EQ(m.n_vertices(), n * n * n);
   ASSERT_TRUE(m.check().ok) << m.check().message;
-  EXPECT_NEAR(volume_of(m), 1.0, 1e-12);
+  EXPECT_NEAR(m.volume(), 1.0, 1e-12);
 }
 
 TEST(TetDelaunay, StarShapeCorrectionRemovesTheTetrahedraThatHidePoint) {
@@ -148,8 +146,12 @@ detail::SliverGuards no_guards() {
   return g;
 }
 
-/// The real tetrahedra of a kernel as a mesh, with the hull's volume.
-double hull_volume(const detail::Delaunay3& dt) { return dt.to_volume_mesh().volume(); }
+/// Tags the real tetrahedra 1 and those of the super-tetrahedron 0, as the
+/// mesher's regions would.
+void tag_real_tets(detail::Delaunay3& dt) {
+  for (int t = 0; t < static_cast<int>(dt.tets().size()); ++t)
+    if (dt.alive(t)) dt.set_tag(t, dt.has_super_vertex(t) ? 0 : 1);
+}
 
 TEST(TetFlips, TwoThreeAndThreeTwoAreInversesAndKeepTheVolume) {
   detail::Delaunay3 dt({-1, -1, -1}, {1, 1, 2});
@@ -157,9 +159,8 @@ TEST(TetFlips, TwoThreeAndThreeTwoAreInversesAndKeepTheVolume) {
   for (const Point3& p :
        std::vector<Point3>{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0.3, 0.3, 1}, {0.3, 0.3, -1}})
     dt.insert(p);
-  for (int t = 0; t < static_cast<int>(dt.tets().size()); ++t)
-    if (dt.alive(t)) dt.set_tag(t, dt.has_super_vertex(t) ? 0 : 1);
-  const double v0 = hull_volume(dt);
+  tag_real_tets(dt);
+  const double v0 = dt.to_volume_mesh().volume();
   const auto g = no_guards();
   // Find the face shared by the two real tetrahedra.
   int flipped = 0;
@@ -185,8 +186,7 @@ TEST(TetFlips, FourFourTurnsTheOctahedronsDiagonal) {
   for (const Point3& p :
        std::vector<Point3>{{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}})
     dt.insert(p);
-  for (int t = 0; t < static_cast<int>(dt.tets().size()); ++t)
-    if (dt.alive(t)) dt.set_tag(t, dt.has_super_vertex(t) ? 0 : 1);
+  tag_real_tets(dt);
   VolumeMesh m = dt.to_volume_mesh();
   ASSERT_EQ(m.n_tetrahedra(), 4);
   // The diagonal the four tetrahedra share.
@@ -216,8 +216,7 @@ TEST(TetFlips, AFlipThatWouldInvertIsRefused) {
   for (const Point3& p :
        std::vector<Point3>{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1.5, 1.5, 1}, {1.5, 1.5, -1}})
     dt.insert(p);
-  for (int t = 0; t < static_cast<int>(dt.tets().size()); ++t)
-    if (dt.alive(t)) dt.set_tag(t, dt.has_super_vertex(t) ? 0 : 1);
+  tag_real_tets(dt);
   const auto g = no_guards();
   const int before = dt.to_volume_mesh().n_tetrahedra();
   int tried = 0;
@@ -340,8 +339,8 @@ TEST(TetMesh, SphereAndCubeMeetTheQualityTargets) {
   for (const auto& [name, s] : std::vector<std::pair<std::string, Surface>>{
            {"sphere", test::sphere_surface({0, 0, 0}, 1, 3)},
            {"cube-grid", test::box_surface({0, 0, 0}, {1, 1, 1}, 8)}}) {
-    // Small meshes are mostly boundary layer: 8 Lloyd iterations (the
-    // default 4 reach 0.86 at 10^5 tetrahedra and more, 0.84 here).
+    // Small meshes are mostly boundary layer, where Lloyd converges more
+    // slowly than inside: 8 iterations instead of the default 4.
     TetMeshOptions o = sized(0.08);
     o.cvdt_iterations = 8;
     const auto r = mesh_and_validate(s, o, name);
@@ -428,13 +427,7 @@ TEST(TetMesh, RegionsFromNestingSeedsAndHoles) {
 }
 
 TEST(TetMesh, CubeWithEightInclusionsHasNineRegions) {
-  Surface inc = test::box_surface({0, 0, 0}, {1, 1, 1}, 2);
-  for (int i = 0; i < 2; ++i)
-    for (int j = 0; j < 2; ++j)
-      for (int k = 0; k < 2; ++k)
-        test::append(inc, test::sphere_surface({0.25 + 0.5 * i, 0.25 + 0.5 * j, 0.25 + 0.5 * k},
-                                               0.15, 2, 7));
-  const auto r = mesh_and_validate(inc, sized(0.08), "inclusions");
+  const auto r = mesh_and_validate(test::cube_with_inclusions(), sized(0.08), "inclusions");
   EXPECT_EQ(r.report.regions, 9);
   EXPECT_GT(r.report.quality.dihedral_min, 5);
 }

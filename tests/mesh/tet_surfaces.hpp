@@ -61,8 +61,22 @@ inline Surface box_surface(Point3 lo, Point3 hi, int n) {
   return s;
 }
 
+/// Forward: the icosphere below.
+inline Surface sphere_surface(Point3 c, double r, int level, int ref = 1);
+
+/// The seed paper's composite material: the unit cube (faces split 2 × 2)
+/// with eight spherical inclusions of radius 0.15 (reference 7): 9 regions.
+inline Surface cube_with_inclusions() {
+  Surface s = box_surface({0, 0, 0}, {1, 1, 1}, 2);
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j)
+      for (int k = 0; k < 2; ++k)
+        append(s, sphere_surface({0.25 + 0.5 * i, 0.25 + 0.5 * j, 0.25 + 0.5 * k}, 0.15, 2, 7));
+  return s;
+}
+
 /// An icosphere: the icosahedron subdivided `level` times, on the sphere.
-inline Surface sphere_surface(Point3 c, double r, int level, int ref = 1) {
+inline Surface sphere_surface(Point3 c, double r, int level, int ref) {
   const double t = (1 + std::sqrt(5.0)) / 2;
   std::vector<Point3> p = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0},
                            {0, -1, t}, {0, 1, t}, {0, -1, -t}, {0, 1, -t},
