@@ -117,8 +117,16 @@ void kernel(const std::vector<double>& sizes, const fs::path& dir) {
       tg_process = run("tetgen -NEFV " + node.string(), &out);
       tg_kernel = tetgen_number(out, "Delaunay seconds:");
     }
-    std::printf("| %d | %d | %.3f | %.3f | %.3f | %.3f | %.0f | %.2f | %.2f |\n", n, ntets, ours,
-                cgal_s, tg_kernel, tg_process, ntets / ours, cgal_s / ours, tg_kernel / ours);
+    // Without TetGen its columns say so instead of printing the −1 of a missing run.
+    auto fig = [](double v, const char* fmt) {
+      char b[32];
+      if (v < 0) return std::string("n/a");
+      std::snprintf(b, sizeof b, fmt, v);
+      return std::string(b);
+    };
+    std::printf("| %d | %d | %.3f | %.3f | %s | %s | %.0f | %.2f | %s |\n", n, ntets, ours, cgal_s,
+                fig(tg_kernel, "%.3f").c_str(), fig(tg_process, "%.3f").c_str(), ntets / ours,
+                cgal_s / ours, fig(tg_kernel < 0 ? -1 : tg_kernel / ours, "%.2f").c_str());
     std::fflush(stdout);
   }
 }
