@@ -103,6 +103,7 @@ int run_tetmesh(const TetMeshArgs& a) {
                 {"facets", r.facets}};
   j["recovery"] = a.recovery;
   j["steiner_points"] = {{"surface", r.steiner_surface}, {"interior", r.steiner_interior}};
+  if (r.steiner_conforming > 0) j["steiner_points"]["moved_off_surface"] = r.steiner_conforming;
   j["vertices"] = r.vertices;
   j["tetrahedra"] = r.tetrahedra;
   j["boundary_triangles"] = r.boundary_triangles;

@@ -22,6 +22,7 @@ add_library(coadapt_mesh
   src/surface.cpp
   src/tet_delaunay.cpp
   src/tet_optimize.cpp
+  src/tet_constrained.cpp
   src/tet_quality.cpp
   src/tetmesh.cpp
   src/triangulate.cpp

@@ -423,8 +423,35 @@ std::vector<int> Delaunay3::insert_all(const std::vector<Point3>& points) {
   return ids;
 }
 
+std::vector<int> Delaunay3::insert_vertices(const std::vector<int>& ids) {
+  vertex_tet_.resize(points_.size(), -1);
+  local_.resize(points_.size(), -1);
+  if (ids.empty()) return {};
+  std::vector<Point3> pts;
+  pts.reserve(ids.size());
+  for (const int v : ids) pts.push_back(points_[v]);
+  std::vector<int> failed;
+  static thread_local std::vector<int> cav, bnd;
+  int hint = last_;
+  for (const std::size_t i : hilbert_order(pts)) {
+    const int v = ids[i];
+    const Point3 p = points_[v];
+    const int t = locate(p, hint);
+    bool dup = false;
+    for (const int w : tets_[t].v) dup |= points_[w] == p;
+    if (dup || !cavity(p, t, cav, bnd)) {
+      failed.push_back(v);
+      vertex_tet_[v] = -1;
+      continue;
+    }
+    hint = fill_cavity(v, cav, bnd);
+  }
+  return failed;
+}
+
 std::vector<int> Delaunay3::replace_tets(const std::vector<int>& old,
-                                         const std::vector<std::array<int, 4>>& fresh) {
+                                         const std::vector<std::array<int, 4>>& fresh,
+                                         const std::vector<int>* tags) {
   auto key = [](int a, int b, int c) {
     if (a > b) std::swap(a, b);
     if (b > c) std::swap(b, c);
@@ -443,16 +470,18 @@ std::vector<int> Delaunay3::replace_tets(const std::vector<int>& old,
     }
   }
   for (const int t : old) {
+    for (const int v : tets_[t].v) vertex_tet_[v] = -1;  // set again below unless removed
     tets_[t].v = {-1, -1, -1, -1};
     free_.push_back(t);
   }
   std::vector<int> ids;
   std::vector<std::pair<std::array<int, 3>, int>> inner;
-  for (const auto& q : fresh) {
+  for (std::size_t f = 0; f < fresh.size(); ++f) {
+    const auto& q = fresh[f];
     const int t = new_tet();
     ids.push_back(t);
     tets_[t].v = q;
-    tag_[t] = tag;
+    tag_[t] = tags ? (*tags)[f] : tag;
     for (int i = 0; i < 4; ++i) {
       const auto k = key(q[kTetFace[i][0]], q[kTetFace[i][1]], q[kTetFace[i][2]]);
       tets_[t].n[i] = -1;

@@ -117,9 +117,18 @@ class Delaunay3 {
   /// positively oriented `fresh` ones covering the same region: faces are
   /// matched by their vertices, the region's outer faces keep their
   /// neighbours. The caller has checked that `fresh` tiles the region
-  /// (a flip). Returns the new tetrahedra's ids.
+  /// (a flip). `tags`, when given, are the new tetrahedra's tags (the
+  /// region may then span several). Returns the new tetrahedra's ids.
   std::vector<int> replace_tets(const std::vector<int>& old,
-                                const std::vector<std::array<int, 4>>& fresh);
+                                const std::vector<std::array<int, 4>>& fresh,
+                                const std::vector<int>* tags = nullptr);
+
+  /// Inserts vertices that already have points (ids into points()) but no
+  /// tetrahedra, in Hilbert order, each into its cavity (blocked faces
+  /// respected). Returns the ids that could not be inserted (on a blocked
+  /// face, or at an existing vertex's point); they stay without
+  /// tetrahedra.
+  std::vector<int> insert_vertices(const std::vector<int>& ids);
 
   /// A tag per tetrahedron (the mesher's region): new tetrahedra take the
   /// tag of the cavity tetrahedron whose face they are built on.

@@ -80,7 +80,7 @@ bool removable(const Delaunay3& dt, int a, int b, const std::vector<int>& ring,
                const SliverGuards& g) {
   if (g.segment(a, b)) return false;
   const int tag = dt.tag(ring[0]);
-  if (tag <= 0) return false;
+  if (tag <= 0 && !g.outside_too) return false;
   for (const int t : ring) {
     if (dt.tag(t) != tag) return false;
     const auto& v = dt.tet(t).v;
@@ -157,7 +157,8 @@ bool flip23(Delaunay3& dt, int t, int face, const SliverGuards& g, bool force) {
   const int n = dt.tet(t).n[face];
   if (n < 0) return false;
   const int u = n >> 2, j = n & 3;
-  if (dt.tag(t) <= 0 || dt.tag(u) != dt.tag(t) || g.constraint_face(t, face)) return false;
+  if ((dt.tag(t) <= 0 && !g.outside_too) || dt.tag(u) != dt.tag(t) || g.constraint_face(t, face))
+    return false;
   const auto& v = dt.tet(t).v;
   const int a = v[kTetFace[face][0]], b = v[kTetFace[face][1]], c = v[kTetFace[face][2]];
   const int d = v[face], e = dt.tet(u).v[j];

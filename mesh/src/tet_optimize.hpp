@@ -24,6 +24,9 @@ struct SliverGuards {
   std::function<bool(int v)> movable;
   /// Told of each vertex the sliver removal adds (an interior point).
   std::function<void(int v)> added;
+  /// The flips also work outside the meshed regions (tag 0), as the
+  /// constrained recovery needs there.
+  bool outside_too = false;
 };
 
 struct SliverStats {

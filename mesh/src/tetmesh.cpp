@@ -6,209 +6,11 @@
 // recovered again by points on it, as in Delaunay refinement. The surface is
 // a set of planar facets, each with its own 2D constrained Delaunay
 // triangulation (CGAL) that says which faces ought to exist.
-#include "coadapt/mesh/tetmesh.hpp"
-
-#include <CGAL/Constrained_Delaunay_triangulation_2.h>
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-#include <CGAL/Projection_traits_3.h>
-#include <CGAL/Triangulation_face_base_with_info_2.h>
-#include <CGAL/Triangulation_vertex_base_with_info_2.h>
-
-#include <chrono>
-#include <cmath>
-#include <deque>
-#include <memory>
-#include <numeric>
-#include <unordered_map>
-#include <unordered_set>
-
-#include "coadapt/common/error.hpp"
-#include "tet_delaunay.hpp"
-#include "tet_optimize.hpp"
+#include "tet_mesher.hpp"
 
 namespace coadapt {
 
-namespace {
-
-using K = CGAL::Exact_predicates_inexact_constructions_kernel;
-using Proj = CGAL::Projection_traits_3<K>;
-struct FaceInfo {
-  bool in = false;  ///< inside the facet
-};
-using Vb = CGAL::Triangulation_vertex_base_with_info_2<int, Proj>;
-using Fbi = CGAL::Triangulation_face_base_with_info_2<FaceInfo, Proj>;
-using Fb = CGAL::Constrained_triangulation_face_base_2<Proj, Fbi>;
-using Tds = CGAL::Triangulation_data_structure_2<Vb, Fb>;
-using CDT = CGAL::Constrained_Delaunay_triangulation_2<
-    Proj, Tds, CGAL::No_constraint_intersection_requiring_constructions_tag>;
-
-using detail::Delaunay3;
-
-/// Tetrahedra with a dihedral angle below this (or above 180° minus it)
-/// are worked on by the sliver removal.
-constexpr double kSliverDegrees = 18;
-/// sin 5°: the refinement splits flatter tetrahedra by their circumcentre.
-constexpr double kFlatSine = 0.0872;
-/// The radius–edge and flatness rules split tetrahedra whose shortest edge
-/// is at least this fraction of the size: finer, near small input features,
-/// they would cascade.
-constexpr double kSkinnyEdge = 0.1;
-/// Surface splits one tetrahedron's circumcentre may cause before the
-/// refinement leaves that tetrahedron alone.
-constexpr int kMaxSurfaceSplits = 4;
-using detail::kTetFace;
-
-inline K::Point_3 P(const Point3& p) { return K::Point_3(p[0], p[1], p[2]); }
-inline Point3 Q(const K::Point_3& p) { return {p.x(), p.y(), p.z()}; }
-inline Point3 sub(const Point3& a, const Point3& b) {
-  return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
-}
-inline double dot(const Point3& a, const Point3& b) {
-  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-inline double dist2(const Point3& a, const Point3& b) {
-  const Point3 d = sub(a, b);
-  return dot(d, d);
-}
-
-inline std::uint64_t ekey(int a, int b) {
-  if (a > b) std::swap(a, b);
-  return (static_cast<std::uint64_t>(a) << 32) | static_cast<std::uint32_t>(b);
-}
-
-struct FKey {
-  int a, b, c;
-  bool operator==(const FKey& o) const { return a == o.a && b == o.b && c == o.c; }
-};
-struct FKeyHash {
-  std::size_t operator()(const FKey& k) const {
-    std::uint64_t h = static_cast<std::uint64_t>(k.a) * 0x9E3779B97F4A7C15ull;
-    h ^= static_cast<std::uint64_t>(k.b) * 0xC2B2AE3D27D4EB4Full + (h << 6) + (h >> 2);
-    h ^= static_cast<std::uint64_t>(k.c) * 0x165667B19E3779F9ull + (h << 6) + (h >> 2);
-    return static_cast<std::size_t>(h);
-  }
-};
-inline FKey fkey(int a, int b, int c) {
-  if (a > b) std::swap(a, b);
-  if (b > c) std::swap(b, c);
-  if (a > b) std::swap(a, b);
-  return {a, b, c};
-}
-
-inline double triple(const Point3& a, const Point3& b, const Point3& c) {
-  return a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) +
-         a[2] * (b[0] * c[1] - b[1] * c[0]);
-}
-inline Point3 cross3(const Point3& a, const Point3& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-
-/// Circumcentres in floating point (the CVDT's centroids need no exact
-/// construction).
-Point3 tet_circumcentre(const Point3& p0, const Point3& p1, const Point3& p2, const Point3& p3) {
-  const Point3 a = sub(p1, p0), b = sub(p2, p0), c = sub(p3, p0);
-  const Point3 bc = cross3(b, c), ca = cross3(c, a), ab = cross3(a, b);
-  const double aa = dot(a, a), bb = dot(b, b), cc = dot(c, c);
-  const double d = 2 * dot(a, bc);
-  return {p0[0] + (aa * bc[0] + bb * ca[0] + cc * ab[0]) / d,
-          p0[1] + (aa * bc[1] + bb * ca[1] + cc * ab[1]) / d,
-          p0[2] + (aa * bc[2] + bb * ca[2] + cc * ab[2]) / d};
-}
-Point3 triangle_circumcentre(const Point3& p0, const Point3& p1, const Point3& p2) {
-  const Point3 a = sub(p1, p0), b = sub(p2, p0);
-  const Point3 n = cross3(a, b);
-  const double d = 2 * dot(n, n);
-  const Point3 u = cross3(n, a), w = cross3(b, n);
-  const double aa = dot(a, a), bb = dot(b, b);
-  // c − p0 = (|b|² (n × a) + |a|² (b × n)) / (2 |n|²)
-  return {p0[0] + (bb * u[0] + aa * w[0]) / d, p0[1] + (bb * u[1] + aa * w[1]) / d,
-          p0[2] + (bb * u[2] + aa * w[2]) / d};
-}
-
-/// Circumcentre and squared circumradius of a tetrahedron.
-std::pair<Point3, double> circumsphere(const Point3& p0, const Point3& p1, const Point3& p2,
-                                       const Point3& p3) {
-  const Point3 c = Q(CGAL::circumcenter(P(p0), P(p1), P(p2), P(p3)));
-  return {c, dist2(c, p0)};
-}
-
-class Mesher {
- public:
-  Mesher(const Surface& s, const TetMeshOptions& o, const Point3& lo, const Point3& hi)
-      : s_(s), o_(o), dt_(lo, hi) {}
-
-  VolumeMesh run(TetMeshReport& rep);
-
- private:
-  struct Facet {
-    std::unique_ptr<CDT> cdt;
-    std::unordered_map<int, CDT::Vertex_handle> vh;
-    int ref = 0;
-  };
-
-  using Clock = std::chrono::steady_clock;
-  void phase(TetMeshReport& rep, const char* name, Clock::time_point& t) {
-    const auto now = Clock::now();
-    rep.times.emplace_back(name, std::chrono::duration<double>(now - t).count());
-    t = now;
-    if (o_.progress) o_.progress(name);
-  }
-
-  double size_at(const Point3& p, double interpolated) const {
-    return o_.size ? o_.size(p) : interpolated;
-  }
-  bool on_surface(int v) const { return kind_[v] > 0; }
-
-  void plan_facets();
-  void build_facets();
-  void mark_domain(Facet& F);
-  void register_faces_around(int f, CDT::Vertex_handle v);
-  int subfacet(const FKey& k);
-  bool is_segment(int a, int b) const { return segs_.count(ekey(a, b)) > 0; }
-  bool has_edge(int a, int b);
-  bool has_face(int a, int b, int c);
-  bool is_constraint_face(int t, int i);
-
-  int insert_point(const Point3& p, int hint, double h, signed char kind);
-  void queue_destroyed(const std::vector<int>& cavity);
-  bool split_segment(std::uint64_t key);
-  void recover_verified();
-  void fix_subfacet(int f, const FKey& k);
-  void split_facet_at(int f, const Point3& c, CDT::Face_handle hint, const FKey& missing);
-  void recover();
-  void refine_surface();
-  void refine_volume();
-  void flood_regions();
-  double lloyd_step();
-  VolumeMesh output() const;
-  double size_share() const;
-  void check_budget() const {
-    if (dt_.n_vertices() - Delaunay3::kSuper > o_.max_vertices)
-      throw NumericalError(detail::concat("tetmesh: more than ", o_.max_vertices,
-                                          " vertices (the size asked is too fine, or the "
-                                          "recovery of the surface does not end)"));
-  }
-
-  const Surface& s_;
-  const TetMeshOptions& o_;
-  Delaunay3 dt_;
-  std::vector<double> h_;          // size at each vertex (kernel ids)
-  std::vector<signed char> kind_;  // 0 interior, 1 input vertex, 2 Steiner point on the surface
-  std::vector<int> input_id_;      // surface vertex → kernel id (−1: inside a facet, dropped)
-  std::vector<int> facet_of_;      // input triangle → facet
-  std::vector<std::vector<int>> facet_tris_;                       // facet → input triangles
-  std::unordered_map<std::uint64_t, std::vector<int>> edge_tris_;  // input edge → triangles
-  std::vector<char> on_segment_;                                   // input vertex on a segment
-  std::vector<Facet> facets_;
-  std::unordered_map<std::uint64_t, std::vector<int>> segs_;  // subsegment → facets it bounds
-  std::unordered_map<FKey, int, FKeyHash> subfacets_;         // → facet (checked on use)
-  std::deque<std::uint64_t> seg_queue_;
-  std::deque<std::pair<int, FKey>> face_queue_;
-  std::vector<int> cav_, bnd_, star_;
-  int regions_ = 0;
-  bool track_created_ = false;  // refinement: surface insertions report their tetrahedra
-  std::vector<int> created_;
-};
+namespace detail {
 
 void Mesher::mark_domain(Facet& F) {
   // Nesting level from the infinite face; odd levels are inside.
@@ -380,7 +182,28 @@ bool Mesher::is_constraint_face(int t, int i) {
   const auto& v = dt_.tet(t).v;
   const int a = v[kTetFace[i][0]], b = v[kTetFace[i][1]], c = v[kTetFace[i][2]];
   if (!on_surface(a) || !on_surface(b) || !on_surface(c)) return false;
-  return subfacet(fkey(a, b, c)) >= 0;
+  return face_facet(fkey(a, b, c)) >= 0;
+}
+
+int Mesher::face_facet(const FKey& k) {
+  if (!constrained_) return subfacet(k);
+  const auto it = cfaces_.find(k);
+  return it == cfaces_.end() ? -1 : it->second;
+}
+
+void Mesher::count_steiner(TetMeshReport& rep) const {
+  // Points the recovery added that the meshed regions use.
+  std::vector<char> seen(dt_.n_vertices(), 0);
+  rep.steiner_surface = rep.steiner_interior = 0;
+  for (int t = 0; t < static_cast<int>(dt_.tets().size()); ++t) {
+    if (!dt_.alive(t) || dt_.tag(t) <= 0) continue;
+    for (const int v : dt_.tet(t).v) {
+      if (seen[v]) continue;
+      seen[v] = 1;
+      rep.steiner_surface += kind_[v] == 2;
+      rep.steiner_interior += kind_[v] == 0;
+    }
+  }
 }
 
 void Mesher::queue_destroyed(const std::vector<int>& cavity) {
@@ -841,7 +664,7 @@ double Mesher::lloyd_step() {
       }
     }
   }
-  for (int v = Delaunay3::kSuper; v < nv; ++v) {
+  for (int v = constrained_ ? base_n_ : Delaunay3::kSuper; v < nv; ++v) {
     if (kind_[v] != 0 || !(mass[v] > 0)) continue;
     const Point3 c{moment[v][0] / mass[v], moment[v][1] / mass[v], moment[v][2] / mass[v]};
     // Stay in the region: the new position must lie in a tetrahedron of the
@@ -849,7 +672,12 @@ double Mesher::lloyd_step() {
     const int t0 = dt_.vertex_tet(v);
     const int t = dt_.locate(c, t0);
     if (dt_.tag(t) != dt_.tag(t0)) continue;
+    if (constrained_ && encroaches_surface(v, c)) continue;
     dt_.points()[v] = c;
+  }
+  if (constrained_) {
+    reinsert_interior();
+    return energy;
   }
   dt_.retriangulate();
   for (const auto& [k, fs] : segs_) seg_queue_.push_back(k);
@@ -886,9 +714,10 @@ VolumeMesh Mesher::output() const {
       if (other == dt_.tag(t) || (other > 0 && other < dt_.tag(t))) continue;
       const auto& v = tets[t].v;
       const int a = v[kTetFace[i][0]], b = v[kTetFace[i][1]], c = v[kTetFace[i][2]];
-      const auto it = subfacets_.find(fkey(a, b, c));
+      const auto& faces = constrained_ ? cfaces_ : subfacets_;
+      const auto it = faces.find(fkey(a, b, c));
       m.triangles.push_back({id[a], id[b], id[c]});
-      m.triangle_markers.push_back(it == subfacets_.end() ? 0 : facets_[it->second].ref);
+      m.triangle_markers.push_back(it == faces.end() ? 0 : facets_[it->second].ref);
     }
   }
   return m;
@@ -952,12 +781,13 @@ VolumeMesh Mesher::run(TetMeshReport& rep) {
   for (const auto& [k, f] : subfacets_) face_queue_.emplace_back(f, k);
   recover_verified();
   flood_regions();
-  for (int v = Delaunay3::kSuper; v < dt_.n_vertices(); ++v) {
-    rep.steiner_surface += kind_[v] == 2;
-    rep.steiner_interior += kind_[v] == 0;
-  }
+  if (o_.recovery == Recovery::Constrained) make_constrained(rep);
+  count_steiner(rep);
   phase(rep, "recovery", t);
-  if (o_.refine) {
+  if (o_.refine && constrained_) {
+    refine_constrained();
+    phase(rep, "refinement", t);
+  } else if (o_.refine) {
     refine_surface();
     recover_verified();
     flood_regions();
@@ -973,9 +803,10 @@ VolumeMesh Mesher::run(TetMeshReport& rep) {
     // The surface is final from here on: its faces in a plain set (one
     // lookup each, no check against the facet triangulations).
     std::unordered_set<FKey, FKeyHash> surface;
-    const std::vector<std::pair<FKey, int>> all(subfacets_.begin(), subfacets_.end());
+    const auto& faces = constrained_ ? cfaces_ : subfacets_;
+    const std::vector<std::pair<FKey, int>> all(faces.begin(), faces.end());
     for (const auto& [k, f] : all)
-      if (subfacet(k) == f) surface.insert(k);
+      if (face_facet(k) == f) surface.insert(k);
     detail::SliverGuards g;
     g.constraint_face = [this, &surface](int tt, int i) {
       const auto& v = dt_.tet(tt).v;
@@ -1008,12 +839,13 @@ VolumeMesh Mesher::run(TetMeshReport& rep) {
   return m;
 }
 
-}  // namespace
+}  // namespace detail
+
+using detail::Delaunay3;
+using detail::Mesher;
 
 VolumeMesh tetmesh(const Surface& surface, const TetMeshOptions& options, TetMeshReport* report) {
   check_surface(surface, "tetmesh");
-  COADAPT_CHECK(options.recovery == Recovery::Conforming,
-                "tetmesh: constrained recovery is not available yet (use conforming)");
   TetMeshReport local;
   TetMeshReport& rep = report ? *report : local;
   rep = TetMeshReport{};

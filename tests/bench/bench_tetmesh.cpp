@@ -14,6 +14,7 @@
 //
 //   bench_tetmesh [--points N,N,...] [--sizes h,h,...] [--coadapt PATH] [--quick] [--no-peers]
 //                 [--growth h,h,...]   (the sphere at each size, coadapt alone: time, RSS)
+//                 [--constrained-only] (only the constrained-recovery table)
 #include <CGAL/Delaunay_triangulation_3.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
@@ -23,6 +24,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <random>
 #include <sstream>
 #include <string>
@@ -197,6 +199,69 @@ void quality(const std::vector<Case>& cases, const std::string& coadapt, const f
   }
 }
 
+void constrained(const std::vector<Case>& cases, const std::string& coadapt, const fs::path& dir) {
+  std::printf(
+      "\n## Constrained recovery: every input triangle kept as one face\n\n"
+      "coadapt: `coadapt tetmesh S --recovery constrained [--size-expr h]`; TetGen: `tetgen -pY "
+      "[-a V]` (TetGen's own preserved-surface mode, no quality bound: with -q it adds surface "
+      "points). Other vertices: the interior points, from the recovery and from the "
+      "refinement; without h coadapt still refines to the input's edge lengths, TetGen does "
+      "not (coadapt's report, `steiner_points.interior`, counts the recovery's alone).\n\n");
+  std::printf(
+      "| case | mesher | s | tets | Steiner on surface | other vertices | dihedral min | "
+      "below 10 deg | mean ratio mean |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|\n");
+  const bool tetgen = have("tetgen");
+  for (const auto& c : cases) {
+    const fs::path off = dir / (c.name + ".off");
+    write_surface(c.surface, off.string());
+    auto row = [&](const char* who, double sec, const fs::path& file) {
+      if (sec < 0 || !fs::exists(file)) {
+        std::printf("| %s | %s | failed | | | | | | |\n", c.name.c_str(), who);
+        return;
+      }
+      const VolumeMesh m = read_volume_mesh(file.string());
+      const auto q = tet_quality(m);
+      // Surface vertices from the tetrahedra (faces of one tetrahedron):
+      // TetGen's triangle list is not only the boundary.
+      std::map<std::array<int, 3>, int> faces;
+      for (const auto& t : m.tetrahedra)
+        for (int i = 0; i < 4; ++i) {
+          std::array<int, 3> f{t[(i + 1) % 4], t[(i + 2) % 4], t[(i + 3) % 4]};
+          std::sort(f.begin(), f.end());
+          ++faces[f];
+        }
+      std::vector<char> b(m.points.size(), 0);
+      for (const auto& [f, n] : faces)
+        if (n == 1)
+          for (const int v : f) b[v] = 1;
+      long on = 0;
+      for (const char x : b) on += x;
+      const long n_in = static_cast<long>(c.surface.points.size());
+      std::printf("| %s | %s | %.2f | %d | %ld | %ld | %.2f | %d | %.3f |\n", c.name.c_str(), who,
+                  sec, m.n_tetrahedra(), on - n_in, static_cast<long>(m.points.size()) - on,
+                  q.dihedral_min, q.below_10_degrees, q.mean_ratio_mean);
+    };
+    const fs::path out = dir / (c.name + "-constrained.mesh");
+    fs::remove(out);
+    std::ostringstream cmd;
+    cmd << "timeout 120 " << coadapt << " tetmesh " << off << " --out " << out
+        << " --recovery constrained --quiet";
+    if (c.h > 0) cmd << " --size-expr " << c.h;
+    row("coadapt", run(cmd.str()), out);
+    if (tetgen) {
+      const fs::path tout = dir / (c.name + ".1.mesh");
+      fs::remove(tout);
+      std::ostringstream tcmd;
+      tcmd << "cd " << dir << " && timeout 120 tetgen -pY -g -Q";
+      if (c.h > 0) tcmd << " -a" << c.h * c.h * c.h / (6 * std::sqrt(2.0));
+      tcmd << ' ' << off.filename();
+      row("TetGen", run(tcmd.str()), tout);
+    }
+    std::fflush(stdout);
+  }
+}
+
 void growth(const std::vector<double>& sizes, const std::string& coadapt, const fs::path& dir) {
   std::printf("\n## Growth: `coadapt tetmesh` on the unit sphere from 10^4 to 10^7 tetrahedra\n\n");
   std::printf("| h | s | tets | tets/s | peak RSS MB | dihedral min | mean ratio mean |\n");
@@ -232,7 +297,7 @@ void growth(const std::vector<double>& sizes, const std::string& coadapt, const 
 int main(int argc, char** argv) {
   std::vector<double> points = {1e5, 1e6}, sizes = {0.1, 0.05, 0.025};
   std::string coadapt = COADAPT_BINARY;
-  bool quick = false, peers = true;
+  bool quick = false, peers = true, constrained_only = false;
   std::vector<double> growth_sizes;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -244,6 +309,8 @@ int main(int argc, char** argv) {
       coadapt = argv[++i];
     else if (a == "--quick")
       quick = true;
+    else if (a == "--constrained-only")
+      constrained_only = true;
     else if (a == "--no-peers")
       peers = false;
     else if (a == "--growth" && i + 1 < argc)
@@ -251,7 +318,7 @@ int main(int argc, char** argv) {
     else {
       std::fprintf(stderr,
                    "usage: bench_tetmesh [--points N,...] [--sizes h,...] [--coadapt PATH] "
-                   "[--quick] [--no-peers] [--growth h,h,...]\n");
+                   "[--quick] [--no-peers] [--growth h,h,...] [--constrained-only]\n");
       return 1;
     }
   }
@@ -260,7 +327,7 @@ int main(int argc, char** argv) {
   const fs::path dir = fs::temp_directory_path() / "bench_tetmesh";
   fs::create_directories(dir);
   std::printf("# bench_tetmesh (TetGen %s)\n", have("tetgen") ? "found" : "not on the PATH");
-  kernel(points, dir);
+  if (!constrained_only) kernel(points, dir);
   std::vector<Case> cases;
   for (const double h : sizes) {
     char name[64];
@@ -273,7 +340,13 @@ int main(int argc, char** argv) {
   if (!quick)
     for (const int n : {4, 8})
       cases.push_back({"chazelle-" + std::to_string(n), test::chazelle_surface(n), 0.1});
-  quality(cases, coadapt, dir);
+  if (!constrained_only) quality(cases, coadapt, dir);
+  std::vector<Case> kept{{"schoenhardt", test::schoenhardt_surface(), 0},
+                         {"sphere-constrained", test::sphere_surface({0, 0, 0}, 1, 3), 0.1},
+                         {"torus-constrained", test::torus_surface(1, 0.3, 64, 24), 0.05}};
+  for (const int n : quick ? std::vector<int>{4} : std::vector<int>{4, 8, 16, 32})
+    kept.push_back({"chazelle-" + std::to_string(n) + "-kept", test::chazelle_surface(n), 0});
+  constrained(kept, coadapt, dir);
   if (!growth_sizes.empty()) growth(growth_sizes, coadapt, dir);
   return 0;
 }

@@ -55,12 +55,13 @@ TEST(TetPredicates, FilteredSignsEqualCgalsOnRandomAndNearDegenerateInput) {
     const int o = static_cast<int>(CGAL::orientation(P(a), P(b), P(c), P(d)));
     ASSERT_EQ(detail::orient_filtered(a, b, c, d), o);
     zeros += o == 0;
-    if (o > 0)
+    if (o > 0) {
       ASSERT_EQ(detail::insphere_filtered(a, b, c, d, e),
                 static_cast<int>(CGAL::side_of_oriented_sphere(P(a), P(b), P(c), P(d), P(e))))
           << "(" << a[0] << " " << a[1] << " " << a[2] << ") (" << b[0] << " " << b[1] << " "
           << b[2] << ") (" << c[0] << " " << c[1] << " " << c[2] << ") (" << d[0] << " " << d[1]
           << " " << d[2] << ") (" << e[0] << " " << e[1] << " " << e[2] << ")";
+    }
   }
   EXPECT_GT(zeros, 100);  // the degenerate cases were exercised
 }
@@ -465,10 +466,56 @@ TEST(TetMesh, DeterministicAndRecoveryOnlyMode) {
   EXPECT_TRUE(check_tetmesh(m, s, Recovery::Conforming).ok);
 }
 
-TEST(TetMesh, ConstrainedRecoveryIsRefusedClearly) {
+TEST(TetMeshConstrained, SchoenhardtsPrismGetsOneInteriorPointAndNoneOnItsSurface) {
+  // The twisted prism cannot be tetrahedralized with its own six vertices:
+  // the conforming stage puts points on its faces, which are split off into
+  // the interior, and those not needed are collapsed: one remains.
   TetMeshOptions o;
   o.recovery = Recovery::Constrained;
-  EXPECT_THROW(tetmesh(test::schoenhardt_surface(), o), InputError);
+  o.refine = false;
+  o.cvdt_iterations = 0;
+  const Surface s = test::schoenhardt_surface();
+  const auto r = mesh_and_validate(s, o, "schoenhardt-constrained");
+  EXPECT_GT(r.report.steiner_conforming, 0);
+  EXPECT_EQ(r.report.steiner_surface, 0);
+  EXPECT_EQ(r.report.steiner_interior, 1);
+  EXPECT_EQ(r.mesh.n_vertices(), static_cast<int>(s.points.size()) + 1);
+  EXPECT_EQ(r.mesh.n_triangles(), static_cast<int>(s.triangles.size()));
+  EXPECT_GT(r.report.quality.dihedral_min, 1);
+}
+
+TEST(TetMeshConstrained, EveryInputTriangleStaysOneFace) {
+  // check_tetmesh(Constrained) recomputes from the written file that the
+  // boundary is exactly the input triangles and every tetrahedron positive.
+  TetMeshOptions o = sized(0.25);
+  o.recovery = Recovery::Constrained;
+  const auto sphere = mesh_and_validate(test::sphere_surface({0, 0, 0}, 1, 2), o, "sphere-kept");
+  EXPECT_EQ(sphere.report.steiner_surface, 0);
+  EXPECT_GE(sphere.report.quality.dihedral_min, 15);
+  // The input triangles stay as they are (conforming mode refines them to
+  // the size), so a small mesh's mean is held down by its surface layer.
+  EXPECT_GE(sphere.report.quality.mean_ratio_mean, 0.78);
+  o.size = nullptr;  // the input's edge lengths
+  const auto torus = mesh_and_validate(test::torus_surface(1, 0.3, 48, 16), o, "torus-kept");
+  EXPECT_GT(torus.report.steiner_conforming, 0);  // the curved surface's recovery needed points
+  EXPECT_GE(torus.report.quality.dihedral_min, 15);
+  mesh_and_validate(test::chazelle_surface(4), o, "chazelle-kept");
+  mesh_and_validate(test::box_surface({0, 0, 0}, {1, 1, 0.004}, 1), o, "slab-kept");
+  Surface nested = test::sphere_surface({0, 0, 0}, 1, 2);
+  test::append(nested, test::sphere_surface({0, 0, 0}, 0.5, 2, 2));
+  const auto two = mesh_and_validate(nested, o, "nested-kept");
+  EXPECT_EQ(two.report.regions, 2);
+  const auto nine = mesh_and_validate(test::cube_with_inclusions(), o, "inclusions-kept");
+  EXPECT_EQ(nine.report.regions, 9);
+}
+
+TEST(TetMeshConstrained, Deterministic) {
+  TetMeshOptions o;
+  o.recovery = Recovery::Constrained;
+  const Surface s = test::torus_surface(1, 0.3, 32, 12);
+  const VolumeMesh a = tetmesh(s, o), b = tetmesh(s, o);
+  EXPECT_EQ(a.points, b.points);
+  EXPECT_EQ(a.tetrahedra, b.tetrahedra);
 }
 
 int run(const std::string& args, std::string* err = nullptr) {
@@ -501,6 +548,13 @@ TEST(TetMeshCommand, MeshesReportsAndMeasures) {
   std::ifstream qin(qjson);
   const std::string qtext((std::istreambuf_iterator<char>(qin)), std::istreambuf_iterator<char>());
   EXPECT_NE(qtext.find("\"radius_ratio_min\""), std::string::npos);
+  ASSERT_EQ(run(std::string("tetmesh ") + COADAPT_TESTS_DIR +
+                "/../examples/surfaces/schoenhardt.off --recovery constrained --out " +
+                out.string() + " --json " + json.string() + " --quiet"),
+            0);
+  std::ifstream cin(json);
+  const std::string ctext((std::istreambuf_iterator<char>(cin)), std::istreambuf_iterator<char>());
+  EXPECT_NE(ctext.find("\"moved_off_surface\""), std::string::npos) << ctext;
 }
 
 TEST(TetMeshCommand, BadInputExitsOneAndWritesNothing) {
@@ -519,13 +573,6 @@ TEST(TetMeshCommand, BadInputExitsOneAndWritesNothing) {
                 &err),
             1);
   EXPECT_NE(err.find("must be positive"), std::string::npos) << err;
-  EXPECT_FALSE(fs::exists(out));
-  EXPECT_EQ(run(std::string("tetmesh ") + COADAPT_TESTS_DIR +
-                    "/../examples/surfaces/schoenhardt.off --out " + out.string() +
-                    " --recovery constrained",
-                &err),
-            1);
-  EXPECT_NE(err.find("constrained recovery"), std::string::npos) << err;
   EXPECT_FALSE(fs::exists(out));
 }
 

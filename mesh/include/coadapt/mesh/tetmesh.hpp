@@ -85,6 +85,7 @@ double edges_in_size_share(const VolumeMesh& m, const std::function<double(const
 struct TetMeshReport {
   int input_vertices = 0, input_triangles = 0, facets = 0, shells = 0;
   int steiner_surface = 0, steiner_interior = 0;  ///< after recovery (before refinement)
+  int steiner_conforming = 0;  ///< constrained: surface points of the conforming stage, moved off
   int vertices = 0, tetrahedra = 0, boundary_triangles = 0, regions = 0;
   int cvdt_iterations = 0;
   std::vector<double> cvdt_energy;                  ///< Σ ρ-weighted second moment per iteration
