@@ -230,7 +230,17 @@ int Delaunay3::locate(const Point3& p, int start) const {
     }
     if (next < 0) return t;
     t = next >> 2;
-    if (steps > 50 * tets_.size() + 1000) throw NumericalError("the 3D point location did not end");
+    if (steps > 50 * tets_.size() + 1000) {
+      // A visibility walk can cycle in a triangulation that is not
+      // Delaunay (after flips or blocked insertions): scan instead.
+      for (int u = 0; u < static_cast<int>(tets_.size()); ++u) {
+        if (!alive(u)) continue;
+        bool inside = true;
+        for (int i = 0; i < 4 && inside; ++i) inside = orient_face(u, i, p) >= 0;
+        if (inside) return u;
+      }
+      throw NumericalError("the 3D point location found no tetrahedron");
+    }
   }
 }
 

@@ -563,6 +563,7 @@ void Mesher::flood_regions() {
     }
   int ncomp = 1;
   std::vector<int> frontier;  // tetrahedra across constraint faces, in discovery order
+  std::size_t head = 0;       // its next entry
   for (;;) {
     while (!stack.empty()) {
       const int t = stack.back();
@@ -581,9 +582,8 @@ void Mesher::flood_regions() {
       }
     }
     int next = -1;
-    while (!frontier.empty() && next < 0) {
-      const int u = frontier.front();
-      frontier.erase(frontier.begin());
+    while (head < frontier.size() && next < 0) {
+      const int u = frontier[head++];
       if (comp[u] < 0) next = u;
     }
     if (next < 0) break;
