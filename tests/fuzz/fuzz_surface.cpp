@@ -1,6 +1,7 @@
 // Closed-surface readers (OFF; STL when the input starts with "solid") and
 // the surface checks; small well-scaled surfaces that pass are meshed by
-// `tetmesh` and the result validated against the surface.
+// `tetmesh`, conforming and constrained, and each result validated against
+// the surface.
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -40,6 +41,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     o.max_vertices = 3000;  // beyond: a NumericalError, the clean answer to a costly input
     const VolumeMesh m = tetmesh(s, o);
     fuzz::require(check_tetmesh(m, s, Recovery::Conforming).ok, "the mesh covers the surface");
+    o.recovery = Recovery::Constrained;
+    const VolumeMesh c = tetmesh(s, o);
+    fuzz::require(check_tetmesh(c, s, Recovery::Constrained).ok,
+                  "the constrained mesh keeps every input triangle");
   });
   std::remove(path.c_str());
   return 0;
