@@ -156,9 +156,16 @@ CommandLine::CommandLine() {
   tetmesh_cmd->add_option("--optimize", t.optimize, "optimisation after refinement")
       ->capture_default_str()
       ->check(CLI::IsMember({"cvdt", "none"}));
-  tetmesh_cmd->add_option("--cvdt-iterations", t.cvdt_iterations, "Lloyd iterations")
+  tetmesh_cmd
+      ->add_option("--cvdt-iterations", t.cvdt_iterations, "at most this many Lloyd iterations")
       ->capture_default_str()
       ->check(CLI::Range(0, 1000));
+  tetmesh_cmd
+      ->add_option(
+          "--cvdt-mean-ratio", t.cvdt_mean_ratio,
+          "stop the Lloyd iterations once the mean ratio's mean reaches this (0: run them all)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
   tetmesh_cmd->add_option("--hole", t.holes, "a point x,y,z inside a hole (repeatable)");
   tetmesh_cmd->add_option("--region", t.regions,
                           "a point and reference x,y,z,ref of a region (repeatable; default: "

@@ -55,6 +55,7 @@ int run_tetmesh(const TetMeshArgs& a) {
   TetMeshOptions o;
   o.recovery = a.recovery == "constrained" ? Recovery::Constrained : Recovery::Conforming;
   o.cvdt_iterations = a.optimize == "none" ? 0 : a.cvdt_iterations;
+  o.cvdt_mean_ratio = a.cvdt_mean_ratio;
   std::shared_ptr<ExpressionList> size;
   if (!a.size_expr.empty()) {
     size = std::make_shared<ExpressionList>(a.size_expr, 1, "--size-expr", "", 3);
@@ -110,7 +111,9 @@ int run_tetmesh(const TetMeshArgs& a) {
   j["regions"] = r.regions;
   j["quality"] = quality_json(r.quality);
   j["edges_within_size"] = r.size_share;
-  j["cvdt"] = {{"iterations", r.cvdt_iterations}, {"energy", r.cvdt_energy}};
+  j["cvdt"] = {{"iterations", r.cvdt_iterations},
+               {"energy", r.cvdt_energy},
+               {"mean_ratio_mean", r.cvdt_mean_ratio}};
   j["slivers"] = {{"flips", r.flips}, {"moves", r.moves}};
   nlohmann::json times = {{"read", read_s}};
   for (const auto& [name, sec] : r.times) times[name] = sec;

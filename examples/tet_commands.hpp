@@ -11,6 +11,7 @@ struct TetMeshArgs {
   std::string surface, out, size_expr, json;
   std::string recovery = "conforming", optimize = "cvdt";
   int cvdt_iterations = TetMeshOptions{}.cvdt_iterations;
+  double cvdt_mean_ratio = TetMeshOptions{}.cvdt_mean_ratio;
   std::vector<std::string> holes, regions;  ///< "x,y,z" and "x,y,z,ref"
   bool vtu = false, quiet = false;
 };

@@ -189,6 +189,7 @@ class Mesher {
   int flip_to_delaunay(const SliverGuards& g);
   bool encroaches_surface(int v, const Point3& p);
   double size_share() const;
+  double mean_ratio_mean() const;
   void check_budget() const {
     if (dt_.n_vertices() - Delaunay3::kSuper > o_.max_vertices)
       throw NumericalError(detail::concat("tetmesh: more than ", o_.max_vertices,

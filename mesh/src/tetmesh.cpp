@@ -723,6 +723,23 @@ VolumeMesh Mesher::output() const {
   return m;
 }
 
+double Mesher::mean_ratio_mean() const {
+  double sum = 0;
+  long n = 0;
+  for (int t = 0; t < static_cast<int>(dt_.tets().size()); ++t) {
+    if (!dt_.alive(t) || dt_.tag(t) <= 0) continue;
+    const auto& v = dt_.tet(t).v;
+    const Point3 p[4] = {dt_.point(v[0]), dt_.point(v[1]), dt_.point(v[2]), dt_.point(v[3])};
+    const double V = triple(sub(p[1], p[0]), sub(p[2], p[0]), sub(p[3], p[0])) / 6;
+    double l2 = 0;
+    for (int i = 0; i < 4; ++i)
+      for (int j = i + 1; j < 4; ++j) l2 += dist2(p[i], p[j]);
+    sum += V > 0 ? 12 * std::cbrt(9 * V * V) / l2 : 0;
+    ++n;
+  }
+  return n ? sum / static_cast<double>(n) : 0;
+}
+
 double Mesher::size_share() const {
   // Edges of the meshed regions against the size at their midpoint (the
   // size function, or the vertices' interpolated sizes).
@@ -796,8 +813,15 @@ VolumeMesh Mesher::run(TetMeshReport& rep) {
     flood_regions();
     phase(rep, "refinement", t);
   }
-  for (int it = 0; it < o_.cvdt_iterations; ++it) rep.cvdt_energy.push_back(lloyd_step());
-  rep.cvdt_iterations = o_.cvdt_iterations;
+  // Lloyd until the mean quality reaches the target: the first iterations
+  // gain the most, and a mesh that is there already gains little per
+  // rebuild.
+  for (int it = 0; it < o_.cvdt_iterations; ++it) {
+    rep.cvdt_energy.push_back(lloyd_step());
+    rep.cvdt_mean_ratio.push_back(mean_ratio_mean());
+    rep.cvdt_iterations = it + 1;
+    if (o_.cvdt_mean_ratio > 0 && rep.cvdt_mean_ratio.back() >= o_.cvdt_mean_ratio) break;
+  }
   if (o_.cvdt_iterations > 0) phase(rep, "cvdt", t);
   if (o_.refine) {
     // The surface is final from here on: its faces in a plain set (one

@@ -340,10 +340,9 @@ TEST(TetMesh, SphereAndCubeMeetTheQualityTargets) {
   for (const auto& [name, s] : std::vector<std::pair<std::string, Surface>>{
            {"sphere", test::sphere_surface({0, 0, 0}, 1, 3)},
            {"cube-grid", test::box_surface({0, 0, 0}, {1, 1, 1}, 8)}}) {
-    // Small meshes are mostly boundary layer, where Lloyd converges more
-    // slowly than inside: 8 iterations instead of the default 4.
-    TetMeshOptions o = sized(0.08);
-    o.cvdt_iterations = 8;
+    // The default: Lloyd until the mean ratio's mean reaches 0.845 (before
+    // the sliver removal), 8 iterations at most.
+    const TetMeshOptions o = sized(0.08);
     const auto r = mesh_and_validate(s, o, name);
     const auto& q = r.report.quality;
     EXPECT_GE(q.dihedral_min, 15) << name;
@@ -355,7 +354,25 @@ TEST(TetMesh, SphereAndCubeMeetTheQualityTargets) {
     // The CVDT energy falls.
     for (std::size_t k = 1; k < r.report.cvdt_energy.size(); ++k)
       EXPECT_LE(r.report.cvdt_energy[k], r.report.cvdt_energy[k - 1] * (1 + 1e-3)) << name << k;
+    // It stopped at the first iteration that reached the target, or ran
+    // them all.
+    const auto& mr = r.report.cvdt_mean_ratio;
+    ASSERT_EQ(static_cast<int>(mr.size()), r.report.cvdt_iterations) << name;
+    for (std::size_t k = 0; k + 1 < mr.size(); ++k) EXPECT_LT(mr[k], o.cvdt_mean_ratio) << name;
+    EXPECT_TRUE(mr.back() >= o.cvdt_mean_ratio || r.report.cvdt_iterations == o.cvdt_iterations);
   }
+}
+
+TEST(TetMesh, CvdtRunsEveryIterationWithoutATarget) {
+  TetMeshOptions o = sized(0.15);
+  o.cvdt_iterations = 5;
+  o.cvdt_mean_ratio = 0;
+  TetMeshReport r;
+  tetmesh(test::sphere_surface({0, 0, 0}, 1, 2), o, &r);
+  EXPECT_EQ(r.cvdt_iterations, 5);
+  EXPECT_EQ(r.cvdt_energy.size(), 5u);
+  // The mean quality rises over the iterations.
+  EXPECT_GT(r.cvdt_mean_ratio.back(), r.cvdt_mean_ratio.front());
 }
 
 TEST(TetMesh, SliversOfAFlatFaceDoNotCapTheQuality) {

@@ -53,8 +53,12 @@ struct TetMeshOptions {
   std::function<double(const Point3&)> size;
   /// Refine to the size and radius–edge bound (false: recovery only).
   bool refine = true;
-  /// Lloyd (CVDT) iterations after refinement; 0: none.
-  int cvdt_iterations = 4;
+  /// Largest number of Lloyd (CVDT) iterations after refinement; 0: none.
+  int cvdt_iterations = 8;
+  /// The iterations stop once the mean of the tetrahedra's mean ratio
+  /// reaches this (0: all `cvdt_iterations` are run). It is measured before
+  /// the sliver removal, which adds about 0.01: 0.845 aims at 0.85.
+  double cvdt_mean_ratio = 0.845;
   /// Largest circumradius / shortest edge accepted by the refinement.
   double radius_edge = 2.0;
   /// Points inside holes (their component gets no tetrahedra) and region
@@ -87,7 +91,8 @@ struct TetMeshReport {
   int steiner_surface = 0, steiner_interior = 0;  ///< after recovery (before refinement)
   int steiner_conforming = 0;  ///< constrained: surface points of the conforming stage, moved off
   int vertices = 0, tetrahedra = 0, boundary_triangles = 0, regions = 0;
-  int cvdt_iterations = 0;
+  int cvdt_iterations = 0;                          ///< run
+  std::vector<double> cvdt_mean_ratio;              ///< mean of the mean ratio after each iteration
   std::vector<double> cvdt_energy;                  ///< Σ ρ-weighted second moment per iteration
   int flips = 0, moves = 0, sliver_insertions = 0;  ///< of the sliver removal
   double size_share = 0;                            ///< edges_in_size_share against the size used
