@@ -34,16 +34,15 @@ std::vector<std::string> detail::split(const std::string& s, char sep) {
 
 namespace {
 
-// deal.II's rounding for its logical functions: to the nearest integer.
-int mu_round(double v) { return static_cast<int>(v + (v >= 0.0 ? 0.5 : -0.5)); }
-double mu_if(double c, double a, double b) { return mu_round(c) != 0 ? a : b; }
-double mu_or(double a, double b) {
-  return static_cast<double>(mu_round(a) != 0 || mu_round(b) != 0);
-}
-double mu_and(double a, double b) {
-  return static_cast<double>(mu_round(a) != 0 && mu_round(b) != 0);
-}
-double mu_int(double v) { return static_cast<double>(mu_round(v)); }
+// deal.II's rounding for its logical functions: to the nearest integer,
+// halves away from zero. Kept in double: a cast to int is undefined beyond
+// its range (the fuzzer's "982&6e85").
+double mu_round(double v) { return v >= 0.0 ? std::floor(v + 0.5) : std::ceil(v - 0.5); }
+bool mu_true(double v) { return std::abs(v) >= 0.5; }  // rounds to non-zero; NaN: false
+double mu_if(double c, double a, double b) { return mu_true(c) ? a : b; }
+double mu_or(double a, double b) { return static_cast<double>(mu_true(a) || mu_true(b)); }
+double mu_and(double a, double b) { return static_cast<double>(mu_true(a) && mu_true(b)); }
+double mu_int(double v) { return mu_round(v); }
 double mu_ceil(double v) { return std::ceil(v); }
 double mu_floor(double v) { return std::floor(v); }
 double mu_cot(double v) { return 1.0 / std::tan(v); }

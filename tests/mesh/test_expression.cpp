@@ -27,6 +27,14 @@ TEST(Expression, DealIiFunctionsAndConstants) {
   EXPECT_NEAR(at("erfc(x) + sec(0) + csc(pi/2) + cot(pi/4)", 0, 0), 4, 1e-15);
   EXPECT_DOUBLE_EQ(at("b + a + atan2(y, x)", 1, 0), 8);
   EXPECT_NEAR(at("pi + Pi", 0, 0), 2 * M_PI, 1e-15);
+  // Rounding halves away from zero, in double: values beyond an int's range
+  // (found by fuzz_problem as "982&6e85", undefined as a cast) stay defined.
+  EXPECT_DOUBLE_EQ(at("int(x)", -2.5, 0), -3);
+  EXPECT_DOUBLE_EQ(at("int(x)", 0.49, 0), 0);
+  EXPECT_DOUBLE_EQ(at("982 & 6e85", 0, 0), 1);
+  EXPECT_DOUBLE_EQ(at("int(x)", 6e85, 0), 6e85);
+  EXPECT_DOUBLE_EQ(at("if(x, 1, 2)", -1e300, 0), 1);
+  EXPECT_DOUBLE_EQ(at("(x) | 0", 0.4, 0), 0);
 }
 
 TEST(Expression, FaultsNameTheExpressionAndThePoint) {
