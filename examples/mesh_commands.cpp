@@ -20,6 +20,7 @@
 #include "coadapt/mesh/quality.hpp"
 #include "coadapt/mesh/remesh.hpp"
 #include "coadapt/mesh/resources.hpp"
+#include "coadapt/mesh/tetmesh.hpp"
 #include "coadapt/solver/parameters.hpp"
 #include "tet_commands.hpp"
 
@@ -356,6 +357,17 @@ int run_quality(const QualityArgs& a) {
 
 int run_mesh(const MeshArgs& a) {
   const ProblemFile file = read_problem_file(a.problem, a.sets);
+  if (file.problem.dimension == 3) {
+    const VolumeMesh m = initial_volume_mesh(file);
+    write_volume_mesh(m, a.out);
+    const TetQuality q = tet_quality(m);
+    std::printf(
+        "wrote %s: %d vertices, %d tetrahedra, %d boundary triangles, dihedral angles %.1f-%.1f "
+        "deg, mean ratio min %.3f mean %.3f\n",
+        a.out.c_str(), m.n_vertices(), m.n_tetrahedra(), m.n_triangles(), q.dihedral_min,
+        q.dihedral_max, q.mean_ratio_min, q.mean_ratio_mean);
+    return 0;
+  }
   const Mesh m = initial_mesh(file);
   write_mesh(m, a.out);
   const auto q = euclidean_quality(m);

@@ -1,4 +1,5 @@
 find_package(CGAL 5.5 REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)  # the 3D metric's eigen-decompositions
 # Gmsh .msh files go through the gmsh library (Debian libgmsh-dev; no CMake config).
 find_path(GMSH_INCLUDE_DIR gmsh.h REQUIRED)
 find_library(GMSH_LIBRARY gmsh REQUIRED)
@@ -11,6 +12,7 @@ add_library(coadapt_mesh
   src/gmsh_loader.cpp
   src/medit_io.cpp
   src/metric.cpp
+  src/metric3.cpp
   src/mesh.cpp
   src/mesh_files.cpp
   src/mesh_svg.cpp
@@ -26,6 +28,7 @@ add_library(coadapt_mesh
   src/tet_quality.cpp
   src/tetmesh.cpp
   src/triangulate.cpp
+  src/volume_domain.cpp
   src/volume_mesh.cpp
   src/vtu_io.cpp
   src/work_mesh.cpp)
@@ -38,7 +41,7 @@ target_compile_features(coadapt_mesh PUBLIC cxx_std_17)
 find_package(PNG REQUIRED)
 find_library(MUPARSER_LIBRARY muparser REQUIRED)
 find_path(MUPARSER_INCLUDE_DIR muParser.h REQUIRED)
-target_link_libraries(coadapt_mesh PUBLIC coadapt::common PRIVATE CGAL::CGAL ${MUPARSER_LIBRARY} PNG::PNG ${CMAKE_DL_LIBS})
+target_link_libraries(coadapt_mesh PUBLIC coadapt::common PRIVATE CGAL::CGAL Eigen3::Eigen ${MUPARSER_LIBRARY} PNG::PNG ${CMAKE_DL_LIBS})
 target_include_directories(coadapt_mesh SYSTEM PRIVATE ${MUPARSER_INCLUDE_DIR})
 
 # Gmsh files through a plugin loaded on first use (gmsh_io.cpp says why);

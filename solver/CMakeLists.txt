@@ -28,6 +28,7 @@ target_link_libraries(coadapt_problem PUBLIC coadapt::mesh PRIVATE nlohmann_json
 add_library(coadapt_solver
   src/eigen_solvers.cpp
   src/fe_problem.cpp
+  src/fe_problem3.cpp
   src/hypre_solver.cpp
   src/linear_solver.cpp
   src/mpi.cpp)

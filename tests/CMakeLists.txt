@@ -35,14 +35,14 @@ function(coadapt_test name)
     TIMEOUT ${COADAPT_TEST_TIMEOUT} LABELS "${T_LABELS}")
 endfunction()
 
-coadapt_test(test_mesh mesh/test_mesh.cpp mesh/test_domain.cpp mesh/test_medit.cpp mesh/test_metric.cpp
+coadapt_test(test_mesh mesh/test_mesh.cpp mesh/test_domain.cpp mesh/test_medit.cpp mesh/test_metric.cpp mesh/test_metric3.cpp mesh/test_metric3.cpp
   mesh/test_remesh.cpp mesh/test_work_mesh.cpp mesh/test_formats.cpp mesh/test_mesh_svg.cpp mesh/test_acvt.cpp mesh/test_expression.cpp mesh/test_boundary_curves.cpp mesh/test_tetmesh.cpp LIBS ${GMSH_LIBRARY})
 target_include_directories(test_mesh PRIVATE ${PROJECT_SOURCE_DIR}/mesh/src)
 target_include_directories(test_mesh SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
 target_compile_definitions(test_mesh PRIVATE COADAPT_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 # GMP (a CGAL dependency): exact rationals, the reference of the orientation filter test.
 target_link_libraries(test_mesh PRIVATE gmp)
-coadapt_test(test_solver solver/test_problem_file.cpp solver/test_fe.cpp solver/test_linear_solver.cpp)
+coadapt_test(test_solver solver/test_problem_file.cpp solver/test_fe.cpp solver/test_fe3.cpp solver/test_linear_solver.cpp)
 coadapt_test(test_adapt adapt/test_recovery.cpp adapt/test_policy.cpp adapt/test_adaptive_loop.cpp
   LIBS nlohmann_json::nlohmann_json)
 # Convergence-table regression (own main: --update-expected).

@@ -148,6 +148,10 @@ struct AdaptiveRun::State {
         gradient(parse_gradient_recovery(f.adaptation.gradient_recovery)),
         degree(f.discretization.degree),
         n(f.adaptation.cycles) {
+    COADAPT_CHECK(f.problem.dimension == 2, f.path.empty() ? std::string("problem") : f.path,
+                  ": Problem/domain '", f.problem.domain,
+                  "' is 3D: the adaptation loop is 2D for now; `coadapt solve` runs 3D "
+                  "problems under uniform refinement");
     const double last = file.adaptation.initial_complexity *
                         std::pow(file.adaptation.complexity_growth, file.adaptation.cycles - 1);
     check_vertex_budget(

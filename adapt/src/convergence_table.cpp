@@ -332,6 +332,7 @@ std::string to_json(const StudyReport& r, const std::string& version) {
   doc["coadapt_version"] = version;
   doc["command"] = r.command;
   doc["problem"] = r.problem;
+  doc["dimension"] = r.dimension;
   json params = json::object();
   for (const auto& [k, v] : r.parameters) params[k] = v;
   doc["parameters"] = params;
@@ -374,6 +375,8 @@ std::string to_json(const StudyReport& r, const std::string& version) {
                          {"equidistribution_l2", opt(c.mesh_quality.equidistribution_l2)},
                          {"anisotropy_max", num(c.mesh_quality.anisotropy_max)},
                          {"max_angle_deg", num(c.mesh_quality.max_angle_deg)}};
+    if (c.mesh_quality.min_dihedral_deg)
+      j["mesh_quality"]["min_dihedral_deg"] = *c.mesh_quality.min_dihedral_deg;
     j["times"] = {{"mesh_s", c.times.mesh_s},
                   {"assemble_s", c.times.assemble_s},
                   {"solve_s", c.times.solve_s},

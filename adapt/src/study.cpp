@@ -10,7 +10,10 @@
 #include "coadapt/mesh/io.hpp"
 #include "coadapt/mesh/quality.hpp"
 #include "coadapt/mesh/resources.hpp"
+#include "coadapt/mesh/tetmesh.hpp"
+#include "coadapt/mesh/volume_domain.hpp"
 #include "coadapt/solver/fe_problem.hpp"
+#include "coadapt/solver/fe_problem3.hpp"
 #include "coadapt/solver/mpi.hpp"
 
 namespace coadapt {
@@ -22,7 +25,102 @@ double seconds_since(Clock::time_point t) {
 }
 }  // namespace
 
+namespace {
+
+/// The 3D study: the same cycle records on tetrahedra, 1→8 refinement.
+StudyReport run_uniform_study_3d(const ProblemFile& file, const StudyOptions& options) {
+  namespace fs = std::filesystem;
+  const bool writer = mpi_rank() == 0;
+  const Problem problem(file.problem);
+  StudyReport report;
+  report.command = "solve";
+  report.dimension = 3;
+  report.problem = file.path.empty() ? "(embedded)" : file.path;
+  report.parameters = file.entries;
+  const int n = file.adaptation.cycles;
+  auto progress = [&](int k, const std::string& phase) {
+    if (options.progress) options.progress(detail::concat("cycle ", k + 1, "/", n, ": ", phase));
+  };
+  auto t = Clock::now();
+  progress(0, "initial mesh");
+  VolumeMesh mesh = initial_volume_mesh(file);
+  double mesh_s = seconds_since(t);
+  problem.check_markers(mesh);
+  const auto sphere = boundary_sphere(file.problem.domain);
+  check_vertex_budget(mesh.n_vertices() * std::pow(8.0, n - 1),
+                      solve_bytes_per_vertex(file.discretization.degree, 3),
+                      detail::concat("Adaptation/cycles: ", n - 1, " uniform refinements of the ",
+                                     mesh.n_vertices(), "-vertex initial mesh"));
+  for (int k = 0; k < n; ++k) {
+    if (k > 0) {
+      progress(k, "refine");
+      t = Clock::now();
+      mesh = refine_uniform(mesh, sphere);
+      mesh_s = seconds_since(t);
+    }
+    CycleRecord rec;
+    rec.cycle = k;
+    rec.n_vertices = mesh.n_vertices();
+    rec.n_cells = mesh.n_tetrahedra();
+    rec.times.mesh_s = mesh_s;
+
+    progress(k, detail::concat("assemble (", mesh.n_tetrahedra(), " tetrahedra)"));
+    t = Clock::now();
+    FeProblem3 fe(mesh, problem, {file.discretization.degree});
+    fe.assemble();
+    rec.times.assemble_s = seconds_since(t);
+    rec.n_dofs = fe.n_dofs();
+
+    progress(k, detail::concat("solve (", fe.n_dofs(), " dofs)"));
+    rec.solver = fe.solve(file.solver);
+    rec.times.solve_s = rec.solver.setup_s + rec.solver.solve_s;
+    rec.times.total_s = rec.times.mesh_s + rec.times.assemble_s + rec.times.solve_s;
+
+    std::vector<double> cell_error;
+    if (problem.has_exact_solution()) {
+      progress(k, "errors");
+      t = Clock::now();
+      const ErrorNorms e = fe.errors();
+      rec.error_L2 = e.L2;
+      rec.error_H1 = e.H1;
+      rec.error_energy = e.energy;
+      cell_error.resize(e.cell_H1_squared.size());
+      for (std::size_t i = 0; i < cell_error.size(); ++i)
+        cell_error[i] = std::sqrt(e.cell_H1_squared[i]);
+      rec.diagnostics.error_integration_s = seconds_since(t);
+    }
+    const TetQuality q = tet_quality(mesh);
+    rec.mesh_quality.quality_min = q.mean_ratio_min;
+    rec.mesh_quality.quality_mean = q.mean_ratio_mean;
+    rec.mesh_quality.max_angle_deg = q.dihedral_max;
+    rec.mesh_quality.min_dihedral_deg = q.dihedral_min;
+    rec.diagnostics.positive_offdiagonal = fe.matrix().count_positive_offdiagonal();
+
+    if (writer && options.write_cycle_files) {
+      progress(k, "write");
+      const fs::path dir(options.output_dir);
+      const std::string stem = "cycle-" + std::to_string(k);
+      write_medit_volume_mesh(mesh, (dir / (stem + ".mesh")).string());
+      write_medit_sol({1, fe.vertex_values(), 3}, (dir / (stem + ".sol")).string());
+      if (file.output.vtu) {
+        std::map<std::string, std::vector<double>> fields{{"mean_ratio", tet_mean_ratios(mesh)}};
+        if (!cell_error.empty()) fields["error_H1"] = cell_error;
+        fe.write_vtu((dir / (stem + ".vtu")).string(), fields);
+      }
+    }
+    report.cycles.push_back(std::move(rec));
+  }
+  if (writer && options.write_cycle_files && file.output.plots) {
+    const std::string svg = convergence_svg(report, file.discretization.degree);
+    write_plot(svg, (fs::path(options.output_dir) / "convergence.svg").string());
+  }
+  return report;
+}
+
+}  // namespace
+
 StudyReport run_uniform_study(const ProblemFile& file, const StudyOptions& options) {
+  if (file.problem.dimension == 3) return run_uniform_study_3d(file, options);
   namespace fs = std::filesystem;
   const bool writer = mpi_rank() == 0;
   const Problem problem(file.problem);

@@ -129,8 +129,9 @@ std::string convergence_svg(const StudyReport& r, int degree) {
     axes(o, p, "degrees of freedom", "error", "error vs n_dofs");
     polyline(o, p, n, l2, "#1f77b4", "L2 error", 0);
     polyline(o, p, n, h1, "#d62728", "H1 seminorm error", 1);
-    // Reference slopes through the first point: L2 −(p+1)/2, H1 −p/2 in 2D.
-    const double sl2 = -(degree + 1) / 2.0, sh1 = -degree / 2.0;
+    // Reference slopes through the first point: L2 −(p+1)/d, H1 −p/d.
+    const double dim = r.dimension;
+    const double sl2 = -(degree + 1) / dim, sh1 = -degree / dim;
     std::vector<double> rx{n.front(), n.back()};
     polyline(o, p, rx, {l2.front(), l2.front() * std::pow(n.back() / n.front(), sl2)}, "#1f77b4",
              ("slope " + f(sl2)).c_str(), 2, true);

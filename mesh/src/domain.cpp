@@ -370,8 +370,12 @@ std::string trim(const std::string& s) {
   return s.substr(b, e - b + 1);
 }
 
-std::vector<double> parse_args(const std::string& spec, const std::string& inner,
-                               std::size_t expected) {
+}  // namespace
+
+namespace detail {
+
+std::vector<double> domain_arguments(const std::string& spec, const std::string& inner,
+                                     std::size_t expected) {
   std::vector<double> out;
   std::size_t start = 0;
   while (start <= inner.size()) {
@@ -391,7 +395,9 @@ std::vector<double> parse_args(const std::string& spec, const std::string& inner
   return out;
 }
 
-}  // namespace
+}  // namespace detail
+
+using detail::domain_arguments;
 
 Domain parse_domain(const std::string& spec_in, const std::string& base_dir) {
   const std::string spec = trim(spec_in);
@@ -414,20 +420,20 @@ Domain parse_domain(const std::string& spec_in, const std::string& base_dir) {
   }
   Domain d;
   if (name == "square" || name == "rectangle") {
-    const auto a =
-        open == std::string::npos ? std::vector<double>{0, 1, 0, 1} : parse_args(spec, inner, 4);
+    const auto a = open == std::string::npos ? std::vector<double>{0, 1, 0, 1}
+                                             : domain_arguments(spec, inner, 4);
     d = Domain::rectangle(a[0], a[1], a[2], a[3]);
   } else if (name == "lshape") {
     COADAPT_CHECK(open == std::string::npos, "domain '", spec, "': lshape takes no arguments");
     d = Domain::lshape();
   } else if (name == "square_with_hole") {
-    const auto a = parse_args(spec, inner, 8);
+    const auto a = domain_arguments(spec, inner, 8);
     d = Domain::rectangle_with_hole(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7]);
   } else if (name == "disc") {
-    const auto a = parse_args(spec, inner, 3);
+    const auto a = domain_arguments(spec, inner, 3);
     d = Domain::disc({a[0], a[1]}, a[2]);
   } else if (name == "annulus") {
-    const auto a = parse_args(spec, inner, 4);
+    const auto a = domain_arguments(spec, inner, 4);
     d = Domain::annulus({a[0], a[1]}, a[2], a[3]);
   } else {
     throw InputError(

@@ -215,7 +215,7 @@ bool is_identifier_char(char c) { return std::isalnum(static_cast<unsigned char>
 }  // namespace
 
 Definitions::Definitions(const std::string& text, const std::map<std::string, double>& constants,
-                         const std::string& key) {
+                         const std::string& key, int dimension) {
   if (detail::trim(text).empty()) return;
   for (const std::string& raw : split_top_level(text)) {
     const std::string item = detail::trim(raw);
@@ -236,7 +236,7 @@ Definitions::Definitions(const std::string& text, const std::map<std::string, do
     const std::string expansion = "(" + expand(detail::trim(item.substr(eq + 1))) + ")";
     const Expression check(
         key.rfind("--", 0) == 0 ? key : key.substr(key.find('/') + 1) + " " + name, expansion,
-        constants);
+        constants, nullptr, dimension);
     names_.push_back(name);
     expansions_.push_back(expansion);
   }

@@ -5,6 +5,7 @@
 #include <cstdint>
 
 #include "coadapt/common/error.hpp"
+#include "metric_detail.hpp"
 
 namespace coadapt {
 
@@ -114,18 +115,7 @@ double edge_length(const Point2& p, const Point2& q, const Tensor2& mp, const Te
   const double ex = q[0] - p[0], ey = q[1] - p[1];
   const double lp = std::sqrt(std::max(0.0, mp.quad(ex, ey)));
   const double lq = std::sqrt(std::max(0.0, mq.quad(ex, ey)));
-  // The logarithmic mean (lp − lq)/ln(lp/lq). With x = (lp − lq)/(lp + lq),
-  // ln(lp/lq) = 2 atanh x, so the mean is ((lp + lq)/2) / (1 + x²/3 + x⁴/5 + …);
-  // for |x| ≤ 0.1 (the usual edge of a graded metric) five terms leave a
-  // relative error below 10⁻¹¹, without the logarithm.
-  const double sum = lp + lq;
-  if (!(sum > 0)) return 0.5 * sum;  // 0 (or NaN)
-  const double x = (lp - lq) / sum;
-  if (std::abs(x) <= 0.1) {
-    const double x2 = x * x;
-    return 0.5 * sum / (1 + x2 * (1.0 / 3 + x2 * (1.0 / 5 + x2 * (1.0 / 7 + x2 * (1.0 / 9)))));
-  }
-  return (lp - lq) / std::log(lp / lq);
+  return detail::logarithmic_mean(lp, lq);
 }
 
 double metric_quality(const Point2& a, const Point2& b, const Point2& c, const Tensor2& ma,
@@ -239,21 +229,7 @@ int gradate(const Mesh& mesh, Metric& metric, double beta, int max_sweeps) {
     m[to] = r;
     return true;
   };
-  int sweep = 0;
-  for (; sweep < max_sweeps; ++sweep) {
-    bool changed = false;
-    for (const auto& e : edges) {
-      changed |= spread(e[0], e[1]);
-      changed |= spread(e[1], e[0]);
-    }
-    // Backwards too: information travels both ways in one sweep pair.
-    for (auto it = edges.rbegin(); it != edges.rend(); ++it) {
-      changed |= spread((*it)[0], (*it)[1]);
-      changed |= spread((*it)[1], (*it)[0]);
-    }
-    if (!changed) break;
-  }
-  return sweep + 1;
+  return detail::sweep_to_fixed_point(edges, spread, max_sweeps);
 }
 
 Tensor2 AnalyticMetric::at(const Point2& p, int&) const {

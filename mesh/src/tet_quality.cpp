@@ -92,6 +92,15 @@ TetQuality tet_quality(const VolumeMesh& m) {
   return q;
 }
 
+std::vector<double> tet_mean_ratios(const VolumeMesh& m) {
+  std::vector<double> out;
+  out.reserve(m.tetrahedra.size());
+  for (const auto& t : m.tetrahedra)
+    out.push_back(
+        figures(m.points[t[0]], m.points[t[1]], m.points[t[2]], m.points[t[3]]).mean_ratio);
+  return out;
+}
+
 double edges_in_size_share(const VolumeMesh& m, const std::function<double(const Point3&)>& size) {
   std::vector<std::pair<int, int>> edges;
   edges.reserve(7 * m.tetrahedra.size());

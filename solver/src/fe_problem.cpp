@@ -32,6 +32,7 @@
 #include "coadapt/mesh/domain.hpp"
 #include "coadapt/mesh/io.hpp"
 #include "dealii_messages.hpp"
+#include "dealii_system.hpp"
 
 namespace coadapt {
 
@@ -211,34 +212,11 @@ void FeProblem::assemble() {
     d.constraints.distribute_local_to_global(cell_matrix, cell_rhs, dofs, d.matrix, d.system_rhs);
   }
 
-  // Copy into coadapt's CSR, columns sorted (deal.II stores the diagonal first).
+  copy_to_csr(d.matrix, d.csr);
   const unsigned n_rows = d.dof.n_dofs();
-  auto& A = d.csr;
-  A.n_rows = static_cast<int>(n_rows);
-  A.row_ptr.assign(n_rows + 1, 0);
-  A.col_idx.resize(d.matrix.n_nonzero_elements());
-  A.values.resize(d.matrix.n_nonzero_elements());
-  std::vector<std::pair<int, double>> row;
-  std::size_t k = 0;
-  for (unsigned i = 0; i < n_rows; ++i) {
-    row.clear();
-    for (auto it = d.matrix.begin(i); it != d.matrix.end(i); ++it)
-      row.emplace_back(static_cast<int>(it->column()), it->value());
-    std::sort(row.begin(), row.end());
-    for (const auto& [c, v] : row) {
-      A.col_idx[k] = c;
-      A.values[k] = v;
-      ++k;
-    }
-    A.row_ptr[i + 1] = static_cast<int>(k);
-  }
-  A.col_idx.resize(k);
-  A.values.resize(k);
   d.rhs.assign(d.system_rhs.begin(), d.system_rhs.end());
   d.solution.assign(n_rows, 0.0);
-  // Start from the Dirichlet values: the constrained rows are then already solved.
-  for (const auto& line : d.constraints.get_lines())
-    if (line.entries.empty()) d.solution[line.index] = line.inhomogeneity;
+  impose_dirichlet(d.constraints, d.solution);
   d.assembled = true;
   d.assemble_s = seconds_since(start);
 }
@@ -348,8 +326,7 @@ void FeProblem::set_initial_guess(const std::function<double(const Point2&)>& f)
         v[k] = f({0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1])});
       }
   }
-  for (const auto& line : d.constraints.get_lines())
-    if (line.entries.empty()) v[line.index] = line.inhomogeneity;
+  impose_dirichlet(d.constraints, v);
   d.solution = std::move(v);
 }
 
@@ -427,6 +404,10 @@ void FeProblem::write_vtu(const std::string& path,
     out.add_data_vector(fields[i], names[i], DataOut<2>::type_cell_data);
   out.add_data_vector(region, "region", DataOut<2>::type_cell_data);
   out.build_patches(d.mapping, d.fe.degree);
+  // zlib at its best compression spent 2/3 of a 3D solve study writing VTU.
+  DataOutBase::VtkFlags flags;
+  flags.compression_level = DataOutBase::VtkFlags::best_speed;
+  out.set_flags(flags);
   write_file_atomically(path, [&](std::ostream& os) { out.write_vtu(os); });
 }
 

@@ -13,12 +13,14 @@
 #include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 #include <type_traits>
 
 #include "coadapt/common/error.hpp"
 #include "coadapt/mesh/domain.hpp"
 #include "coadapt/mesh/expression.hpp"
+#include "coadapt/mesh/volume_domain.hpp"
 
 namespace coadapt {
 
@@ -82,8 +84,10 @@ const std::vector<Entry>& entries() {
     auto add = [&](Entry e) { t.push_back(std::move(e)); };
     // Problem
     add({"Problem", "domain", Kind::Text, 0, 0, nullptr,
-         "square(x0,x1,y0,y1) | lshape | square_with_hole(x0,x1,y0,y1,hx0,hx1,hy0,hy1) | FILE.poly "
-         "| FILE.mesh | FILE.msh",
+         "2D: square(x0,x1,y0,y1) | lshape | square_with_hole(x0,x1,y0,y1,hx0,hx1,hy0,hy1) | "
+         "disc(cx,cy,r) | annulus(cx,cy,r1,r2) | FILE.poly | FILE.mesh | FILE.msh; 3D: "
+         "box(x0,x1,y0,y1,z0,z1) | ball(cx,cy,cz,r) | a closed surface FILE.off | FILE.stl | "
+         "FILE.mesh (meshed by tetmesh) | a tetrahedral FILE.mesh | FILE.msh",
          bind([](PF & f) -> auto& { return f.problem.domain; })});
     add({"Problem", "constants", Kind::Text, 0, 0, nullptr,
          "name=value list usable in every expression (values may use earlier constants and pi)",
@@ -94,7 +98,8 @@ const std::vector<Entry>& entries() {
          "the names before it; a comma inside parentheses belongs to its expression)",
          bind([](PF & f) -> auto& { return f.problem.definitions; })});
     add({"Problem", "diffusion", Kind::Text, 0, 0, nullptr,
-         "K: one expression (isotropic) or K11; K12; K22 (SPD tensor), muParser syntax in x, y",
+         "K: one expression (isotropic) or K11; K12; K22 (SPD tensor), muParser syntax in x, y; "
+         "in 3D K11; K12; K13; K22; K23; K33 in x, y, z",
          bind([](PF & f) -> auto& { return f.problem.diffusion; })});
     add({"Problem", "reaction", Kind::Text, 0, 0, nullptr, "reaction coefficient c >= 0",
          bind([](PF & f) -> auto& { return f.problem.reaction; })});
@@ -104,7 +109,8 @@ const std::vector<Entry>& entries() {
          "exact solution u (empty when unknown): enables error norms and rates",
          bind([](PF & f) -> auto& { return f.problem.exact_solution; })});
     add({"Problem", "exact gradient", Kind::Text, 0, 0, nullptr,
-         "ux; uy (optional; otherwise differentiated numerically from the exact solution)",
+         "ux; uy (3D: ux; uy; uz; optional; otherwise differentiated numerically from the exact "
+         "solution)",
          bind([](PF & f) -> auto& { return f.problem.exact_gradient; })});
     add({"Problem", "dirichlet markers", Kind::Text, 0, 0, nullptr,
          "all | none | comma list of boundary markers with Dirichlet data",
@@ -227,7 +233,7 @@ const std::vector<Entry>& entries() {
     add({"Solver", "max iterations", Kind::Integer, 1, 10000000, nullptr, "iteration limit",
          bind([](PF & f) -> auto& { return f.solver.max_iterations; })});
     add({"Solver", "amg strong threshold", Kind::Double, 0, 1, nullptr,
-         "BoomerAMG strength threshold",
+         "BoomerAMG strength threshold (a 3D problem that does not set it gets 0.6)",
          bind([](PF & f) -> auto& { return f.solver.amg.strong_threshold; })});
     add({"Solver", "amg coarsening", Kind::Selection, 0, 0, "HMIS|PMIS|Falgout|CLJP",
          "BoomerAMG coarsening", bind([](PF & f) -> auto& { return f.solver.amg.coarsening; })});
@@ -328,13 +334,17 @@ class Values {
     COADAPT_CHECK(matches(*e, v), where, "The entry value ", v, " for the entry named ", key,
                   " does not match the given pattern: ", pattern_text(*e));
     values_[path(*e)] = v;
+    set_.insert(path(*e));
   }
+  /// Whether the file or an override set the entry (else it has its default).
+  bool was_set(const std::string& path) const { return set_.count(path) > 0; }
   const std::string& get(const Entry& e) const { return values_.at(path(e)); }
 
   static std::string path(const Entry& e) { return std::string(e.section) + "/" + e.key; }
 
  private:
   std::map<std::string, std::string> values_;
+  std::set<std::string> set_;
 };
 
 bool is_section(const std::string& name) {
@@ -461,12 +471,21 @@ ProblemFile parse(const std::function<void(Values&)>& read, const std::string& n
     const std::size_t n = std::strlen(ext);
     return domain.size() >= n && domain.compare(domain.size() - n, n, ext) == 0;
   };
-  if (!ends_with(".mesh") && !ends_with(".msh")) {
-    try {
+  try {
+    if (is_volume_domain(domain, base_dir)) {
+      check_volume_domain(domain, base_dir);
+      f.problem.dimension = 3;
+      const std::string threshold = "Solver/amg strong threshold";
+      if (!values.was_set(threshold)) {
+        f.solver.amg.strong_threshold = AmgOptions::strong_threshold_3d;
+        for (auto& [key, value] : f.entries)
+          if (key == threshold) value = detail::concat(AmgOptions::strong_threshold_3d);
+      }
+    } else if (!ends_with(".mesh") && !ends_with(".msh")) {
       parse_domain(domain, base_dir);
-    } catch (const InputError& e) {
-      throw InputError(detail::concat(name, ": Problem/domain: ", e.what()));
     }
+  } catch (const InputError& e) {
+    throw InputError(detail::concat(name, ": Problem/domain: ", e.what()));
   }
   // Compile the expressions now so that a bad one is reported before any work.
   try {

@@ -3,6 +3,8 @@
 // the same settings (run alternately in this process; best of N each).
 //
 //   bench_foundation [--h 0.0063] [--refinements 2] [--repeat 2] [--json FILE]
+//   bench_foundation --cubes 99 [--repeat 2]   (3D: P1 Poisson on the unit cube,
+//                     N³ Kuhn cubes, 10⁶ DoFs at N = 99; θ = the 3D default)
 //
 // Prints a table and a JSON object; it asserts nothing (benchmarks are not tests).
 #include <HYPRE.h>
@@ -15,11 +17,14 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <string>
 
 #include "coadapt/mesh/domain.hpp"
 #include "coadapt/mesh/resources.hpp"
+#include "coadapt/mesh/volume_domain.hpp"
 #include "coadapt/solver/fe_problem.hpp"
+#include "coadapt/solver/fe_problem3.hpp"
 #include "coadapt/solver/mpi.hpp"
 
 using namespace coadapt;
@@ -35,8 +40,9 @@ struct RawResult {
 };
 
 // The raw-Hypre anchor: IJ/ParCSR + BoomerAMG(HMIS, ext+i, PMax 4, hybrid
-// symmetric GS, θ = 0.25) + PCG, written directly against the Hypre API.
-static RawResult raw_hypre(const CsrMatrix& A, const std::vector<double>& b, double tol) {
+// symmetric GS, θ as coadapt's) + PCG, written directly against the Hypre API.
+static RawResult raw_hypre(const CsrMatrix& A, const std::vector<double>& b, double tol,
+                           double threshold) {
   const int n = A.n_rows;
   RawResult r{};
   auto t = Clock::now();
@@ -75,7 +81,7 @@ static RawResult raw_hypre(const CsrMatrix& A, const std::vector<double>& b, dou
   HYPRE_BoomerAMGSetInterpType(amg, 6);
   HYPRE_BoomerAMGSetPMaxElmts(amg, 4);
   HYPRE_BoomerAMGSetRelaxType(amg, 6);
-  HYPRE_BoomerAMGSetStrongThreshold(amg, 0.25);
+  HYPRE_BoomerAMGSetStrongThreshold(amg, threshold);
   HYPRE_BoomerAMGSetTol(amg, 0.0);
   HYPRE_BoomerAMGSetMaxIter(amg, 1);
   HYPRE_ParCSRPCGCreate(MPI_COMM_WORLD, &pcg);
@@ -105,7 +111,7 @@ int main(int argc, char** argv) {
   coadapt::tune_allocator();
   MpiSession mpi(argc, argv);
   double h = 0.0063;
-  int refinements = 2, repeat = 2;
+  int refinements = 2, repeat = 2, cubes = 0;
   std::string json;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -115,35 +121,65 @@ int main(int argc, char** argv) {
       refinements = std::stoi(argv[++i]);
     else if (a == "--repeat" && i + 1 < argc)
       repeat = std::stoi(argv[++i]);
+    else if (a == "--cubes" && i + 1 < argc)
+      cubes = std::stoi(argv[++i]);
     else if (a == "--json" && i + 1 < argc)
       json = argv[++i];
     else {
       std::fprintf(
-          stderr, "usage: bench_foundation [--h H] [--refinements R] [--repeat N] [--json FILE]\n");
+          stderr,
+          "usage: bench_foundation [--h H] [--refinements R] [--cubes N] [--repeat N] [--json "
+          "FILE]\n");
       return 1;
     }
   }
   auto t = Clock::now();
-  Mesh mesh = triangulate(Domain::rectangle(0, 1, 0, 1), {h});
+  // 2D: a CGAL mesh refined uniformly; 3D (--cubes): a structured box.
+  Mesh mesh;
+  VolumeMesh volume;
+  if (cubes > 0)
+    volume = structured_box(cubes, cubes, cubes, {0, 1, 0, 1, 0, 1});
+  else
+    mesh = triangulate(Domain::rectangle(0, 1, 0, 1), {h});
   const double cdt_s = since(t);
-  const int cdt_vertices = mesh.n_vertices();
+  const int cdt_vertices = cubes > 0 ? volume.n_vertices() : mesh.n_vertices();
   t = Clock::now();
-  for (int k = 0; k < refinements; ++k) mesh = refine_uniform(mesh);
+  for (int k = 0; k < refinements && cubes == 0; ++k) mesh = refine_uniform(mesh);
   const double refine_s = since(t);
 
   ProblemSpec spec;
   spec.rhs = "2*pi^2*sin(pi*x)*sin(pi*y)";
   spec.exact_solution = "sin(pi*x)*sin(pi*y)";
   spec.exact_gradient = "pi*cos(pi*x)*sin(pi*y); pi*sin(pi*x)*cos(pi*y)";
+  if (cubes > 0) {
+    spec.dimension = 3;
+    spec.rhs = "3*pi^2*sin(pi*x)*sin(pi*y)*sin(pi*z)";
+    spec.exact_solution = "sin(pi*x)*sin(pi*y)*sin(pi*z)";
+    spec.exact_gradient =
+        "pi*cos(pi*x)*sin(pi*y)*sin(pi*z); pi*sin(pi*x)*cos(pi*y)*sin(pi*z); "
+        "pi*sin(pi*x)*sin(pi*y)*cos(pi*z)";
+  }
   const Problem problem(spec);
   t = Clock::now();
-  FeProblem fe(mesh, problem, {1});
+  std::unique_ptr<FeProblem> fe2;
+  std::unique_ptr<FeProblem3> fe3;
+  if (cubes > 0)
+    fe3 = std::make_unique<FeProblem3>(volume, problem, FeOptions{1});
+  else
+    fe2 = std::make_unique<FeProblem>(mesh, problem, FeOptions{1});
   const double fe_setup_s = since(t);
-  fe.assemble();
-  const double assemble_s = fe.assemble_seconds();
+  if (fe3)
+    fe3->assemble();
+  else
+    fe2->assemble();
+  const double assemble_s = fe3 ? fe3->assemble_seconds() : fe2->assemble_seconds();
+  const CsrMatrix& matrix = fe3 ? fe3->matrix() : fe2->matrix();
+  const std::vector<double>& rhs = fe3 ? fe3->rhs() : fe2->rhs();
+  const int n_cells = cubes > 0 ? volume.n_tetrahedra() : mesh.n_triangles();
 
   LinearSolverOptions options;
   options.tolerance = 1e-10;
+  if (cubes > 0) options.amg.strong_threshold = AmgOptions::strong_threshold_3d;
   double best_coadapt = 1e300, best_raw = 1e300, c_setup = 0, c_solve = 0, r_setup = 0, r_solve = 0;
   int c_its = 0, r_its = 0;
   // coadapt's written-out PCG (the balanced stop's; its energy stop off
@@ -155,7 +191,7 @@ int main(int argc, char** argv) {
   for (int k = 0; k < 3 * repeat; ++k) {
     const int which = (k + k / 3) % 3;
     if (which == 0) {
-      const RawResult raw = raw_hypre(fe.matrix(), fe.rhs(), options.tolerance);
+      const RawResult raw = raw_hypre(matrix, rhs, options.tolerance, options.amg.strong_threshold);
       if (raw.setup_s + raw.solve_s < best_raw) {
         best_raw = raw.setup_s + raw.solve_s;
         r_setup = raw.setup_s;
@@ -166,7 +202,7 @@ int main(int argc, char** argv) {
       LinearSolverOptions o = options;
       if (which == 2) o.energy_tolerance = 1e-300;
       std::vector<double> x;
-      const SolveReport rep = solve_linear(fe.matrix(), fe.rhs(), x, o);
+      const SolveReport rep = solve_linear(matrix, rhs, x, o);
       double& best = which == 1 ? best_coadapt : best_own;
       if (rep.setup_s + rep.solve_s < best) {
         best = rep.setup_s + rep.solve_s;
@@ -176,20 +212,29 @@ int main(int argc, char** argv) {
       }
     }
   }
-  fe.solve(options);
+  if (fe3)
+    fe3->solve(options);
+  else
+    fe2->solve(options);
   t = Clock::now();
-  const ErrorNorms e = fe.errors();
+  const ErrorNorms e = fe3 ? fe3->errors() : fe2->errors();
   const double error_s = since(t);
 
-  const int n = fe.n_dofs();
+  const int n = fe3 ? fe3->n_dofs() : fe2->n_dofs();
   if (mpi_rank() == 0) {
     std::printf(
-        "coadapt foundation benchmark: P1 Poisson on (0,1)^2, %d DoFs, %d triangles, %d rank(s)\n",
-        n, mesh.n_triangles(), mpi_size());
-    std::printf(
-        "  mesh: CGAL CDT + Delaunay refinement (h=%g, %d vertices) %.3f s; %d uniform refinements "
-        "%.3f s\n",
-        h, cdt_vertices, cdt_s, refinements, refine_s);
+        "coadapt foundation benchmark: P1 Poisson on (0,1)^%d, %d DoFs, %d %s, %d rank(s), "
+        "AMG threshold %g\n",
+        cubes > 0 ? 3 : 2, n, n_cells, cubes > 0 ? "tetrahedra" : "triangles", mpi_size(),
+        options.amg.strong_threshold);
+    if (cubes > 0)
+      std::printf("  mesh: structured box, %d^3 cubes (%d vertices) %.3f s\n", cubes, cdt_vertices,
+                  cdt_s);
+    else
+      std::printf(
+          "  mesh: CGAL CDT + Delaunay refinement (h=%g, %d vertices) %.3f s; %d uniform "
+          "refinements %.3f s\n",
+          h, cdt_vertices, cdt_s, refinements, refine_s);
     std::printf("  FE set-up (deal.II triangulation, DoFs, constraints, sparsity) %.3f s\n",
                 fe_setup_s);
     std::printf("  assembly %.3f s (%.3f us per DoF)\n", assemble_s, 1e6 * assemble_s / n);
@@ -217,9 +262,9 @@ int main(int argc, char** argv) {
         "\"raw_solve_s\": %.4f, "
         "\"raw_iterations\": %d, \"ratio\": %.4f, \"own_pcg_solve_s\": %.4f, "
         "\"own_pcg_iterations\": %d, \"error_s\": %.4f, \"error_L2\": %.4e, \"error_H1\": %.4e}\n",
-        n, mesh.n_triangles(), cdt_s, refine_s, fe_setup_s, assemble_s, 1e6 * assemble_s / n,
-        c_setup, c_solve, c_its, r_setup, r_solve, r_its, best_coadapt / best_raw, o_solve, o_its,
-        error_s, e.L2, e.H1);
+        n, n_cells, cdt_s, refine_s, fe_setup_s, assemble_s, 1e6 * assemble_s / n, c_setup, c_solve,
+        c_its, r_setup, r_solve, r_its, best_coadapt / best_raw, o_solve, o_its, error_s, e.L2,
+        e.H1);
     std::printf("%s", buf);
     if (!json.empty()) std::ofstream(json) << buf;
   }

@@ -480,3 +480,51 @@ TEST(Driver, AdaptTwiceGivesIdenticalFiles) {
   strip(jb);
   EXPECT_EQ(ja.dump(1), jb.dump(1));
 }
+
+TEST(Driver, Solve3dWritesTetrahedralOutputs) {
+  const auto dir = test::temp_dir();
+  const Outcome r = run_coadapt(
+      dir, "solve " + problem("poisson-3d") + " --set Adaptation/cycles=2 --output res --quiet");
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const char* f :
+       {"table.md", "report.json", "convergence.svg", "cycle-1.mesh", "cycle-1.sol", "cycle-1.vtu"})
+    EXPECT_TRUE(fs::exists(dir / "res" / f)) << f;
+  const auto j = nlohmann::json::parse(slurp(dir / "res" / "report.json"));
+  EXPECT_EQ(j["dimension"], 3);
+  const auto& c = j["cycles"][1];
+  EXPECT_TRUE(c["mesh_quality"].contains("min_dihedral_deg"));
+  const VolumeMesh m = read_volume_mesh((dir / "res" / "cycle-1.mesh").string());
+  EXPECT_EQ(m.n_tetrahedra(), c["n_cells"].get<int>());
+  EXPECT_EQ(read_medit_sol((dir / "res" / "cycle-1.sol").string()).n_vertices(), m.n_vertices());
+  EXPECT_NE(slurp(dir / "res" / "cycle-1.vtu").find("NumberOfCells"), std::string::npos);
+
+  const Outcome mesh = run_coadapt(dir, "mesh " + problem("fichera") + " --out f.mesh");
+  ASSERT_EQ(mesh.status, 0) << mesh.err;
+  EXPECT_NEAR(read_volume_mesh((dir / "f.mesh").string()).volume(), 7.0, 1e-9);
+}
+
+TEST(Driver, Bad3dInputExitsOneWithOneLine) {
+  const auto dir = test::temp_dir();
+  // A cube surface with one face missing: not closed.
+  test::write_text(dir / "open.off",
+                   "OFF\n8 5 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n0 0 1\n1 0 1\n1 1 1\n0 1 1\n"
+                   "4 0 3 2 1\n4 0 1 5 4\n4 1 2 6 5\n4 2 3 7 6\n4 3 0 4 7\n");
+  test::write_text(dir / "open.prm", "subsection Problem\n  set domain = open.off\nend\n");
+  test::write_text(dir / "spd.prm",
+                   "subsection Problem\n  set domain = box(0,1,0,1,0,1)\n"
+                   "  set diffusion = 1; 2; 0; 1; 0; 1\nend\n"
+                   "subsection Adaptation\n  set cycles = 1\nend\n");
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"solve open.prm", "not closed"},
+      {"solve spd.prm", "Problem/diffusion is not symmetric positive definite at ("},
+      {"adapt " + problem("poisson-3d"), "the adaptation loop is 2D for now"},
+  };
+  for (const auto& [args, needle] : cases) {
+    SCOPED_TRACE(args);
+    const Outcome r = run_coadapt(dir, args + " --output never --quiet");
+    EXPECT_EQ(r.status, 1) << r.err;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
+    EXPECT_EQ(count_lines(r.err), 1) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "never" / "report.json")) << "a report for bad input";
+  }
+}

@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "coadapt/mesh/tetmesh.hpp"
+#include "coadapt/mesh/volume_domain.hpp"
 
 namespace coadapt::test {
 
@@ -61,8 +62,10 @@ inline Surface box_surface(Point3 lo, Point3 hi, int n) {
   return s;
 }
 
-/// Forward: the icosphere below.
-inline Surface sphere_surface(Point3 c, double r, int level, int ref = 1);
+/// An icosphere: the icosahedron subdivided `level` times, on the sphere.
+inline Surface sphere_surface(Point3 c, double r, int level, int ref = 1) {
+  return icosphere(c, r, level, ref);
+}
 
 /// The seed paper's composite material: the unit cube (faces split 2 × 2)
 /// with eight spherical inclusions of radius 0.15 (reference 7): 9 regions.
@@ -72,45 +75,6 @@ inline Surface cube_with_inclusions() {
     for (int j = 0; j < 2; ++j)
       for (int k = 0; k < 2; ++k)
         append(s, sphere_surface({0.25 + 0.5 * i, 0.25 + 0.5 * j, 0.25 + 0.5 * k}, 0.15, 2, 7));
-  return s;
-}
-
-/// An icosphere: the icosahedron subdivided `level` times, on the sphere.
-inline Surface sphere_surface(Point3 c, double r, int level, int ref) {
-  const double t = (1 + std::sqrt(5.0)) / 2;
-  std::vector<Point3> p = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0},
-                           {0, -1, t}, {0, 1, t}, {0, -1, -t}, {0, 1, -t},
-                           {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  std::vector<std::array<int, 3>> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
-                                       {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
-                                       {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
-                                       {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
-  for (int l = 0; l < level; ++l) {
-    std::map<std::pair<int, int>, int> mid;
-    auto m = [&](int a, int b) {
-      const auto key = std::minmax(a, b);
-      const auto it = mid.find(key);
-      if (it != mid.end()) return it->second;
-      p.push_back({(p[a][0] + p[b][0]) / 2, (p[a][1] + p[b][1]) / 2, (p[a][2] + p[b][2]) / 2});
-      return mid[key] = static_cast<int>(p.size()) - 1;
-    };
-    std::vector<std::array<int, 3>> g;
-    for (const auto& T : f) {
-      const int a = m(T[0], T[1]), b = m(T[1], T[2]), d = m(T[2], T[0]);
-      g.push_back({T[0], a, d});
-      g.push_back({T[1], b, a});
-      g.push_back({T[2], d, b});
-      g.push_back({a, b, d});
-    }
-    f = std::move(g);
-  }
-  Surface s;
-  for (auto& q : p) {
-    const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
-    s.points.push_back({c[0] + r * q[0] / n, c[1] + r * q[1] / n, c[2] + r * q[2] / n});
-  }
-  s.triangles = f;
-  s.refs.assign(f.size(), ref);
   return s;
 }
 

@@ -5,7 +5,9 @@
 #include <cmath>
 
 #include "coadapt/mesh/domain.hpp"
+#include "coadapt/mesh/volume_domain.hpp"
 #include "coadapt/solver/fe_problem.hpp"
+#include "coadapt/solver/fe_problem3.hpp"
 #include "coadapt/solver/mpi.hpp"
 
 using namespace coadapt;
@@ -64,4 +66,34 @@ TEST(Mpi, TwoRanksEqualOneRank) {
     EXPECT_GT(r.energy_error_estimate, error / 2) << distributed;
     EXPECT_LT(r.energy_error_estimate, 2 * error) << distributed;
   }
+}
+
+// The 3D system: tetrahedra, an anisotropic K, P2; 2 ranks equal 1 to 1e-10.
+TEST(Mpi, TwoRanksEqualOneRankIn3d) {
+  ASSERT_EQ(mpi_size(), 2) << "run this test under mpirun -np 2";
+  ProblemSpec s;
+  s.dimension = 3;
+  s.diffusion = "1 + x^2; 0.2; 0.1*z; 1; 0; 2";
+  s.rhs = "1 + x*y*z";
+  const Problem problem(s);
+  const VolumeMesh mesh = refine_uniform(structured_box(4, 3, 5, {0, 1, 0, 1, 0, 2}));
+  FeProblem3 fe(mesh, problem, {2});
+  fe.assemble();
+  LinearSolverOptions o;
+  o.tolerance = 1e-13;
+  std::vector<double> x2, x1;
+  o.distributed = true;
+  const SolveReport r2 = solve_linear(fe.matrix(), fe.rhs(), x2, o);
+  o.distributed = false;
+  const SolveReport r1 = solve_linear(fe.matrix(), fe.rhs(), x1, o);
+  ASSERT_TRUE(r2.converged());
+  ASSERT_TRUE(r1.converged());
+  EXPECT_EQ(r2.parameters.at("ranks"), "2");
+  double diff = 0, norm = 0;
+  for (std::size_t i = 0; i < x1.size(); ++i) {
+    diff = std::max(diff, std::abs(x1[i] - x2[i]));
+    norm = std::max(norm, std::abs(x1[i]));
+  }
+  EXPECT_GT(norm, 0.01);
+  EXPECT_LT(diff, 1e-10 * norm);
 }

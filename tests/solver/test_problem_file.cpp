@@ -34,7 +34,7 @@ TEST(ProblemFile, ReadsEveryShippedProblem) {
     const Problem p(f.problem);
     // Every shipped problem with an exact solution has f consistent with it:
     // checked by the convergence tests; here, only that everything evaluates.
-    EXPECT_TRUE(std::isfinite(p.rhs({0.3, 0.7})));
+    EXPECT_TRUE(std::isfinite(p.rhs(Point2{0.3, 0.7})));
   }
 }
 
@@ -43,6 +43,47 @@ TEST(ProblemFile, ReadsEveryShippedProblem) {
 // triangle centroids. Where two step sizes disagree, u is not smooth there
 // (a singular point, a line where derivatives jump): those points are
 // skipped, and most must remain.
+namespace {
+/// −∇·(K∇u) + c u = f at the tetrahedra's centroids by nested central
+/// differences, as the 2D check below.
+void check_rhs_3d(const Problem& p, const VolumeMesh& mesh) {
+  const auto lhs = [&](const Point3& x, double h) {
+    const auto shifted = [](Point3 y, int d, double s) {
+      y[d] += s;
+      return y;
+    };
+    const auto flux = [&](const Point3& y, int d) {  // (K∇u)_d at y
+      double g[3];
+      for (int i = 0; i < 3; ++i)
+        g[i] =
+            (p.exact_solution(shifted(y, i, h / 2)) - p.exact_solution(shifted(y, i, -h / 2))) / h;
+      const auto k = p.diffusion(y);  // k11 k12 k13 k22 k23 k33
+      const double K[3][3] = {{k[0], k[1], k[2]}, {k[1], k[3], k[4]}, {k[2], k[4], k[5]}};
+      return K[d][0] * g[0] + K[d][1] * g[1] + K[d][2] * g[2];
+    };
+    double div = 0;
+    for (int d = 0; d < 3; ++d)
+      div += (flux(shifted(x, d, h / 2), d) - flux(shifted(x, d, -h / 2), d)) / h;
+    return -div + p.reaction(x) * p.exact_solution(x);
+  };
+  int checked = 0, skipped = 0;
+  for (int t = 0; t < mesh.n_tetrahedra(); t += 7) {
+    Point3 x{0, 0, 0};
+    for (const int v : mesh.tetrahedra[t])
+      for (int i = 0; i < 3; ++i) x[i] += mesh.points[v][i] / 4;
+    const double a = lhs(x, 2e-3), b = lhs(x, 1e-3), f_x = p.rhs(x);
+    const double scale = std::max({1.0, std::abs(f_x), std::abs(b)});
+    if (std::abs(a - b) > 1e-3 * scale) {
+      ++skipped;
+      continue;
+    }
+    ++checked;
+    EXPECT_NEAR(b, f_x, 1e-3 * scale) << "at (" << x[0] << ", " << x[1] << ", " << x[2] << ")";
+  }
+  EXPECT_GT(checked, 3 * skipped) << checked << " checked, " << skipped << " skipped";
+}
+}  // namespace
+
 TEST(ProblemFile, RightHandSidesMatchTheExactSolutions) {
   for (const auto& entry : std::filesystem::directory_iterator(test::problems_dir())) {
     if (entry.path().extension() != ".prm") continue;
@@ -51,13 +92,19 @@ TEST(ProblemFile, RightHandSidesMatchTheExactSolutions) {
     const ProblemFile f = read_problem_file(entry.path().string());
     const Problem p(f.problem);
     if (!p.has_exact_solution()) continue;
+    if (p.dimension() == 3) {
+      check_rhs_3d(p, initial_volume_mesh(f));
+      continue;
+    }
     const Mesh mesh = initial_mesh(f);
     const auto lhs = [&](const Point2& x, double h) {
       const auto flux = [&](const Point2& y, int d) {  // (K∇u)_d at y
-        const double ux =
-            (p.exact_solution({y[0] + h / 2, y[1]}) - p.exact_solution({y[0] - h / 2, y[1]})) / h;
-        const double uy =
-            (p.exact_solution({y[0], y[1] + h / 2}) - p.exact_solution({y[0], y[1] - h / 2})) / h;
+        const double ux = (p.exact_solution(Point2{y[0] + h / 2, y[1]}) -
+                           p.exact_solution(Point2{y[0] - h / 2, y[1]})) /
+                          h;
+        const double uy = (p.exact_solution(Point2{y[0], y[1] + h / 2}) -
+                           p.exact_solution(Point2{y[0], y[1] - h / 2})) /
+                          h;
         const auto k = p.diffusion(y);
         return d == 0 ? k[0] * ux + k[1] * uy : k[1] * ux + k[2] * uy;
       };
@@ -92,14 +139,14 @@ TEST(ProblemFile, ExpressionsConstantsAndMarkers) {
   s.dirichlet_markers = "1, 3";
   s.neumann_markers = "2";
   const Problem p(s);
-  const auto k = p.diffusion({0.5, 0.25});
+  const auto k = p.diffusion(Point2{0.5, 0.25});
   EXPECT_DOUBLE_EQ(k[0], 1.5);
   EXPECT_DOUBLE_EQ(k[1], 1.0);
   EXPECT_DOUBLE_EQ(k[2], 2.25);
-  EXPECT_DOUBLE_EQ(p.rhs({0.75, 0}), 2 * M_PI);
-  EXPECT_DOUBLE_EQ(p.rhs({0.25, 0}), -2 * M_PI);
-  EXPECT_DOUBLE_EQ(p.dirichlet_value({0.5, 4}), 2.0);  // defaults to the exact solution
-  const auto g = p.exact_gradient({0.5, 0.25});        // numerical: no exact gradient given
+  EXPECT_DOUBLE_EQ(p.rhs(Point2{0.75, 0}), 2 * M_PI);
+  EXPECT_DOUBLE_EQ(p.rhs(Point2{0.25, 0}), -2 * M_PI);
+  EXPECT_DOUBLE_EQ(p.dirichlet_value(Point2{0.5, 4}), 2.0);  // defaults to the exact solution
+  const auto g = p.exact_gradient(Point2{0.5, 0.25});        // numerical: no exact gradient given
   EXPECT_NEAR(g[0], 0.25, 1e-9);
   EXPECT_NEAR(g[1], 0.5, 1e-9);
   EXPECT_TRUE(p.is_dirichlet(1));
@@ -168,9 +215,9 @@ TEST(ProblemFile, NaNAtAPointNamesThePoint) {
   ProblemSpec s;
   s.rhs = "log(x - 0.25)";
   const Problem p(s);
-  EXPECT_NO_THROW(p.rhs({0.5, 0.5}));
-  EXPECT_INPUT_ERROR(p.rhs({0.125, 0.5}), "Problem/rhs: 'log(x - 0.25)' evaluates to");
-  EXPECT_INPUT_ERROR(p.rhs({0.125, 0.5}), "NaN at (0.125, 0.5)");
+  EXPECT_NO_THROW(p.rhs(Point2{0.5, 0.5}));
+  EXPECT_INPUT_ERROR(p.rhs(Point2{0.125, 0.5}), "Problem/rhs: 'log(x - 0.25)' evaluates to");
+  EXPECT_INPUT_ERROR(p.rhs(Point2{0.125, 0.5}), "NaN at (0.125, 0.5)");
 }
 
 TEST(ProblemFile, JsonInput) {

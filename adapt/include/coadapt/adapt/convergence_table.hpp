@@ -19,7 +19,8 @@ struct MeshQualityRecord {
   std::optional<double> unit_edge_fraction;  ///< only when the mesh was built for a metric
   /// Huang's alignment and equidistribution against that metric (max, L² average).
   std::optional<double> alignment_max, alignment_l2, equidistribution_max, equidistribution_l2;
-  double anisotropy_max = 0, max_angle_deg = 0;
+  double anisotropy_max = 0, max_angle_deg = 0;  ///< 3D: the largest dihedral angle
+  std::optional<double> min_dihedral_deg;        ///< 3D only
 };
 
 struct CycleTimes {
@@ -57,6 +58,7 @@ struct Comparison {
 struct StudyReport {
   std::string command;  ///< "solve" | "adapt" | "demo"
   std::string problem;  ///< problem file, or "(embedded)"
+  int dimension = 2;    ///< of the domain: 2 (cells are triangles) or 3 (tetrahedra)
   std::vector<std::pair<std::string, std::string>> parameters;
   std::vector<CycleRecord> cycles;
   std::optional<Comparison> comparison;  ///< adapt with Co-adaptation/compare

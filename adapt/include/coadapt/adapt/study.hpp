@@ -21,10 +21,17 @@ struct StudyOptions {
 /// Bytes per mesh vertex of a solve cycle (mesh, FE system, AMG hierarchy,
 /// recovery), measured ≈ 2.5 KiB for P1 at 10⁶ DoFs and rounded up; P2 has
 /// about four times the DoFs.
-inline double solve_bytes_per_vertex(int degree) { return degree == 2 ? 16384 : 4096; }
+/// In 3D a vertex has about 15 P1 neighbours (7 in 2D) and 7 P2 degrees of
+/// freedom of ≈ 50 couplings each; measured ≈ 5 KiB (P1) and 40 KiB (P2) at
+/// 3·10⁵ vertices, rounded up.
+inline double solve_bytes_per_vertex(int degree, int dimension = 2) {
+  if (dimension == 3) return degree == 2 ? 65536 : 8192;
+  return degree == 2 ? 16384 : 4096;
+}
 
 /// Convergence study under uniform refinement: cycle k solves on the initial
-/// mesh refined k times, for k = 0 … Adaptation/cycles − 1. Solver failures
+/// mesh refined k times, for k = 0 … Adaptation/cycles − 1 (in 3D each
+/// refinement splits every tetrahedron into 8). Solver failures
 /// do not stop the study; they are in each cycle's `solver.status`.
 StudyReport run_uniform_study(const ProblemFile& file, const StudyOptions& options);
 

@@ -87,6 +87,14 @@ Domain read_poly(const std::string& path);
 /// taken from `base_dir`). The result is validated.
 Domain parse_domain(const std::string& spec, const std::string& base_dir = ".");
 
+namespace detail {
+/// The numbers of a domain specification's argument list `inner` (the text
+/// between its parentheses), exactly `expected` of them. \throws InputError
+/// naming `spec` and the token that is not a number, or the count.
+std::vector<double> domain_arguments(const std::string& spec, const std::string& inner,
+                                     std::size_t expected);
+}  // namespace detail
+
 /// The exact circles of a domain specification (`disc`, `annulus`; none for
 /// the others), without reading any file: what the finite elements need to
 /// map curved boundary faces.

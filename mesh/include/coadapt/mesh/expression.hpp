@@ -61,8 +61,9 @@ class Definitions {
   /// \throws InputError naming `key` for a malformed item, a name that is
   /// taken (x, y, z, a constant, an earlier definition) or an expression
   /// that does not parse.
+  /// `dimension` 3: the expressions may use z.
   Definitions(const std::string& text, const std::map<std::string, double>& constants,
-              const std::string& key = "Problem/definitions");
+              const std::string& key = "Problem/definitions", int dimension = 2);
   /// `expression` with every definition's name replaced by its expansion.
   std::string expand(const std::string& expression) const;
   bool empty() const { return names_.empty(); }

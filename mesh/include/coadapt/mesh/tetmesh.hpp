@@ -83,6 +83,9 @@ struct TetQuality {
 };
 TetQuality tet_quality(const VolumeMesh& m);
 
+/// The mean ratio of each tetrahedron, in mesh order (a cell field for VTU).
+std::vector<double> tet_mean_ratios(const VolumeMesh& m);
+
 /// Share of edges of length within [h/√2, √2·h] of the size at their midpoint.
 double edges_in_size_share(const VolumeMesh& m, const std::function<double(const Point3&)>& size);
 

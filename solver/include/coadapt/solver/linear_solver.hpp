@@ -33,7 +33,12 @@ std::string to_string(SolverType type);
 
 /// BoomerAMG settings (the solver state co-adaptation may change).
 struct AmgOptions {
-  double strong_threshold = 0.25;          ///< in (0, 1)
+  double strong_threshold = 0.25;  ///< in (0, 1)
+  /// The default for 3D problems (a problem file that does not set the
+  /// threshold gets it): the 3D stencils have more, weaker couplings, and
+  /// 0.25 makes coarsening too slow (the customary 3D value is 0.5; 0.6
+  /// measured fastest on P1/P2 Poisson and rotated anisotropic diffusion).
+  static constexpr double strong_threshold_3d = 0.6;
   std::string coarsening = "HMIS";         ///< HMIS | PMIS | Falgout | CLJP
   std::string interpolation = "ext+i";     ///< ext+i | classical | standard | ext
   int p_max = 4;                           ///< interpolation truncation (elements per row), 0: none

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "coadapt/mesh/remesh.hpp"
+#include "coadapt/mesh/volume_mesh.hpp"
 #include "coadapt/solver/linear_solver.hpp"
 #include "coadapt/solver/problem.hpp"
 
@@ -95,7 +96,13 @@ ProblemFile parse_problem_text(const std::string& text, const std::string& name,
 
 /// The initial mesh of a problem file: its `Problem/domain` meshed by
 /// `triangulate` with `Mesh/initial size`, or a `.mesh`/`.msh` file read as it is.
+/// \throws InputError for a 3D domain.
 Mesh initial_mesh(const ProblemFile& file);
+
+/// The initial mesh of a 3D problem file (`Problem/domain` 3D, see
+/// `initial_volume_mesh(spec, base_dir, size)`), with edges of about
+/// `Mesh/initial size`. \throws InputError for a 2D domain.
+VolumeMesh initial_volume_mesh(const ProblemFile& file);
 
 /// Every parameter with its default, range and one line of documentation,
 /// in problem-file syntax. The defaults are those of the option structs'

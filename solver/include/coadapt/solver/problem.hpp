@@ -10,6 +10,7 @@
 
 #include "coadapt/mesh/expression.hpp"
 #include "coadapt/mesh/mesh.hpp"
+#include "coadapt/mesh/volume_mesh.hpp"
 
 namespace coadapt {
 
@@ -28,6 +29,10 @@ struct ProblemSpec {
   std::string neumann_markers;             ///< comma list
   std::string neumann_value = "0";         ///< K∇u·n
   std::string solution_bounds;             ///< "lo, hi" (maximum principle), optional
+  /// 2, or 3 for a 3D domain (set by the problem-file reader from `domain`):
+  /// expressions then take z, `diffusion` is "K" or "K11; K12; K13; K22;
+  /// K23; K33" and `exact gradient` "ux; uy; uz".
+  int dimension = 2;
 };
 
 /// Compiled expressions of a `ProblemSpec`. Evaluation is not thread-safe.
@@ -43,6 +48,7 @@ class Problem {
   Problem& operator=(Problem&&) noexcept;
 
   const ProblemSpec& spec() const;
+  int dimension() const;
 
   /// K(x) as (K11, K12, K22).
   std::array<double, 3> diffusion(const Point2& p) const;
@@ -67,6 +73,17 @@ class Problem {
   /// Checks the marker lists against the mesh's markers (a listed marker
   /// that the mesh does not have is an error naming it).
   void check_markers(const Mesh& mesh) const;
+
+  /// The same in 3D (\pre `dimension() == 3`): K as (K11, K12, K13, K22,
+  /// K23, K33), and the boundary markers of the mesh's triangles.
+  std::array<double, 6> diffusion(const Point3& p) const;
+  double reaction(const Point3& p) const;
+  double rhs(const Point3& p) const;
+  double dirichlet_value(const Point3& p) const;
+  double neumann_value(const Point3& p) const;
+  double exact_solution(const Point3& p) const;
+  std::array<double, 3> exact_gradient(const Point3& p) const;
+  void check_markers(const VolumeMesh& mesh) const;
 
  private:
   struct Impl;
