@@ -10,6 +10,7 @@ add_library(coadapt_adapt
   src/estimators.cpp
   src/policy.cpp
   src/recovery.cpp
+  src/recovery3.cpp
   src/study.cpp
   src/svg_plot.cpp)
 add_library(coadapt::adapt ALIAS coadapt_adapt)

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "coadapt/adapt/recovery3.hpp"
 #include "coadapt/adapt/svg_plot.hpp"
 #include "coadapt/common/error.hpp"
 #include "coadapt/mesh/domain.hpp"
@@ -89,6 +90,20 @@ StudyReport run_uniform_study_3d(const ProblemFile& file, const StudyOptions& op
         cell_error[i] = std::sqrt(e.cell_H1_squared[i]);
       rec.diagnostics.error_integration_s = seconds_since(t);
     }
+    // The ZZ estimate (P1): recovered gradient against the element gradients.
+    std::vector<double> indicator;
+    if (file.discretization.degree == 1) {
+      progress(k, "estimate");
+      t = Clock::now();
+      const VolumeTopology topo(mesh);
+      const std::vector<double> u = fe.vertex_values();
+      indicator = zz_indicators3(topo, u, recover_derivatives3(topo, u).gradient);
+      double s = 0;
+      for (const double e : indicator) s += e * e;
+      rec.estimate = std::sqrt(s);
+      if (rec.error_H1 && *rec.error_H1 > 0) rec.effectivity = *rec.estimate / *rec.error_H1;
+      rec.times.estimate_s = seconds_since(t);
+    }
     const TetQuality q = tet_quality(mesh);
     rec.mesh_quality.quality_min = q.mean_ratio_min;
     rec.mesh_quality.quality_mean = q.mean_ratio_mean;
@@ -105,6 +120,7 @@ StudyReport run_uniform_study_3d(const ProblemFile& file, const StudyOptions& op
       if (file.output.vtu) {
         std::map<std::string, std::vector<double>> fields{{"mean_ratio", tet_mean_ratios(mesh)}};
         if (!cell_error.empty()) fields["error_H1"] = cell_error;
+        if (!indicator.empty()) fields["indicator"] = indicator;
         fe.write_vtu((dir / (stem + ".vtu")).string(), fields);
       }
     }

@@ -13,8 +13,8 @@ namespace coadapt {
 namespace {
 
 std::string str(const Tensor3& m) {
-  return detail::concat("(", m.m11, ", ", m.m12, ", ", m.m13, ", ", m.m22, ", ", m.m23, ", ",
-                        m.m33, ")");
+  return detail::concat("(", m.m11, ", ", m.m12, ", ", m.m13, ", ", m.m22, ", ", m.m23, ", ", m.m33,
+                        ")");
 }
 
 Eigen::Matrix3d matrix(const Tensor3& m) {
@@ -164,8 +164,8 @@ double complexity(const VolumeMesh& mesh, const Metric3& metric) {
   for (const auto& t : mesh.tetrahedra) {
     const auto &a = mesh.points[t[0]], &b = mesh.points[t[1]], &p = mesh.points[t[2]],
                &d = mesh.points[t[3]];
-    const Point3 u{b[0] - a[0], b[1] - a[1], b[2] - a[2]},
-        v{p[0] - a[0], p[1] - a[1], p[2] - a[2]}, w{d[0] - a[0], d[1] - a[1], d[2] - a[2]};
+    const Point3 u{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v{p[0] - a[0], p[1] - a[1], p[2] - a[2]},
+        w{d[0] - a[0], d[1] - a[1], d[2] - a[2]};
     const double vol = (u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0]) +
                         u[2] * (v[0] * w[1] - v[1] * w[0])) /
                        6;

@@ -44,8 +44,7 @@ inline Point3 to_point3(const Point<3>& p) { return {p[0], p[1], p[2]}; }
 /// A face's key: its sorted vertex triple packed in 64 bits (21 bits each).
 std::uint64_t face_key(std::array<unsigned, 3> v) {
   std::sort(v.begin(), v.end());
-  return (static_cast<std::uint64_t>(v[0]) << 42) | (static_cast<std::uint64_t>(v[1]) << 21) |
-         v[2];
+  return (static_cast<std::uint64_t>(v[0]) << 42) | (static_cast<std::uint64_t>(v[1]) << 21) | v[2];
 }
 
 class ScalarFunction3 : public Function<3> {
@@ -121,8 +120,7 @@ FeProblem3::FeProblem3(const VolumeMesh& mesh, const Problem& problem, const FeO
     vertices[v] = Point<3>(mesh.points[v][0], mesh.points[v][1], mesh.points[v][2]);
   std::vector<CellData<3>> cells(mesh.n_tetrahedra(), CellData<3>(4));
   for (int t = 0; t < mesh.n_tetrahedra(); ++t) {
-    for (int i = 0; i < 4; ++i)
-      cells[t].vertices[i] = static_cast<unsigned>(mesh.tetrahedra[t][i]);
+    for (int i = 0; i < 4; ++i) cells[t].vertices[i] = static_cast<unsigned>(mesh.tetrahedra[t][i]);
     const int region = mesh.tetrahedron_regions.empty() ? 0 : mesh.tetrahedron_regions[t];
     cells[t].material_id = region >= 0 ? static_cast<types::material_id>(region) : 0;
   }
@@ -145,8 +143,8 @@ FeProblem3::FeProblem3(const VolumeMesh& mesh, const Problem& problem, const FeO
       const auto it = marker_of.find(
           face_key({face->vertex_index(0), face->vertex_index(1), face->vertex_index(2)}));
       COADAPT_CHECK(it != marker_of.end(), "FE discretisation: the boundary face (",
-                    face->vertex_index(0), ", ", face->vertex_index(1), ", ",
-                    face->vertex_index(2), ") of the 3D mesh is not among its triangles, so it "
+                    face->vertex_index(0), ", ", face->vertex_index(1), ", ", face->vertex_index(2),
+                    ") of the 3D mesh is not among its triangles, so it "
                     "has no boundary marker");
       COADAPT_CHECK(it->second >= 0, "boundary marker ", it->second, " must be >= 0");
       face->set_boundary_id(static_cast<types::boundary_id>(it->second));

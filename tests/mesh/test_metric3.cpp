@@ -39,8 +39,8 @@ TEST(Metric3, EigenRoundTripAndExtremeAnisotropy) {
   EXPECT_NEAR(e.lambda[1], 1, 1e-4);
   EXPECT_NEAR(e.lambda[2] / 1e-2, 1, 1e-2);
   // The strong direction is found to round-off (up to sign).
-  const double dot = e.vectors[0][0] * v[0][0] + e.vectors[0][1] * v[0][1] +
-                     e.vectors[0][2] * v[0][2];
+  const double dot =
+      e.vectors[0][0] * v[0][0] + e.vectors[0][1] * v[0][1] + e.vectors[0][2] * v[0][2];
   EXPECT_NEAR(std::abs(dot), 1, 1e-12);
   // A hand case: [[2,1,0],[1,2,0],[0,0,5]] has eigenvalues 5, 3, 1.
   const auto h = eigen3({2, 1, 0, 2, 0, 5});
@@ -118,8 +118,8 @@ TEST(Metric3, LengthQualityAndComplexity) {
   const Point3 p{0, 0, 0}, q{0.3, -0.2, 0.1};
   EXPECT_NEAR(edge_length(p, q, m, m), std::sqrt(m.quad(q)), 1e-14);
   // Lengths growing geometrically: the logarithmic mean (4 − 1)/ln 4.
-  EXPECT_NEAR(edge_length({0, 0, 0}, {1, 0, 0}, isotropic3(1), isotropic3(0.25)),
-              3 / std::log(4.0), 1e-12);
+  EXPECT_NEAR(edge_length({0, 0, 0}, {1, 0, 0}, isotropic3(1), isotropic3(0.25)), 3 / std::log(4.0),
+              1e-12);
   const Tensor3 s = sqrt_tensor(inverse(m));  // M^{-1/2}
   const Point3 reg[4] = {{1, 1, 1}, {1, -1, -1}, {-1, 1, -1}, {-1, -1, 1}};
   Point3 t[4];

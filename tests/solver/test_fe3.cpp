@@ -218,6 +218,9 @@ TEST(FeRates3, PoissonP1) {
     EXPECT_TRUE(c.solver.converged());
     EXPECT_LE(c.solver.iterations, 20);
   }
+  // The ZZ estimate (recovered gradient) is asymptotically exact for smooth u.
+  ASSERT_TRUE(r.cycles.back().effectivity.has_value());
+  EXPECT_NEAR(*r.cycles.back().effectivity, 1.0, 0.05);
 }
 
 TEST(FeRates3, PoissonP2) {

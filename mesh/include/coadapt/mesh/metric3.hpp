@@ -99,7 +99,9 @@ struct Metric3 {
 double complexity(const VolumeMesh& mesh, const Metric3& metric);
 /// Tetrahedra of a unit mesh of the metric: C over the regular unit
 /// tetrahedron's volume √2/12.
-inline double expected_tetrahedra(double complexity) { return 12 * complexity / 1.4142135623730951; }
+inline double expected_tetrahedra(double complexity) {
+  return 12 * complexity / 1.4142135623730951;
+}
 /// Scale factor α with C(α M) = target: C scales as α^{3/2} in 3D.
 /// \pre complexity > 0, target > 0.
 double scale_for_complexity3(double complexity, double target);

@@ -50,8 +50,7 @@ Surface icosphere(const Point3& centre, double radius, int level, int ref = 1);
 /// by `tetmesh` (conforming, CVDT) to that size, `.mesh`/`.msh` tetrahedral
 /// meshes read as they are. The result passes `VolumeMesh::check`.
 /// \throws InputError naming `spec` and the fault.
-VolumeMesh initial_volume_mesh(const std::string& spec, const std::string& base_dir,
-                               double size);
+VolumeMesh initial_volume_mesh(const std::string& spec, const std::string& base_dir, double size);
 
 /// Regular refinement: every tetrahedron into 8 (4 corners and the inner
 /// octahedron cut along its shortest diagonal, Bey's rule: the shape classes
