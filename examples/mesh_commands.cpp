@@ -275,6 +275,15 @@ int run_remesh(const RemeshArgs& a) {
   COADAPT_CHECK(a.hmin == 0 || a.hmax == 0 || a.hmin <= a.hmax, "--hmin ", a.hmin,
                 " is larger than --hmax ", a.hmax);
   if (a.vertices > 0) check_vertex_budget(a.vertices, kRemeshBytesPerVertex, "--vertices");
+  if (mesh_file_dimension(a.mesh) == 3) {
+    COADAPT_CHECK(a.vertices == 0 && a.hmin == 0 && a.hmax == 0 && a.max_anisotropy == 0 &&
+                      a.gradation == 0 && a.geometry.empty() && !a.svg,
+                  a.mesh,
+                  ": on a 3D mesh, remesh takes the metric (--metric-expr or --size-expr), "
+                  "--out, --json, --vtu and --quiet only");
+    return run_remesh_3d({a.mesh, a.out, a.json, a.metric.metric_expr, a.metric.size_expr,
+                          a.metric.sol, a.quiet, a.vtu});
+  }
   const Mesh input = read_mesh(a.mesh, a.ridge_angle);
   const double read_s = seconds_since(start);
   auto t = Clock::now();
@@ -344,7 +353,8 @@ int run_remesh(const RemeshArgs& a) {
 }
 
 int run_quality(const QualityArgs& a) {
-  if (mesh_file_dimension(a.mesh) == 3) return run_quality_3d(a.mesh, a.json);
+  if (mesh_file_dimension(a.mesh) == 3)
+    return run_quality_3d(a.mesh, a.json, a.metric.metric_expr, a.metric.size_expr, a.metric.sol);
   const auto start = std::chrono::steady_clock::now();
   const Mesh mesh = read_mesh(a.mesh, a.ridge_angle);
   const auto field = make_metric(a.metric, mesh, nullptr);

@@ -1,16 +1,20 @@
 // `coadapt tetmesh` and the 3D half of `coadapt quality`.
 #include "tet_commands.hpp"
 
+#include <unistd.h>
+
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
 
 #include "coadapt/common/error.hpp"
 #include "coadapt/mesh/expression.hpp"
 #include "coadapt/mesh/io.hpp"
+#include "coadapt/mesh/remesh3.hpp"
 #include "coadapt/mesh/tetmesh.hpp"
 
 namespace coadapt {
@@ -134,15 +138,105 @@ int run_tetmesh(const TetMeshArgs& a) {
   return 0;
 }
 
-int run_quality_3d(const std::string& mesh, const std::string& json) {
+namespace {
+
+/// The 3D metric of the command line: six expressions (a tensor) or one (an
+/// isotropic size). A 2D metric (three expressions) or a .sol file is refused
+/// with what to give instead.
+MetricFunction3 metric_of(const std::string& metric_expr, const std::string& size_expr,
+                          const std::string& sol, const std::string& mesh) {
+  COADAPT_CHECK(sol.empty(), "--metric ", sol, ": a .sol metric on a 3D mesh (", mesh,
+                ") is not supported yet; give --metric-expr \"m11; m12; m13; m22; m23; m33\" "
+                "or --size-expr \"h\"");
+  COADAPT_CHECK(metric_expr.empty() != size_expr.empty(),
+                "a 3D mesh needs exactly one of --metric-expr and --size-expr");
+  if (!metric_expr.empty()) {
+    const std::size_t n = detail::split(metric_expr, ';').size();
+    COADAPT_CHECK(n == 6, "--metric-expr '", metric_expr, "': ", mesh,
+                  " is 3D and needs six "
+                  "expressions m11; m12; m13; m22; m23; m33 of x, y, z (found ",
+                  n, n == 3 ? ": a 2D metric)" : ")");
+    auto e = std::make_shared<ExpressionList>(metric_expr, 6, "--metric-expr", "", 3);
+    return [e](const Point3& p) {
+      const auto v = e->at(p);
+      const Tensor3 t{v[0], v[1], v[2], v[3], v[4], v[5]};
+      COADAPT_CHECK(is_spd(t), "--metric-expr at (", p[0], ", ", p[1], ", ", p[2], "): (", v[0],
+                    ", ", v[1], ", ", v[2], ", ", v[3], ", ", v[4], ", ", v[5],
+                    ") is not symmetric positive definite");
+      return t;
+    };
+  }
+  const std::size_t n = detail::split(size_expr, ';').size();
+  COADAPT_CHECK(n == 1, "--size-expr '", size_expr, "': ", mesh,
+                " is 3D and needs one expression h(x, y, z) (found ", n, ")");
+  auto e = std::make_shared<ExpressionList>(size_expr, 1, "--size-expr", "", 3);
+  return [e](const Point3& p) {
+    const double h = e->at(p)[0];
+    COADAPT_CHECK(h > 0, "--size-expr at (", p[0], ", ", p[1], ", ", p[2], "): h = ", h,
+                  " must be > 0");
+    return isotropic3(h);
+  };
+}
+
+nlohmann::json metric_json(const MetricQuality3& q) {
+  return {{"n_vertices", q.vertices},
+          {"n_tetrahedra", q.tetrahedra},
+          {"n_edges", q.edges},
+          {"unit_edge_fraction", q.unit_edge_fraction},
+          {"edge_length_min", q.length_min},
+          {"edge_length_mean", q.length_mean},
+          {"edge_length_max", q.length_max},
+          {"quality_min", q.quality_min},
+          {"quality_mean", q.quality_mean},
+          {"quality_below_0_1", q.quality_below_0_1},
+          {"below_10_degrees_share", q.below_10_degrees_share}};
+}
+
+}  // namespace
+
+int run_quality_3d(const std::string& mesh, const std::string& json, const std::string& metric_expr,
+                   const std::string& size_expr, const std::string& sol) {
   const auto start = std::chrono::steady_clock::now();
   const VolumeMesh m = read_volume_mesh(mesh);
   COADAPT_CHECK(m.n_tetrahedra() > 0, mesh, ": no tetrahedra to measure");
   nlohmann::json j = quality_json(tet_quality(m));
   j["n_vertices"] = m.n_vertices();
+  if (!metric_expr.empty() || !size_expr.empty() || !sol.empty())
+    j["metric"] =
+        metric_json(measure_metric_quality3(m, metric_of(metric_expr, size_expr, sol, mesh)));
   j["time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::cout << j.dump(2) << '\n';
   write_json_file(j, json);
+  return 0;
+}
+
+int run_remesh_3d(const Remesh3Args& a) {
+  const auto start = std::chrono::steady_clock::now();
+  const VolumeMesh in = read_volume_mesh(a.mesh);
+  COADAPT_CHECK(in.n_tetrahedra() > 0, a.mesh, ": no tetrahedra to remesh");
+  const MetricFunction3 metric = metric_of(a.metric_expr, a.size_expr, a.sol, a.mesh);
+  Remesh3Options o;
+  if (!a.quiet && ::isatty(2))
+    o.progress = [](const std::string& s) {
+      std::fprintf(stderr, "\r\033[K%s", s.c_str()), std::fflush(stderr);
+    };
+  Remesh3Report r;
+  const VolumeMesh out = remesh3(in, metric, o, &r);
+  if (o.progress) std::fprintf(stderr, "\r\033[K");
+  write_volume_mesh(out, a.out);
+  if (a.vtu) write_vtu(out, std::filesystem::path(a.out).replace_extension(".vtu").string());
+  nlohmann::json j = metric_json(r.quality);
+  j["euclidean"] = quality_json(tet_quality(out));
+  j["passes"] = r.passes;
+  j["splits"] = r.splits;
+  j["collapses"] = r.collapses;
+  j["swaps"] = r.swaps;
+  j["moves"] = r.moves;
+  j["remesh_s"] = r.seconds;
+  j["input"] = {{"n_vertices", in.n_vertices()}, {"n_tetrahedra", in.n_tetrahedra()}};
+  j["time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::cout << j.dump(2) << '\n';
+  write_json_file(j, a.json);
   return 0;
 }
 

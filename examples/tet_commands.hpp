@@ -20,7 +20,17 @@ struct TetMeshArgs {
 int run_tetmesh(const TetMeshArgs& a);
 
 /// The 3D figures of `coadapt quality --mesh` on a 3D mesh (JSON to stdout
-/// and to `json` when given).
-int run_quality_3d(const std::string& mesh, const std::string& json);
+/// and to `json` when given); with a metric (`metric_expr`: six expressions
+/// of x, y, z, or `size_expr`: one) also the metric figures.
+int run_quality_3d(const std::string& mesh, const std::string& json,
+                   const std::string& metric_expr = "", const std::string& size_expr = "",
+                   const std::string& sol = "");
+
+/// `coadapt remesh` on a 3D mesh: the tetrahedral metric remesher.
+struct Remesh3Args {
+  std::string mesh, out, json, metric_expr, size_expr, sol;
+  bool quiet = false, vtu = false;
+};
+int run_remesh_3d(const Remesh3Args& a);
 
 }  // namespace coadapt

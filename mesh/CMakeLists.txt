@@ -19,6 +19,7 @@ add_library(coadapt_mesh
   src/predicates.cpp
   src/quality.cpp
   src/remesh.cpp
+  src/remesh3.cpp
   src/resources.cpp
   src/spatial_order.cpp
   src/surface.cpp

@@ -37,8 +37,7 @@ TetGeometry geometry(const VolumeMesh& m, int t) {
   TetGeometry g;
   g.volume = A.determinant() / 6;
   for (int i = 0; i < 3; ++i) g.grad[i + 1] = {inv(0, i), inv(1, i), inv(2, i)};
-  for (int k = 0; k < 3; ++k)
-    g.grad[0][k] = -(g.grad[1][k] + g.grad[2][k] + g.grad[3][k]);
+  for (int k = 0; k < 3; ++k) g.grad[0][k] = -(g.grad[1][k] + g.grad[2][k] + g.grad[3][k]);
   return g;
 }
 
@@ -81,7 +80,8 @@ Recovered3 recover_derivatives3(const VolumeTopology& topo, const std::vector<do
       const Point3& c = m.points[v];
       Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
       for (const int z : patch) {
-        const Eigen::Vector3d d(m.points[z][0] - c[0], m.points[z][1] - c[1], m.points[z][2] - c[2]);
+        const Eigen::Vector3d d(m.points[z][0] - c[0], m.points[z][1] - c[1],
+                                m.points[z][2] - c[2]);
         C += d * d.transpose();
       }
       C /= static_cast<double>(patch.size());
@@ -92,8 +92,8 @@ Recovered3 recover_derivatives3(const VolumeTopology& topo, const std::vector<do
       Eigen::VectorXd f(patch.size());
       for (std::size_t i = 0; i < patch.size(); ++i) {
         const int z = patch[i];
-        const Eigen::Vector3d xi =
-            J * Eigen::Vector3d(m.points[z][0] - c[0], m.points[z][1] - c[1], m.points[z][2] - c[2]);
+        const Eigen::Vector3d xi = J * Eigen::Vector3d(m.points[z][0] - c[0], m.points[z][1] - c[1],
+                                                       m.points[z][2] - c[2]);
         A.row(i) << 1, xi[0], xi[1], xi[2], xi[0] * xi[0], xi[1] * xi[1], xi[2] * xi[2],
             xi[0] * xi[1], xi[0] * xi[2], xi[1] * xi[2];
         f[i] = u[z];

@@ -29,3 +29,10 @@ target_compile_definitions(bench_tetmesh PRIVATE COADAPT_BINARY="$<TARGET_FILE:c
 add_dependencies(bench_tetmesh coadapt)
 add_test(NAME bench.tetmesh_smoke COMMAND bench_tetmesh --quick --no-peers)
 set_tests_properties(bench.tetmesh_smoke PROPERTIES TIMEOUT 300)
+
+add_executable(bench_remesh3 bench_remesh3.cpp)
+target_link_libraries(bench_remesh3 PRIVATE coadapt::mesh nlohmann_json::nlohmann_json)
+target_compile_definitions(bench_remesh3 PRIVATE COADAPT_BINARY="$<TARGET_FILE:coadapt>")
+add_dependencies(bench_remesh3 coadapt)
+add_test(NAME bench.remesh3_smoke COMMAND bench_remesh3 --cubes 4 --scale 0.1 --no-peers)
+set_tests_properties(bench.remesh3_smoke PROPERTIES TIMEOUT 300)

@@ -12,6 +12,7 @@
 
 #include "coadapt/mesh/io.hpp"
 #include "coadapt/mesh/metric.hpp"
+#include "coadapt/mesh/volume_domain.hpp"
 #include "driver_util.hpp"
 #include "test_util.hpp"
 
@@ -501,6 +502,21 @@ TEST(Driver, Solve3dWritesTetrahedralOutputs) {
   const Outcome mesh = run_coadapt(dir, "mesh " + problem("fichera") + " --out f.mesh");
   ASSERT_EQ(mesh.status, 0) << mesh.err;
   EXPECT_NEAR(read_volume_mesh((dir / "f.mesh").string()).volume(), 7.0, 1e-9);
+
+  // The 3D remesher and the metric figures of quality, file to file.
+  const Outcome rm =
+      run_coadapt(dir,
+                  "remesh --mesh f.mesh --out g.mesh --json g.json --quiet --metric-expr "
+                  "'1/0.2^2; 0; 0; 1/0.4^2; 0; 1/0.4^2'");
+  ASSERT_EQ(rm.status, 0) << rm.err;
+  const auto g = nlohmann::json::parse(slurp(dir / "g.json"));
+  EXPECT_GT(g["unit_edge_fraction"].get<double>(), 0.8);
+  const VolumeMesh gm = read_volume_mesh((dir / "g.mesh").string());
+  EXPECT_NEAR(gm.volume(), 7.0, 1e-9);
+  EXPECT_EQ(gm.n_tetrahedra(), g["n_tetrahedra"].get<int>());
+  const Outcome q = run_coadapt(dir, "quality --mesh g.mesh --size-expr 0.3 --json q.json");
+  ASSERT_EQ(q.status, 0) << q.err;
+  EXPECT_TRUE(nlohmann::json::parse(slurp(dir / "q.json")).contains("metric"));
 }
 
 TEST(Driver, Bad3dInputExitsOneWithOneLine) {
@@ -519,6 +535,23 @@ TEST(Driver, Bad3dInputExitsOneWithOneLine) {
       {"solve spd.prm", "Problem/diffusion is not symmetric positive definite at ("},
       {"adapt " + problem("poisson-3d"), "the adaptation loop is 2D for now"},
   };
+  const auto cube = (dir / "cube.mesh").string();
+  write_medit_volume_mesh(structured_box(2, 2, 2, {0, 1, 0, 1, 0, 1}), cube);
+  const std::vector<std::pair<std::string, std::string>> remesh_cases = {
+      {"remesh --mesh cube.mesh --out o.mesh --metric-expr '1; 0; 1'",
+       "needs six expressions m11; m12; m13; m22; m23; m33 of x, y, z (found 3: a 2D metric)"},
+      {"remesh --mesh cube.mesh --out o.mesh --size-expr 'z - 0.5'", "must be > 0"},
+      {"remesh --mesh cube.mesh --out o.mesh --metric-expr '1; 2; 0; 1; 0; 1'",
+       "is not symmetric positive definite"},
+  };
+  for (const auto& [args, needle] : remesh_cases) {
+    SCOPED_TRACE(args);
+    const Outcome r = run_coadapt(dir, args);
+    EXPECT_EQ(r.status, 1) << r.err;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
+    EXPECT_EQ(count_lines(r.err), 1) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "o.mesh"));
+  }
   for (const auto& [args, needle] : cases) {
     SCOPED_TRACE(args);
     const Outcome r = run_coadapt(dir, args + " --output never --quiet");
