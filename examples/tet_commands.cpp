@@ -144,12 +144,32 @@ namespace {
 /// isotropic size). A 2D metric (three expressions) or a .sol file is refused
 /// with what to give instead.
 MetricFunction3 metric_of(const std::string& metric_expr, const std::string& size_expr,
-                          const std::string& sol, const std::string& mesh) {
-  COADAPT_CHECK(sol.empty(), "--metric ", sol, ": a .sol metric on a 3D mesh (", mesh,
-                ") is not supported yet; give --metric-expr \"m11; m12; m13; m22; m23; m33\" "
-                "or --size-expr \"h\"");
-  COADAPT_CHECK(metric_expr.empty() != size_expr.empty(),
-                "a 3D mesh needs exactly one of --metric-expr and --size-expr");
+                          const std::string& sol, const std::string& mesh,
+                          const VolumeMesh& background) {
+  COADAPT_CHECK(metric_expr.empty() + size_expr.empty() + sol.empty() == 2,
+                "a 3D mesh needs exactly one of --metric, --metric-expr and --size-expr");
+  if (!sol.empty()) {
+    const VertexField f = read_medit_sol(sol);
+    COADAPT_CHECK(f.type == 1 || f.dimension == 3, sol, ": a 2D tensor field for the 3D mesh ",
+                  mesh, " (a 3D .sol has Dimension 3 and six entries per tensor)");
+    COADAPT_CHECK(f.n_vertices() == background.n_vertices(), sol, ": ", f.n_vertices(),
+                  " values for the ", background.n_vertices(), " vertices of ", mesh);
+    Metric3 m;
+    m.tensors.reserve(f.n_vertices());
+    for (int v = 0; v < f.n_vertices(); ++v) {
+      if (f.type == 1) {
+        const double h = f.values[v];
+        COADAPT_CHECK(std::isfinite(h) && h > 0, sol, ": vertex ", v + 1, ": size ", h,
+                      " must be positive");
+        m.tensors.push_back(isotropic3(h));
+      } else {
+        const double* x = &f.values[6 * v];
+        m.tensors.push_back({x[0], x[1], x[2], x[3], x[4], x[5]});
+      }
+    }
+    auto field = std::make_shared<BackgroundMetric3>(background, m, sol);
+    return [field](const Point3& p) { return (*field)(p); };
+  }
   if (!metric_expr.empty()) {
     const std::size_t n = detail::split(metric_expr, ';').size();
     COADAPT_CHECK(n == 6, "--metric-expr '", metric_expr, "': ", mesh,
@@ -203,7 +223,7 @@ int run_quality_3d(const std::string& mesh, const std::string& json, const std::
   j["n_vertices"] = m.n_vertices();
   if (!metric_expr.empty() || !size_expr.empty() || !sol.empty())
     j["metric"] =
-        metric_json(measure_metric_quality3(m, metric_of(metric_expr, size_expr, sol, mesh)));
+        metric_json(measure_metric_quality3(m, metric_of(metric_expr, size_expr, sol, mesh, m)));
   j["time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::cout << j.dump(2) << '\n';
   write_json_file(j, json);
@@ -214,7 +234,7 @@ int run_remesh_3d(const Remesh3Args& a) {
   const auto start = std::chrono::steady_clock::now();
   const VolumeMesh in = read_volume_mesh(a.mesh);
   COADAPT_CHECK(in.n_tetrahedra() > 0, a.mesh, ": no tetrahedra to remesh");
-  const MetricFunction3 metric = metric_of(a.metric_expr, a.size_expr, a.sol, a.mesh);
+  const MetricFunction3 metric = metric_of(a.metric_expr, a.size_expr, a.sol, a.mesh, in);
   Remesh3Options o;
   if (!a.quiet && ::isatty(2))
     o.progress = [](const std::string& s) {

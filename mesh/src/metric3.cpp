@@ -214,4 +214,114 @@ int gradate(const VolumeMesh& mesh, Metric3& metric, double beta, int max_sweeps
   return detail::sweep_to_fixed_point(edges, spread, max_sweeps);
 }
 
+struct BackgroundMetric3::Impl {
+  VolumeMesh mesh;
+  std::vector<Tensor3> log;
+  std::vector<std::array<int, 4>> neighbour;  ///< across the face opposite vertex i; -1 outside
+  // Bucket grid of the tetrahedra's centroids: a start for each walk.
+  Point3 lo{}, cell{};
+  int n[3] = {1, 1, 1};
+  std::vector<int> start;
+
+  std::array<double, 4> barycentric(int t, const Point3& p) const {
+    const auto& T = mesh.tetrahedra[t];
+    const Point3 &a = mesh.points[T[0]], &b = mesh.points[T[1]], &c = mesh.points[T[2]],
+                 &d = mesh.points[T[3]];
+    auto vol = [](const Point3& x, const Point3& y, const Point3& z, const Point3& w) {
+      const double u[3] = {y[0] - x[0], y[1] - x[1], y[2] - x[2]},
+                   v[3] = {z[0] - x[0], z[1] - x[1], z[2] - x[2]},
+                   q[3] = {w[0] - x[0], w[1] - x[1], w[2] - x[2]};
+      return u[0] * (v[1] * q[2] - v[2] * q[1]) - u[1] * (v[0] * q[2] - v[2] * q[0]) +
+             u[2] * (v[0] * q[1] - v[1] * q[0]);
+    };
+    const double V = vol(a, b, c, d);
+    return {vol(p, b, c, d) / V, vol(a, p, c, d) / V, vol(a, b, p, d) / V, vol(a, b, c, p) / V};
+  }
+  int bucket(const Point3& p) const {
+    int idx[3];
+    for (int k = 0; k < 3; ++k)
+      idx[k] = std::clamp(static_cast<int>((p[k] - lo[k]) / cell[k]), 0, n[k] - 1);
+    return (idx[2] * n[1] + idx[1]) * n[0] + idx[0];
+  }
+};
+
+BackgroundMetric3::BackgroundMetric3(const VolumeMesh& mesh, const Metric3& metric,
+                                     const std::string& what)
+    : impl_(std::make_unique<Impl>()) {
+  COADAPT_CHECK(metric.n_vertices() == mesh.n_vertices(), what, " has ", metric.n_vertices(),
+                " tensors for the ", mesh.n_vertices(), " vertices of its mesh");
+  COADAPT_CHECK(!mesh.tetrahedra.empty(), what, ": the background mesh has no tetrahedra");
+  metric.validate(what);
+  auto& d = *impl_;
+  d.mesh = mesh;
+  d.log.reserve(metric.tensors.size());
+  for (const auto& t : metric.tensors) d.log.push_back(log_tensor(t));
+  // Face adjacency by sorted vertex triples.
+  std::vector<std::pair<std::array<int, 3>, int>> faces;
+  faces.reserve(4 * mesh.tetrahedra.size());
+  for (int t = 0; t < mesh.n_tetrahedra(); ++t)
+    for (int i = 0; i < 4; ++i) {
+      std::array<int, 3> f{};
+      int k = 0;
+      for (int j = 0; j < 4; ++j)
+        if (j != i) f[k++] = mesh.tetrahedra[t][j];
+      std::sort(f.begin(), f.end());
+      faces.push_back({f, 4 * t + i});
+    }
+  std::sort(faces.begin(), faces.end());
+  d.neighbour.assign(mesh.tetrahedra.size(), {-1, -1, -1, -1});
+  for (std::size_t k = 0; k + 1 < faces.size(); ++k)
+    if (faces[k].first == faces[k + 1].first) {
+      const int a = faces[k].second, b = faces[k + 1].second;
+      d.neighbour[a / 4][a % 4] = b / 4;
+      d.neighbour[b / 4][b % 4] = a / 4;
+    }
+  Point3 hi = mesh.points[0];
+  d.lo = mesh.points[0];
+  for (const auto& p : mesh.points)
+    for (int k = 0; k < 3; ++k) {
+      d.lo[k] = std::min(d.lo[k], p[k]);
+      hi[k] = std::max(hi[k], p[k]);
+    }
+  const double cells = std::max(1.0, std::cbrt(mesh.n_tetrahedra() / 4.0));
+  for (int k = 0; k < 3; ++k) {
+    d.n[k] = static_cast<int>(cells);
+    d.cell[k] = std::max((hi[k] - d.lo[k]) / d.n[k], 1e-300);
+  }
+  d.start.assign(static_cast<std::size_t>(d.n[0]) * d.n[1] * d.n[2], -1);
+  for (int t = 0; t < mesh.n_tetrahedra(); ++t) {
+    Point3 c{0, 0, 0};
+    for (const int v : mesh.tetrahedra[t])
+      for (int k = 0; k < 3; ++k) c[k] += mesh.points[v][k] / 4;
+    d.start[d.bucket(c)] = t;
+  }
+  // Empty buckets take the nearest filled one along the index order.
+  int fill = 0;
+  for (auto& s : d.start) s = s >= 0 ? (fill = s) : fill;
+}
+
+BackgroundMetric3::~BackgroundMetric3() = default;
+BackgroundMetric3::BackgroundMetric3(BackgroundMetric3&&) noexcept = default;
+
+Tensor3 BackgroundMetric3::operator()(const Point3& p) const {
+  const auto& d = *impl_;
+  int t = d.start[d.bucket(p)];
+  std::array<double, 4> b = d.barycentric(t, p);
+  // Walk toward p across the face of the most negative coordinate.
+  for (int step = 0; step < 100000; ++step) {
+    int worst = 0;
+    for (int i = 1; i < 4; ++i)
+      if (b[i] < b[worst]) worst = i;
+    if (b[worst] >= -1e-12 || d.neighbour[t][worst] < 0) break;
+    t = d.neighbour[t][worst];
+    b = d.barycentric(t, p);
+  }
+  // Outside (or a walk that did not end): clamped, renormalised coordinates.
+  double sum = 0;
+  for (auto& x : b) sum += (x = std::max(0.0, x));
+  Tensor3 l{0, 0, 0, 0, 0, 0};
+  for (int i = 0; i < 4; ++i) l = l + (b[i] / sum) * d.log[d.mesh.tetrahedra[t][i]];
+  return exp_tensor(l);
+}
+
 }  // namespace coadapt

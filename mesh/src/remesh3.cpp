@@ -22,6 +22,7 @@ constexpr double kShort = 0.7071067811865476;  // 1/√2
 constexpr double kCollapseFloor = 0.25 * 0.25 * 0.25;  // a collapse may not go below q = 0.25 …
 constexpr double kSwapBelow = 0.6 * 0.6 * 0.6;         // swaps are tried on q < 0.6
 constexpr double kGain = 1.02 * 1.02 * 1.02;           // and must raise the minimum by 2 %
+constexpr double kSmoothAbove = 0.85 * 0.85 * 0.85;    // balls with q ≥ 0.85 are not smoothed
 
 std::uint64_t edge_key(int a, int b) {
   if (a > b) std::swap(a, b);
@@ -79,7 +80,8 @@ class Remesher3 {
       // The hull: faces of one tetrahedron.
       std::unordered_map<FaceKey, int, FaceHash> count;
       for (const auto& t : T_)
-        for (int i = 0; i < 4; ++i) ++count[FaceKey(t[(i + 1) % 4], t[(i + 2) % 4], t[(i + 3) % 4])];
+        for (int i = 0; i < 4; ++i)
+          ++count[FaceKey(t[(i + 1) % 4], t[(i + 2) % 4], t[(i + 3) % 4])];
       for (const auto& [k, n] : count)
         if (n == 1) bface_[k] = 0;
     }
@@ -358,20 +360,19 @@ class Remesher3 {
     return true;
   }
 
+  /// Every edge once, (a, b) with a < b, by vertex: the neighbours of a
+  /// above it, marked (sorting the 7 keys per tetrahedron took an eighth of the time).
   std::vector<std::array<int, 2>> edges() const {
-    std::vector<std::uint64_t> keys;
-    keys.reserve(7 * T_.size());
-    for (std::size_t t = 0; t < T_.size(); ++t) {
-      if (dead_[t]) continue;
-      const auto& T = T_[t];
-      for (int i = 0; i < 4; ++i)
-        for (int j = i + 1; j < 4; ++j) keys.push_back(edge_key(T[i], T[j]));
-    }
-    std::sort(keys.begin(), keys.end());
-    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
-    std::vector<std::array<int, 2>> out(keys.size());
-    for (std::size_t i = 0; i < keys.size(); ++i)
-      out[i] = {static_cast<int>(keys[i] >> 32), static_cast<int>(keys[i] & 0xffffffffu)};
+    std::vector<std::array<int, 2>> out;
+    out.reserve(7 * P_.size());
+    std::vector<int> mark(P_.size(), -1);
+    for (int a = 0; a < static_cast<int>(P_.size()); ++a)
+      for (const int t : VT_[a])
+        for (const int b : T_[t])
+          if (b > a && mark[b] != a) {
+            mark[b] = a;
+            out.push_back({a, b});
+          }
     return out;
   }
 
@@ -617,17 +618,22 @@ class Remesher3 {
   int smooth_pass() {
     int n = 0;
     std::vector<double> fresh;
+    std::vector<int> seen(P_.size(), -1);
     for (int v = 0; v < static_cast<int>(P_.size()); ++v) {
       if (VT_[v].empty() || kind_[v] >= Ridge) continue;
+      double old_min = 1;
+      for (const int t : VT_[v]) old_min = std::min(old_min, cached(t));
+      // Balls whose worst tetrahedron is good already are left alone.
+      if (old_min > kSmoothAbove) continue;
       Point3 normal_v{0, 0, 0};
       if (kind_[v] == Surface && !flat(v, normal_v)) continue;
       // The mean of the neighbours (on the surface: its surface neighbours).
       Point3 c{0, 0, 0};
       int k = 0;
-      std::unordered_set<int> seen;
       for (const int t : VT_[v])
         for (const int w : T_[t]) {
-          if (w == v || !seen.insert(w).second) continue;
+          if (w == v || seen[w] == v) continue;
+          seen[w] = v;
           if (kind_[v] == Surface && !is_boundary_edge(v, w)) continue;
           for (int i = 0; i < 3; ++i) c[i] += P_[w][i];
           ++k;
@@ -639,8 +645,6 @@ class Remesher3 {
         const double s = dot(step, normal_v);
         for (int i = 0; i < 3; ++i) step[i] -= s * normal_v[i];
       }
-      double old_min = 1;
-      for (const int t : VT_[v]) old_min = std::min(old_min, cached(t));
       const Point3 old_p = P_[v];
       const Tensor3 old_m = M_[v];
       bool moved = false;
@@ -720,16 +724,16 @@ MetricQuality3 measure_metric_quality3(const VolumeMesh& m, const MetricFunction
   q.quality_min = m.tetrahedra.empty() ? 0 : 1;
   double qs = 0;
   for (const auto& t : m.tetrahedra) {
-    const double x = metric_quality(m.points[t[0]], m.points[t[1]], m.points[t[2]],
-                                    m.points[t[3]], M[t[0]], M[t[1]], M[t[2]], M[t[3]]);
+    const double x = metric_quality(m.points[t[0]], m.points[t[1]], m.points[t[2]], m.points[t[3]],
+                                    M[t[0]], M[t[1]], M[t[2]], M[t[3]]);
     q.quality_min = std::min(q.quality_min, x);
     q.quality_below_0_1 += x < 0.1;
     qs += x;
   }
   if (!m.tetrahedra.empty()) {
     q.quality_mean = qs / m.n_tetrahedra();
-    q.below_10_degrees_share = static_cast<double>(tet_quality(m).below_10_degrees) /
-                               m.n_tetrahedra();
+    q.below_10_degrees_share =
+        static_cast<double>(tet_quality(m).below_10_degrees) / m.n_tetrahedra();
   }
   return q;
 }

@@ -54,7 +54,8 @@ std::vector<Case> cases(double scale) {
   // Spherical shell of radius 0.3 about the centre: radial size 0.003 at the
   // shell growing to 0.05, tangential 0.05.
   const std::string r = "sqrt((x-0.5)^2+(y-0.5)^2+(z-0.5)^2+1e-12)";  // defined at the centre
-  const std::string hr = "(" + num(0.003) + "+2*(" + num(0.05) + "-" + num(0.003) + ")*abs(" + r + "-0.3))";
+  const std::string hr =
+      "(" + num(0.003) + "+2*(" + num(0.05) + "-" + num(0.003) + ")*abs(" + r + "-0.3))";
   const std::string a = "(1/" + hr + "^2-1/" + hs + "^2)", iso = "1/" + hs + "^2";
   const std::string n[3] = {"(x-0.5)/" + r, "(y-0.5)/" + r, "(z-0.5)/" + r};
   auto entry = [&](int i, int j) {
@@ -132,8 +133,9 @@ int main(int argc, char** argv) {
   const std::string mmg = peers ? peer() : "";
   std::printf("bench_remesh3: unit cube, %d^3 Kuhn cubes (%d vertices, %d tetrahedra); peer: %s\n",
               cubes, in.n_vertices(), in.n_tetrahedra(), mmg.empty() ? "none" : mmg.c_str());
-  std::printf("| case | tool | s | tets | tets/s | unit edges | q mean | q min | q < 0.1 | "
-              "dihedral < 10 deg |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  std::printf(
+      "| case | tool | s | tets | tets/s | unit edges | q mean | q min | q < 0.1 | "
+      "dihedral < 10 deg |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (const Case& c : cases(scale)) {
     if (which.find(c.name) == std::string::npos) continue;
     const auto row = [&](const char* tool, double s, const nlohmann::json& q) {

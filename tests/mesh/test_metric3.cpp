@@ -165,3 +165,28 @@ TEST(Metric3, GradationBoundHoldsOnEveryEdge) {
         ASSERT_GE(mq.m11, grown * (1 - 1e-5)) << t[i] << " -> " << t[j];
       }
 }
+
+// Log-Euclidean interpolation is exact for a metric whose logarithm is
+// linear: M = exp(−2x) diag(1, 4, 1)·… on an unstructured ball mesh; points
+// outside the mesh take the value at the nearest place of the walk's end.
+TEST(Metric3, BackgroundInterpolationIsExactForLogLinearMetrics) {
+  const VolumeMesh mesh = initial_volume_mesh("ball(0,0,0,1)", ".", 0.3);
+  const auto exact = [](const Point3& p) {
+    return from_eigen3({std::exp(-2 * p[0] + 1), std::exp(p[1] - p[2]), std::exp(0.5 * p[2])},
+                       frame());
+  };
+  Metric3 m;
+  for (const auto& p : mesh.points) m.tensors.push_back(exact(p));
+  const BackgroundMetric3 field(mesh, m);
+  for (int i = 0; i < 200; ++i) {
+    const double r = 0.9 * std::cbrt((i % 17) / 17.0), t = 0.37 * i, s = 0.11 * i;
+    const Point3 p{r * std::cos(t) * std::sin(s), r * std::sin(t) * std::sin(s), r * std::cos(s)};
+    const Tensor3 a = field(p), b = exact(p);
+    ASSERT_NEAR(a.m11, b.m11, 1e-9 * b.trace()) << i;
+    ASSERT_NEAR(a.m23, b.m23, 1e-9 * b.trace()) << i;
+    ASSERT_NEAR(a.m33, b.m33, 1e-9 * b.trace()) << i;
+  }
+  EXPECT_TRUE(is_spd(field({5, 0, 0})));  // far outside: clamped, still a metric
+  Metric3 short_metric{{isotropic3(1)}};
+  EXPECT_THROW(BackgroundMetric3(mesh, short_metric), InputError);
+}

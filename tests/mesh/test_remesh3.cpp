@@ -142,7 +142,8 @@ TEST(Remesh3, EveryKindOfOperationLeavesAValidMesh) {
   for (const double h : {0.1, 2.0, 0.25}) {
     SCOPED_TRACE(h);
     Remesh3Report r;
-    const VolumeMesh out = remesh3(in, [h](const Point3&) { return isotropic3(h); }, {}, &r);
+    const VolumeMesh out = remesh3(
+        in, [h](const Point3&) { return isotropic3(h); }, {}, &r);
     ASSERT_TRUE(out.check().ok) << out.check().message;
     EXPECT_NEAR(out.volume(), 1.0, 1e-12);
     if (h == 0.1) EXPECT_GT(r.splits, 0);

@@ -6,6 +6,7 @@
 /// bounds, gradation, complexity).
 
 #include <array>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -110,5 +111,26 @@ double scale_for_complexity3(double complexity, double target);
 /// other, swept to a fixed point (at most `max_sweeps`). Returns the sweeps.
 /// \pre beta > 1.
 int gradate(const VolumeMesh& mesh, Metric3& metric, double beta, int max_sweeps = 50);
+
+/// A metric given at the vertices of a background tetrahedral mesh,
+/// interpolated log-Euclidean-linearly inside its tetrahedra. Points are
+/// located by walking from a tetrahedron near them (a bucket grid of the
+/// tetrahedra's centroids); a point outside the mesh (round-off at the
+/// boundary) takes the value at its clamped barycentric coordinates in the
+/// last tetrahedron of the walk. Evaluation is not thread-safe.
+class BackgroundMetric3 {
+ public:
+  /// \pre metric.n_vertices() == mesh.n_vertices(); both are copied; the
+  /// metric is validated (naming `what`).
+  BackgroundMetric3(const VolumeMesh& mesh, const Metric3& metric,
+                    const std::string& what = "metric");
+  ~BackgroundMetric3();
+  BackgroundMetric3(BackgroundMetric3&&) noexcept;
+  Tensor3 operator()(const Point3& p) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace coadapt

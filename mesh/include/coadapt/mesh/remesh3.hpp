@@ -23,9 +23,9 @@ namespace coadapt {
 using MetricFunction3 = std::function<Tensor3(const Point3&)>;
 
 struct Remesh3Options {
-  int passes = 16;           ///< at most this many split/collapse/swap/smooth rounds
-  double ridge_angle = 30;   ///< degrees between boundary normals that make a ridge
-  int smooth_sweeps = 1;     ///< smoothing sweeps per round
+  int passes = 16;          ///< at most this many split/collapse/swap/smooth rounds
+  double ridge_angle = 30;  ///< degrees between boundary normals that make a ridge
+  int smooth_sweeps = 1;    ///< smoothing sweeps per round
   /// Boundary faces whose normals differ by less (degrees) count as one flat
   /// patch, within which boundary vertices may move and collapse.
   double flat_angle = 1e-3;
