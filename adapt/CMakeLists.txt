@@ -4,6 +4,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
 add_library(coadapt_adapt
   src/adaptive_loop.cpp
+  src/adaptive_loop3.cpp
   src/convergence_table.cpp
   src/diagnostics.cpp
   src/error_metric.cpp

@@ -150,8 +150,8 @@ struct AdaptiveRun::State {
         n(f.adaptation.cycles) {
     COADAPT_CHECK(f.problem.dimension == 2, f.path.empty() ? std::string("problem") : f.path,
                   ": Problem/domain '", f.problem.domain,
-                  "' is 3D: the adaptation loop is 2D for now; `coadapt solve` runs 3D "
-                  "problems under uniform refinement");
+                  "' is 3D: the co-adaptation loop is 2D for now (run_adaptive_study "
+                  "runs the 3D error-driven loop)");
     const double last = file.adaptation.initial_complexity *
                         std::pow(file.adaptation.complexity_growth, file.adaptation.cycles - 1);
     check_vertex_budget(
@@ -747,6 +747,7 @@ StudyReport AdaptiveRun::finish() {
 }
 
 StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& options) {
+  if (file.problem.dimension == 3) return run_adaptive_study_3d(file, options);
   AdaptiveRun run(file, options);
   while (!run.done()) run.step();
   return run.finish();

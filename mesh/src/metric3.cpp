@@ -214,11 +214,9 @@ int gradate(const VolumeMesh& mesh, Metric3& metric, double beta, int max_sweeps
   return detail::sweep_to_fixed_point(edges, spread, max_sweeps);
 }
 
-struct BackgroundMetric3::Impl {
+struct TetLocator::Impl {
   VolumeMesh mesh;
-  std::vector<Tensor3> log;
   std::vector<std::array<int, 4>> neighbour;  ///< across the face opposite vertex i; -1 outside
-  // Bucket grid of the tetrahedra's centroids: a start for each walk.
   Point3 lo{}, cell{};
   int n[3] = {1, 1, 1};
   std::vector<int> start;
@@ -245,17 +243,10 @@ struct BackgroundMetric3::Impl {
   }
 };
 
-BackgroundMetric3::BackgroundMetric3(const VolumeMesh& mesh, const Metric3& metric,
-                                     const std::string& what)
-    : impl_(std::make_unique<Impl>()) {
-  COADAPT_CHECK(metric.n_vertices() == mesh.n_vertices(), what, " has ", metric.n_vertices(),
-                " tensors for the ", mesh.n_vertices(), " vertices of its mesh");
-  COADAPT_CHECK(!mesh.tetrahedra.empty(), what, ": the background mesh has no tetrahedra");
-  metric.validate(what);
+TetLocator::TetLocator(const VolumeMesh& mesh) : impl_(std::make_unique<Impl>()) {
+  COADAPT_CHECK(!mesh.tetrahedra.empty(), "point location: the mesh has no tetrahedra");
   auto& d = *impl_;
   d.mesh = mesh;
-  d.log.reserve(metric.tensors.size());
-  for (const auto& t : metric.tensors) d.log.push_back(log_tensor(t));
   // Face adjacency by sorted vertex triples.
   std::vector<std::pair<std::array<int, 3>, int>> faces;
   faces.reserve(4 * mesh.tetrahedra.size());
@@ -295,19 +286,19 @@ BackgroundMetric3::BackgroundMetric3(const VolumeMesh& mesh, const Metric3& metr
       for (int k = 0; k < 3; ++k) c[k] += mesh.points[v][k] / 4;
     d.start[d.bucket(c)] = t;
   }
-  // Empty buckets take the nearest filled one along the index order.
+  // Empty buckets take the last filled one before them.
   int fill = 0;
   for (auto& s : d.start) s = s >= 0 ? (fill = s) : fill;
 }
 
-BackgroundMetric3::~BackgroundMetric3() = default;
-BackgroundMetric3::BackgroundMetric3(BackgroundMetric3&&) noexcept = default;
+TetLocator::~TetLocator() = default;
+TetLocator::TetLocator(TetLocator&&) noexcept = default;
+const VolumeMesh& TetLocator::mesh() const { return impl_->mesh; }
 
-Tensor3 BackgroundMetric3::operator()(const Point3& p) const {
+TetLocator::Location TetLocator::locate(const Point3& p) const {
   const auto& d = *impl_;
   int t = d.start[d.bucket(p)];
   std::array<double, 4> b = d.barycentric(t, p);
-  // Walk toward p across the face of the most negative coordinate.
   for (int step = 0; step < 100000; ++step) {
     int worst = 0;
     for (int i = 1; i < 4; ++i)
@@ -316,12 +307,47 @@ Tensor3 BackgroundMetric3::operator()(const Point3& p) const {
     t = d.neighbour[t][worst];
     b = d.barycentric(t, p);
   }
-  // Outside (or a walk that did not end): clamped, renormalised coordinates.
   double sum = 0;
   for (auto& x : b) sum += (x = std::max(0.0, x));
-  Tensor3 l{0, 0, 0, 0, 0, 0};
-  for (int i = 0; i < 4; ++i) l = l + (b[i] / sum) * d.log[d.mesh.tetrahedra[t][i]];
-  return exp_tensor(l);
+  for (auto& x : b) x /= sum;
+  return {t, b};
+}
+
+double TetLocator::interpolate(const std::vector<double>& values, const Point3& p) const {
+  const Location l = locate(p);
+  const auto& T = impl_->mesh.tetrahedra[l.tetrahedron];
+  double s = 0;
+  for (int i = 0; i < 4; ++i) s += l.weights[i] * values[T[i]];
+  return s;
+}
+
+struct BackgroundMetric3::Impl {
+  explicit Impl(const VolumeMesh& m) : locator(m) {}
+  TetLocator locator;
+  std::vector<Tensor3> log;
+};
+
+BackgroundMetric3::BackgroundMetric3(const VolumeMesh& mesh, const Metric3& metric,
+                                     const std::string& what) {
+  COADAPT_CHECK(metric.n_vertices() == mesh.n_vertices(), what, " has ", metric.n_vertices(),
+                " tensors for the ", mesh.n_vertices(), " vertices of its mesh");
+  COADAPT_CHECK(!mesh.tetrahedra.empty(), what, ": the background mesh has no tetrahedra");
+  metric.validate(what);
+  impl_ = std::make_unique<Impl>(mesh);
+  impl_->log.reserve(metric.tensors.size());
+  for (const auto& t : metric.tensors) impl_->log.push_back(log_tensor(t));
+}
+
+BackgroundMetric3::~BackgroundMetric3() = default;
+BackgroundMetric3::BackgroundMetric3(BackgroundMetric3&&) noexcept = default;
+
+Tensor3 BackgroundMetric3::operator()(const Point3& p) const {
+  const auto& d = *impl_;
+  const TetLocator::Location l = d.locator.locate(p);
+  const auto& T = d.locator.mesh().tetrahedra[l.tetrahedron];
+  Tensor3 sum{0, 0, 0, 0, 0, 0};
+  for (int i = 0; i < 4; ++i) sum = sum + l.weights[i] * d.log[T[i]];
+  return exp_tensor(sum);
 }
 
 }  // namespace coadapt

@@ -499,6 +499,18 @@ TEST(Driver, Solve3dWritesTetrahedralOutputs) {
   EXPECT_EQ(read_medit_sol((dir / "res" / "cycle-1.sol").string()).n_vertices(), m.n_vertices());
   EXPECT_NE(slurp(dir / "res" / "cycle-1.vtu").find("NumberOfCells"), std::string::npos);
 
+  // The 3D loop from the command line: error-driven, its table and files.
+  const Outcome ad = run_coadapt(
+      dir, "adapt " + problem("poisson-3d") +
+               " --set Adaptation/cycles=3 --set 'Adaptation/initial complexity=800' --output "
+               "ad --quiet");
+  ASSERT_EQ(ad.status, 0) << ad.err;
+  const auto aj = nlohmann::json::parse(slurp(dir / "ad" / "report.json"));
+  EXPECT_EQ(aj["dimension"], 3);
+  EXPECT_EQ(aj["cycles"].size(), 3u);
+  EXPECT_TRUE(fs::exists(dir / "ad" / "cycle-2.vtu"));
+  EXPECT_FALSE(fs::exists(dir / "ad" / "comparison.md"));
+
   const Outcome mesh = run_coadapt(dir, "mesh " + problem("fichera") + " --out f.mesh");
   ASSERT_EQ(mesh.status, 0) << mesh.err;
   EXPECT_NEAR(read_volume_mesh((dir / "f.mesh").string()).volume(), 7.0, 1e-9);
@@ -533,7 +545,7 @@ TEST(Driver, Bad3dInputExitsOneWithOneLine) {
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"solve open.prm", "not closed"},
       {"solve spd.prm", "Problem/diffusion is not symmetric positive definite at ("},
-      {"adapt " + problem("poisson-3d"), "the adaptation loop is 2D for now"},
+      {"adapt " + problem("poisson-3d") + " --set Discretization/degree=2", "P1 for now"},
   };
   const auto cube = (dir / "cube.mesh").string();
   write_medit_volume_mesh(structured_box(2, 2, 2, {0, 1, 0, 1, 0, 1}), cube);

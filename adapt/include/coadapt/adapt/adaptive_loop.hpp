@@ -26,6 +26,16 @@ namespace coadapt {
 /// metric keeps its best valid mesh and the cycle's decision says so.
 StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& options);
 
+/// The loop on a 3D problem (`run_adaptive_study` hands 3D problems to it):
+/// error-driven P1 adaptation on tetrahedra. Each cycle solves (BoomerAMG-
+/// PCG to Solver/tolerance, warm-started from the previous solution when
+/// Co-adaptation/warm start), integrates the errors, estimates (ZZ), and
+/// builds the next mesh: the recovered Hessian's Lq-optimal metric
+/// (Adaptation/norm) at the next vertex count, bounded and graded, realised
+/// by `remesh3`. The co-adaptation policy is 2D only: the cycles' decision
+/// is "error-only". \throws InputError for P2.
+StudyReport run_adaptive_study_3d(const ProblemFile& file, const StudyOptions& options);
+
 /// The same loop a cycle at a time: `run_adaptive_study` is
 /// `while (!run.done()) run.step(); return run.finish();`.
 class AdaptiveRun {

@@ -112,6 +112,31 @@ double scale_for_complexity3(double complexity, double target);
 /// \pre beta > 1.
 int gradate(const VolumeMesh& mesh, Metric3& metric, double beta, int max_sweeps = 50);
 
+/// Point location in a tetrahedral mesh: a walk across the face of the most
+/// negative barycentric coordinate, started from a bucket grid of the
+/// tetrahedra's centroids. A point outside the mesh (round-off at the
+/// boundary) gets the last tetrahedron of the walk and its barycentric
+/// coordinates clamped to [0, 1] and renormalised. Not thread-safe.
+class TetLocator {
+ public:
+  /// `mesh` is copied. \pre it has tetrahedra.
+  explicit TetLocator(const VolumeMesh& mesh);
+  ~TetLocator();
+  TetLocator(TetLocator&&) noexcept;
+  struct Location {
+    int tetrahedron = -1;
+    std::array<double, 4> weights{};  ///< of the tetrahedron's vertices, ≥ 0, summing to 1
+  };
+  Location locate(const Point3& p) const;
+  const VolumeMesh& mesh() const;
+  /// The P1 interpolant of vertex values at p.
+  double interpolate(const std::vector<double>& values, const Point3& p) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 /// A metric given at the vertices of a background tetrahedral mesh,
 /// interpolated log-Euclidean-linearly inside its tetrahedra. Points are
 /// located by walking from a tetrahedron near them (a bucket grid of the
