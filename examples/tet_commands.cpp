@@ -209,7 +209,9 @@ nlohmann::json metric_json(const MetricQuality3& q) {
           {"quality_min", q.quality_min},
           {"quality_mean", q.quality_mean},
           {"quality_below_0_1", q.quality_below_0_1},
-          {"below_10_degrees_share", q.below_10_degrees_share}};
+          {"below_10_degrees_share", q.below_10_degrees_share},
+          {"complexity", q.complexity},
+          {"expected_vertices", q.expected_vertices}};
 }
 
 }  // namespace

@@ -29,14 +29,6 @@ double seconds_since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
 
-/// Vertices of the remesher's unit mesh of a metric of complexity C:
-/// expected_tetrahedra(C) = 12 C/√2 over this. Its meshes have 5.5
-/// tetrahedra per vertex (282k on 51k for the planar shock, 209k on 38k on
-/// Fichera), but 1.2× the tetrahedra of 12 C/√2, whose regular unit
-/// tetrahedra are bigger than real ones (Fichera, 16k and 32k targets gave
-/// 19.6k and 38.2k vertices with 5.5): 5.5 / 1.2.
-constexpr double kTetsPerVertex = 4.6;
-
 /// The Lq-optimal shape det(Q)^{−α} Q in 3D: the vertex density of the
 /// optimal metric goes like |D|^{3q/(rq+3)}, so α = ((r − p − 1) q + 2) /
 /// (2 (r q + 3)): 1/7 for P1 in L² (Loseille–Alauzet's det^{−1/(2p+3)}),
@@ -65,16 +57,16 @@ std::vector<Tensor3> error_model3(const std::vector<Tensor3>& hessian) {
   return q;
 }
 
-/// Scales the shape to `n_vertices` (expected_tetrahedra / kTetsPerVertex)
+/// Scales the shape to `n_vertices` (`expected_vertices3`)
 /// under the bounds, a few fixed-point steps as in 2D.
-void normalise3(const VolumeMesh& mesh, Metric3& m, double n_vertices, double h_min,
-                double h_max, double max_anisotropy) {
+void normalise3(const VolumeMesh& mesh, Metric3& m, double n_vertices, double h_min, double h_max,
+                double max_anisotropy) {
   const Metric3 shape = m;
   double alpha = 1;
   for (int it = 0; it < 6; ++it) {
     for (std::size_t v = 0; v < m.tensors.size(); ++v)
       m.tensors[v] = bound(alpha * shape.tensors[v], h_min, h_max, max_anisotropy);
-    const double n = expected_tetrahedra(complexity(mesh, m)) / kTetsPerVertex;
+    const double n = expected_vertices3(complexity(mesh, m));
     if (std::abs(n / n_vertices - 1) < 0.01) break;
     alpha *= std::pow(n_vertices / n, 2.0 / 3.0);
   }
@@ -95,8 +87,9 @@ StudyReport run_adaptive_study_3d(const ProblemFile& file, const StudyOptions& o
   const int n = a.cycles;
   const double last = a.initial_complexity * std::pow(a.complexity_growth, n - 1);
   check_vertex_budget(last, solve_bytes_per_vertex(1, 3),
-                      name + ": Adaptation: the last cycle's target (initial complexity × "
-                             "complexity growth^(cycles−1))");
+                      name +
+                          ": Adaptation: the last cycle's target (initial complexity × "
+                          "complexity growth^(cycles−1))");
   StudyReport report;
   report.command = "adapt";
   report.dimension = 3;
@@ -214,8 +207,8 @@ StudyReport run_adaptive_study_3d(const ProblemFile& file, const StudyOptions& o
       mesh = std::move(next);
       mesh_s = seconds_since(t);
     }
-    rec.times.total_s = rec.times.mesh_s + rec.times.assemble_s + rec.times.solve_s +
-                        rec.times.estimate_s;
+    rec.times.total_s =
+        rec.times.mesh_s + rec.times.assemble_s + rec.times.solve_s + rec.times.estimate_s;
     report.cycles.push_back(std::move(rec));
   }
   if (writer && options.write_cycle_files && file.output.plots)

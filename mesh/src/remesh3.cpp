@@ -496,28 +496,40 @@ class Remesher3 {
     if (is_boundary_edge(a, b)) return false;
     const int region = region_[sh[0]];
     double old_min = 1;
-    std::unordered_map<int, int> next;
-    for (const int t : sh) {
+    // The ring around the edge, in order: c → d for each shell tetrahedron
+    // (a, b, c, d) positively oriented.
+    int from[7], to[7];
+    for (int k = 0; k < n; ++k) {
+      const int t = sh[k];
       if (region_[t] != region) return false;
       old_min = std::min(old_min, cached(t));
       int c = -1, d = -1;
       for (const int x : T_[t])
         if (x != a && x != b) (c < 0 ? c : d) = x;
       if (!positive({a, b, c, d})) std::swap(c, d);
-      next[c] = d;
+      from[k] = c;
+      to[k] = d;
     }
-    std::vector<int> ring{next.begin()->first};
+    std::vector<int> ring{from[0]};
     for (int k = 1; k < n; ++k) {
-      const auto it = next.find(ring.back());
-      if (it == next.end()) return false;
-      ring.push_back(it->second);
+      const int* it = std::find(from, from + n, ring.back());
+      if (it == from + n) return false;
+      ring.push_back(to[it - from]);
     }
-    if (next.count(ring.back()) == 0 || next.at(ring.back()) != ring[0]) return false;
-    // Max-min triangulation of the ring: tets (r_i, r_j, r_k, b) and (r_j, r_i, r_k, a).
+    {
+      const int* it = std::find(from, from + n, ring.back());
+      if (it == from + n || to[it - from] != ring[0]) return false;
+    }
+    // Max-min triangulation of the ring: tets (r_i, r_j, r_k, b) and
+    // (r_j, r_i, r_k, a). A triangle that cannot beat the shell's minimum
+    // is out without its exact test (most are).
+    const double bar = old_min * kGain + 1e-9;
     auto weight = [&](int i, int j, int k) {
       const std::array<int, 4> tb{ring[i], ring[j], ring[k], b}, ta{ring[j], ring[i], ring[k], a};
+      const double q = std::min(quality(tb), quality(ta));
+      if (!(q > bar)) return -1.0;
       if (!positive(tb) || !positive(ta)) return -1.0;
-      return std::min(quality(tb), quality(ta));
+      return q;
     };
     double best[7][7];
     int cut[7][7];
@@ -734,6 +746,8 @@ MetricQuality3 measure_metric_quality3(const VolumeMesh& m, const MetricFunction
     q.quality_mean = qs / m.n_tetrahedra();
     q.below_10_degrees_share =
         static_cast<double>(tet_quality(m).below_10_degrees) / m.n_tetrahedra();
+    q.complexity = complexity(m, Metric3{M});
+    q.expected_vertices = expected_vertices3(q.complexity);
   }
   return q;
 }

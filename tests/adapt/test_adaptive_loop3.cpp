@@ -44,8 +44,8 @@ TEST(Loop3, FicheraAdaptsAtTheOptimalRate) {
 }
 
 TEST(Loop3, P2IsRefusedWithAMessage) {
-  const ProblemFile f = read_problem_file(test::problems_dir() + "/poisson-3d.prm",
-                                          {"Discretization/degree=2"});
+  const ProblemFile f =
+      read_problem_file(test::problems_dir() + "/poisson-3d.prm", {"Discretization/degree=2"});
   StudyOptions o;
   o.write_cycle_files = false;
   try {

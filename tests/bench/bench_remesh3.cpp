@@ -134,8 +134,8 @@ int main(int argc, char** argv) {
   std::printf("bench_remesh3: unit cube, %d^3 Kuhn cubes (%d vertices, %d tetrahedra); peer: %s\n",
               cubes, in.n_vertices(), in.n_tetrahedra(), mmg.empty() ? "none" : mmg.c_str());
   std::printf(
-      "| case | tool | s | tets | tets/s | unit edges | q mean | q min | q < 0.1 | "
-      "dihedral < 10 deg |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+      "| case | tool | s | tets | tets/s | vertices / predicted | unit edges | q mean | q min | "
+      "q < 0.1 | dihedral < 10 deg |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (const Case& c : cases(scale)) {
     if (which.find(c.name) == std::string::npos) continue;
     const auto row = [&](const char* tool, double s, const nlohmann::json& q) {
@@ -145,10 +145,12 @@ int main(int argc, char** argv) {
       }
       const auto& m = q["metric"];
       const int tets = m["n_tetrahedra"];
-      std::printf("| %s | %s | %.2f | %d | %.0f | %.3f | %.3f | %.3f | %d | %.3f |\n",
-                  c.name.c_str(), tool, s, tets, tets / s, m["unit_edge_fraction"].get<double>(),
-                  m["quality_mean"].get<double>(), m["quality_min"].get<double>(),
-                  m["quality_below_0_1"].get<int>(), m["below_10_degrees_share"].get<double>());
+      std::printf("| %s | %s | %.2f | %d | %.0f | %.3f | %.3f | %.3f | %.3f | %d | %.3f |\n",
+                  c.name.c_str(), tool, s, tets, tets / s,
+                  m["n_vertices"].get<double>() / m["expected_vertices"].get<double>(),
+                  m["unit_edge_fraction"].get<double>(), m["quality_mean"].get<double>(),
+                  m["quality_min"].get<double>(), m["quality_below_0_1"].get<int>(),
+                  m["below_10_degrees_share"].get<double>());
       std::fflush(stdout);
     };
     const std::string out = (dir / (c.name + ".mesh")).string();

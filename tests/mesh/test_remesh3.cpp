@@ -146,8 +146,12 @@ TEST(Remesh3, EveryKindOfOperationLeavesAValidMesh) {
         in, [h](const Point3&) { return isotropic3(h); }, {}, &r);
     ASSERT_TRUE(out.check().ok) << out.check().message;
     EXPECT_NEAR(out.volume(), 1.0, 1e-12);
-    if (h == 0.1) EXPECT_GT(r.splits, 0);
-    if (h == 2.0) EXPECT_GT(r.collapses, 0);
+    if (h == 0.1) {
+      EXPECT_GT(r.splits, 0);
+    }
+    if (h == 2.0) {
+      EXPECT_GT(r.collapses, 0);
+    }
     EXPECT_GT(r.quality.quality_min, 0.1);
   }
 }

@@ -103,6 +103,14 @@ double complexity(const VolumeMesh& mesh, const Metric3& metric);
 inline double expected_tetrahedra(double complexity) {
   return 12 * complexity / 1.4142135623730951;
 }
+/// Vertices of the remesher's unit mesh of a metric of complexity C:
+/// expected_tetrahedra(C) / 4.6. Its meshes have 5.5 tetrahedra per vertex
+/// (282k on 51k for the planar shock, 209k on 38k on Fichera's corner) but
+/// 1.2× the tetrahedra of 12 C/√2, whose regular unit tetrahedra are bigger
+/// than real ones: 5.5 / 1.2.
+inline double expected_vertices3(double complexity) {
+  return expected_tetrahedra(complexity) / 4.6;
+}
 /// Scale factor α with C(α M) = target: C scales as α^{3/2} in 3D.
 /// \pre complexity > 0, target > 0.
 double scale_for_complexity3(double complexity, double target);

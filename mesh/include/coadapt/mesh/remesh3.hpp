@@ -41,6 +41,8 @@ struct MetricQuality3 {
   double quality_min = 0, quality_mean = 0;  ///< mean ratio in the metric (`metric_quality`)
   int quality_below_0_1 = 0;
   double below_10_degrees_share = 0;  ///< tetrahedra with a Euclidean dihedral angle below 10°
+  double complexity = 0;              ///< ∫√det M over the mesh (`complexity`)
+  double expected_vertices = 0;       ///< `expected_vertices3(complexity)`
 };
 MetricQuality3 measure_metric_quality3(const VolumeMesh& mesh, const MetricFunction3& metric);
 
