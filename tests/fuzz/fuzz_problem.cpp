@@ -14,6 +14,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   fuzz::expect_clean([&] {
     const ProblemFile f = parse_problem_text(text, "fuzz.prm");
     const Problem p(f.problem);
+    if (p.dimension() == 3) {
+      for (const Point3 x : {Point3{0.25, 0.5, 0.75}, Point3{0, 0, 0}, Point3{1, 1, 1}}) {
+        (void)p.rhs(x);
+        (void)p.diffusion(x);
+        if (p.has_exact_solution()) (void)p.exact_gradient(x);
+      }
+      return;
+    }
     for (const Point2 x : {Point2{0.25, 0.5}, Point2{0, 0}, Point2{1, 1}}) {
       (void)p.rhs(x);
       (void)p.diffusion(x);
