@@ -13,6 +13,7 @@
 #include "coadapt/adapt/svg_plot.hpp"
 #include "coadapt/common/error.hpp"
 #include "coadapt/mesh/io.hpp"
+#include "coadapt/mesh/mesh_svg.hpp"
 #include "coadapt/mesh/remesh3.hpp"
 #include "coadapt/mesh/resources.hpp"
 #include "coadapt/mesh/tetmesh.hpp"
@@ -172,6 +173,13 @@ StudyReport run_adaptive_study_3d(const ProblemFile& file, const StudyOptions& o
       if (file.output.vtu)
         fe.write_vtu((dir / (stem + ".vtu")).string(),
                      {{"mean_ratio", tet_mean_ratios(mesh)}, {"indicator", indicator}});
+      if (file.output.plots) {
+        // The 3D counterpart of the 2D mesh drawing: the cut by the middle
+        // plane z = const, coloured by the mean ratio.
+        const std::string svg = volume_cut_svg(mesh, tet_mean_ratios(mesh));
+        write_file_atomically((dir / ("mesh-" + std::to_string(k) + ".svg")).string(),
+                              [&](std::ostream& o) { o << svg; });
+      }
     }
 
     // The next mesh: the Lq-optimal metric of the recovered Hessian at the

@@ -9,6 +9,7 @@
 #include "coadapt/common/error.hpp"
 #include "coadapt/mesh/domain.hpp"
 #include "coadapt/mesh/io.hpp"
+#include "coadapt/mesh/mesh_svg.hpp"
 #include "coadapt/mesh/quality.hpp"
 #include "coadapt/mesh/resources.hpp"
 #include "coadapt/mesh/tetmesh.hpp"
@@ -122,6 +123,13 @@ StudyReport run_uniform_study_3d(const ProblemFile& file, const StudyOptions& op
         if (!cell_error.empty()) fields["error_H1"] = cell_error;
         if (!indicator.empty()) fields["indicator"] = indicator;
         fe.write_vtu((dir / (stem + ".vtu")).string(), fields);
+      }
+      if (file.output.plots) {
+        // The 3D counterpart of the 2D mesh drawing: the cut by the middle
+        // plane z = const, coloured by the mean ratio.
+        const std::string svg = volume_cut_svg(mesh, tet_mean_ratios(mesh));
+        write_file_atomically((dir / ("mesh-" + std::to_string(k) + ".svg")).string(),
+                              [&](std::ostream& o) { o << svg; });
       }
     }
     report.cycles.push_back(std::move(rec));

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <map>
 #include <sstream>
 
 #include "coadapt/common/error.hpp"
@@ -201,6 +202,74 @@ std::string mesh_svg(const Mesh& mesh, const std::vector<double>& values,
       << "'/>\n";
   o << "</g>\n</svg>\n";
   return o.str();
+}
+
+Mesh volume_cut(const VolumeMesh& m, int axis, double at, const std::vector<double>& cell_values,
+                std::vector<double>* cut_values) {
+  COADAPT_CHECK(axis >= 0 && axis < 3, "volume_cut: axis ", axis, " (0, 1 or 2)");
+  const int u = (axis + 1) % 3, w = (axis + 2) % 3;
+  const int iu = std::min(u, w), iw = std::max(u, w);
+  Mesh out;
+  std::map<std::pair<int, int>, int> point_of;
+  const auto above = [&](int v) { return m.points[v][axis] >= at; };
+  const auto cut_point = [&](int a, int b) {
+    const auto key = std::minmax(a, b);
+    const auto it = point_of.find(key);
+    if (it != point_of.end()) return it->second;
+    const Point3& p = m.points[key.first];
+    const Point3& q = m.points[key.second];
+    const double t = (at - p[axis]) / (q[axis] - p[axis]);
+    out.points.push_back({p[iu] + t * (q[iu] - p[iu]), p[iw] + t * (q[iw] - p[iw])});
+    return point_of[key] = out.n_vertices() - 1;
+  };
+  if (cut_values) cut_values->clear();
+  for (int t = 0; t < m.n_tetrahedra(); ++t) {
+    std::vector<int> up, down;
+    for (const int v : m.tetrahedra[t]) (above(v) ? up : down).push_back(v);
+    if (up.empty() || down.empty()) continue;
+    std::vector<int> poly;
+    if (up.size() == 1 || down.size() == 1) {
+      const auto& lone = up.size() == 1 ? up : down;
+      const auto& rest = up.size() == 1 ? down : up;
+      for (const int v : rest) poly.push_back(cut_point(lone[0], v));
+    } else {  // 2 + 2: a quadrilateral, in cyclic order
+      poly = {cut_point(up[0], down[0]), cut_point(up[0], down[1]), cut_point(up[1], down[1]),
+              cut_point(up[1], down[0])};
+    }
+    const double value =
+        static_cast<int>(cell_values.size()) == m.n_tetrahedra() ? cell_values[t] : 0.0;
+    for (std::size_t k = 1; k + 1 < poly.size(); ++k) {
+      std::array<int, 3> tri{poly[0], poly[k], poly[k + 1]};
+      // Counter-clockwise in the plane's coordinates, as a planar mesh's.
+      if (signed_area(out.points[tri[0]], out.points[tri[1]], out.points[tri[2]]) < 0)
+        std::swap(tri[1], tri[2]);
+      out.triangles.push_back(tri);
+      if (cut_values) cut_values->push_back(value);
+    }
+  }
+  for (int f = 0; f < m.n_triangles(); ++f) {
+    std::vector<int> up, down;
+    for (const int v : m.triangles[f]) (above(v) ? up : down).push_back(v);
+    if (up.empty() || down.empty()) continue;
+    const auto& lone = up.size() == 1 ? up : down;
+    const auto& rest = up.size() == 1 ? down : up;
+    out.edges.push_back({cut_point(lone[0], rest[0]), cut_point(lone[0], rest[1])});
+    out.edge_markers.push_back(m.triangle_markers[f]);
+  }
+  out.vertex_kinds.assign(out.points.size(), VertexKind::Interior);
+  return out;
+}
+
+std::string volume_cut_svg(const VolumeMesh& mesh, const std::vector<double>& cell_values) {
+  double lo = INFINITY, hi = -INFINITY;
+  for (const auto& p : mesh.points) {
+    lo = std::min(lo, p[2]);
+    hi = std::max(hi, p[2]);
+  }
+  const double at = 0.5 * (lo + hi) + 1e-6 * (hi - lo);
+  std::vector<double> values;
+  const Mesh cut = volume_cut(mesh, 2, at, cell_values, &values);
+  return mesh_svg(cut, cell_values.empty() ? std::vector<double>{} : values);
 }
 
 }  // namespace coadapt

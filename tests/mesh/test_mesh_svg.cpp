@@ -1,9 +1,13 @@
 // Mesh drawings: vector for small meshes, a bounded raster for large ones.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <map>
+
 #include "coadapt/mesh/domain.hpp"
 #include "coadapt/mesh/mesh.hpp"
 #include "coadapt/mesh/mesh_svg.hpp"
+#include "coadapt/mesh/volume_domain.hpp"
 
 namespace coadapt {
 namespace {
@@ -38,6 +42,35 @@ TEST(MeshSvg, RasterJustAboveTheVectorLimit) {
   const std::string svg = mesh_svg(m, {}, m.n_triangles() - 1);
   EXPECT_NE(svg.find("<image"), std::string::npos);
   EXPECT_LT(svg.size(), 5u << 20);
+}
+
+// The cut of a tetrahedral mesh by a plane: a conforming planar mesh whose
+// area is the section's and whose marked edges are its outline.
+TEST(MeshSvg, VolumeCutIsTheSection) {
+  const VolumeMesh box = structured_box(4, 3, 5, {0, 2, 0, 1, 0, 1});
+  std::vector<double> values;
+  const Mesh cut =
+      volume_cut(box, 2, 0.5 + 1e-6, std::vector<double>(box.n_tetrahedra(), 0.5), &values);
+  EXPECT_NEAR(cut.area(), 2.0, 1e-9);
+  EXPECT_EQ(values.size(), cut.triangles.size());
+  double outline = 0;
+  for (const auto& e : cut.edges)
+    outline += std::hypot(cut.points[e[1]][0] - cut.points[e[0]][0],
+                          cut.points[e[1]][1] - cut.points[e[0]][1]);
+  EXPECT_NEAR(outline, 6.0, 1e-9);
+  // Every cut point is shared: the triangles meet edge to edge.
+  std::map<std::pair<int, int>, int> count;
+  for (const auto& t : cut.triangles)
+    for (int i = 0; i < 3; ++i) ++count[std::minmax(t[i], t[(i + 1) % 3])];
+  int boundary = 0;
+  for (const auto& [e, n] : count) {
+    EXPECT_LE(n, 2);
+    boundary += n == 1;
+  }
+  EXPECT_EQ(boundary, static_cast<int>(cut.edges.size()));
+  const std::string svg = volume_cut_svg(box, std::vector<double>(box.n_tetrahedra(), 1.0));
+  EXPECT_EQ(svg.rfind("<svg", 0), 0u);
+  EXPECT_NE(svg.find("<polygon"), std::string::npos);
 }
 
 }  // namespace
