@@ -487,8 +487,8 @@ TEST(Driver, Solve3dWritesTetrahedralOutputs) {
   const Outcome r = run_coadapt(
       dir, "solve " + problem("poisson-3d") + " --set Adaptation/cycles=2 --output res --quiet");
   ASSERT_EQ(r.status, 0) << r.err;
-  for (const char* f :
-       {"table.md", "report.json", "convergence.svg", "cycle-1.mesh", "cycle-1.sol", "cycle-1.vtu"})
+  for (const char* f : {"table.md", "report.json", "convergence.svg", "cycle-1.mesh", "cycle-1.sol",
+                        "cycle-1.vtu", "mesh-1.svg"})
     EXPECT_TRUE(fs::exists(dir / "res" / f)) << f;
   const auto j = nlohmann::json::parse(slurp(dir / "res" / "report.json"));
   EXPECT_EQ(j["dimension"], 3);
