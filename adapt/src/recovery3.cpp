@@ -4,6 +4,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 #include "coadapt/common/error.hpp"
 
@@ -59,6 +60,22 @@ Recovered3 recover_derivatives3(const VolumeTopology& topo, const std::vector<do
   out.gradient.resize(m.n_vertices());
   out.hessian.resize(m.n_vertices());
   std::vector<int> mark(m.n_vertices(), -1), patch, frontier, next;
+  std::vector<char> on_surface(m.n_vertices(), 0);
+  for (const auto& f : m.triangles)
+    for (const int v : f) on_surface[v] = 1;
+  if (m.triangles.empty()) {
+    // No listed faces: the hull's, faces of one tetrahedron.
+    std::map<std::array<int, 3>, int> count;
+    for (const auto& t : m.tetrahedra)
+      for (int i = 0; i < 4; ++i) {
+        std::array<int, 3> f{t[(i + 1) % 4], t[(i + 2) % 4], t[(i + 3) % 4]};
+        std::sort(f.begin(), f.end());
+        ++count[f];
+      }
+    for (const auto& [f, c] : count)
+      if (c == 1)
+        for (const int v : f) on_surface[v] = 1;
+  }
   for (int v = 0; v < m.n_vertices(); ++v) {
     patch.assign(1, v);
     frontier.assign(1, v);
@@ -75,7 +92,10 @@ Recovered3 recover_derivatives3(const VolumeTopology& topo, const std::vector<do
               next.push_back(z);
             }
       frontier.swap(next);
-      if (patch.size() < 13 && rings < 3) continue;  // 10 unknowns, some slack
+      // 10 unknowns and some slack; a boundary vertex's one-sided ring is
+      // too thin for a quadratic (its fit extrapolated gradients wrong by
+      // 20× on a refined tetmesh mesh): two rings there.
+      if (rings < 3 && (patch.size() < 13 || (rings < 2 && on_surface[v]))) continue;
       // Coordinates ξ = J (x − x_v) with J = C^{-1/2} of the patch's covariance.
       const Point3& c = m.points[v];
       Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
@@ -100,6 +120,9 @@ Recovered3 recover_derivatives3(const VolumeTopology& topo, const std::vector<do
       }
       const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(A);
       if (qr.rank() < 10) continue;
+      // Ill-conditioned (points near a quadric's degenerate set): widen.
+      const auto d = qr.matrixR().diagonal().cwiseAbs();
+      if (rings < 3 && d.minCoeff() < 1e-3 * d.maxCoeff()) continue;
       const Eigen::VectorXd a = qr.solve(f);
       const Eigen::Vector3d g = J.transpose() * Eigen::Vector3d(a[1], a[2], a[3]);
       Eigen::Matrix3d H;

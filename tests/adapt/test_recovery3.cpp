@@ -50,3 +50,30 @@ TEST(Recovery3, ZzIndicatorVanishesForLinearFieldsAndSeesCurvature) {
   for (const double e : eq) s += e * e;
   EXPECT_GT(std::sqrt(s), 1e-3);
 }
+
+// A smooth field on a tetmesh mesh and its uniform refinement: the recovered
+// gradient converges at every vertex, boundary ones included (a one-sided
+// one-ring fit there once extrapolated errors 20× larger after refinement).
+TEST(Recovery3, GradientConvergesAtBoundaryVerticesToo) {
+  VolumeMesh mesh = initial_volume_mesh("ball(0,0,0,1)", ".", 0.3);
+  double previous = 0;
+  for (int k = 0; k < 2; ++k) {
+    if (k > 0) mesh = refine_uniform(mesh);
+    const VolumeTopology topo(mesh);
+    std::vector<double> u;
+    for (const auto& p : mesh.points) u.push_back(std::sin(2 * p[0]) * std::cos(p[1] + p[2]));
+    const Recovered3 r = recover_derivatives3(topo, u);
+    double worst = 0;
+    for (int v = 0; v < mesh.n_vertices(); ++v) {
+      const auto& p = mesh.points[v];
+      const double gx = 2 * std::cos(2 * p[0]) * std::cos(p[1] + p[2]);
+      const double gy = -std::sin(2 * p[0]) * std::sin(p[1] + p[2]);
+      worst = std::max({worst, std::abs(r.gradient[v][0] - gx), std::abs(r.gradient[v][1] - gy),
+                        std::abs(r.gradient[v][2] - gy)});
+    }
+    if (k > 0)
+      EXPECT_LT(worst, previous / 2.5) << "max gradient error " << previous << " -> " << worst;
+    EXPECT_LT(worst, 0.6);
+    previous = worst;
+  }
+}
