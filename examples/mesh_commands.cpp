@@ -276,13 +276,13 @@ int run_remesh(const RemeshArgs& a) {
                 " is larger than --hmax ", a.hmax);
   if (a.vertices > 0) check_vertex_budget(a.vertices, kRemeshBytesPerVertex, "--vertices");
   if (mesh_file_dimension(a.mesh) == 3) {
-    COADAPT_CHECK(a.vertices == 0 && a.hmin == 0 && a.hmax == 0 && a.max_anisotropy == 0 &&
-                      a.gradation == 0 && a.geometry.empty() && !a.svg,
+    COADAPT_CHECK(a.hmin == 0 && a.hmax == 0 && a.max_anisotropy == 0 && a.gradation == 0 &&
+                      a.geometry.empty() && !a.svg,
                   a.mesh,
-                  ": on a 3D mesh, remesh takes the metric (--metric-expr or --size-expr), "
-                  "--out, --json, --vtu and --quiet only");
+                  ": on a 3D mesh, remesh takes the metric (--metric, --metric-expr or "
+                  "--size-expr), --vertices, --out, --json, --vtu and --quiet only");
     return run_remesh_3d({a.mesh, a.out, a.json, a.metric.metric_expr, a.metric.size_expr,
-                          a.metric.sol, a.quiet, a.vtu});
+                          a.metric.sol, a.quiet, a.vtu, a.vertices});
   }
   const Mesh input = read_mesh(a.mesh, a.ridge_angle);
   const double read_s = seconds_since(start);

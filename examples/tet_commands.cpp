@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -243,7 +244,26 @@ int run_remesh_3d(const Remesh3Args& a) {
       std::fprintf(stderr, "\r\033[K%s", s.c_str()), std::fflush(stderr);
     };
   Remesh3Report r;
-  const VolumeMesh out = remesh3(in, metric, o, &r);
+  VolumeMesh out;
+  double scale = 1;
+  int corrections = 0;
+  if (a.vertices > 0) {
+    // The complexity on the input's vertices, then up to two corrections by
+    // the count a remesh delivered (a coarse input under-samples a sharp
+    // metric's complexity).
+    Metric3 on_input;
+    for (const auto& p : in.points) on_input.tensors.push_back(metric(p));
+    scale = std::pow(a.vertices / expected_vertices3(complexity(in, on_input)), 2.0 / 3.0);
+  }
+  for (;;) {
+    const MetricFunction3 scaled = [&](const Point3& p) { return scale * metric(p); };
+    out = remesh3(in, scaled, o, &r);
+    if (a.vertices <= 0 || corrections == 2) break;
+    const double ratio = out.n_vertices() / a.vertices;
+    if (std::abs(ratio - 1) <= 0.05) break;
+    scale *= std::pow(1 / ratio, 2.0 / 3.0);
+    ++corrections;
+  }
   if (o.progress) std::fprintf(stderr, "\r\033[K");
   write_volume_mesh(out, a.out);
   if (a.vtu) write_vtu(out, std::filesystem::path(a.out).replace_extension(".vtu").string());
@@ -255,6 +275,10 @@ int run_remesh_3d(const Remesh3Args& a) {
   j["swaps"] = r.swaps;
   j["moves"] = r.moves;
   j["remesh_s"] = r.seconds;
+  if (a.vertices > 0) {
+    j["metric_scale"] = scale;
+    j["count_corrections"] = corrections;
+  }
   j["input"] = {{"n_vertices", in.n_vertices()}, {"n_tetrahedra", in.n_tetrahedra()}};
   j["time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::cout << j.dump(2) << '\n';

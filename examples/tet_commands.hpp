@@ -30,6 +30,9 @@ int run_quality_3d(const std::string& mesh, const std::string& json,
 struct Remesh3Args {
   std::string mesh, out, json, metric_expr, size_expr, sol;
   bool quiet = false, vtu = false;
+  /// > 0: the metric scaled to this vertex count (`expected_vertices3` of
+  /// its complexity on the input), then corrected by what a remesh delivered.
+  double vertices = 0;
 };
 int run_remesh_3d(const Remesh3Args& a);
 
