@@ -6,6 +6,7 @@ add_library(coadapt_adapt
   src/adaptive_loop.cpp
   src/adaptive_loop3.cpp
   src/convergence_table.cpp
+  src/cycle_records.cpp
   src/diagnostics.cpp
   src/error_metric.cpp
   src/estimators.cpp

@@ -20,6 +20,7 @@
 #include "coadapt/mesh/volume_domain.hpp"
 #include "coadapt/solver/fe_problem3.hpp"
 #include "coadapt/solver/mpi.hpp"
+#include "cycle_records.hpp"
 
 namespace coadapt {
 
@@ -137,49 +138,19 @@ StudyReport run_adaptive_study_3d(const ProblemFile& file, const StudyOptions& o
 
     if (problem.has_exact_solution()) {
       progress(k, "errors");
-      t = Clock::now();
-      const ErrorNorms e = fe.errors();
-      rec.error_L2 = e.L2;
-      rec.error_H1 = e.H1;
-      rec.error_energy = e.energy;
-      rec.diagnostics.error_integration_s = seconds_since(t);
+      detail::record_errors(fe, rec);
     }
     progress(k, "estimate");
-    t = Clock::now();
     const std::vector<double> u = fe.vertex_values();
-    const VolumeTopology topo(mesh);
-    const Recovered3 rd = recover_derivatives3(topo, u);
-    const std::vector<double> indicator = zz_indicators3(topo, u, rd.gradient);
-    double s2 = 0;
-    for (const double e : indicator) s2 += e * e;
-    rec.estimate = std::sqrt(s2);
-    if (rec.error_H1 && *rec.error_H1 > 0) rec.effectivity = *rec.estimate / *rec.error_H1;
-    rec.times.estimate_s = seconds_since(t);
-
-    const TetQuality q = tet_quality(mesh);
-    rec.mesh_quality.quality_min = q.mean_ratio_min;
-    rec.mesh_quality.quality_mean = q.mean_ratio_mean;
-    rec.mesh_quality.max_angle_deg = q.dihedral_max;
-    rec.mesh_quality.min_dihedral_deg = q.dihedral_min;
+    Recovered3 rd;
+    const std::vector<double> indicator = detail::record_estimate3(mesh, u, rec, &rd);
+    detail::record_quality3(mesh, fe, rec);
     if (remesh_quality) rec.mesh_quality.unit_edge_fraction = remesh_quality->unit_edge_fraction;
-    rec.diagnostics.positive_offdiagonal = fe.matrix().count_positive_offdiagonal();
 
     if (writer && options.write_cycle_files) {
       progress(k, "write");
-      const fs::path dir(options.output_dir);
-      const std::string stem = "cycle-" + std::to_string(k);
-      write_medit_volume_mesh(mesh, (dir / (stem + ".mesh")).string());
-      write_medit_sol({1, u, 3}, (dir / (stem + ".sol")).string());
-      if (file.output.vtu)
-        fe.write_vtu((dir / (stem + ".vtu")).string(),
-                     {{"mean_ratio", tet_mean_ratios(mesh)}, {"indicator", indicator}});
-      if (file.output.plots) {
-        // The 3D counterpart of the 2D mesh drawing: the cut by the middle
-        // plane z = const, coloured by the mean ratio.
-        const std::string svg = volume_cut_svg(mesh, tet_mean_ratios(mesh));
-        write_file_atomically((dir / ("mesh-" + std::to_string(k) + ".svg")).string(),
-                              [&](std::ostream& o) { o << svg; });
-      }
+      detail::write_cycle_files3(options.output_dir, k, mesh, fe, {{"indicator", indicator}},
+                                 file.output);
     }
 
     // The next mesh: the Lq-optimal metric of the recovered Hessian at the
@@ -194,9 +165,8 @@ StudyReport run_adaptive_study_3d(const ProblemFile& file, const StudyOptions& o
       for (std::size_t v = 0; v < Q.size(); ++v)
         metric.tensors[v] = std::pow(Q[v].det(), -alpha) * Q[v];
       // The gradation only adds vertices: scale, grade, scale again. What
-      // the remesher then delivers against the prediction is fed forward to
-      // the next cycle's request (the ratio varies with the problem: 1.0 on
-      // Fichera, 1.6 on poisson-3d's coarse smooth metric).
+      // the remesher then delivers against the prediction varies with the
+      // problem, so it is fed forward to the next cycle's request.
       const double target = a.initial_complexity * std::pow(a.complexity_growth, k);
       const double request = target / count_ratio;
       normalise3(mesh, metric, request, a.h_min, a.h_max, a.max_anisotropy);

@@ -93,8 +93,8 @@ Recovered3 recover_derivatives3(const VolumeTopology& topo, const std::vector<do
             }
       frontier.swap(next);
       // 10 unknowns and some slack; a boundary vertex's one-sided ring is
-      // too thin for a quadratic (its fit extrapolated gradients wrong by
-      // 20× on a refined tetmesh mesh): two rings there.
+      // too thin for a quadratic, whose gradient it would extrapolate: two
+      // rings there.
       if (rings < 3 && (patch.size() < 13 || (rings < 2 && on_surface[v]))) continue;
       // Coordinates ξ = J (x − x_v) with J = C^{-1/2} of the patch's covariance.
       const Point3& c = m.points[v];

@@ -17,6 +17,7 @@
 #include "coadapt/solver/fe_problem.hpp"
 #include "coadapt/solver/fe_problem3.hpp"
 #include "coadapt/solver/mpi.hpp"
+#include "cycle_records.hpp"
 
 namespace coadapt {
 
@@ -81,56 +82,22 @@ StudyReport run_uniform_study_3d(const ProblemFile& file, const StudyOptions& op
     std::vector<double> cell_error;
     if (problem.has_exact_solution()) {
       progress(k, "errors");
-      t = Clock::now();
-      const ErrorNorms e = fe.errors();
-      rec.error_L2 = e.L2;
-      rec.error_H1 = e.H1;
-      rec.error_energy = e.energy;
-      cell_error.resize(e.cell_H1_squared.size());
-      for (std::size_t i = 0; i < cell_error.size(); ++i)
-        cell_error[i] = std::sqrt(e.cell_H1_squared[i]);
-      rec.diagnostics.error_integration_s = seconds_since(t);
+      cell_error = detail::record_errors(fe, rec);
     }
     // The ZZ estimate (P1): recovered gradient against the element gradients.
     std::vector<double> indicator;
     if (file.discretization.degree == 1) {
       progress(k, "estimate");
-      t = Clock::now();
-      const VolumeTopology topo(mesh);
-      const std::vector<double> u = fe.vertex_values();
-      indicator = zz_indicators3(topo, u, recover_derivatives3(topo, u).gradient);
-      double s = 0;
-      for (const double e : indicator) s += e * e;
-      rec.estimate = std::sqrt(s);
-      if (rec.error_H1 && *rec.error_H1 > 0) rec.effectivity = *rec.estimate / *rec.error_H1;
-      rec.times.estimate_s = seconds_since(t);
+      indicator = detail::record_estimate3(mesh, fe.vertex_values(), rec);
     }
-    const TetQuality q = tet_quality(mesh);
-    rec.mesh_quality.quality_min = q.mean_ratio_min;
-    rec.mesh_quality.quality_mean = q.mean_ratio_mean;
-    rec.mesh_quality.max_angle_deg = q.dihedral_max;
-    rec.mesh_quality.min_dihedral_deg = q.dihedral_min;
-    rec.diagnostics.positive_offdiagonal = fe.matrix().count_positive_offdiagonal();
+    detail::record_quality3(mesh, fe, rec);
 
     if (writer && options.write_cycle_files) {
       progress(k, "write");
-      const fs::path dir(options.output_dir);
-      const std::string stem = "cycle-" + std::to_string(k);
-      write_medit_volume_mesh(mesh, (dir / (stem + ".mesh")).string());
-      write_medit_sol({1, fe.vertex_values(), 3}, (dir / (stem + ".sol")).string());
-      if (file.output.vtu) {
-        std::map<std::string, std::vector<double>> fields{{"mean_ratio", tet_mean_ratios(mesh)}};
-        if (!cell_error.empty()) fields["error_H1"] = cell_error;
-        if (!indicator.empty()) fields["indicator"] = indicator;
-        fe.write_vtu((dir / (stem + ".vtu")).string(), fields);
-      }
-      if (file.output.plots) {
-        // The 3D counterpart of the 2D mesh drawing: the cut by the middle
-        // plane z = const, coloured by the mean ratio.
-        const std::string svg = volume_cut_svg(mesh, tet_mean_ratios(mesh));
-        write_file_atomically((dir / ("mesh-" + std::to_string(k) + ".svg")).string(),
-                              [&](std::ostream& o) { o << svg; });
-      }
+      std::map<std::string, std::vector<double>> fields;
+      if (!cell_error.empty()) fields["error_H1"] = cell_error;
+      if (!indicator.empty()) fields["indicator"] = indicator;
+      detail::write_cycle_files3(options.output_dir, k, mesh, fe, std::move(fields), file.output);
     }
     report.cycles.push_back(std::move(rec));
   }
@@ -197,15 +164,7 @@ StudyReport run_uniform_study(const ProblemFile& file, const StudyOptions& optio
     std::vector<double> cell_error;
     if (problem.has_exact_solution()) {
       progress(k, "errors");
-      t = Clock::now();
-      const ErrorNorms e = fe.errors();
-      rec.error_L2 = e.L2;
-      rec.error_H1 = e.H1;
-      rec.error_energy = e.energy;
-      cell_error.resize(e.cell_H1_squared.size());
-      for (std::size_t i = 0; i < cell_error.size(); ++i)
-        cell_error[i] = std::sqrt(e.cell_H1_squared[i]);
-      rec.diagnostics.error_integration_s = seconds_since(t);
+      cell_error = detail::record_errors(fe, rec);
     }
     const QualityStats q = euclidean_quality(mesh);
     rec.mesh_quality.quality_min = q.quality_min;

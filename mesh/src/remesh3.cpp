@@ -154,7 +154,7 @@ class Remesher3 {
   }
   double length(int a, int b) const { return edge_length(P_[a], P_[b], M_[a], M_[b]); }
   /// The cube of `metric_quality` (monotone in it, without its cube root
-  /// and square roots, which took a third of the time): 15552 V² det M̄ / (Σ ℓ²)³.
+  /// and square roots, the costliest part of the quality): 15552 V² det M̄ / (Σ ℓ²)³.
   double quality(const std::array<int, 4>& t) const {
     const Point3 &a = P_[t[0]], &b = P_[t[1]], &c = P_[t[2]], &d = P_[t[3]];
     const Tensor3 m = ((M_[t[0]] + M_[t[1]]) + M_[t[2]]) + M_[t[3]];  // 4 M̄: ratio-invariant
@@ -361,7 +361,7 @@ class Remesher3 {
   }
 
   /// Every edge once, (a, b) with a < b, by vertex: the neighbours of a
-  /// above it, marked (sorting the 7 keys per tetrahedron took an eighth of the time).
+  /// above it, marked (no sort of the 7 keys of every tetrahedron).
   std::vector<std::array<int, 2>> edges() const {
     std::vector<std::array<int, 2>> out;
     out.reserve(7 * P_.size());
@@ -384,9 +384,7 @@ class Remesher3 {
     }
     std::sort(todo.begin(), todo.end());
     // Every long edge of the pass's start, longest first: the halves are
-    // not in the list. (Leaving an edge only a little too long for the next
-    // pass when its shell was split already cut the collapses 3× but needed
-    // more passes than it saved.)
+    // not in the list.
     int n = 0;
     for (const auto& [neg, e] : todo) n += split(e[0], e[1]);
     return n;

@@ -404,7 +404,7 @@ void FeProblem::write_vtu(const std::string& path,
     out.add_data_vector(fields[i], names[i], DataOut<2>::type_cell_data);
   out.add_data_vector(region, "region", DataOut<2>::type_cell_data);
   out.build_patches(d.mapping, d.fe.degree);
-  // zlib at its best compression spent 2/3 of a 3D solve study writing VTU.
+  // zlib at its best compression costs more than the solve on large meshes.
   DataOutBase::VtkFlags flags;
   flags.compression_level = DataOutBase::VtkFlags::best_speed;
   out.set_flags(flags);
