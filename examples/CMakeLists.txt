@@ -7,7 +7,7 @@ file(READ ${CMAKE_CURRENT_SOURCE_DIR}/problems/demo.prm COADAPT_DEMO_TEXT)
 configure_file(demo_problem.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/demo_problem.hpp @ONLY)
 
 # The command line and the mesh commands, shared by both programs.
-add_library(coadapt_cli STATIC cli.cpp mesh_commands.cpp tet_commands.cpp)
+add_library(coadapt_cli STATIC cli.cpp mesh_commands.cpp tet_commands.cpp surf_commands.cpp)
 target_compile_definitions(coadapt_cli PRIVATE COADAPT_VERSION="${PROJECT_VERSION}")
 target_link_libraries(coadapt_cli PUBLIC coadapt::problem CLI11::CLI11 PRIVATE nlohmann_json::nlohmann_json)
 

@@ -174,6 +174,54 @@ CommandLine::CommandLine() {
   tetmesh_cmd->add_flag("--vtu", t.vtu, "also write OUT's stem .vtu");
   tetmesh_cmd->add_flag("--quiet", t.quiet, "no progress display and no summary line");
 
+  surfmesh_cmd = app.add_subcommand(
+      "surfmesh",
+      "surface mesh by anisotropic centroidal Voronoi tessellation restricted to the surface: "
+      "remeshing to the metric, then Lloyd or L-BFGS on the ACVT energy with metric-Delaunay "
+      "flips");
+  auto& s = surfmesh;
+  surfmesh_cmd
+      ->add_option("input", s.input,
+                   "triangulated surface taken as the geometry (.mesh, .stl, .off)")
+      ->check(CLI::ExistingFile);
+  surfmesh_cmd->add_option("--implicit", s.implicit,
+                           "the surface f(x, y, z) = 0 (outside where f > 0), with --box");
+  surfmesh_cmd->add_option("--box", s.box, "x0,x1,y0,y1,z0,z1: where --implicit's zero is sought");
+  surfmesh_cmd->add_option("--shape", s.shape,
+                           "built-in surface: torus(R,r), sphere(r), ellipsoid(a,b,c), saddle(L)");
+  surfmesh_cmd->add_option("--out", s.out, "output surface (.mesh, .stl or .off)")->required();
+  surfmesh_cmd->add_option("--size-expr", s.size_expr, "isotropic size h(x, y, z)");
+  surfmesh_cmd->add_option("--metric-expr", s.metric_expr,
+                           "tensor m11; m12; m13; m22; m23; m33 of x, y, z (restricted to the "
+                           "tangent planes)");
+  surfmesh_cmd
+      ->add_option("--chordal", s.chordal,
+                   "curvature metric for this chordal deviation (sizes sqrt(8 eps/|k|))")
+      ->check(CLI::PositiveNumber);
+  surfmesh_cmd->add_option("--hmin", s.h_min, "--chordal: smallest size (default diagonal/1e4)")
+      ->check(CLI::PositiveNumber);
+  surfmesh_cmd->add_option("--hmax", s.h_max, "--chordal: largest size (default diagonal/10)")
+      ->check(CLI::PositiveNumber);
+  surfmesh_cmd->add_option("--max-anisotropy", s.max_anisotropy, "--chordal: largest size ratio")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 1e6));
+  surfmesh_cmd
+      ->add_option("--ridge-angle", s.ridge_angle,
+                   "INPUT: edges whose dihedral angle exceeds this (degrees) are kept")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 180.0));
+  surfmesh_cmd->add_option("--vertices", s.vertices, "exactly this many vertices (metric scaled)")
+      ->check(CLI::Range(4, 100000000));
+  surfmesh_cmd->add_option("--method", s.method, "ACVT optimisation")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"lbfgs", "lloyd"}));
+  surfmesh_cmd->add_option("--iterations", s.iterations, "ACVT iterations")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1000));
+  surfmesh_cmd->add_option("--json", s.json, "also write the report JSON to this file");
+  surfmesh_cmd->add_flag("--vtu", s.vtu, "also write OUT's stem .vtu");
+  surfmesh_cmd->add_flag("--quiet", s.quiet, "no progress display and no report on stdout");
+
   convert_cmd = app.add_subcommand(
       "convert",
       "read a 2D or 3D mesh (.mesh or .msh), validate it, write it (.mesh, .msh or .vtu)");
@@ -184,8 +232,8 @@ CommandLine::CommandLine() {
 }
 
 bool CommandLine::needs_fem() const {
-  return !print_parameters &&
-         !(*mesh_cmd || *remesh_cmd || *quality_cmd || *convert_cmd || *tetmesh_cmd);
+  return !print_parameters && !(*mesh_cmd || *remesh_cmd || *quality_cmd || *convert_cmd ||
+                                *tetmesh_cmd || *surfmesh_cmd);
 }
 
 std::string CommandLine::effective_options() const {

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "mesh_commands.hpp"
+#include "surf_commands.hpp"
 #include "tet_commands.hpp"
 
 namespace coadapt::cli {
@@ -35,8 +36,9 @@ struct CommandLine {
   QualityArgs quality;
   ConvertArgs convert;
   TetMeshArgs tetmesh;
+  SurfMeshArgs surfmesh;
   CLI::App *demo_cmd, *solve_cmd, *adapt_cmd, *mesh_cmd, *remesh_cmd, *quality_cmd, *convert_cmd,
-      *tetmesh_cmd;
+      *tetmesh_cmd, *surfmesh_cmd;
 
   CommandLine();
   CommandLine(const CommandLine&) = delete;

@@ -52,6 +52,7 @@ int main(int argc, char** argv) {
     if (*cl.remesh_cmd) return run_remesh(cl.remesh);
     if (*cl.quality_cmd) return run_quality(cl.quality);
     if (*cl.tetmesh_cmd) return run_tetmesh(cl.tetmesh);
+    if (*cl.surfmesh_cmd) return run_surfmesh(cl.surfmesh);
     return run_convert(cl.convert);
   });
 }

@@ -23,6 +23,8 @@ add_library(coadapt_mesh
   src/resources.cpp
   src/spatial_order.cpp
   src/surface.cpp
+  src/surface_geometry.cpp
+  src/surfmesh.cpp
   src/tet_delaunay.cpp
   src/tet_optimize.cpp
   src/tet_constrained.cpp

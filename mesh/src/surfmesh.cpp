@@ -1,0 +1,950 @@
+// The surface mesher: a metric remesher on a surface (splits at the metric
+// midpoint, collapses under the link condition, metric-Delaunay flips; new
+// and moved vertices projected onto the geometry) and the ACVT optimisation
+// of the vertices as generators of anisotropic Voronoi regions restricted to
+// the surface, the regions computed on a fine reference triangulation.
+#include "coadapt/mesh/surfmesh.hpp"
+
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/AABB_triangle_primitive.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <numeric>
+#include <sstream>
+#include <unordered_map>
+#include <unordered_set>
+
+#include "coadapt/common/error.hpp"
+#include "surface_vector.hpp"
+
+namespace coadapt {
+
+using namespace surface_vector;
+
+namespace {
+
+constexpr double kSqrt2 = 1.4142135623730951;
+
+std::uint64_t edge_key(int a, int b) {
+  if (a > b) std::swap(a, b);
+  return (static_cast<std::uint64_t>(a) << 32) | static_cast<std::uint32_t>(b);
+}
+std::array<int, 2> key_edge(std::uint64_t k) {
+  return {static_cast<int>(k >> 32), static_cast<int>(k & 0xffffffffu)};
+}
+
+double bilinear(const Tensor3& m, const Point3& u, const Point3& v) {
+  return m.m11 * u[0] * v[0] + m.m22 * u[1] * v[1] + m.m33 * u[2] * v[2] +
+         m.m12 * (u[0] * v[1] + u[1] * v[0]) + m.m13 * (u[0] * v[2] + u[2] * v[0]) +
+         m.m23 * (u[1] * v[2] + u[2] * v[1]);
+}
+Point3 mul(const Tensor3& m, const Point3& v) {
+  return {m.m11 * v[0] + m.m12 * v[1] + m.m13 * v[2], m.m12 * v[0] + m.m22 * v[1] + m.m23 * v[2],
+          m.m13 * v[0] + m.m23 * v[1] + m.m33 * v[2]};
+}
+
+/// Area of a triangle in a constant metric, from the Gram matrix of two edges.
+double metric_area(const Tensor3& m, const Point3& e1, const Point3& e2) {
+  const double g11 = m.quad(e1), g22 = m.quad(e2), g12 = bilinear(m, e1, e2);
+  return 0.5 * std::sqrt(std::max(0.0, g11 * g22 - g12 * g12));
+}
+
+/// 4√3 |T|_M / Σ ℓ²_M in the mean metric: 1 for the metric's equilateral triangle.
+double triangle_quality(const Point3& a, const Point3& b, const Point3& c, const Tensor3& ma,
+                        const Tensor3& mb, const Tensor3& mc) {
+  const Tensor3 m = (1.0 / 3) * (ma + mb + mc);
+  const Point3 e1 = sub(b, a), e2 = sub(c, a), e3 = sub(c, b);
+  const double s = m.quad(e1) + m.quad(e2) + m.quad(e3);
+  return s > 0 ? 4 * std::sqrt(3.0) * metric_area(m, e1, e2) / s : 0;
+}
+
+/// √det of the metric restricted to the tangent plane of normal n.
+double tangent_density(const Tensor3& m, const Point3& n) {
+  const Point3 u = unit(perpendicular(n)), w = cross(n, u);
+  return 2 * metric_area(m, u, w);
+}
+
+Point3 solve3(const Tensor3& a, const Point3& b) {
+  Eigen::Matrix3d m;
+  m << a.m11, a.m12, a.m13, a.m12, a.m22, a.m23, a.m13, a.m23, a.m33;
+  const Eigen::Vector3d x = m.ldlt().solve(Eigen::Vector3d(b[0], b[1], b[2]));
+  return {x[0], x[1], x[2]};
+}
+
+enum Kind : char { Free = 0, Feature = 1, Corner = 2 };
+
+/// The mesh being adapted: dead vertices and triangles stay in place (with
+/// a redirect for collapsed vertices) until the final compaction, so that
+/// sample owners and indices survive the passes.
+struct Work {
+  const SurfaceGeometry& geo;
+  MetricFunction3 metric;
+  double metric_scale = 1;
+  std::vector<Point3> x;
+  std::vector<Tensor3> m;
+  std::vector<char> kind, alive;
+  std::vector<int> redirect;
+  std::vector<std::array<int, 3>> t;
+  std::vector<char> t_alive;
+  std::unordered_set<std::uint64_t> feature;
+  std::unordered_map<std::uint64_t, std::array<int, 2>> edge_tris;
+  std::vector<std::vector<int>> vtris;
+  /// Smallest cosine between a triangle's normal and the geometry's.
+  double min_cos = 0.4;
+  SurfMeshReport* report = nullptr;
+
+  Work(const SurfaceGeometry& g, MetricFunction3 mf) : geo(g), metric(std::move(mf)) {}
+
+  Tensor3 metric_at(const Point3& p) const { return metric_scale * metric(p); }
+
+  int add_vertex(const Point3& p, char k) {
+    x.push_back(p);
+    m.push_back(metric_at(p));
+    kind.push_back(k);
+    alive.push_back(1);
+    redirect.push_back(-1);
+    return static_cast<int>(x.size()) - 1;
+  }
+  void add_triangle(const std::array<int, 3>& tri) {
+    t.push_back(tri);
+    t_alive.push_back(1);
+  }
+  int n_alive() const { return static_cast<int>(std::count(alive.begin(), alive.end(), 1)); }
+
+  void rescale(double s) {
+    for (auto& q : m) q = (s / metric_scale) * q;
+    metric_scale = s;
+  }
+
+  void build() {
+    edge_tris.clear();
+    vtris.assign(x.size(), {});
+    for (int i = 0; i < static_cast<int>(t.size()); ++i) {
+      if (!t_alive[i]) continue;
+      for (int k = 0; k < 3; ++k) {
+        vtris[t[i][k]].push_back(i);
+        auto [it, inserted] =
+            edge_tris.emplace(edge_key(t[i][k], t[i][(k + 1) % 3]), std::array<int, 2>{i, -1});
+        if (!inserted) it->second[1] = i;
+      }
+    }
+  }
+  std::vector<int> neighbours(int v) const {
+    std::vector<int> n;
+    for (int tr : vtris[v])
+      for (int w : t[tr])
+        if (w != v) n.push_back(w);
+    std::sort(n.begin(), n.end());
+    n.erase(std::unique(n.begin(), n.end()), n.end());
+    return n;
+  }
+  double length(int a, int b) const { return edge_length(x[a], x[b], m[a], m[b]); }
+  double quality(const std::array<int, 3>& tr) const {
+    return triangle_quality(x[tr[0]], x[tr[1]], x[tr[2]], m[tr[0]], m[tr[1]], m[tr[2]]);
+  }
+  /// Positively oriented against the geometry's normal at the centroid
+  /// (exact orientation of the triangle and a point off it along the
+  /// normal), and not folded away from the surface beyond `min_cos`.
+  bool valid(const Point3& a, const Point3& b, const Point3& c) const {
+    if (collinear3d(a, b, c)) return false;
+    const Point3 g = scale(add(add(a, b), c), 1.0 / 3);
+    const Point3 n = geo.normal(g);
+    const double l = norm(sub(b, a)) + norm(sub(c, a));
+    if (orient3d(a, b, c, add(a, scale(n, l))) <= 0) return false;
+    return dot(unit(cross(sub(b, a), sub(c, a))), n) >= min_cos;
+  }
+  bool valid(const std::array<int, 3>& tr) const { return valid(x[tr[0]], x[tr[1]], x[tr[2]]); }
+  Point3 project(const Point3& p, char k) const {
+    return k == Feature ? geo.project_to_feature(p) : geo.project(p);
+  }
+  /// Where on a→b the metric length from a equals that from b, for a
+  /// length density varying geometrically between the ends.
+  Point3 midpoint(int a, int b) const {
+    const Point3 e = sub(x[b], x[a]);
+    const double la = std::sqrt(m[a].quad(e)), lb = std::sqrt(m[b].quad(e));
+    const double r = lb / la;
+    const double s = std::abs(r - 1) < 1e-9 ? 0.5 : std::log((1 + r) / 2) / std::log(r);
+    return add(x[a], scale(e, s));
+  }
+
+  // ---- passes ------------------------------------------------------------
+
+  int split_pass(double above, int limit = 1 << 30) {
+    build();
+    std::vector<std::pair<double, std::uint64_t>> longs;
+    for (const auto& [k, ts] : edge_tris) {
+      const auto [a, b] = key_edge(k);
+      const double l = length(a, b);
+      if (l > above) longs.push_back({l, k});
+    }
+    std::sort(longs.begin(), longs.end(), std::greater<>());
+    std::vector<char> locked(t.size(), 0);
+    int splits = 0;
+    for (const auto& [l, k] : longs) {
+      if (splits >= limit) break;
+      const auto ts = edge_tris.at(k);
+      if (locked[ts[0]] || (ts[1] >= 0 && locked[ts[1]])) continue;
+      const auto [a, b] = key_edge(k);
+      const bool on_feature = feature.count(k) > 0;
+      const Point3 p = project(midpoint(a, b), on_feature ? Feature : Free);
+      std::vector<std::array<int, 3>> made;
+      std::vector<int> replaced;
+      bool ok = true;
+      for (int tr : ts) {
+        if (tr < 0) continue;
+        auto tri = t[tr];
+        while (!((tri[0] == a && tri[1] == b) || (tri[0] == b && tri[1] == a)))
+          tri = {tri[1], tri[2], tri[0]};
+        // (u, v, w) → (u, p, w) and (p, v, w); p's index is filled in below.
+        const Point3 &u = x[tri[0]], &v = x[tri[1]], &w = x[tri[2]];
+        if (!valid(u, p, w) || !valid(p, v, w)) ok = false;
+        made.push_back({tri[0], -1, tri[2]});
+        made.push_back({-1, tri[1], tri[2]});
+        replaced.push_back(tr);
+      }
+      if (!ok) continue;
+      const int nv = add_vertex(p, on_feature ? Feature : Free);
+      for (auto& tri : made)
+        for (int& q : tri)
+          if (q < 0) q = nv;
+      for (std::size_t i = 0; i < replaced.size(); ++i) {
+        t[replaced[i]] = made[2 * i];
+        add_triangle(made[2 * i + 1]);
+        locked.push_back(1);
+        locked[replaced[i]] = 1;
+      }
+      if (on_feature) {
+        feature.erase(k);
+        feature.insert(edge_key(a, nv));
+        feature.insert(edge_key(nv, b));
+      }
+      ++splits;
+    }
+    if (report) report->splits += splits;
+    return splits;
+  }
+
+  /// Whether a → b (a removed) keeps the mesh valid; the smallest new quality.
+  bool collapsible(int a, int b, std::uint64_t k, double max_new, double* worst) const {
+    if (kind[a] == Corner) return false;
+    const bool on_feature = feature.count(k) > 0;
+    if (kind[a] == Feature && !(on_feature && kind[b] != Free)) return false;
+    const auto ts = edge_tris.at(k);
+    const int n_edge_tris = ts[1] >= 0 ? 2 : 1;
+    // Link condition: a and b share exactly the edge's opposite vertices.
+    const auto na = neighbours(a), nb = neighbours(b);
+    std::vector<int> common;
+    std::set_intersection(na.begin(), na.end(), nb.begin(), nb.end(), std::back_inserter(common));
+    if (static_cast<int>(common.size()) != n_edge_tris) return false;
+    double q = 1;
+    for (int tr : vtris[a]) {
+      auto tri = t[tr];
+      if (std::find(tri.begin(), tri.end(), b) != tri.end()) continue;
+      for (int& v : tri)
+        if (v == a) v = b;
+      if (!valid(tri)) return false;
+      q = std::min(q, quality(tri));
+    }
+    for (int w : na)
+      if (w != b && !std::binary_search(nb.begin(), nb.end(), w) && length(b, w) > max_new)
+        return false;
+    *worst = q;
+    return true;
+  }
+
+  int collapse_pass(double below, int limit = 1 << 30, double max_new = kSqrt2) {
+    build();
+    std::vector<std::pair<double, std::uint64_t>> shorts;
+    for (const auto& [k, ts] : edge_tris) {
+      const auto [a, b] = key_edge(k);
+      const double l = length(a, b);
+      if (l < below) shorts.push_back({l, k});
+    }
+    std::sort(shorts.begin(), shorts.end());
+    std::vector<char> locked(x.size(), 0);
+    int collapses = 0;
+    for (const auto& [l, k] : shorts) {
+      if (collapses >= limit) break;
+      const auto [a0, b0] = key_edge(k);
+      if (locked[a0] || locked[b0] || n_alive() <= 4) continue;
+      double qa = -1, qb = -1;
+      const bool ab = collapsible(a0, b0, k, max_new, &qa),
+                 ba = collapsible(b0, a0, k, max_new, &qb);
+      if (!ab && !ba) continue;
+      const int a = (ab && (!ba || qa >= qb)) ? a0 : b0, b = a == a0 ? b0 : a0;
+      if (std::max(qa, qb) < 0.05) continue;
+      for (int w : neighbours(a)) locked[w] = 1;
+      locked[a] = 1;
+      for (int tr : vtris[a]) {
+        auto& tri = t[tr];
+        if (std::find(tri.begin(), tri.end(), b) != tri.end()) {
+          t_alive[tr] = 0;
+          continue;
+        }
+        for (int& v : tri)
+          if (v == a) v = b;
+      }
+      if (feature.erase(k))
+        for (int w : neighbours(a))
+          if (feature.erase(edge_key(a, w))) feature.insert(edge_key(b, w));
+      alive[a] = 0;
+      redirect[a] = b;
+      ++collapses;
+    }
+    if (report) report->collapses += collapses;
+    return collapses;
+  }
+
+  /// Metric-Delaunay flips: the edge a–b of triangles (a, b, c) and (b, a, d)
+  /// becomes c–d when the angles at c and d, measured in the mean metric of
+  /// the four vertices, sum to more than π.
+  int flip_pass() {
+    build();
+    std::vector<char> locked(t.size(), 0);
+    std::unordered_set<std::uint64_t> edges;
+    for (const auto& [k, ts] : edge_tris) edges.insert(k);
+    int flips = 0;
+    std::vector<std::uint64_t> keys;
+    keys.reserve(edge_tris.size());
+    for (const auto& [k, ts] : edge_tris) keys.push_back(k);
+    std::sort(keys.begin(), keys.end());  // a deterministic order
+    for (const std::uint64_t k : keys) {
+      const auto ts = edge_tris.at(k);
+      if (ts[1] < 0 || locked[ts[0]] || locked[ts[1]] || feature.count(k)) continue;
+      auto t0 = t[ts[0]], t1 = t[ts[1]];
+      const auto [p, q] = key_edge(k);
+      while (!((t0[0] == p && t0[1] == q) || (t0[0] == q && t0[1] == p)))
+        t0 = {t0[1], t0[2], t0[0]};
+      const int a = t0[0], b = t0[1], c = t0[2];
+      int d = -1;
+      for (int v : t1)
+        if (v != a && v != b) d = v;
+      if (d < 0 || c == d || edges.count(edge_key(c, d))) continue;
+      const Tensor3 mm = 0.25 * (m[a] + m[b] + m[c] + m[d]);
+      const auto angle = [&](int apex, int u, int v) {
+        const Point3 e1 = sub(x[u], x[apex]), e2 = sub(x[v], x[apex]);
+        const double cs = bilinear(mm, e1, e2) / std::sqrt(mm.quad(e1) * mm.quad(e2));
+        return std::acos(std::clamp(cs, -1.0, 1.0));
+      };
+      if (angle(c, a, b) + angle(d, a, b) <= M_PI + 1e-9) continue;
+      const std::array<int, 3> n0{c, a, d}, n1{d, b, c};
+      if (!valid(n0) || !valid(n1)) continue;
+      const Point3 f0 = unit(cross(sub(x[a], x[c]), sub(x[d], x[c])));
+      const Point3 f1 = unit(cross(sub(x[b], x[d]), sub(x[c], x[d])));
+      if (dot(f0, f1) < 0.5) continue;
+      t[ts[0]] = n0;
+      t[ts[1]] = n1;
+      locked[ts[0]] = locked[ts[1]] = 1;
+      edges.erase(k);
+      edges.insert(edge_key(c, d));
+      ++flips;
+    }
+    if (report) report->flips += flips;
+    return flips;
+  }
+
+  /// Moves each vertex toward the metric-weighted mean of its neighbours
+  /// (projected back), kept when its ring's worst quality does not drop.
+  int smooth_pass() {
+    build();
+    int moves = 0;
+    for (int v = 0; v < static_cast<int>(x.size()); ++v) {
+      if (!alive[v] || kind[v] == Corner || vtris[v].empty()) continue;
+      const auto nb = neighbours(v);
+      Point3 target{0, 0, 0};
+      double wsum = 0;
+      for (int w : nb) {
+        if (kind[v] == Feature && !feature.count(edge_key(v, w))) continue;
+        const double l = length(v, w), wt = l;  // longer edges pull harder
+        target = add(target, scale(x[w], wt));
+        wsum += wt;
+      }
+      if (wsum <= 0) continue;
+      target = scale(target, 1 / wsum);
+      double before = 1;
+      for (int tr : vtris[v]) before = std::min(before, quality(t[tr]));
+      const Point3 old = x[v];
+      const Tensor3 old_m = m[v];
+      x[v] = project(add(scale(old, 0.5), scale(target, 0.5)), kind[v]);
+      m[v] = metric_at(x[v]);
+      double after = 1;
+      bool ok = true;
+      for (int tr : vtris[v]) {
+        if (!valid(t[tr])) {
+          ok = false;
+          break;
+        }
+        after = std::min(after, quality(t[tr]));
+      }
+      if (ok && after >= before) {
+        ++moves;
+      } else {
+        x[v] = old;
+        m[v] = old_m;
+      }
+    }
+    return moves;
+  }
+
+  /// Returns the triangles whose moved vertices made them invalid to the
+  /// old positions of those vertices, until none is invalid.
+  int repair(const std::vector<Point3>& old_x, const std::vector<Tensor3>& old_m) {
+    int reverted = 0;
+    for (bool again = true; again;) {
+      again = false;
+      for (int tr = 0; tr < static_cast<int>(t.size()); ++tr) {
+        if (!t_alive[tr] || valid(t[tr])) continue;
+        for (int v : t[tr])
+          if (x[v] != old_x[v]) {
+            x[v] = old_x[v];
+            m[v] = old_m[v];
+            ++reverted;
+            again = true;
+          }
+      }
+    }
+    return reverted;
+  }
+
+  Surface compact() const {
+    Surface s;
+    std::vector<int> index(x.size(), -1);
+    for (int v = 0; v < static_cast<int>(x.size()); ++v)
+      if (alive[v]) index[v] = static_cast<int>(s.points.size()), s.points.push_back(x[v]);
+    for (int tr = 0; tr < static_cast<int>(t.size()); ++tr)
+      if (t_alive[tr]) {
+        s.triangles.push_back({index[t[tr][0]], index[t[tr][1]], index[t[tr][2]]});
+        s.refs.push_back(1);
+      }
+    return s;
+  }
+};
+
+/// The ACVT samples: the centroids of a twice-subdivided copy of the mesh
+/// (16 triangles for each), projected onto the surface, each weighted by
+/// its area times the density √det M_T. √det M_T makes the Voronoi regions
+/// equidistribute metric area: for M = h⁻²I the energy density ρ h⁻² |V|²
+/// is balanced when |V| ∝ h/√ρ, which is h² for ρ = h⁻².
+struct Samples {
+  std::vector<Point3> x;
+  std::vector<Tensor3> m;
+  std::vector<double> w;
+  std::vector<int> owner;
+};
+
+Samples make_samples(const Work& work, int levels) {
+  struct Tri {
+    std::array<Point3, 3> p;
+    int owner;
+  };
+  std::vector<Tri> tris;
+  for (int tr = 0; tr < static_cast<int>(work.t.size()); ++tr)
+    if (work.t_alive[tr])
+      tris.push_back(
+          {{work.x[work.t[tr][0]], work.x[work.t[tr][1]], work.x[work.t[tr][2]]}, work.t[tr][0]});
+  for (int l = 0; l < levels; ++l) {
+    std::vector<Tri> finer;
+    finer.reserve(4 * tris.size());
+    for (const auto& tr : tris) {
+      std::array<Point3, 3> mid;
+      for (int k = 0; k < 3; ++k)
+        mid[k] = work.geo.project(scale(add(tr.p[k], tr.p[(k + 1) % 3]), 0.5));
+      finer.push_back({{tr.p[0], mid[0], mid[2]}, tr.owner});
+      finer.push_back({{mid[0], tr.p[1], mid[1]}, tr.owner});
+      finer.push_back({{mid[2], mid[1], tr.p[2]}, tr.owner});
+      finer.push_back({{mid[0], mid[1], mid[2]}, tr.owner});
+    }
+    tris.swap(finer);
+  }
+  Samples s;
+  for (const auto& tr : tris) {
+    const Point3 c = work.geo.project(scale(add(add(tr.p[0], tr.p[1]), tr.p[2]), 1.0 / 3));
+    const double area = 0.5 * norm(cross(sub(tr.p[1], tr.p[0]), sub(tr.p[2], tr.p[0])));
+    const Tensor3 mc = work.metric_at(c);
+    s.x.push_back(c);
+    s.m.push_back(mc);
+    s.w.push_back(area * tangent_density(mc, work.geo.normal(c)));
+    s.owner.push_back(tr.owner);
+  }
+  return s;
+}
+
+class Acvt {
+ public:
+  Acvt(Work& w, Samples& s) : w_(w), s_(s) {}
+
+  void refresh_graph() {
+    w_.build();
+    nb_.assign(w_.x.size(), {});
+    for (int v = 0; v < static_cast<int>(w_.x.size()); ++v)
+      if (w_.alive[v]) nb_[v] = w_.neighbours(v);
+    for (int& o : s_.owner)
+      while (!w_.alive[o]) o = w_.redirect[o];
+  }
+
+  double assign() {
+    s_.owner = detail::assign_samples(s_.x, s_.m, w_.x, nb_, std::move(s_.owner));
+    return energy_and_moments();
+  }
+
+  /// E, and per generator A = Σ w M and B = Σ w M x (for gradients and centroids).
+  double energy_and_moments() {
+    const std::size_t n = w_.x.size();
+    a_.assign(n, Tensor3{0, 0, 0, 0, 0, 0});
+    b_.assign(n, Point3{0, 0, 0});
+    double e = 0;
+    for (std::size_t i = 0; i < s_.x.size(); ++i) {
+      const int g = s_.owner[i];
+      const Point3 d = sub(s_.x[i], w_.x[g]);
+      e += s_.w[i] * s_.m[i].quad(d);
+      a_[g] = a_[g] + s_.w[i] * s_.m[i];
+      const Point3 mx = mul(s_.m[i], s_.x[i]);
+      b_[g] = add(b_[g], scale(mx, s_.w[i]));
+    }
+    return e;
+  }
+
+  bool movable(int v) const { return w_.alive[v] && w_.kind[v] != Corner && a_[v].m11 > 0; }
+
+  /// The direction a vertex may move in: the tangent plane, or the feature
+  /// curve's tangent.
+  Point3 tangent(int v, const Point3& d) const {
+    if (w_.kind[v] == Feature) {
+      const Point3 f = feature_tangent(v);
+      return scale(f, dot(d, f));
+    }
+    const Point3 n = w_.geo.normal(w_.x[v]);
+    return sub(d, scale(n, dot(d, n)));
+  }
+
+  Point3 feature_tangent(int v) const {
+    std::vector<int> ends;
+    for (int u : nb_[v])
+      if (w_.feature.count(edge_key(u, v))) ends.push_back(u);
+    if (ends.size() != 2) return {0, 0, 0};
+    return unit(sub(w_.x[ends[1]], w_.x[ends[0]]));
+  }
+
+  /// One Lloyd step: every generator to its region's metric centroid
+  /// (A⁻¹ B), projected; moves that would invert a triangle are undone.
+  void lloyd_step(SurfMeshReport* r) {
+    const auto old_x = w_.x;
+    const auto old_m = w_.m;
+    for (int v = 0; v < static_cast<int>(w_.x.size()); ++v) {
+      if (!movable(v)) continue;
+      const Point3 c = solve3(a_[v], b_[v]);
+      w_.x[v] = w_.project(add(w_.x[v], tangent(v, sub(c, w_.x[v]))), w_.kind[v]);
+      w_.m[v] = w_.metric_at(w_.x[v]);
+      if (r) ++r->moves;
+    }
+    const int rejected = w_.repair(old_x, old_m);
+    if (r) r->rejected_moves += rejected;
+  }
+
+  std::vector<Point3> gradient() const {
+    std::vector<Point3> g(w_.x.size(), Point3{0, 0, 0});
+    for (int v = 0; v < static_cast<int>(w_.x.size()); ++v)
+      if (movable(v)) g[v] = tangent(v, scale(sub(mul(a_[v], w_.x[v]), b_[v]), 2.0));
+    return g;
+  }
+  Point3 precondition(int v, const Point3& g) const {
+    return movable(v) ? tangent(v, scale(solve3(a_[v], g), 0.5)) : Point3{0, 0, 0};
+  }
+
+  const std::vector<Tensor3>& a() const { return a_; }
+
+ private:
+  Work& w_;
+  Samples& s_;
+  std::vector<std::vector<int>> nb_;
+  std::vector<Tensor3> a_;
+  std::vector<Point3> b_;
+};
+
+double dot_all(const std::vector<Point3>& a, const std::vector<Point3>& b) {
+  double s = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) s += dot(a[i], b[i]);
+  return s;
+}
+
+/// ACVT iterations by Lloyd or by L-BFGS on the same energy (preconditioned
+/// by the per-generator blocks (2A)⁻¹, so that its first step is Lloyd's),
+/// with metric-Delaunay flips every iteration (Lloyd) or every second (L-BFGS).
+void optimize(Work& work, Samples& samples, SurfMeshOptions::Method method, int iterations,
+              SurfMeshReport* r) {
+  Acvt acvt(work, samples);
+  acvt.refresh_graph();
+  double e = acvt.assign();
+  if (r) r->energy.push_back(e);
+  struct Pair {
+    std::vector<Point3> s, y;
+    double rho;
+  };
+  std::deque<Pair> history;
+  for (int it = 0; it < iterations; ++it) {
+    if (method == SurfMeshOptions::Method::Lloyd) {
+      acvt.lloyd_step(r);
+      work.flip_pass();
+      acvt.refresh_graph();
+      e = acvt.assign();
+    } else {
+      const auto g = acvt.gradient();
+      // Two-loop recursion.
+      std::vector<Point3> q = g;
+      std::vector<double> alpha(history.size());
+      for (int k = static_cast<int>(history.size()) - 1; k >= 0; --k) {
+        alpha[k] = history[k].rho * dot_all(history[k].s, q);
+        for (std::size_t i = 0; i < q.size(); ++i)
+          q[i] = sub(q[i], scale(history[k].y[i], alpha[k]));
+      }
+      for (std::size_t i = 0; i < q.size(); ++i)
+        q[i] = acvt.precondition(static_cast<int>(i), q[i]);
+      for (std::size_t k = 0; k < history.size(); ++k) {
+        const double beta = history[k].rho * dot_all(history[k].y, q);
+        for (std::size_t i = 0; i < q.size(); ++i)
+          q[i] = add(q[i], scale(history[k].s[i], alpha[k] - beta));
+      }
+      std::vector<Point3> d(q.size());
+      for (std::size_t i = 0; i < q.size(); ++i)
+        d[i] = acvt.movable(static_cast<int>(i))
+                   ? acvt.tangent(static_cast<int>(i), scale(q[i], -1))
+                   : Point3{0, 0, 0};
+      double slope = dot_all(g, d);
+      if (!(slope < 0)) {
+        history.clear();
+        for (std::size_t i = 0; i < d.size(); ++i)
+          d[i] = scale(acvt.precondition(static_cast<int>(i), g[i]), -1);
+        slope = dot_all(g, d);
+      }
+      const auto old_x = work.x;
+      const auto old_m = work.m;
+      double step = 1, e_new = e;
+      bool accepted = false;
+      for (int ls = 0; ls < 6 && !accepted; ++ls, step *= 0.5) {
+        for (std::size_t v = 0; v < work.x.size(); ++v) {
+          if (!acvt.movable(static_cast<int>(v))) continue;
+          work.x[v] = work.project(add(old_x[v], scale(d[v], step)), work.kind[v]);
+          work.m[v] = work.metric_at(work.x[v]);
+        }
+        e_new = acvt.assign();
+        accepted = e_new <= e + 1e-4 * step * slope;
+      }
+      if (!accepted) {
+        work.x = old_x, work.m = old_m;
+        acvt.assign();
+        history.clear();
+        acvt.lloyd_step(r);
+      } else if (r) {
+        r->moves += static_cast<long>(std::count_if(d.begin(), d.end(), [](const Point3& v) {
+          return v != Point3{0, 0, 0};
+        }));
+      }
+      if (work.repair(old_x, old_m) > 0) history.clear();
+      if (it % 2 == 1 || it + 1 == iterations) {
+        work.flip_pass();
+        acvt.refresh_graph();
+      }
+      e = acvt.assign();
+      const auto g_new = acvt.gradient();
+      Pair p{std::vector<Point3>(work.x.size()), std::vector<Point3>(work.x.size()), 0};
+      for (std::size_t i = 0; i < work.x.size(); ++i) {
+        p.s[i] = sub(work.x[i], old_x[i]);
+        p.y[i] = sub(g_new[i], g[i]);
+      }
+      const double sy = dot_all(p.s, p.y);
+      if (sy > 1e-12 * std::sqrt(dot_all(p.s, p.s) * dot_all(p.y, p.y)) && sy > 0) {
+        p.rho = 1 / sy;
+        history.push_back(std::move(p));
+        if (history.size() > 7) history.pop_front();
+      }
+    }
+    if (r) r->energy.push_back(e);
+  }
+}
+
+/// Metric complexity of the mesh: Σ |T| √det M_T at the centroids.
+double surface_complexity(const Work& w) {
+  double c = 0;
+  for (int tr = 0; tr < static_cast<int>(w.t.size()); ++tr) {
+    if (!w.t_alive[tr]) continue;
+    const auto& a = w.x[w.t[tr][0]];
+    const auto& b = w.x[w.t[tr][1]];
+    const auto& d = w.x[w.t[tr][2]];
+    const Tensor3 mm = (1.0 / 3) * (w.m[w.t[tr][0]] + w.m[w.t[tr][1]] + w.m[w.t[tr][2]]);
+    c += metric_area(mm, sub(b, a), sub(d, a));
+  }
+  return c;
+}
+
+/// Vertices of a unit mesh of complexity C: C over the unit equilateral
+/// triangle's area √3/4 gives the triangles, half of them the vertices.
+double expected_surface_vertices(double complexity) { return 2 * complexity / std::sqrt(3.0); }
+
+}  // namespace
+
+namespace detail {
+
+std::vector<int> assign_samples(const std::vector<Point3>& samples,
+                                const std::vector<Tensor3>& metrics,
+                                const std::vector<Point3>& generators,
+                                const std::vector<std::vector<int>>& neighbours,
+                                std::vector<int> start) {
+  // A greedy walk on the mesh's vertex graph: on a Delaunay graph the walk
+  // toward a point ends at its nearest generator, and the ACVT's graph is
+  // metric-Delaunay; each walk starts from the sample's last owner, one or
+  // two steps away.
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    int g = start[i];
+    double best = metrics[i].quad(sub(samples[i], generators[g]));
+    for (bool moved = true; moved;) {
+      moved = false;
+      for (int v : neighbours[g]) {
+        const double d = metrics[i].quad(sub(samples[i], generators[v]));
+        if (d < best) best = d, g = v, moved = true;
+      }
+    }
+    start[i] = g;
+  }
+  return start;
+}
+
+}  // namespace detail
+
+Surface surfmesh(const SurfaceGeometry& geometry, const MetricFunction3& metric,
+                 const SurfMeshOptions& options, SurfMeshReport* report) {
+  using Clock = std::chrono::steady_clock;
+  SurfMeshReport local;
+  SurfMeshReport& r = report ? *report : local;
+  r = SurfMeshReport{};
+  auto phase_start = Clock::now();
+  const auto phase = [&](const std::string& name) {
+    const auto now = Clock::now();
+    r.times.push_back({name, std::chrono::duration<double>(now - phase_start).count()});
+    phase_start = now;
+    if (options.progress) options.progress(name);
+  };
+  const auto box = geometry.box();
+  const double diagonal = std::hypot(box[1] - box[0], box[3] - box[2], box[5] - box[4]);
+  FeaturedSurface start = geometry.initial(diagonal / 10);
+  Work w(geometry, metric);
+  w.report = &r;
+  {
+    std::vector<char> k(start.surface.points.size(), Free);
+    for (const auto& e : start.features) k[e[0]] = k[e[1]] = Feature;
+    for (int c : start.corners) k[c] = Corner;
+    for (std::size_t v = 0; v < start.surface.points.size(); ++v)
+      w.add_vertex(start.surface.points[v], k[v]);
+    for (const auto& tr : start.surface.triangles) w.add_triangle(tr);
+    for (const auto& e : start.features) w.feature.insert(edge_key(e[0], e[1]));
+  }
+  r.initial_vertices = w.n_alive();
+  for (std::size_t v = 0; v < w.m.size(); ++v) {
+    const Tensor3& q = w.m[v];
+    COADAPT_CHECK(is_spd(q), "the metric at (", w.x[v][0], ", ", w.x[v][1], ", ", w.x[v][2],
+                  ") is not symmetric positive definite: (", q.m11, ", ", q.m12, ", ", q.m13, ", ",
+                  q.m22, ", ", q.m23, ", ", q.m33, ")");
+  }
+  phase("initial");
+  const auto scale_to = [&](double target) {
+    // C(αM) = α C(M) on a surface: √det of the 2×2 tangent metric scales by α.
+    const double c = surface_complexity(w);
+    w.rescale(w.metric_scale * target / expected_surface_vertices(c));
+  };
+  if (options.vertices > 0) scale_to(options.vertices);
+  const auto remesh_passes = [&](int max_passes) {
+    for (int pass = 0; pass < max_passes; ++pass) {
+      // Botsch & Kobbelt's band [4/5, 4/3], inside the unit band [1/√2, √2]:
+      // collapsing only below 1/√2 would leave the mean edge near 0.9 and
+      // 20 % too many vertices.
+      const int s = w.split_pass(4.0 / 3);
+      const int c = w.collapse_pass(0.8, 1 << 30, 4.0 / 3);
+      for (int f = 0; f < 4 && w.flip_pass() > 0; ++f) {
+      }
+      w.smooth_pass();
+      if (options.progress) {
+        std::ostringstream o;
+        o << "remesh pass " << pass + 1 << ": " << w.n_alive() << " vertices";
+        options.progress(o.str());
+      }
+      if (s + c <= w.n_alive() / 1000) break;
+    }
+  };
+  remesh_passes(30);
+  if (options.vertices > 0) {
+    // The complexity on the first mesh under-samples a sharp metric: once
+    // more on the adapted one.
+    scale_to(options.vertices);
+    remesh_passes(10);
+  }
+  // The count a unit mesh of the metric has: the passes leave edges a
+  // little short of 1 on average, which ACVT cannot change without the
+  // count changing.
+  const int target =
+      options.vertices > 0
+          ? options.vertices
+          : std::max(
+                4, static_cast<int>(std::lround(expected_surface_vertices(surface_complexity(w)))));
+  const auto adjust_count = [&] {
+    // Single splits of the longest edges or collapses of the shortest, at
+    // most the missing count per pass.
+    for (int guard = 0; guard < 50 && w.n_alive() != target; ++guard) {
+      const int before = w.n_alive(), need = std::abs(target - before);
+      w.build();
+      std::vector<double> l;
+      for (const auto& [k, ts] : w.edge_tris) {
+        const auto [a, b] = key_edge(k);
+        l.push_back(w.length(a, b));
+      }
+      std::sort(l.begin(), l.end());
+      const std::size_t i = std::min<std::size_t>(l.size() - 1, need);
+      if (before < target)
+        w.split_pass(l[l.size() - 1 - i], need);
+      else  // the optimisation that follows evens out the longer edges this leaves
+        w.collapse_pass(l[i], need, 1.7);
+      if (w.n_alive() == before) break;
+    }
+    for (int f = 0; f < 4 && w.flip_pass() > 0; ++f) {
+    }
+  };
+  adjust_count();
+  phase("remesh");
+  Samples samples = make_samples(w, 3);
+  r.reference_triangles = static_cast<int>(samples.x.size());
+  phase("reference");
+  optimize(w, samples, options.method, options.acvt_iterations, &r);
+  phase("acvt");
+  // The optimisation moves lengths off [1/√2, √2] at the margins: one more
+  // pass, the count again, then a short optimisation.
+  const int s = w.split_pass(kSqrt2), c = w.collapse_pass(1 / kSqrt2);
+  if (s + c > 0 || w.n_alive() != target) {
+    adjust_count();
+    optimize(w, samples, options.method, 3, &r);
+  }
+  phase("finish");
+  Surface out = w.compact();
+  r.metric_scale = w.metric_scale;
+  const double ms = w.metric_scale;
+  r.quality = measure_surface(out, geometry, [&](const Point3& p) { return ms * metric(p); });
+  phase("measure");
+  return out;
+}
+
+namespace {
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Triangle = K::Triangle_3;
+using TriIterator = std::vector<Triangle>::const_iterator;
+using Primitive = CGAL::AABB_triangle_primitive<K, TriIterator>;
+using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
+
+int find(std::vector<int>& parent, int v) {
+  while (parent[v] != v) v = parent[v] = parent[parent[v]];
+  return v;
+}
+}  // namespace
+
+SurfMeshQuality measure_surface(const Surface& s, const SurfaceGeometry& geometry,
+                                const MetricFunction3& metric) {
+  SurfMeshQuality q;
+  const auto& p = s.points;
+  q.vertices = static_cast<int>(p.size());
+  q.triangles = static_cast<int>(s.triangles.size());
+  std::vector<Tensor3> m(p.size());
+  for (std::size_t v = 0; v < p.size(); ++v) m[v] = metric(p[v]);
+  std::unordered_map<std::uint64_t, std::vector<int>> edges;
+  for (int t = 0; t < q.triangles; ++t)
+    for (int k = 0; k < 3; ++k) {
+      const int a = s.triangles[t][k], b = s.triangles[t][(k + 1) % 3];
+      edges[edge_key(a, b)].push_back(a < b ? 1 : -1);
+    }
+  q.edges = static_cast<int>(edges.size());
+  q.manifold = q.oriented = q.closed = true;
+  std::vector<int> parent(p.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  std::vector<int> bparent(p.size());
+  std::iota(bparent.begin(), bparent.end(), 0);
+  std::vector<char> on_boundary(p.size(), 0);
+  int boundary_edges = 0, unit = 0;
+  double lsum = 0;
+  q.length_min = INFINITY;
+  for (const auto& [k, dirs] : edges) {
+    const auto [a, b] = key_edge(k);
+    parent[find(parent, a)] = find(parent, b);
+    if (dirs.size() > 2) q.manifold = false;
+    if (dirs.size() == 2 && dirs[0] == dirs[1]) q.oriented = false;
+    if (dirs.size() == 1) {
+      q.closed = false;
+      ++boundary_edges;
+      on_boundary[a] = on_boundary[b] = 1;
+      bparent[find(bparent, a)] = find(bparent, b);
+    }
+    const double l = edge_length(p[a], p[b], m[a], m[b]);
+    unit += l >= 1 / kSqrt2 && l <= kSqrt2;
+    lsum += l;
+    q.length_min = std::min(q.length_min, l);
+    q.length_max = std::max(q.length_max, l);
+  }
+  for (int v = 0; v < q.vertices; ++v) {
+    q.components += find(parent, v) == v;
+    q.boundary_loops += on_boundary[v] && find(bparent, v) == v;
+  }
+  const int chi = q.vertices - q.edges + q.triangles;
+  q.genus = (2 * q.components - chi - q.boundary_loops) / 2;
+  q.unit_edge_share = q.edges ? static_cast<double>(unit) / q.edges : 0;
+  q.length_mean = q.edges ? lsum / q.edges : 0;
+  q.quality_min = 1;
+  q.angle_min_deg = 180;
+  double qsum = 0;
+  std::vector<Triangle> tris;
+  for (const auto& t : s.triangles) {
+    const double qt = triangle_quality(p[t[0]], p[t[1]], p[t[2]], m[t[0]], m[t[1]], m[t[2]]);
+    q.quality_min = std::min(q.quality_min, qt);
+    qsum += qt;
+    for (int k = 0; k < 3; ++k) {
+      const Point3 e1 = sub(p[t[(k + 1) % 3]], p[t[k]]), e2 = sub(p[t[(k + 2) % 3]], p[t[k]]);
+      const double c = dot(e1, e2) / (norm(e1) * norm(e2));
+      q.angle_min_deg = std::min(q.angle_min_deg, std::acos(std::clamp(c, -1.0, 1.0)) * 180 / M_PI);
+    }
+    const Tensor3 mm = (1.0 / 3) * (m[t[0]] + m[t[1]] + m[t[2]]);
+    q.complexity += metric_area(mm, sub(p[t[1]], p[t[0]]), sub(p[t[2]], p[t[0]]));
+    tris.emplace_back(K::Point_3(p[t[0]][0], p[t[0]][1], p[t[0]][2]),
+                      K::Point_3(p[t[1]][0], p[t[1]][1], p[t[1]][2]),
+                      K::Point_3(p[t[2]][0], p[t[2]][1], p[t[2]][2]));
+  }
+  q.quality_mean = q.triangles ? qsum / q.triangles : 0;
+  q.expected_vertices = expected_surface_vertices(q.complexity);
+  // Hausdorff distance both ways: points of the mesh (vertices, edge
+  // midpoints, and points inside each triangle) to the surface, and points
+  // of the surface (a fine first triangulation of it) to the mesh.
+  const auto box = geometry.box();
+  const double diagonal = std::hypot(box[1] - box[0], box[3] - box[2], box[5] - box[4]);
+  double h = 0;
+  for (const auto& t : s.triangles)
+    for (const auto& bc : {std::array<double, 3>{1, 0, 0},
+                           {0.5, 0.5, 0},
+                           {1.0 / 3, 1.0 / 3, 1.0 / 3},
+                           {2.0 / 3, 1.0 / 6, 1.0 / 6},
+                           {0.5, 0.25, 0.25}}) {
+      for (int rot = 0; rot < 3; ++rot) {
+        Point3 x{0, 0, 0};
+        for (int k = 0; k < 3; ++k) x = add(x, scale(p[t[(k + rot) % 3]], bc[k]));
+        h = std::max(h, geometry.distance(x));
+      }
+    }
+  if (!tris.empty()) {
+    Tree tree(tris.begin(), tris.end());
+    tree.accelerate_distance_queries();
+    const FeaturedSurface fine = geometry.initial(diagonal / 40);
+    for (const auto& x : fine.surface.points)
+      h = std::max(h, std::sqrt(tree.squared_distance(K::Point_3(x[0], x[1], x[2]))));
+  }
+  q.hausdorff = h / diagonal;
+  return q;
+}
+
+}  // namespace coadapt
