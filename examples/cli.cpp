@@ -196,7 +196,7 @@ CommandLine::CommandLine() {
                            "tangent planes)");
   surfmesh_cmd
       ->add_option("--chordal", s.chordal,
-                   "curvature metric for this chordal deviation (sizes sqrt(8 eps/|k|))")
+                   "curvature metric for this chordal deviation (sizes sqrt(3 eps/|k|))")
       ->check(CLI::PositiveNumber);
   surfmesh_cmd->add_option("--hmin", s.h_min, "--chordal: smallest size (default diagonal/1e4)")
       ->check(CLI::PositiveNumber);

@@ -36,7 +36,7 @@ function(coadapt_test name)
 endfunction()
 
 coadapt_test(test_mesh mesh/test_mesh.cpp mesh/test_domain.cpp mesh/test_medit.cpp mesh/test_metric.cpp mesh/test_metric3.cpp mesh/test_remesh3.cpp mesh/test_metric3.cpp
-  mesh/test_remesh.cpp mesh/test_work_mesh.cpp mesh/test_formats.cpp mesh/test_mesh_svg.cpp mesh/test_acvt.cpp mesh/test_expression.cpp mesh/test_boundary_curves.cpp mesh/test_tetmesh.cpp LIBS ${GMSH_LIBRARY})
+  mesh/test_remesh.cpp mesh/test_work_mesh.cpp mesh/test_formats.cpp mesh/test_mesh_svg.cpp mesh/test_acvt.cpp mesh/test_expression.cpp mesh/test_boundary_curves.cpp mesh/test_tetmesh.cpp mesh/test_surfmesh.cpp LIBS ${GMSH_LIBRARY})
 target_include_directories(test_mesh PRIVATE ${PROJECT_SOURCE_DIR}/mesh/src)
 target_include_directories(test_mesh SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
 target_compile_definitions(test_mesh PRIVATE COADAPT_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

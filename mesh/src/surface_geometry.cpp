@@ -166,6 +166,7 @@ class ImplicitGeometry : public SurfaceGeometry {
     return g;
   }
 
+  using SurfaceGeometry::project;
   Point3 project(const Point3& p) const override {
     Point3 x = p;
     for (int it = 0; it < 50; ++it) {
@@ -248,6 +249,7 @@ class SaddleGeometry : public ImplicitGeometry {
       y = std::copysign(l_, y == 0 ? p[1] : y);
     return {x, y, x * x - y * y};
   }
+  using SurfaceGeometry::project;
   Point3 project(const Point3& p) const override {
     // The graph's vertical foot point first keeps points over the square;
     // Newton along ∇f then lands on the surface.
@@ -338,6 +340,11 @@ class TriangulatedGeometry : public SurfaceGeometry {
     const auto q = tree_.closest_point(K::Point_3(p[0], p[1], p[2]));
     return {q.x(), q.y(), q.z()};
   }
+  Point3 project(const Point3& p, Point3* n) const override {
+    const auto r = tree_.closest_point_and_primitive(K::Point_3(p[0], p[1], p[2]));
+    *n = face_normal(static_cast<int>(r.second - triangles_.begin()));
+    return {r.first.x(), r.first.y(), r.first.z()};
+  }
   Point3 normal(const Point3& p) const override {
     const auto r = tree_.closest_point_and_primitive(K::Point_3(p[0], p[1], p[2]));
     return face_normal(static_cast<int>(r.second - triangles_.begin()));
@@ -379,6 +386,13 @@ class TriangulatedGeometry : public SurfaceGeometry {
   /// A quadric height fit over the two rings of v in the frame of its
   /// area-weighted normal.
   Curvature vertex_curvature(int v) const {
+    if (curvature_known_.empty())
+      curvature_known_.assign(s_.surface.points.size(), 0),
+          curvature_.resize(s_.surface.points.size());
+    if (!curvature_known_[v]) curvature_[v] = fit_curvature(v), curvature_known_[v] = 1;
+    return curvature_[v];
+  }
+  Curvature fit_curvature(int v) const {
     const auto& p = s_.surface.points;
     Point3 n{0, 0, 0};
     for (int t : vertex_triangles_[v]) {
@@ -426,6 +440,9 @@ class TriangulatedGeometry : public SurfaceGeometry {
   std::vector<Triangle> triangles_;
   Tree tree_;
   std::vector<std::vector<int>> vertex_triangles_;
+  // Fitted on first use (evaluation is not thread-safe, as for expressions).
+  mutable std::vector<char> curvature_known_;
+  mutable std::vector<Curvature> curvature_;
 };
 
 }  // namespace
@@ -539,12 +556,16 @@ std::unique_ptr<SurfaceGeometry> triangulated_geometry(const Surface& s, const s
   return std::make_unique<TriangulatedGeometry>(std::move(fs), what);
 }
 
+// √(8ε/κ) bounds the sagitta of an edge of unit length only. Unit meshes
+// have edges up to √2 and triangles whose interior deviates by about
+// L²κ/6 for a side L, so that the deviation stays below ε for
+// h = √(3ε/κ): 2h²κ/6 = ε.
 Tensor3 chordal_metric(const SurfaceGeometry::Curvature& c, const Point3& normal, double epsilon,
                        double h_min, double h_max, double max_anisotropy) {
   std::array<double, 3> h{};
   for (int i = 0; i < 2; ++i) {
     const double k = std::abs(c.k[i]);
-    h[i] = k > 0 ? std::clamp(std::sqrt(8 * epsilon / k), h_min, h_max) : h_max;
+    h[i] = k > 0 ? std::clamp(std::sqrt(3 * epsilon / k), h_min, h_max) : h_max;
   }
   const double small = std::min(h[0], h[1]);
   for (int i = 0; i < 2; ++i) h[i] = std::min(h[i], max_anisotropy * small);

@@ -88,6 +88,7 @@ struct Work {
   double metric_scale = 1;
   std::vector<Point3> x;
   std::vector<Tensor3> m;
+  std::vector<Point3> nrm;  ///< the geometry's normal at each vertex
   std::vector<char> kind, alive;
   std::vector<int> redirect;
   std::vector<std::array<int, 3>> t;
@@ -103,9 +104,10 @@ struct Work {
 
   Tensor3 metric_at(const Point3& p) const { return metric_scale * metric(p); }
 
-  int add_vertex(const Point3& p, char k) {
+  int add_vertex(const Point3& p, char k, const Point3& n) {
     x.push_back(p);
     m.push_back(metric_at(p));
+    nrm.push_back(n);
     kind.push_back(k);
     alive.push_back(1);
     redirect.push_back(-1);
@@ -151,17 +153,26 @@ struct Work {
   /// Positively oriented against the geometry's normal at the centroid
   /// (exact orientation of the triangle and a point off it along the
   /// normal), and not folded away from the surface beyond `min_cos`.
-  bool valid(const Point3& a, const Point3& b, const Point3& c) const {
+  bool valid(const Point3& a, const Point3& b, const Point3& c, const Point3& n) const {
     if (collinear3d(a, b, c)) return false;
-    const Point3 g = scale(add(add(a, b), c), 1.0 / 3);
-    const Point3 n = geo.normal(g);
     const double l = norm(sub(b, a)) + norm(sub(c, a));
     if (orient3d(a, b, c, add(a, scale(n, l))) <= 0) return false;
     return dot(unit(cross(sub(b, a), sub(c, a))), n) >= min_cos;
   }
-  bool valid(const std::array<int, 3>& tr) const { return valid(x[tr[0]], x[tr[1]], x[tr[2]]); }
-  Point3 project(const Point3& p, char k) const {
-    return k == Feature ? geo.project_to_feature(p) : geo.project(p);
+  /// The normal of a triangle's place on the surface: the mean of its
+  /// vertices' (one geometry query per vertex placed, not per test).
+  bool valid(const std::array<int, 3>& tr) const {
+    return valid(x[tr[0]], x[tr[1]], x[tr[2]], unit(add(add(nrm[tr[0]], nrm[tr[1]]), nrm[tr[2]])));
+  }
+  /// p placed on the surface (or its feature curve), with the normal there.
+  Point3 project(const Point3& p, char k, Point3* n) const {
+    const Point3 q = k == Feature ? geo.project_to_feature(p) : geo.project(p, n);
+    if (k == Feature) *n = geo.normal(q);
+    return q;
+  }
+  void place(int v, const Point3& p) {
+    x[v] = project(p, kind[v], &nrm[v]);
+    m[v] = metric_at(x[v]);
   }
   /// Where on a→b the metric length from a equals that from b, for a
   /// length density varying geometrically between the ends.
@@ -192,7 +203,8 @@ struct Work {
       if (locked[ts[0]] || (ts[1] >= 0 && locked[ts[1]])) continue;
       const auto [a, b] = key_edge(k);
       const bool on_feature = feature.count(k) > 0;
-      const Point3 p = project(midpoint(a, b), on_feature ? Feature : Free);
+      Point3 np;
+      const Point3 p = project(midpoint(a, b), on_feature ? Feature : Free, &np);
       std::vector<std::array<int, 3>> made;
       std::vector<int> replaced;
       bool ok = true;
@@ -203,13 +215,16 @@ struct Work {
           tri = {tri[1], tri[2], tri[0]};
         // (u, v, w) → (u, p, w) and (p, v, w); p's index is filled in below.
         const Point3 &u = x[tri[0]], &v = x[tri[1]], &w = x[tri[2]];
-        if (!valid(u, p, w) || !valid(p, v, w)) ok = false;
+        const Point3 &nu = nrm[tri[0]], &nv = nrm[tri[1]], &nw = nrm[tri[2]];
+        if (!valid(u, p, w, unit(add(add(nu, np), nw))) ||
+            !valid(p, v, w, unit(add(add(np, nv), nw))))
+          ok = false;
         made.push_back({tri[0], -1, tri[2]});
         made.push_back({-1, tri[1], tri[2]});
         replaced.push_back(tr);
       }
       if (!ok) continue;
-      const int nv = add_vertex(p, on_feature ? Feature : Free);
+      const int nv = add_vertex(p, on_feature ? Feature : Free, np);
       for (auto& tri : made)
         for (int& q : tri)
           if (q < 0) q = nv;
@@ -369,10 +384,9 @@ struct Work {
       target = scale(target, 1 / wsum);
       double before = 1;
       for (int tr : vtris[v]) before = std::min(before, quality(t[tr]));
-      const Point3 old = x[v];
+      const Point3 old = x[v], old_n = nrm[v];
       const Tensor3 old_m = m[v];
-      x[v] = project(add(scale(old, 0.5), scale(target, 0.5)), kind[v]);
-      m[v] = metric_at(x[v]);
+      place(v, add(scale(old, 0.5), scale(target, 0.5)));
       double after = 1;
       bool ok = true;
       for (int tr : vtris[v]) {
@@ -387,6 +401,7 @@ struct Work {
       } else {
         x[v] = old;
         m[v] = old_m;
+        nrm[v] = old_n;
       }
     }
     return moves;
@@ -394,16 +409,23 @@ struct Work {
 
   /// Returns the triangles whose moved vertices made them invalid to the
   /// old positions of those vertices, until none is invalid.
-  int repair(const std::vector<Point3>& old_x, const std::vector<Tensor3>& old_m) {
+  struct Saved {
+    std::vector<Point3> x, n;
+    std::vector<Tensor3> m;
+  };
+  Saved save() const { return {x, nrm, m}; }
+  void restore(const Saved& s) { x = s.x, nrm = s.n, m = s.m; }
+  int repair(const Saved& old) {
     int reverted = 0;
     for (bool again = true; again;) {
       again = false;
       for (int tr = 0; tr < static_cast<int>(t.size()); ++tr) {
         if (!t_alive[tr] || valid(t[tr])) continue;
         for (int v : t[tr])
-          if (x[v] != old_x[v]) {
-            x[v] = old_x[v];
-            m[v] = old_m[v];
+          if (x[v] != old.x[v]) {
+            x[v] = old.x[v];
+            m[v] = old.m[v];
+            nrm[v] = old.n[v];
             ++reverted;
             again = true;
           }
@@ -439,38 +461,61 @@ struct Samples {
 };
 
 Samples make_samples(const Work& work, int levels) {
-  struct Tri {
-    std::array<Point3, 3> p;
-    int owner;
-  };
-  std::vector<Tri> tris;
-  for (int tr = 0; tr < static_cast<int>(work.t.size()); ++tr)
-    if (work.t_alive[tr])
-      tris.push_back(
-          {{work.x[work.t[tr][0]], work.x[work.t[tr][1]], work.x[work.t[tr][2]]}, work.t[tr][0]});
+  // The reference: the mesh's triangles, each split in four `levels` times,
+  // new vertices (edge midpoints, shared) projected onto the surface.
+  std::vector<Point3> p;
+  std::vector<std::array<int, 3>> tris;
+  std::vector<int> owner;
+  {
+    std::vector<int> index(work.x.size(), -1);
+    for (int tr = 0; tr < static_cast<int>(work.t.size()); ++tr) {
+      if (!work.t_alive[tr]) continue;
+      std::array<int, 3> t{};
+      for (int k = 0; k < 3; ++k) {
+        int& i = index[work.t[tr][k]];
+        if (i < 0) i = static_cast<int>(p.size()), p.push_back(work.x[work.t[tr][k]]);
+        t[k] = i;
+      }
+      tris.push_back(t);
+      owner.push_back(work.t[tr][0]);
+    }
+  }
   for (int l = 0; l < levels; ++l) {
-    std::vector<Tri> finer;
+    std::unordered_map<std::uint64_t, int> mid;
+    const auto midpoint = [&](int a, int b) {
+      const auto [it, inserted] = mid.emplace(edge_key(a, b), 0);
+      if (inserted) {
+        it->second = static_cast<int>(p.size());
+        p.push_back(work.geo.project(scale(add(p[a], p[b]), 0.5)));
+      }
+      return it->second;
+    };
+    std::vector<std::array<int, 3>> finer;
+    std::vector<int> finer_owner;
     finer.reserve(4 * tris.size());
-    for (const auto& tr : tris) {
-      std::array<Point3, 3> mid;
-      for (int k = 0; k < 3; ++k)
-        mid[k] = work.geo.project(scale(add(tr.p[k], tr.p[(k + 1) % 3]), 0.5));
-      finer.push_back({{tr.p[0], mid[0], mid[2]}, tr.owner});
-      finer.push_back({{mid[0], tr.p[1], mid[1]}, tr.owner});
-      finer.push_back({{mid[2], mid[1], tr.p[2]}, tr.owner});
-      finer.push_back({{mid[0], mid[1], mid[2]}, tr.owner});
+    for (std::size_t i = 0; i < tris.size(); ++i) {
+      const auto [a, b, c] = tris[i];
+      const int ab = midpoint(a, b), bc = midpoint(b, c), ca = midpoint(c, a);
+      finer.insert(finer.end(), {{a, ab, ca}, {ab, b, bc}, {ca, bc, c}, {ab, bc, ca}});
+      finer_owner.insert(finer_owner.end(), 4, owner[i]);
     }
     tris.swap(finer);
+    owner.swap(finer_owner);
   }
+  // One metric evaluation per reference vertex; each sample, a reference
+  // triangle's centroid, takes the mean of its corners' tensors.
+  std::vector<Tensor3> pm(p.size());
+  for (std::size_t v = 0; v < p.size(); ++v) pm[v] = work.metric_at(p[v]);
   Samples s;
-  for (const auto& tr : tris) {
-    const Point3 c = work.geo.project(scale(add(add(tr.p[0], tr.p[1]), tr.p[2]), 1.0 / 3));
-    const double area = 0.5 * norm(cross(sub(tr.p[1], tr.p[0]), sub(tr.p[2], tr.p[0])));
-    const Tensor3 mc = work.metric_at(c);
-    s.x.push_back(c);
+  s.x.reserve(tris.size());
+  for (std::size_t i = 0; i < tris.size(); ++i) {
+    const auto [a, b, c] = tris[i];
+    const Point3 n = cross(sub(p[b], p[a]), sub(p[c], p[a]));
+    const Tensor3 mc = (1.0 / 3) * (pm[a] + pm[b] + pm[c]);
+    s.x.push_back(scale(add(add(p[a], p[b]), p[c]), 1.0 / 3));
     s.m.push_back(mc);
-    s.w.push_back(area * tangent_density(mc, work.geo.normal(c)));
-    s.owner.push_back(tr.owner);
+    s.w.push_back(0.5 * norm(n) * tangent_density(mc, unit(n)));
+    s.owner.push_back(owner[i]);
   }
   return s;
 }
@@ -519,7 +564,7 @@ class Acvt {
       const Point3 f = feature_tangent(v);
       return scale(f, dot(d, f));
     }
-    const Point3 n = w_.geo.normal(w_.x[v]);
+    const Point3& n = w_.nrm[v];
     return sub(d, scale(n, dot(d, n)));
   }
 
@@ -534,16 +579,14 @@ class Acvt {
   /// One Lloyd step: every generator to its region's metric centroid
   /// (A⁻¹ B), projected; moves that would invert a triangle are undone.
   void lloyd_step(SurfMeshReport* r) {
-    const auto old_x = w_.x;
-    const auto old_m = w_.m;
+    const auto old = w_.save();
     for (int v = 0; v < static_cast<int>(w_.x.size()); ++v) {
       if (!movable(v)) continue;
       const Point3 c = solve3(a_[v], b_[v]);
-      w_.x[v] = w_.project(add(w_.x[v], tangent(v, sub(c, w_.x[v]))), w_.kind[v]);
-      w_.m[v] = w_.metric_at(w_.x[v]);
+      w_.place(v, add(w_.x[v], tangent(v, sub(c, w_.x[v]))));
       if (r) ++r->moves;
     }
-    const int rejected = w_.repair(old_x, old_m);
+    const int rejected = w_.repair(old);
     if (r) r->rejected_moves += rejected;
   }
 
@@ -622,21 +665,20 @@ void optimize(Work& work, Samples& samples, SurfMeshOptions::Method method, int 
           d[i] = scale(acvt.precondition(static_cast<int>(i), g[i]), -1);
         slope = dot_all(g, d);
       }
-      const auto old_x = work.x;
-      const auto old_m = work.m;
+      const auto old = work.save();
+      const auto& old_x = old.x;
       double step = 1, e_new = e;
       bool accepted = false;
       for (int ls = 0; ls < 6 && !accepted; ++ls, step *= 0.5) {
         for (std::size_t v = 0; v < work.x.size(); ++v) {
           if (!acvt.movable(static_cast<int>(v))) continue;
-          work.x[v] = work.project(add(old_x[v], scale(d[v], step)), work.kind[v]);
-          work.m[v] = work.metric_at(work.x[v]);
+          work.place(static_cast<int>(v), add(old_x[v], scale(d[v], step)));
         }
         e_new = acvt.assign();
         accepted = e_new <= e + 1e-4 * step * slope;
       }
       if (!accepted) {
-        work.x = old_x, work.m = old_m;
+        work.restore(old);
         acvt.assign();
         history.clear();
         acvt.lloyd_step(r);
@@ -645,7 +687,7 @@ void optimize(Work& work, Samples& samples, SurfMeshOptions::Method method, int 
           return v != Point3{0, 0, 0};
         }));
       }
-      if (work.repair(old_x, old_m) > 0) history.clear();
+      if (work.repair(old) > 0) history.clear();
       if (it % 2 == 1 || it + 1 == iterations) {
         work.flip_pass();
         acvt.refresh_graph();
@@ -739,7 +781,7 @@ Surface surfmesh(const SurfaceGeometry& geometry, const MetricFunction3& metric,
     for (const auto& e : start.features) k[e[0]] = k[e[1]] = Feature;
     for (int c : start.corners) k[c] = Corner;
     for (std::size_t v = 0; v < start.surface.points.size(); ++v)
-      w.add_vertex(start.surface.points[v], k[v]);
+      w.add_vertex(start.surface.points[v], k[v], geometry.normal(start.surface.points[v]));
     for (const auto& tr : start.surface.triangles) w.add_triangle(tr);
     for (const auto& e : start.features) w.feature.insert(edge_key(e[0], e[1]));
   }
@@ -764,9 +806,10 @@ Surface surfmesh(const SurfaceGeometry& geometry, const MetricFunction3& metric,
       // 20 % too many vertices.
       const int s = w.split_pass(4.0 / 3);
       const int c = w.collapse_pass(0.8, 1 << 30, 4.0 / 3);
-      for (int f = 0; f < 4 && w.flip_pass() > 0; ++f) {
-      }
-      w.smooth_pass();
+      w.flip_pass();
+      // Smoothing pays once the count has settled; while whole regions are
+      // still being coarsened or refined it moves vertices about to go.
+      if (s + c < w.n_alive() / 20) w.smooth_pass();
       if (options.progress) {
         std::ostringstream o;
         o << "remesh pass " << pass + 1 << ": " << w.n_alive() << " vertices";
@@ -795,18 +838,10 @@ Surface surfmesh(const SurfaceGeometry& geometry, const MetricFunction3& metric,
     // most the missing count per pass.
     for (int guard = 0; guard < 50 && w.n_alive() != target; ++guard) {
       const int before = w.n_alive(), need = std::abs(target - before);
-      w.build();
-      std::vector<double> l;
-      for (const auto& [k, ts] : w.edge_tris) {
-        const auto [a, b] = key_edge(k);
-        l.push_back(w.length(a, b));
-      }
-      std::sort(l.begin(), l.end());
-      const std::size_t i = std::min<std::size_t>(l.size() - 1, need);
       if (before < target)
-        w.split_pass(l[l.size() - 1 - i], need);
+        w.split_pass(0, need);
       else  // the optimisation that follows evens out the longer edges this leaves
-        w.collapse_pass(l[i], need, 1.7);
+        w.collapse_pass(INFINITY, need, 1.7);
       if (w.n_alive() == before) break;
     }
     for (int f = 0; f < 4 && w.flip_pass() > 0; ++f) {
@@ -814,18 +849,23 @@ Surface surfmesh(const SurfaceGeometry& geometry, const MetricFunction3& metric,
   };
   adjust_count();
   phase("remesh");
-  Samples samples = make_samples(w, 3);
+  // A closed surface has two triangles per vertex, each split into 4^l.
+  int levels = 0;
+  while (2 << (2 * levels) < options.samples_per_vertex) ++levels;
+  Samples samples = make_samples(w, levels);
   r.reference_triangles = static_cast<int>(samples.x.size());
   phase("reference");
   optimize(w, samples, options.method, options.acvt_iterations, &r);
   phase("acvt");
   // The optimisation moves lengths off [1/√2, √2] at the margins: one more
   // pass, the count again, then a short optimisation.
-  const int s = w.split_pass(kSqrt2), c = w.collapse_pass(1 / kSqrt2);
-  if (s + c > 0 || w.n_alive() != target) {
-    adjust_count();
+  for (int round = 0; round < 2; ++round) {
+    const int s = w.split_pass(kSqrt2), c = w.collapse_pass(1 / kSqrt2);
+    if (options.vertices > 0) adjust_count();
+    if (s + c == 0 && w.n_alive() == target) break;
     optimize(w, samples, options.method, 3, &r);
   }
+  if (options.vertices <= 0 && w.split_pass(kSqrt2) > 0) w.flip_pass();
   phase("finish");
   Surface out = w.compact();
   r.metric_scale = w.metric_scale;

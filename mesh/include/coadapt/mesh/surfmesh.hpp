@@ -35,6 +35,12 @@ class SurfaceGeometry {
   /// A point of the surface near p: implicit surfaces by Newton steps along
   /// ∇f, triangulated ones by the closest point.
   virtual Point3 project(const Point3& p) const = 0;
+  /// project(p), with the normal there (one query for triangulated surfaces).
+  virtual Point3 project(const Point3& p, Point3* normal) const {
+    const Point3 q = project(p);
+    *normal = this->normal(q);
+    return q;
+  }
   /// The unit normal near p (outward for closed surfaces: ∇f for f > 0 outside).
   virtual Point3 normal(const Point3& p) const = 0;
   /// Principal curvatures k₁, k₂ and their unit directions at a surface point.
@@ -77,9 +83,10 @@ std::unique_ptr<SurfaceGeometry> triangulated_geometry(const Surface& s, const s
                                                        double ridge_angle = 45,
                                                        bool require_closed = false);
 
-/// The metric for a chordal deviation ε: sizes √(8ε/|κᵢ|) along the
+/// The metric for a chordal deviation ε: sizes √(3ε/|κᵢ|) along the
 /// principal directions (h_max where flat), clipped to [h_min, h_max] and to
-/// `max_anisotropy`.
+/// `max_anisotropy`. √(3ε/κ), not the sagitta's √(8ε/κ): a unit mesh's
+/// edges reach √2 and its triangles' interiors deviate most.
 Tensor3 chordal_metric(const SurfaceGeometry::Curvature& c, const Point3& normal, double epsilon,
                        double h_min, double h_max, double max_anisotropy);
 
