@@ -110,6 +110,7 @@ struct Work {
     nrm.push_back(n);
     kind.push_back(k);
     alive.push_back(1);
+    ++alive_count;
     redirect.push_back(-1);
     return static_cast<int>(x.size()) - 1;
   }
@@ -117,7 +118,8 @@ struct Work {
     t.push_back(tri);
     t_alive.push_back(1);
   }
-  int n_alive() const { return static_cast<int>(std::count(alive.begin(), alive.end(), 1)); }
+  int n_alive() const { return alive_count; }
+  int alive_count = 0;
 
   void rescale(double s) {
     for (auto& q : m) q = (s / metric_scale) * q;
@@ -140,8 +142,9 @@ struct Work {
   std::vector<int> neighbours(int v) const {
     std::vector<int> n;
     for (int tr : vtris[v])
-      for (int w : t[tr])
-        if (w != v) n.push_back(w);
+      if (t_alive[tr])
+        for (int w : t[tr])
+          if (w != v) n.push_back(w);
     std::sort(n.begin(), n.end());
     n.erase(std::unique(n.begin(), n.end()), n.end());
     return n;
@@ -260,7 +263,7 @@ struct Work {
     double q = 1;
     for (int tr : vtris[a]) {
       auto tri = t[tr];
-      if (std::find(tri.begin(), tri.end(), b) != tri.end()) continue;
+      if (!t_alive[tr] || std::find(tri.begin(), tri.end(), b) != tri.end()) continue;
       for (int& v : tri)
         if (v == a) v = b;
       if (!valid(tri)) return false;
@@ -294,9 +297,12 @@ struct Work {
       if (!ab && !ba) continue;
       const int a = (ab && (!ba || qa >= qb)) ? a0 : b0, b = a == a0 ? b0 : a0;
       if (std::max(qa, qb) < 0.05) continue;
-      for (int w : neighbours(a)) locked[w] = 1;
-      locked[a] = 1;
+      // Only a and b: the other vertices' triangle lists stay right (a
+      // triangle keeps its index when a becomes b, dead ones are skipped).
+      locked[a] = locked[b] = 1;
+      const auto ring = neighbours(a);
       for (int tr : vtris[a]) {
+        if (!t_alive[tr]) continue;
         auto& tri = t[tr];
         if (std::find(tri.begin(), tri.end(), b) != tri.end()) {
           t_alive[tr] = 0;
@@ -306,9 +312,10 @@ struct Work {
           if (v == a) v = b;
       }
       if (feature.erase(k))
-        for (int w : neighbours(a))
+        for (int w : ring)
           if (feature.erase(edge_key(a, w))) feature.insert(edge_key(b, w));
       alive[a] = 0;
+      --alive_count;
       redirect[a] = b;
       ++collapses;
     }
@@ -319,11 +326,24 @@ struct Work {
   /// Metric-Delaunay flips: the edge a–b of triangles (a, b, c) and (b, a, d)
   /// becomes c–d when the angles at c and d, measured in the mean metric of
   /// the four vertices, sum to more than π.
-  int flip_pass() {
+  /// With `by_valence`, flips instead toward valence 6 at free vertices
+  /// (Botsch & Kobbelt), when the pair's worst quality stays within 10 %:
+  /// Delaunay flips cannot remove the valence defects the passes leave, and
+  /// the ACVT cannot move them out.
+  int flip_pass(bool by_valence = false) {
     build();
     std::vector<char> locked(t.size(), 0);
     std::unordered_set<std::uint64_t> edges;
-    for (const auto& [k, ts] : edge_tris) edges.insert(k);
+    std::vector<int> valence(x.size(), 0);
+    for (const auto& [k, ts] : edge_tris) {
+      edges.insert(k);
+      const auto [u, v] = key_edge(k);
+      ++valence[u], ++valence[v];
+    }
+    const auto deviation = [&](int v, int change) {
+      const int d = valence[v] + change - 6;
+      return kind[v] == Free ? d * d : 0;
+    };
     int flips = 0;
     std::vector<std::uint64_t> keys;
     keys.reserve(edge_tris.size());
@@ -347,8 +367,16 @@ struct Work {
         const double cs = bilinear(mm, e1, e2) / std::sqrt(mm.quad(e1) * mm.quad(e2));
         return std::acos(std::clamp(cs, -1.0, 1.0));
       };
-      if (angle(c, a, b) + angle(d, a, b) <= M_PI + 1e-9) continue;
       const std::array<int, 3> n0{c, a, d}, n1{d, b, c};
+      if (by_valence) {
+        const int before = deviation(a, 0) + deviation(b, 0) + deviation(c, 0) + deviation(d, 0);
+        const int after = deviation(a, -1) + deviation(b, -1) + deviation(c, 1) + deviation(d, 1);
+        if (after >= before) continue;
+        if (std::min(quality(n0), quality(n1)) < 0.9 * std::min(quality(t0), quality(t[ts[1]])))
+          continue;
+      } else if (angle(c, a, b) + angle(d, a, b) <= M_PI + 1e-9) {
+        continue;
+      }
       if (!valid(n0) || !valid(n1)) continue;
       const Point3 f0 = unit(cross(sub(x[a], x[c]), sub(x[d], x[c])));
       const Point3 f1 = unit(cross(sub(x[b], x[d]), sub(x[c], x[d])));
@@ -358,6 +386,7 @@ struct Work {
       locked[ts[0]] = locked[ts[1]] = 1;
       edges.erase(k);
       edges.insert(edge_key(c, d));
+      --valence[a], --valence[b], ++valence[c], ++valence[d];
       ++flips;
     }
     if (report) report->flips += flips;
@@ -806,6 +835,7 @@ Surface surfmesh(const SurfaceGeometry& geometry, const MetricFunction3& metric,
       // 20 % too many vertices.
       const int s = w.split_pass(4.0 / 3);
       const int c = w.collapse_pass(0.8, 1 << 30, 4.0 / 3);
+      w.flip_pass(true);
       w.flip_pass();
       // Smoothing pays once the count has settled; while whole regions are
       // still being coarsened or refined it moves vertices about to go.
@@ -965,12 +995,10 @@ SurfMeshQuality measure_surface(const Surface& s, const SurfaceGeometry& geometr
   const double diagonal = std::hypot(box[1] - box[0], box[3] - box[2], box[5] - box[4]);
   double h = 0;
   for (const auto& t : s.triangles)
-    for (const auto& bc : {std::array<double, 3>{1, 0, 0},
-                           {0.5, 0.5, 0},
-                           {1.0 / 3, 1.0 / 3, 1.0 / 3},
+    for (const auto& bc : {std::array<double, 3>{0.5, 0.5, 0},
                            {2.0 / 3, 1.0 / 6, 1.0 / 6},
-                           {0.5, 0.25, 0.25}}) {
-      for (int rot = 0; rot < 3; ++rot) {
+                           {1.0 / 3, 1.0 / 3, 1.0 / 3}}) {
+      for (int rot = 0; rot < (bc[0] == bc[1] && bc[1] == bc[2] ? 1 : 3); ++rot) {
         Point3 x{0, 0, 0};
         for (int k = 0; k < 3; ++k) x = add(x, scale(p[t[(k + rot) % 3]], bc[k]));
         h = std::max(h, geometry.distance(x));

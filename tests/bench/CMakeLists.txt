@@ -36,3 +36,11 @@ target_compile_definitions(bench_remesh3 PRIVATE COADAPT_BINARY="$<TARGET_FILE:c
 add_dependencies(bench_remesh3 coadapt)
 add_test(NAME bench.remesh3_smoke COMMAND bench_remesh3 --cubes 4 --scale 0.1 --no-peers)
 set_tests_properties(bench.remesh3_smoke PROPERTIES TIMEOUT 300)
+
+add_executable(bench_surfmesh bench_surfmesh.cpp)
+target_link_libraries(bench_surfmesh PRIVATE coadapt::mesh)
+target_include_directories(bench_surfmesh PRIVATE ${PROJECT_SOURCE_DIR}/mesh/src ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(bench_surfmesh PRIVATE COADAPT_BINARY="$<TARGET_FILE:coadapt>")
+add_dependencies(bench_surfmesh coadapt)
+add_test(NAME bench.surfmesh_smoke COMMAND bench_surfmesh --scale 0.25 --no-peers)
+set_tests_properties(bench.surfmesh_smoke PROPERTIES TIMEOUT 300)

@@ -269,6 +269,27 @@ TEST(SurfMeshCommand, MeshesAndReports) {
       << err;
 }
 
+TEST(SurfMeshCommand, TorusSurfaceToSolidToPoissonSolve) {
+  // examples/problems/torus-3d.prm: the solid torus bounded by surfmesh's
+  // torus, meshed by tetmesh and solved under uniform refinement.
+  const fs::path out = scratch("torus-solve");
+  fs::remove_all(out);
+  std::string err;
+  ASSERT_EQ(run(std::string("solve ") + COADAPT_TESTS_DIR +
+                    "/../examples/problems/torus-3d.prm --set Adaptation/cycles=2 --output " +
+                    out.string() + " --quiet",
+                &err),
+            0)
+      << err;
+  std::ifstream in(out / "report.json");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto at = text.find("\"error_H1\":", text.find("\"rates\""));
+  ASSERT_NE(at, std::string::npos) << text.substr(0, 400);
+  const double rate = std::atof(text.c_str() + at + 11);
+  EXPECT_LT(rate, -0.3);
+  EXPECT_GT(rate, -0.45);
+}
+
 TEST(SurfMeshCommand, BadInputExitsOneNamesTheFaultAndWritesNothing) {
   const fs::path out = scratch("never.off");
   fs::remove(out);
