@@ -477,36 +477,39 @@ struct Work {
   }
 };
 
-/// The ACVT samples: the centroids of a twice-subdivided copy of the mesh
-/// (16 triangles for each), projected onto the surface, each weighted by
-/// its area times the density √det M_T. √det M_T makes the Voronoi regions
-/// equidistribute metric area: for M = h⁻²I the energy density ρ h⁻² |V|²
-/// is balanced when |V| ∝ h/√ρ, which is h² for ρ = h⁻².
-struct Samples {
-  std::vector<Point3> x;
-  std::vector<Tensor3> m;
-  std::vector<double> w;
-  std::vector<int> owner;
+/// The reference triangulation of the restricted Voronoi regions: the
+/// mesh's triangles split into 4 `levels` times (edge midpoints shared and
+/// projected onto the surface), a metric tensor per reference vertex, and
+/// per triangle the mean of its corners' tensors and the density √det M_T.
+/// √det M_T makes the regions equidistribute metric area: for M = h⁻²I the
+/// energy density ρ h⁻² |V|² is balanced when |V| ∝ h/√ρ, which is h² for
+/// ρ = h⁻².
+struct Reference {
+  std::vector<Point3> p;
+  std::vector<Tensor3> pm;
+  std::vector<int> owner;  ///< nearest generator of each reference vertex
+  std::vector<std::array<int, 3>> t;
+  std::vector<Tensor3> tm;
+  std::vector<double> rho;
+  /// A whole triangle's mass ρ|T|, centroid and ρ|T| (1/12) Σ (q − c)ᵀM(q − c).
+  std::vector<double> mass, spread;
+  std::vector<Point3> centroid;
 };
 
-Samples make_samples(const Work& work, int levels) {
-  // The reference: the mesh's triangles, each split in four `levels` times,
-  // new vertices (edge midpoints, shared) projected onto the surface.
-  std::vector<Point3> p;
-  std::vector<std::array<int, 3>> tris;
-  std::vector<int> owner;
+Reference make_reference(const Work& work, int levels) {
+  Reference r;
   {
     std::vector<int> index(work.x.size(), -1);
     for (int tr = 0; tr < static_cast<int>(work.t.size()); ++tr) {
       if (!work.t_alive[tr]) continue;
       std::array<int, 3> t{};
       for (int k = 0; k < 3; ++k) {
-        int& i = index[work.t[tr][k]];
-        if (i < 0) i = static_cast<int>(p.size()), p.push_back(work.x[work.t[tr][k]]);
+        const int v = work.t[tr][k];
+        int& i = index[v];
+        if (i < 0) i = static_cast<int>(r.p.size()), r.p.push_back(work.x[v]), r.owner.push_back(v);
         t[k] = i;
       }
-      tris.push_back(t);
-      owner.push_back(work.t[tr][0]);
+      r.t.push_back(t);
     }
   }
   for (int l = 0; l < levels; ++l) {
@@ -514,72 +517,136 @@ Samples make_samples(const Work& work, int levels) {
     const auto midpoint = [&](int a, int b) {
       const auto [it, inserted] = mid.emplace(edge_key(a, b), 0);
       if (inserted) {
-        it->second = static_cast<int>(p.size());
-        p.push_back(work.geo.project(scale(add(p[a], p[b]), 0.5)));
+        it->second = static_cast<int>(r.p.size());
+        r.p.push_back(work.geo.project(scale(add(r.p[a], r.p[b]), 0.5)));
+        r.owner.push_back(r.owner[a]);
       }
       return it->second;
     };
     std::vector<std::array<int, 3>> finer;
-    std::vector<int> finer_owner;
-    finer.reserve(4 * tris.size());
-    for (std::size_t i = 0; i < tris.size(); ++i) {
-      const auto [a, b, c] = tris[i];
+    finer.reserve(4 * r.t.size());
+    for (const auto& [a, b, c] : r.t) {
       const int ab = midpoint(a, b), bc = midpoint(b, c), ca = midpoint(c, a);
       finer.insert(finer.end(), {{a, ab, ca}, {ab, b, bc}, {ca, bc, c}, {ab, bc, ca}});
-      finer_owner.insert(finer_owner.end(), 4, owner[i]);
     }
-    tris.swap(finer);
-    owner.swap(finer_owner);
+    r.t.swap(finer);
   }
-  // One metric evaluation per reference vertex; each sample, a reference
-  // triangle's centroid, takes the mean of its corners' tensors.
-  std::vector<Tensor3> pm(p.size());
-  for (std::size_t v = 0; v < p.size(); ++v) pm[v] = work.metric_at(p[v]);
-  Samples s;
-  s.x.reserve(tris.size());
-  for (std::size_t i = 0; i < tris.size(); ++i) {
-    const auto [a, b, c] = tris[i];
-    const Point3 n = cross(sub(p[b], p[a]), sub(p[c], p[a]));
-    const Tensor3 mc = (1.0 / 3) * (pm[a] + pm[b] + pm[c]);
-    s.x.push_back(scale(add(add(p[a], p[b]), p[c]), 1.0 / 3));
-    s.m.push_back(mc);
-    s.w.push_back(0.5 * norm(n) * tangent_density(mc, unit(n)));
-    s.owner.push_back(owner[i]);
+  r.pm.resize(r.p.size());
+  for (std::size_t v = 0; v < r.p.size(); ++v) r.pm[v] = work.metric_at(r.p[v]);
+  r.tm.reserve(r.t.size());
+  for (const auto& [a, b, c] : r.t) {
+    const Tensor3 m = (1.0 / 3) * (r.pm[a] + r.pm[b] + r.pm[c]);
+    r.tm.push_back(m);
+    const Point3 n = cross(sub(r.p[b], r.p[a]), sub(r.p[c], r.p[a]));
+    r.rho.push_back(tangent_density(m, unit(n)));
+    const Point3 g = scale(add(add(r.p[a], r.p[b]), r.p[c]), 1.0 / 3);
+    const double w = r.rho.back() * 0.5 * norm(n);
+    r.mass.push_back(w);
+    r.centroid.push_back(g);
+    r.spread.push_back(
+        w * (m.quad(sub(r.p[a], g)) + m.quad(sub(r.p[b], g)) + m.quad(sub(r.p[c], g))) / 12);
   }
-  return s;
+  return r;
+}
+
+/// Mass, first moment and energy of a flat polygon about z in a constant
+/// metric (exact: a fan of triangles, each with its centroid and its
+/// covariance (1/12) Σ (q − c)(q − c)ᵀ).
+struct Moments {
+  double mass = 0, energy = 0;
+  Point3 first{0, 0, 0};
+};
+void add_polygon(const Point3* q, int n, const Tensor3& m, double rho, const Point3& z,
+                 Moments* out) {
+  for (int i = 1; i + 1 < n; ++i) {
+    const Point3 &a = q[0], &b = q[i], &c = q[i + 1];
+    const double area = 0.5 * norm(cross(sub(b, a), sub(c, a)));
+    if (area <= 0) continue;
+    const Point3 g = scale(add(add(a, b), c), 1.0 / 3);
+    const double spread = (m.quad(sub(a, g)) + m.quad(sub(b, g)) + m.quad(sub(c, g))) / 12;
+    const double w = rho * area;
+    out->mass += w;
+    out->first = add(out->first, scale(g, w));
+    out->energy += w * (m.quad(sub(g, z)) + spread);
+  }
 }
 
 class Acvt {
  public:
-  Acvt(Work& w, Samples& s) : w_(w), s_(s) {}
+  Acvt(Work& w, Reference& r) : w_(w), r_(r) {}
 
   void refresh_graph() {
     w_.build();
     nb_.assign(w_.x.size(), {});
     for (int v = 0; v < static_cast<int>(w_.x.size()); ++v)
       if (w_.alive[v]) nb_[v] = w_.neighbours(v);
-    for (int& o : s_.owner)
+    for (int& o : r_.owner)
       while (!w_.alive[o]) o = w_.redirect[o];
   }
 
   double assign() {
-    s_.owner = detail::assign_samples(s_.x, s_.m, w_.x, nb_, std::move(s_.owner));
+    r_.owner = detail::assign_samples(r_.p, r_.pm, w_.x, nb_, std::move(r_.owner));
     return energy_and_moments();
   }
 
-  /// E, and per generator A = Σ w M and B = Σ w M x (for gradients and centroids).
+  /// E, and per generator A = Σ ρ|·| M and B = Σ ρ|·| M x (for gradients
+  /// and centroids). A reference triangle whose corners have one owner
+  /// belongs to it; one whose corners have two or three is clipped by their
+  /// metric bisectors (planes, in the triangle's constant metric) and each
+  /// part integrated exactly.
   double energy_and_moments() {
     const std::size_t n = w_.x.size();
     a_.assign(n, Tensor3{0, 0, 0, 0, 0, 0});
     b_.assign(n, Point3{0, 0, 0});
     double e = 0;
-    for (std::size_t i = 0; i < s_.x.size(); ++i) {
-      const int g = s_.owner[i];
-      const Point3 d = sub(s_.x[i], w_.x[g]);
-      e += s_.w[i] * s_.m[i].quad(d);
-      a_[g] = a_[g] + s_.w[i] * s_.m[i];
-      const Point3 mx = mul(s_.m[i], s_.x[i]);
-      b_[g] = add(b_[g], scale(mx, s_.w[i]));
+    const auto commit = [&](int g, const Tensor3& m, const Moments& mo) {
+      e += mo.energy;
+      a_[g] = a_[g] + mo.mass * m;
+      b_[g] = add(b_[g], mul(m, mo.first));
+    };
+    for (std::size_t i = 0; i < r_.t.size(); ++i) {
+      const auto& tri = r_.t[i];
+      const Tensor3& m = r_.tm[i];
+      const std::array<int, 3> o{r_.owner[tri[0]], r_.owner[tri[1]], r_.owner[tri[2]]};
+      const Point3 corner[3] = {r_.p[tri[0]], r_.p[tri[1]], r_.p[tri[2]]};
+      if (o[0] == o[1] && o[1] == o[2]) {
+        const double w = r_.mass[i];
+        e += w * m.quad(sub(r_.centroid[i], w_.x[o[0]])) + r_.spread[i];
+        a_[o[0]] = a_[o[0]] + w * m;
+        b_[o[0]] = add(b_[o[0]], mul(m, scale(r_.centroid[i], w)));
+        continue;
+      }
+      std::array<int, 3> g = o;
+      std::sort(g.begin(), g.end());
+      const int ng = static_cast<int>(std::unique(g.begin(), g.end()) - g.begin());
+      for (int k = 0; k < ng; ++k) {
+        Point3 poly[9], next[9];
+        int np = 3;
+        std::copy(corner, corner + 3, poly);
+        const Point3& z = w_.x[g[k]];
+        for (int h = 0; h < ng && np > 0; ++h) {
+          if (h == k) continue;
+          // (x − z)ᵀM(x − z) ≤ (x − y)ᵀM(x − y)  ⇔  2 xᵀM(y − z) ≤ yᵀMy − zᵀMz.
+          const Point3& y = w_.x[g[h]];
+          const Point3 dir = scale(mul(m, sub(y, z)), 2.0);
+          const double rhs = m.quad(y) - m.quad(z);
+          const auto side = [&](const Point3& x) { return dot(dir, x) - rhs; };
+          int nn = 0;
+          for (int j = 0; j < np; ++j) {
+            const Point3 &u = poly[j], &v = poly[(j + 1) % np];
+            const double su = side(u), sv = side(v);
+            if (su <= 0) next[nn++] = u;
+            if ((su < 0) != (sv < 0) && su != sv)
+              next[nn++] = add(u, scale(sub(v, u), su / (su - sv)));
+          }
+          np = nn;
+          std::copy(next, next + nn, poly);
+        }
+        if (np < 3) continue;
+        Moments mo;
+        add_polygon(poly, np, m, r_.rho[i], z, &mo);
+        commit(g[k], m, mo);
+      }
     }
     return e;
   }
@@ -633,7 +700,7 @@ class Acvt {
 
  private:
   Work& w_;
-  Samples& s_;
+  Reference& r_;
   std::vector<std::vector<int>> nb_;
   std::vector<Tensor3> a_;
   std::vector<Point3> b_;
@@ -648,7 +715,7 @@ double dot_all(const std::vector<Point3>& a, const std::vector<Point3>& b) {
 /// ACVT iterations by Lloyd or by L-BFGS on the same energy (preconditioned
 /// by the per-generator blocks (2A)⁻¹, so that its first step is Lloyd's),
 /// with metric-Delaunay flips every iteration (Lloyd) or every second (L-BFGS).
-void optimize(Work& work, Samples& samples, SurfMeshOptions::Method method, int iterations,
+void optimize(Work& work, Reference& samples, SurfMeshOptions::Method method, int iterations,
               SurfMeshReport* r) {
   Acvt acvt(work, samples);
   acvt.refresh_graph();
@@ -882,8 +949,8 @@ Surface surfmesh(const SurfaceGeometry& geometry, const MetricFunction3& metric,
   // A closed surface has two triangles per vertex, each split into 4^l.
   int levels = 0;
   while (2 << (2 * levels) < options.samples_per_vertex) ++levels;
-  Samples samples = make_samples(w, levels);
-  r.reference_triangles = static_cast<int>(samples.x.size());
+  Reference samples = make_reference(w, levels);
+  r.reference_triangles = static_cast<int>(samples.t.size());
   phase("reference");
   optimize(w, samples, options.method, options.acvt_iterations, &r);
   phase("acvt");

@@ -97,7 +97,7 @@ struct SurfMeshOptions {
   /// complexity, then single splits or collapses).
   int vertices = 0;
   /// Reference triangles (ACVT samples) per vertex of the first remesh, at least.
-  int samples_per_vertex = 24;
+  int samples_per_vertex = 8;
   std::function<void(const std::string&)> progress;
 };
 
