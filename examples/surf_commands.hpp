@@ -8,7 +8,7 @@ struct SurfMeshArgs {
   std::string input, implicit, box, shape, out, json;
   std::string size_expr, metric_expr;
   double chordal = 0, h_min = 0, h_max = 0, max_anisotropy = 10, ridge_angle = 45;
-  int vertices = 0, iterations = 10;
+  int vertices = 0, iterations = 20;
   std::string method = "lbfgs";
   bool vtu = false, quiet = false;
 };

@@ -493,7 +493,7 @@ struct Reference {
   std::vector<double> rho;
   /// A whole triangle's mass ρ|T|, centroid and ρ|T| (1/12) Σ (q − c)ᵀM(q − c).
   std::vector<double> mass, spread;
-  std::vector<Point3> centroid;
+  std::vector<Point3> centroid, half_normal;
 };
 
 Reference make_reference(const Work& work, int levels) {
@@ -539,6 +539,7 @@ Reference make_reference(const Work& work, int levels) {
     r.tm.push_back(m);
     const Point3 n = cross(sub(r.p[b], r.p[a]), sub(r.p[c], r.p[a]));
     r.rho.push_back(tangent_density(m, unit(n)));
+    r.half_normal.push_back(scale(unit(n), 0.5));
     const Point3 g = scale(add(add(r.p[a], r.p[b]), r.p[c]), 1.0 / 3);
     const double w = r.rho.back() * 0.5 * norm(n);
     r.mass.push_back(w);
@@ -556,11 +557,13 @@ struct Moments {
   double mass = 0, energy = 0;
   Point3 first{0, 0, 0};
 };
-void add_polygon(const Point3* q, int n, const Tensor3& m, double rho, const Point3& z,
-                 Moments* out) {
+/// `half_normal`: the polygon's plane's unit normal times ½, so that a fan
+/// triangle's area is a dot product.
+void add_polygon(const Point3* q, int n, const Tensor3& m, double rho, const Point3& half_normal,
+                 const Point3& z, Moments* out) {
   for (int i = 1; i + 1 < n; ++i) {
     const Point3 &a = q[0], &b = q[i], &c = q[i + 1];
-    const double area = 0.5 * norm(cross(sub(b, a), sub(c, a)));
+    const double area = dot(cross(sub(b, a), sub(c, a)), half_normal);
     if (area <= 0) continue;
     const Point3 g = scale(add(add(a, b), c), 1.0 / 3);
     const double spread = (m.quad(sub(a, g)) + m.quad(sub(b, g)) + m.quad(sub(c, g))) / 12;
@@ -619,6 +622,30 @@ class Acvt {
       std::array<int, 3> g = o;
       std::sort(g.begin(), g.end());
       const int ng = static_cast<int>(std::unique(g.begin(), g.end()) - g.begin());
+      if (ng == 2) {
+        // One bisector plane: both sides in one sweep.
+        const Point3 &z = w_.x[g[0]], &y = w_.x[g[1]];
+        const Point3 dir = scale(mul(m, sub(y, z)), 2.0);
+        const double rhs = m.quad(y) - m.quad(z);
+        Point3 lo[4], hi[4];
+        int nl = 0, nh = 0;
+        for (int j = 0; j < 3; ++j) {
+          const Point3 &u = corner[j], &v = corner[(j + 1) % 3];
+          const double su = dot(dir, u) - rhs, sv = dot(dir, v) - rhs;
+          (su <= 0 ? lo[nl++] : hi[nh++]) = u;
+          if ((su <= 0) != (sv <= 0)) {
+            const Point3 x = add(u, scale(sub(v, u), su / (su - sv)));
+            lo[nl++] = x;
+            hi[nh++] = x;
+          }
+        }
+        Moments ml, mh;
+        add_polygon(lo, nl, m, r_.rho[i], r_.half_normal[i], z, &ml);
+        add_polygon(hi, nh, m, r_.rho[i], r_.half_normal[i], y, &mh);
+        commit(g[0], m, ml);
+        commit(g[1], m, mh);
+        continue;
+      }
       for (int k = 0; k < ng; ++k) {
         Point3 poly[9], next[9];
         int np = 3;
@@ -644,7 +671,7 @@ class Acvt {
         }
         if (np < 3) continue;
         Moments mo;
-        add_polygon(poly, np, m, r_.rho[i], z, &mo);
+        add_polygon(poly, np, m, r_.rho[i], r_.half_normal[i], z, &mo);
         commit(g[k], m, mo);
       }
     }
@@ -902,14 +929,19 @@ Surface surfmesh(const SurfaceGeometry& geometry, const MetricFunction3& metric,
       // 20 % too many vertices.
       const int s = w.split_pass(4.0 / 3);
       const int c = w.collapse_pass(0.8, 1 << 30, 4.0 / 3);
-      w.flip_pass(true);
+      // Flips and smoothing pay once the count has nearly settled; while
+      // whole regions are still being coarsened or refined they work on
+      // vertices about to go.
+      const bool settling = s + c < w.n_alive() / 10;
+      if (settling) w.flip_pass(true);
       w.flip_pass();
       // Smoothing pays once the count has settled; while whole regions are
       // still being coarsened or refined it moves vertices about to go.
       if (s + c < w.n_alive() / 20) w.smooth_pass();
       if (options.progress) {
         std::ostringstream o;
-        o << "remesh pass " << pass + 1 << ": " << w.n_alive() << " vertices";
+        o << "remesh pass " << pass + 1 << ": " << w.n_alive() << " vertices, " << s << " splits, "
+          << c << " collapses";
         options.progress(o.str());
       }
       if (s + c <= w.n_alive() / 1000) break;
@@ -961,6 +993,8 @@ Surface surfmesh(const SurfaceGeometry& geometry, const MetricFunction3& metric,
     if (options.vertices > 0) adjust_count();
     if (s + c == 0 && w.n_alive() == target) break;
     optimize(w, samples, options.method, 3, &r);
+    // A second round only when the first left many edges off the band.
+    if (s + c < w.n_alive() / 200) break;
   }
   if (options.vertices <= 0 && w.split_pass(kSqrt2) > 0) w.flip_pass();
   phase("finish");
@@ -1055,16 +1089,14 @@ SurfMeshQuality measure_surface(const Surface& s, const SurfaceGeometry& geometr
   }
   q.quality_mean = q.triangles ? qsum / q.triangles : 0;
   q.expected_vertices = expected_surface_vertices(q.complexity);
-  // Hausdorff distance both ways: points of the mesh (vertices, edge
-  // midpoints, and points inside each triangle) to the surface, and points
+  // Hausdorff distance both ways: points of the mesh (edge midpoints and
+  // centroids, where a flat triangle is farthest from a convex piece) to the surface, and points
   // of the surface (a fine first triangulation of it) to the mesh.
   const auto box = geometry.box();
   const double diagonal = std::hypot(box[1] - box[0], box[3] - box[2], box[5] - box[4]);
   double h = 0;
   for (const auto& t : s.triangles)
-    for (const auto& bc : {std::array<double, 3>{0.5, 0.5, 0},
-                           {2.0 / 3, 1.0 / 6, 1.0 / 6},
-                           {1.0 / 3, 1.0 / 3, 1.0 / 3}}) {
+    for (const auto& bc : {std::array<double, 3>{0.5, 0.5, 0}, {1.0 / 3, 1.0 / 3, 1.0 / 3}}) {
       for (int rot = 0; rot < (bc[0] == bc[1] && bc[1] == bc[2] ? 1 : 3); ++rot) {
         Point3 x{0, 0, 0};
         for (int k = 0; k < 3; ++k) x = add(x, scale(p[t[(k + rot) % 3]], bc[k]));

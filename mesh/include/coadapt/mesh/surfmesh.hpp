@@ -92,7 +92,7 @@ Tensor3 chordal_metric(const SurfaceGeometry::Curvature& c, const Point3& normal
 
 struct SurfMeshOptions {
   enum class Method { Lloyd, Lbfgs } method = Method::Lbfgs;
-  int acvt_iterations = 10;  ///< ACVT iterations after the remeshing passes
+  int acvt_iterations = 20;  ///< ACVT iterations after the remeshing passes
   /// > 0: exactly this many vertices (the metric scaled to it by its
   /// complexity, then single splits or collapses).
   int vertices = 0;
