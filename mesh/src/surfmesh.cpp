@@ -208,6 +208,10 @@ struct Work {
       const bool on_feature = feature.count(k) > 0;
       Point3 np;
       const Point3 p = project(midpoint(a, b), on_feature ? Feature : Free, &np);
+      // Where the edge is as long as the surface is thin, its midpoint can
+      // project across a thin part: the halves must be shorter than the edge.
+      const Tensor3 mp = metric_at(p);
+      if (edge_length(x[a], p, m[a], mp) >= l || edge_length(p, x[b], mp, m[b]) >= l) continue;
       std::vector<std::array<int, 3>> made;
       std::vector<int> replaced;
       bool ok = true;
@@ -922,6 +926,12 @@ Surface surfmesh(const SurfaceGeometry& geometry, const MetricFunction3& metric,
     w.rescale(w.metric_scale * target / expected_surface_vertices(c));
   };
   if (options.vertices > 0) scale_to(options.vertices);
+  {
+    const double expected = expected_surface_vertices(surface_complexity(w));
+    COADAPT_CHECK(expected <= options.max_vertices, "the metric asks for about ",
+                  std::llround(expected), " vertices, more than the limit of ",
+                  options.max_vertices, " (a size far finer than intended?)");
+  }
   const auto remesh_passes = [&](int max_passes) {
     for (int pass = 0; pass < max_passes; ++pass) {
       // Botsch & Kobbelt's band [4/5, 4/3], inside the unit band [1/√2, √2]:
@@ -944,6 +954,9 @@ Surface surfmesh(const SurfaceGeometry& geometry, const MetricFunction3& metric,
           << c << " collapses";
         options.progress(o.str());
       }
+      COADAPT_CHECK(w.n_alive() <= options.max_vertices, "the mesh passed ", w.n_alive(),
+                    " vertices, more than the limit of ", options.max_vertices,
+                    " (a metric that grows without bound?)");
       if (s + c <= w.n_alive() / 1000) break;
     }
   };

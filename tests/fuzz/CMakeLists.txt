@@ -2,7 +2,7 @@
 # remesher. The top-level CMakeLists instruments all coadapt code with
 # -fsanitize=fuzzer-no-link,address,undefined; these link libFuzzer's main.
 # Seed corpora: corpus/<target>/. Run: scripts/fuzz [SECONDS].
-foreach(target fuzz_medit fuzz_poly fuzz_gmsh fuzz_remesh fuzz_remesh3 fuzz_surface)
+foreach(target fuzz_medit fuzz_poly fuzz_gmsh fuzz_remesh fuzz_remesh3 fuzz_surface fuzz_surfmesh)
   add_executable(${target} ${target}.cpp)
   target_link_libraries(${target} PRIVATE coadapt::mesh)
   target_link_options(${target} PRIVATE -fsanitize=fuzzer)

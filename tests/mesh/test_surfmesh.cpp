@@ -87,6 +87,15 @@ TEST(SurfaceGeometry, TriangulatedProjectionLandsInTheNearestTrianglesPlane) {
   }
 }
 
+TEST(SurfaceGeometry, QuadricFitCurvatureOfATriangulatedSphere) {
+  const auto g = triangulated_geometry(test::sphere_surface({0, 0, 0}, 2, 4), "sphere");
+  for (const Point3& p : {Point3{2, 0, 0}, Point3{0, 0, -2}, Point3{1.2, 1.2, 0.8}}) {
+    const auto c = g->curvature(g->project(p));
+    EXPECT_NEAR(c.k[0], 0.5, 0.02);
+    EXPECT_NEAR(c.k[1], 0.5, 0.02);
+  }
+}
+
 TEST(SurfaceAcvt, GreedyAssignmentEqualsBruteForceForAnAnisotropicMetric) {
   // A sphere meshed for a constant anisotropic metric: the walk over its
   // (metric-Delaunay) vertex graph, started from vertex 0 for every sample,
@@ -313,7 +322,8 @@ TEST(SurfMeshCommand, BadInputExitsOneNamesTheFaultAndWritesNothing) {
         Case{"--shape 'cube(1)' --size-expr 0.1", "unknown shape"},
         Case{"--shape 'torus(0.3,1)' --size-expr 0.1", "must be smaller"},
         Case{pinched_file.string() + " --size-expr 0.1", "non-manifold"},
-        Case{"--shape 'sphere(1)' --size-expr 0.1 --chordal 0.01", "exactly one of"}}) {
+        Case{"--shape 'sphere(1)' --size-expr 0.1 --chordal 0.01", "exactly one of"},
+        Case{"--shape 'sphere(1)' --size-expr 1e-5", "more than the limit"}}) {
     std::string err;
     EXPECT_EQ(run("surfmesh " + c.args + " --out " + out.string(), &err), 1) << c.args;
     EXPECT_NE(err.find(c.message), std::string::npos) << c.args << ": " << err;

@@ -98,6 +98,9 @@ struct SurfMeshOptions {
   int vertices = 0;
   /// Reference triangles (ACVT samples) per vertex of the first remesh, at least.
   int samples_per_vertex = 8;
+  /// Largest vertex count the metric may ask for (its complexity on the
+  /// first triangulation); beyond it the mesher refuses with InputError.
+  long long max_vertices = 20'000'000;
   std::function<void(const std::string&)> progress;
 };
 
