@@ -341,8 +341,17 @@ class TriangulatedGeometry : public SurfaceGeometry {
     return {q.x(), q.y(), q.z()};
   }
   Point3 project(const Point3& p, Point3* n) const override {
-    const auto r = tree_.closest_point_and_primitive(K::Point_3(p[0], p[1], p[2]));
-    *n = face_normal(static_cast<int>(r.second - triangles_.begin()));
+    int none = -1;
+    return project(p, n, &none);
+  }
+  Point3 project(const Point3& p, Point3* n, int* hint) const override {
+    const K::Point_3 q(p[0], p[1], p[2]);
+    // The hint's own closest point bounds the tree's search from the start.
+    const auto r = *hint >= 0 ? tree_.closest_point_and_primitive(
+                                    q, {closest_on(*hint, q), triangles_.begin() + *hint})
+                              : tree_.closest_point_and_primitive(q);
+    *hint = static_cast<int>(r.second - triangles_.begin());
+    *n = face_normal(*hint);
     return {r.first.x(), r.first.y(), r.first.z()};
   }
   Point3 normal(const Point3& p) const override {
@@ -378,6 +387,9 @@ class TriangulatedGeometry : public SurfaceGeometry {
   std::string name() const override { return what_; }
 
  private:
+  K::Point_3 closest_on(int t, const K::Point_3& q) const {
+    return K().construct_projected_point_3_object()(triangles_[t], q);
+  }
   Point3 face_normal(int t) const {
     const auto& tri = s_.surface.triangles[t];
     const auto& p = s_.surface.points;

@@ -89,6 +89,7 @@ struct Work {
   std::vector<Point3> x;
   std::vector<Tensor3> m;
   std::vector<Point3> nrm;  ///< the geometry's normal at each vertex
+  std::vector<int> piece;   ///< the geometry's piece (input triangle) under each vertex
   std::vector<char> kind, alive;
   std::vector<int> redirect;
   std::vector<std::array<int, 3>> t;
@@ -108,6 +109,7 @@ struct Work {
     x.push_back(p);
     m.push_back(metric_at(p));
     nrm.push_back(n);
+    piece.push_back(-1);
     kind.push_back(k);
     alive.push_back(1);
     ++alive_count;
@@ -168,13 +170,13 @@ struct Work {
     return valid(x[tr[0]], x[tr[1]], x[tr[2]], unit(add(add(nrm[tr[0]], nrm[tr[1]]), nrm[tr[2]])));
   }
   /// p placed on the surface (or its feature curve), with the normal there.
-  Point3 project(const Point3& p, char k, Point3* n) const {
-    const Point3 q = k == Feature ? geo.project_to_feature(p) : geo.project(p, n);
+  Point3 project(const Point3& p, char k, Point3* n, int* hint) const {
+    const Point3 q = k == Feature ? geo.project_to_feature(p) : geo.project(p, n, hint);
     if (k == Feature) *n = geo.normal(q);
     return q;
   }
   void place(int v, const Point3& p) {
-    x[v] = project(p, kind[v], &nrm[v]);
+    x[v] = project(p, kind[v], &nrm[v], &piece[v]);
     m[v] = metric_at(x[v]);
   }
   /// Where on a→b the metric length from a equals that from b, for a
@@ -207,7 +209,8 @@ struct Work {
       const auto [a, b] = key_edge(k);
       const bool on_feature = feature.count(k) > 0;
       Point3 np;
-      const Point3 p = project(midpoint(a, b), on_feature ? Feature : Free, &np);
+      int hint = piece[a];
+      const Point3 p = project(midpoint(a, b), on_feature ? Feature : Free, &np, &hint);
       // Where the edge is as long as the surface is thin, its midpoint can
       // project across a thin part: the halves must be shorter than the edge.
       const Tensor3 mp = metric_at(p);
@@ -232,6 +235,7 @@ struct Work {
       }
       if (!ok) continue;
       const int nv = add_vertex(p, on_feature ? Feature : Free, np);
+      piece[nv] = hint;
       for (auto& tri : made)
         for (int& q : tri)
           if (q < 0) q = nv;

@@ -41,6 +41,13 @@ class SurfaceGeometry {
     *normal = this->normal(q);
     return q;
   }
+  /// As project(p, normal), with `*hint` a piece of the geometry near p
+  /// (−1: none) that is updated to the piece of the result: a triangulated
+  /// geometry's triangle, so that a vertex moved a little is found at once.
+  virtual Point3 project(const Point3& p, Point3* normal, int* hint) const {
+    (void)hint;
+    return project(p, normal);
+  }
   /// The unit normal near p (outward for closed surfaces: ∇f for f > 0 outside).
   virtual Point3 normal(const Point3& p) const = 0;
   /// Principal curvatures k₁, k₂ and their unit directions at a surface point.
