@@ -271,6 +271,18 @@ TEST(SurfMeshCommand, MeshesAndReports) {
   for (const char* key : {"\"genus\": 1", "\"hausdorff_relative\"", "\"unit_edge_fraction\"",
                           "\"quality_min\"", "\"angle_min_deg\"", "\"acvt_energy\""})
     EXPECT_NE(text.find(key), std::string::npos) << key;
+  // An implicit surface with an anisotropic tensor, and an exact count.
+  const fs::path blob = scratch("blob.mesh"), bjson = scratch("blob.json");
+  ASSERT_EQ(run("surfmesh --implicit 'x^2 + 2*y^2 + 4*z^2 - 1' --box -1.2,1.2,-1,1,-0.6,0.6 "
+                "--metric-expr '100; 0; 0; 25; 0; 25' --vertices 700 --method lloyd --out " +
+                    blob.string() + " --json " + bjson.string() + " --quiet",
+                &err),
+            0)
+      << err;
+  std::ifstream bin(bjson);
+  const std::string btext((std::istreambuf_iterator<char>(bin)), std::istreambuf_iterator<char>());
+  EXPECT_NE(btext.find("\"n_vertices\": 700"), std::string::npos) << btext.substr(0, 600);
+  EXPECT_NE(btext.find("\"genus\": 0"), std::string::npos);
   // Its output is a closed surface the tetrahedral mesher takes.
   ASSERT_EQ(run("tetmesh " + out.string() + " --out " + scratch("torus.mesh").string() + " --quiet",
                 &err),
