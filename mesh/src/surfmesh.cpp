@@ -79,6 +79,64 @@ Point3 solve3(const Tensor3& a, const Point3& b) {
 
 enum Kind : char { Free = 0, Feature = 1, Corner = 2 };
 
+/// The edges of the live triangles, sorted by key, each with its one or two
+/// triangles (−1 for none): rebuilt by one sort per pass, where a hash map
+/// spent its time allocating nodes.
+class EdgeTable {
+ public:
+  using Entry = std::pair<std::uint64_t, std::array<int, 2>>;
+  void build(std::vector<std::pair<std::uint64_t, int>>& half) {
+    std::sort(half.begin(), half.end());
+    e_.clear();
+    for (const auto& [k, tr] : half)
+      if (!e_.empty() && e_.back().first == k)
+        e_.back().second[1] = tr;
+      else
+        e_.push_back({k, {tr, -1}});
+  }
+  const std::array<int, 2>& at(std::uint64_t k) const {
+    const auto it = std::lower_bound(e_.begin(), e_.end(), k,
+                                     [](const Entry& a, std::uint64_t b) { return a.first < b; });
+    return it->second;
+  }
+  std::size_t size() const { return e_.size(); }
+  std::vector<Entry>::const_iterator begin() const { return e_.begin(); }
+  std::vector<Entry>::const_iterator end() const { return e_.end(); }
+
+ private:
+  std::vector<Entry> e_;
+};
+
+/// The triangles of each vertex, compressed rows.
+class VertexTriangles {
+ public:
+  struct Range {
+    const int *b, *e;
+    const int* begin() const { return b; }
+    const int* end() const { return e; }
+    bool empty() const { return b == e; }
+  };
+  void build(std::size_t n, const std::vector<std::array<int, 3>>& t,
+             const std::vector<char>& alive) {
+    start_.assign(n + 1, 0);
+    for (std::size_t i = 0; i < t.size(); ++i)
+      if (alive[i])
+        for (int v : t[i]) ++start_[v + 1];
+    for (std::size_t v = 0; v < n; ++v) start_[v + 1] += start_[v];
+    items_.resize(start_[n]);
+    std::vector<int> fill(start_.begin(), start_.end() - 1);
+    for (std::size_t i = 0; i < t.size(); ++i)
+      if (alive[i])
+        for (int v : t[i]) items_[fill[v]++] = static_cast<int>(i);
+  }
+  Range operator[](int v) const {
+    return {items_.data() + start_[v], items_.data() + start_[v + 1]};
+  }
+
+ private:
+  std::vector<int> start_, items_;
+};
+
 /// The mesh being adapted: dead vertices and triangles stay in place (with
 /// a redirect for collapsed vertices) until the final compaction, so that
 /// sample owners and indices survive the passes.
@@ -95,8 +153,8 @@ struct Work {
   std::vector<std::array<int, 3>> t;
   std::vector<char> t_alive;
   std::unordered_set<std::uint64_t> feature;
-  std::unordered_map<std::uint64_t, std::array<int, 2>> edge_tris;
-  std::vector<std::vector<int>> vtris;
+  EdgeTable edge_tris;
+  VertexTriangles vtris;
   /// Smallest cosine between a triangle's normal and the geometry's.
   double min_cos = 0.4;
   SurfMeshReport* report = nullptr;
@@ -129,18 +187,14 @@ struct Work {
   }
 
   void build() {
-    edge_tris.clear();
-    vtris.assign(x.size(), {});
-    for (int i = 0; i < static_cast<int>(t.size()); ++i) {
-      if (!t_alive[i]) continue;
-      for (int k = 0; k < 3; ++k) {
-        vtris[t[i][k]].push_back(i);
-        auto [it, inserted] =
-            edge_tris.emplace(edge_key(t[i][k], t[i][(k + 1) % 3]), std::array<int, 2>{i, -1});
-        if (!inserted) it->second[1] = i;
-      }
-    }
+    half_.clear();
+    for (int i = 0; i < static_cast<int>(t.size()); ++i)
+      if (t_alive[i])
+        for (int k = 0; k < 3; ++k) half_.push_back({edge_key(t[i][k], t[i][(k + 1) % 3]), i});
+    edge_tris.build(half_);
+    vtris.build(x.size(), t, t_alive);
   }
+  std::vector<std::pair<std::uint64_t, int>> half_;
   std::vector<int> neighbours(int v) const {
     std::vector<int> n;
     for (int tr : vtris[v])
@@ -818,12 +872,16 @@ void optimize(Work& work, Reference& samples, SurfMeshOptions::Method method, in
           return v != Point3{0, 0, 0};
         }));
       }
-      if (work.repair(old) > 0) history.clear();
+      // The accepted trial's assignment and moments stand unless vertices
+      // moved since (a Lloyd fallback, a repair). Flips change the graph,
+      // not the nearest generators.
+      bool moved = !accepted;
+      if (work.repair(old) > 0) history.clear(), moved = true;
       if (it % 2 == 1 || it + 1 == iterations) {
         work.flip_pass();
         acvt.refresh_graph();
       }
-      e = acvt.assign();
+      e = moved ? acvt.assign() : e_new;
       const auto g_new = acvt.gradient();
       Pair p{std::vector<Point3>(work.x.size()), std::vector<Point3>(work.x.size()), 0};
       for (std::size_t i = 0; i < work.x.size(); ++i) {
