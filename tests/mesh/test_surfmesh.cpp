@@ -237,6 +237,48 @@ TEST(SurfMesh, TriangulatedInputIsRemeshedOnItself) {
   for (const auto& p : s.points) EXPECT_LE(g->distance(p), 1e-12);
 }
 
+TEST(SurfMesh, RidgesCornersAndOpenBoundariesOfATriangulatedInputStay) {
+  // A cube: its twelve ridges and eight corners are features, so the mesh is
+  // the cube exactly.
+  const auto cube = triangulated_geometry(test::box_surface({0, 0, 0}, {1, 1, 1}, 8), "cube");
+  SurfMeshReport r;
+  const Surface s = surfmesh(*cube, size(0.12), {}, &r);
+  EXPECT_TRUE(r.quality.closed);
+  EXPECT_LE(r.quality.hausdorff, 1e-12);
+  int corners = 0;
+  for (const auto& p : s.points)
+    corners += (p[0] == 0 || p[0] == 1) && (p[1] == 0 || p[1] == 1) && (p[2] == 0 || p[2] == 1);
+  EXPECT_EQ(corners, 8);
+  EXPECT_GE(r.quality.unit_edge_share, 0.98);
+  // The sphere's upper half as a latitude-longitude grid, open along the
+  // equator: one boundary loop, kept on the input's boundary polygon.
+  Surface compact;
+  const int nu = 64, nv = 16;
+  compact.points.push_back({0, 0, 1});
+  for (int j = 1; j <= nv; ++j)
+    for (int i = 0; i < nu; ++i) {
+      const double th = M_PI / 2 * j / nv, ph = 2 * M_PI * i / nu;
+      compact.points.push_back(
+          {std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th)});
+    }
+  const auto id = [&](int j, int i) { return 1 + (j - 1) * nu + (i % nu); };
+  for (int i = 0; i < nu; ++i) compact.triangles.push_back({0, id(1, i), id(1, i + 1)});
+  for (int j = 1; j < nv; ++j)
+    for (int i = 0; i < nu; ++i) {
+      compact.triangles.push_back({id(j, i), id(j + 1, i), id(j + 1, i + 1)});
+      compact.triangles.push_back({id(j, i), id(j + 1, i + 1), id(j, i + 1)});
+    }
+  compact.refs.assign(compact.triangles.size(), 1);
+  const auto g = triangulated_geometry(compact, "half sphere");
+  SurfMeshReport rh;
+  const Surface h = surfmesh(*g, size(0.15), {}, &rh);
+  EXPECT_FALSE(rh.quality.closed);
+  EXPECT_EQ(rh.quality.boundary_loops, 1);
+  EXPECT_EQ(rh.quality.genus, 0);
+  EXPECT_EQ(misoriented(h, *g), 0);
+  EXPECT_GE(rh.quality.unit_edge_share, 0.97);
+}
+
 TEST(SurfMesh, Deterministic) {
   const auto g = shape_geometry("torus(1,0.3)");
   const Surface a = surfmesh(*g, size(0.1), {}), b = surfmesh(*g, size(0.1), {});
