@@ -103,7 +103,10 @@ struct SurfMeshOptions {
   /// > 0: exactly this many vertices (the metric scaled to it by its
   /// complexity, then single splits or collapses).
   int vertices = 0;
-  /// Reference triangles (ACVT samples) per vertex of the first remesh, at least.
+  /// Reference triangles per vertex, at least: the mesh's triangles (two per
+  /// vertex) are split into 4 until there are this many. Each reference
+  /// triangle's part in each Voronoi region is integrated exactly, so one
+  /// split (8) gives the quality that 128 point samples gave.
   int samples_per_vertex = 8;
   /// Largest vertex count the metric may ask for (its complexity on the
   /// first triangulation); beyond it the mesher refuses with InputError.
@@ -147,9 +150,9 @@ SurfMeshQuality measure_surface(const Surface& mesh, const SurfaceGeometry& geom
                                 const MetricFunction3& metric);
 
 namespace detail {
-/// The restricted-Voronoi machinery, exposed for tests: samples (points,
-/// weights, metrics) assigned to the nearest generator in the sample's
-/// metric by a greedy walk over the mesh's vertex graph from `start`.
+/// The restricted-Voronoi machinery, exposed for tests: points (with a
+/// metric each) assigned to the nearest generator in the point's metric by a
+/// greedy walk over the mesh's vertex graph from `start`.
 std::vector<int> assign_samples(const std::vector<Point3>& samples,
                                 const std::vector<Tensor3>& metrics,
                                 const std::vector<Point3>& generators,
