@@ -105,8 +105,8 @@ struct SurfMeshOptions {
   int vertices = 0;
   /// Reference triangles per vertex, at least: the mesh's triangles (two per
   /// vertex) are split into 4 until there are this many. Each reference
-  /// triangle's part in each Voronoi region is integrated exactly, so one
-  /// split (8) gives the quality that 128 point samples gave.
+  /// triangle's part in each Voronoi region is integrated exactly, so a
+  /// coarse reference suffices where point samples would need many more.
   int samples_per_vertex = 8;
   /// Largest vertex count the metric may ask for (its complexity on the
   /// first triangulation); beyond it the mesher refuses with InputError.
