@@ -145,6 +145,19 @@ FeaturedSurface marching_tetrahedra(const std::function<double(const Point3&)>& 
   COADAPT_CHECK(!out.surface.triangles.empty(), what, ": no zero in the box [", box[0], ", ",
                 box[1], "] × [", box[2], ", ", box[3], "] × [", box[4], ", ", box[5],
                 "] (sampled on a ", grid.str(), " grid)");
+  // A zero set that crosses the box's sides gives crossings on them: the
+  // surface would be cut open there.
+  for (const auto& [e, v] : on_edge) {
+    const Point3 a = point(e.first), b = point(e.second);
+    for (int d = 0; d < 3; ++d)
+      if ((a[d] == box[2 * d] && b[d] == box[2 * d]) ||
+          (a[d] == box[2 * d + 1] && b[d] == box[2 * d + 1])) {
+        const Point3& q = out.surface.points[v];
+        COADAPT_CHECK(false, what, ": the surface leaves the box [", box[0], ", ", box[1], "] × [",
+                      box[2], ", ", box[3], "] × [", box[4], ", ", box[5], "] near (", q[0], ", ",
+                      q[1], ", ", q[2], "); enlarge --box");
+      }
+  }
   for (auto& p : out.surface.points) p = project(p);
   return out;
 }

@@ -371,6 +371,8 @@ TEST(SurfMeshCommand, BadInputExitsOneNamesTheFaultAndWritesNothing) {
   };
   for (const Case& c :
        {Case{"--implicit 'x^2 + y^2 + z^2 + 1' --box -1,1,-1,1,-1,1 --size-expr 0.1", "no zero"},
+        Case{"--implicit 'x^2 + y^2 + z^2 - 1.2' --box -1,1,-1,1,-1,1 --size-expr 0.1",
+             "leaves the box"},
         Case{"--shape 'sphere(1)' --metric-expr '1;0;0;-1;0;1'", "not symmetric positive definite"},
         Case{"--shape 'sphere(1)' --size-expr '-0.1'", "must be > 0"},
         Case{"--shape 'cube(1)' --size-expr 0.1", "unknown shape"},
