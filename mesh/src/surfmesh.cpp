@@ -1072,6 +1072,10 @@ Surface surfmesh(const SurfaceGeometry& geometry, const MetricFunction3& metric,
     if (s + c < w.n_alive() / 200) break;
   }
   if (options.vertices <= 0 && w.split_pass(kSqrt2) > 0) w.flip_pass();
+  COADAPT_CHECK(options.vertices <= 0 || w.n_alive() == options.vertices, "--vertices ",
+                options.vertices, ": the mesh stops at ", w.n_alive(),
+                " vertices (no split or collapse left keeps it valid: too few for this surface, "
+                "or too many for its metric)");
   phase("finish");
   Surface out = w.compact();
   r.metric_scale = w.metric_scale;

@@ -379,7 +379,8 @@ TEST(SurfMeshCommand, BadInputExitsOneNamesTheFaultAndWritesNothing) {
         Case{"--shape 'torus(0.3,1)' --size-expr 0.1", "must be smaller"},
         Case{pinched_file.string() + " --size-expr 0.1", "non-manifold"},
         Case{"--shape 'sphere(1)' --size-expr 0.1 --chordal 0.01", "exactly one of"},
-        Case{"--shape 'sphere(1)' --size-expr 1e-5", "more than the limit"}}) {
+        Case{"--shape 'sphere(1)' --size-expr 1e-5", "more than the limit"},
+        Case{"--shape 'torus(1,0.3)' --size-expr 0.1 --vertices 4", "the mesh stops at"}}) {
     std::string err;
     EXPECT_EQ(run("surfmesh " + c.args + " --out " + out.string(), &err), 1) << c.args;
     EXPECT_NE(err.find(c.message), std::string::npos) << c.args << ": " << err;
