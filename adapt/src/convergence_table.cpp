@@ -8,6 +8,7 @@
 
 #include "coadapt/common/error.hpp"
 #include "coadapt/mesh/io.hpp"
+#include "coadapt/solver/mpi.hpp"
 
 namespace coadapt {
 
@@ -333,6 +334,7 @@ std::string to_json(const StudyReport& r, const std::string& version) {
   doc["command"] = r.command;
   doc["problem"] = r.problem;
   doc["dimension"] = r.dimension;
+  doc["mpi_ranks"] = mpi_size();
   json params = json::object();
   for (const auto& [k, v] : r.parameters) params[k] = v;
   doc["parameters"] = params;
@@ -366,6 +368,10 @@ std::string to_json(const StudyReport& r, const std::string& version) {
     for (const auto& [k, v] : c.solver.parameters) sp[k] = v;
     s["parameters"] = sp;
     j["solver"] = s;
+    // The solve's row blocks; assembly and estimation are still replicated
+    // on every rank, which the memory per rank shows.
+    j["dofs_per_rank"] = c.solver.rows_per_rank;
+    j["peak_rss_mb_per_rank"] = c.solver.peak_rss_mb_per_rank;
     j["mesh_quality"] = {{"quality_min", num(c.mesh_quality.quality_min)},
                          {"quality_mean", num(c.mesh_quality.quality_mean)},
                          {"unit_edge_fraction", opt(c.mesh_quality.unit_edge_fraction)},

@@ -294,6 +294,8 @@ void solve_hypre_amg_pcg(const CsrMatrix& A, const std::vector<double>& b, std::
   report.parameters["aggressive_levels"] = std::to_string(o.aggressive_levels);
   report.parameters["sweeps"] = std::to_string(o.sweeps);
   report.parameters["ranks"] = std::to_string(size);
+  report.rows_per_rank.resize(size);
+  for (int r = 0; r < size; ++r) report.rows_per_rank[r] = lo[r + 1] - lo[r];
 }
 
 }  // namespace coadapt

@@ -1,5 +1,8 @@
 #include "coadapt/solver/linear_solver.hpp"
 
+#include <mpi.h>
+#include <sys/resource.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -93,6 +96,16 @@ SolveReport solve_linear(const CsrMatrix& A, const std::vector<double>& b, std::
   report.parameters["max_iterations"] = std::to_string(options.max_iterations);
   if (options.energy_tolerance > 0 && options.type == SolverType::AmgPcg)
     report.parameters["energy_tolerance"] = detail::concat(options.energy_tolerance);
+  if (report.rows_per_rank.empty()) report.rows_per_rank = {A.n_rows};
+  // Every rank of a distributed solve reaches this point (all take the
+  // same path: they pass the same system), so the gather cannot hang.
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  const double rss_mb = usage.ru_maxrss / 1024.0;  // Linux: KiB
+  report.peak_rss_mb_per_rank.assign(report.rows_per_rank.size(), rss_mb);
+  if (report.rows_per_rank.size() > 1)
+    MPI_Allgather(&rss_mb, 1, MPI_DOUBLE, report.peak_rss_mb_per_rank.data(), 1, MPI_DOUBLE,
+                  MPI_COMM_WORLD);
   return report;
 }
 

@@ -458,7 +458,8 @@ TEST(Driver, AdaptTwiceGivesIdenticalFiles) {
   const std::string ta = strip_csv(slurp(dir / "a" / "table.csv"));
   EXPECT_EQ(ta, strip_csv(slurp(dir / "b" / "table.csv")));
   EXPECT_GT(ta.size(), 100u);
-  // report.json without times (and the time ratios of the comparison).
+  // report.json without times (and the time ratios of the comparison) and
+  // memory, measurements both.
   const auto ends_with = [](const std::string& k, const std::string& e) {
     return k.size() >= e.size() && k.compare(k.size() - e.size(), e.size(), e) == 0;
   };
@@ -466,7 +467,8 @@ TEST(Driver, AdaptTwiceGivesIdenticalFiles) {
     if (j.is_object()) {
       for (auto it = j.begin(); it != j.end();) {
         const std::string& k = it.key();
-        if (k == "times" || ends_with(k, "_s") || ends_with(k, "_time_ratio"))
+        if (k == "times" || ends_with(k, "_s") || ends_with(k, "_time_ratio") ||
+            k.rfind("peak_rss", 0) == 0)
           it = j.erase(it);
         else
           strip(*it++);

@@ -32,6 +32,14 @@ TEST(Mpi, TwoRanksEqualOneRank) {
   ASSERT_TRUE(r1.converged());
   EXPECT_EQ(r2.parameters.at("ranks"), "2");
   EXPECT_EQ(r1.parameters.at("ranks"), "1");
+  // Per rank: the row blocks cover the system, and every rank's memory is reported.
+  ASSERT_EQ(r2.rows_per_rank.size(), 2u);
+  EXPECT_EQ(r2.rows_per_rank[0] + r2.rows_per_rank[1], fe.matrix().n_rows);
+  EXPECT_LE(std::abs(r2.rows_per_rank[0] - r2.rows_per_rank[1]), 1);
+  ASSERT_EQ(r2.peak_rss_mb_per_rank.size(), 2u);
+  for (const double m : r2.peak_rss_mb_per_rank) EXPECT_GT(m, 1);
+  ASSERT_EQ(r1.rows_per_rank, std::vector<int>{fe.matrix().n_rows});
+  ASSERT_EQ(r1.peak_rss_mb_per_rank.size(), 1u);
   double diff = 0, norm = 0;
   for (std::size_t i = 0; i < x1.size(); ++i) {
     diff = std::max(diff, std::abs(x1[i] - x2[i]));

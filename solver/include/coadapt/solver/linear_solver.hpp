@@ -85,6 +85,10 @@ struct SolveReport {
   double setup_s = 0;  ///< preconditioner set-up (AMG hierarchy, IC, factorisation)
   double solve_s = 0;  ///< iterations
   std::map<std::string, std::string> parameters;  ///< the settings used
+  /// The rows (DoFs) each rank owns in the solve, and each rank's peak
+  /// resident memory so far (MiB): one entry per rank of the solve.
+  std::vector<int> rows_per_rank;
+  std::vector<double> peak_rss_mb_per_rank;
   bool converged() const { return status == SolveStatus::Converged; }
 };
 
