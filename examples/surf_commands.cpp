@@ -77,7 +77,9 @@ MetricFunction3 metric_of(const SurfMeshArgs& a, const SurfaceGeometry& g) {
   COADAPT_CHECK(h_min < h_max, "--hmin ", h_min, " must be below --hmax ", h_max);
   const double eps = a.chordal, aniso = a.max_anisotropy;
   return [&g, eps, h_min, h_max, aniso](const Point3& p) {
-    return chordal_metric(g.curvature(p), g.normal(p), eps, h_min, h_max, aniso);
+    Point3 n;
+    const auto k = g.curvature(p, &n);
+    return chordal_metric(k, n, eps, h_min, h_max, aniso);
   };
 }
 

@@ -196,6 +196,7 @@ class ImplicitGeometry : public SurfaceGeometry {
 
   Point3 normal(const Point3& p) const override { return unit(gradient(p)); }
 
+  using SurfaceGeometry::curvature;
   Curvature curvature(const Point3& p) const override {
     const double d = 1e-4 * scale_;
     Eigen::Matrix3d h;
@@ -359,6 +360,38 @@ class TriangulatedGeometry : public SurfaceGeometry {
   }
   Point3 project(const Point3& p, Point3* n, int* hint) const override {
     const K::Point_3 q(p[0], p[1], p[2]);
+    if (*hint >= 0) {
+      // A walk over the triangles around the hint's corners toward p's
+      // closest point: a vertex moved a little finds it in a step or two.
+      // A long walk, or a point farther off than a triangle's size, goes
+      // to the tree, which finds the closest point wherever it is.
+      int cur = *hint;
+      K::Point_3 best = closest_on(cur, q);
+      double d = CGAL::squared_distance(best, q);
+      int steps = 0;
+      for (; steps < 8; ++steps) {
+        int next = cur;
+        for (int v : s_.surface.triangles[cur])
+          for (int t : vertex_triangles_[v]) {
+            if (t == cur) continue;
+            const K::Point_3 c = closest_on(t, q);
+            const double dt = CGAL::squared_distance(c, q);
+            if (dt < d) d = dt, best = c, next = t;
+          }
+        if (next == cur) break;
+        cur = next;
+      }
+      const auto& tri = s_.surface.triangles[cur];
+      const auto& pts = s_.surface.points;
+      double longest = 0;
+      for (int k = 0; k < 3; ++k)
+        longest = std::max(longest, norm(sub(pts[tri[k]], pts[tri[(k + 1) % 3]])));
+      if (steps < 8 && d <= longest * longest) {
+        *hint = cur;
+        *n = face_normal(cur);
+        return {best.x(), best.y(), best.z()};
+      }
+    }
     // The hint's own closest point bounds the tree's search from the start.
     const auto r = *hint >= 0 ? tree_.closest_point_and_primitive(
                                     q, {closest_on(*hint, q), triangles_.begin() + *hint})
@@ -372,7 +405,12 @@ class TriangulatedGeometry : public SurfaceGeometry {
     return face_normal(static_cast<int>(r.second - triangles_.begin()));
   }
   Curvature curvature(const Point3& p) const override {
+    Point3 n;
+    return curvature(p, &n);
+  }
+  Curvature curvature(const Point3& p, Point3* n) const override {
     const auto r = tree_.closest_point_and_primitive(K::Point_3(p[0], p[1], p[2]));
+    *n = face_normal(static_cast<int>(r.second - triangles_.begin()));
     const auto& t = s_.surface.triangles[r.second - triangles_.begin()];
     // The fit at the triangle's nearest corner.
     int best = t[0];

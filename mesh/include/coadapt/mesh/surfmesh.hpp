@@ -56,6 +56,11 @@ class SurfaceGeometry {
     std::array<Point3, 2> directions{};
   };
   virtual Curvature curvature(const Point3& p) const = 0;
+  /// curvature(p), with the normal there (one query for triangulated surfaces).
+  virtual Curvature curvature(const Point3& p, Point3* normal) const {
+    *normal = this->normal(p);
+    return curvature(p);
+  }
   /// A point of the feature curves (boundary of an open surface, ridges of a
   /// triangulated one) near p. \pre has_features().
   virtual Point3 project_to_feature(const Point3& p) const { return p; }
