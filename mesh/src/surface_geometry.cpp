@@ -472,18 +472,41 @@ class TriangulatedGeometry : public SurfaceGeometry {
             if (std::find(ring.begin(), ring.end(), w) == ring.end()) ring.push_back(w);
     }
     const Point3 u = unit(perpendicular(n)), w = cross(n, u);
-    Eigen::MatrixXd a(ring.size() - 1, 5);
-    Eigen::VectorXd b(ring.size() - 1);
-    for (std::size_t i = 1; i < ring.size(); ++i) {
-      const Point3 d = sub(p[ring[i]], p[v]);
-      const double x = dot(d, u), y = dot(d, w);
-      a.row(i - 1) << x * x, x * y, y * y, x, y;
-      b[i - 1] = dot(d, n);
-    }
     Curvature c;
     c.directions = {u, w};
     if (ring.size() < 6) return c;
-    const Eigen::VectorXd q = a.colPivHouseholderQr().solve(b);
+    // Least squares by the 5×5 normal equations in coordinates scaled by the
+    // ring's size, solved by elimination here: a dynamic-size Eigen QR would
+    // be the instantiation libgmsh exports, of another Eigen build (the
+    // sanitizer caught it reading out of bounds).
+    double scale_l = 0;
+    for (std::size_t i = 1; i < ring.size(); ++i) scale_l += norm(sub(p[ring[i]], p[v]));
+    scale_l /= static_cast<double>(ring.size() - 1);
+    double ata[5][6] = {};
+    for (std::size_t i = 1; i < ring.size(); ++i) {
+      const Point3 d = scale(sub(p[ring[i]], p[v]), 1 / scale_l);
+      const double x = dot(d, u), y = dot(d, w);
+      const double row[5] = {x * x, x * y, y * y, x, y}, rhs = dot(d, n);
+      for (int r = 0; r < 5; ++r) {
+        for (int k = 0; k < 5; ++k) ata[r][k] += row[r] * row[k];
+        ata[r][5] += row[r] * rhs;
+      }
+    }
+    for (int col = 0; col < 5; ++col) {
+      int piv = col;
+      for (int r = col + 1; r < 5; ++r)
+        if (std::abs(ata[r][col]) > std::abs(ata[piv][col])) piv = r;
+      if (std::abs(ata[piv][col]) < 1e-14) return c;  // a degenerate ring: no fit
+      for (int k = 0; k < 6; ++k) std::swap(ata[col][k], ata[piv][k]);
+      for (int r = 0; r < 5; ++r) {
+        if (r == col) continue;
+        const double f = ata[r][col] / ata[col][col];
+        for (int k = col; k < 6; ++k) ata[r][k] -= f * ata[col][k];
+      }
+    }
+    // Back to unscaled coordinates: the quadratic coefficients carry 1/L.
+    double q[3];
+    for (int k = 0; k < 3; ++k) q[k] = ata[k][5] / ata[k][k] / scale_l;
     Eigen::Matrix2d s;
     s << 2 * q[0], q[1], q[1], 2 * q[2];
     // Sign: a surface bending away from the outward normal (a sphere) has
