@@ -16,6 +16,7 @@
 #include "coadapt/mesh/expression.hpp"
 #include "coadapt/mesh/io.hpp"
 #include "coadapt/mesh/surfmesh.hpp"
+#include "tet_commands.hpp"
 
 namespace coadapt {
 
@@ -50,26 +51,8 @@ std::unique_ptr<SurfaceGeometry> geometry_of(const SurfMeshArgs& a) {
 MetricFunction3 metric_of(const SurfMeshArgs& a, const SurfaceGeometry& g) {
   COADAPT_CHECK(a.size_expr.empty() + a.metric_expr.empty() + (a.chordal <= 0) == 2,
                 "surfmesh needs exactly one of --size-expr, --metric-expr and --chordal");
-  if (!a.size_expr.empty()) {
-    auto e = std::make_shared<ExpressionList>(a.size_expr, 1, "--size-expr", "", 3);
-    return [e](const Point3& p) {
-      const double h = e->at(p)[0];
-      COADAPT_CHECK(h > 0, "--size-expr at (", p[0], ", ", p[1], ", ", p[2], "): h = ", h,
-                    " must be > 0");
-      return isotropic3(h);
-    };
-  }
-  if (!a.metric_expr.empty()) {
-    auto e = std::make_shared<ExpressionList>(a.metric_expr, 6, "--metric-expr", "", 3);
-    return [e](const Point3& p) {
-      const auto v = e->at(p);
-      const Tensor3 t{v[0], v[1], v[2], v[3], v[4], v[5]};
-      COADAPT_CHECK(is_spd(t), "--metric-expr at (", p[0], ", ", p[1], ", ", p[2], "): (", v[0],
-                    ", ", v[1], ", ", v[2], ", ", v[3], ", ", v[4], ", ", v[5],
-                    ") is not symmetric positive definite");
-      return t;
-    };
-  }
+  if (!a.size_expr.empty()) return size_expression3(a.size_expr);
+  if (!a.metric_expr.empty()) return tensor_expression3(a.metric_expr);
   const auto b = g.box();
   const double diagonal = std::hypot(b[1] - b[0], b[3] - b[2], b[5] - b[4]);
   const double h_max = a.h_max > 0 ? a.h_max : diagonal / 10;

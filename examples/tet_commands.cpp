@@ -51,6 +51,28 @@ void write_json_file(const nlohmann::json& j, const std::string& path) {
 
 }  // namespace
 
+MetricFunction3 tensor_expression3(const std::string& text) {
+  auto e = std::make_shared<ExpressionList>(text, 6, "--metric-expr", "", 3);
+  return [e](const Point3& p) {
+    const auto v = e->at(p);
+    const Tensor3 t{v[0], v[1], v[2], v[3], v[4], v[5]};
+    COADAPT_CHECK(is_spd(t), "--metric-expr at (", p[0], ", ", p[1], ", ", p[2], "): (", v[0], ", ",
+                  v[1], ", ", v[2], ", ", v[3], ", ", v[4], ", ", v[5],
+                  ") is not symmetric positive definite");
+    return t;
+  };
+}
+
+MetricFunction3 size_expression3(const std::string& text) {
+  auto e = std::make_shared<ExpressionList>(text, 1, "--size-expr", "", 3);
+  return [e](const Point3& p) {
+    const double h = e->at(p)[0];
+    COADAPT_CHECK(h > 0, "--size-expr at (", p[0], ", ", p[1], ", ", p[2], "): h = ", h,
+                  " must be > 0");
+    return isotropic3(h);
+  };
+}
+
 int run_tetmesh(const TetMeshArgs& a) {
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
@@ -177,26 +199,12 @@ MetricFunction3 metric_of(const std::string& metric_expr, const std::string& siz
                   " is 3D and needs six "
                   "expressions m11; m12; m13; m22; m23; m33 of x, y, z (found ",
                   n, n == 3 ? ": a 2D metric)" : ")");
-    auto e = std::make_shared<ExpressionList>(metric_expr, 6, "--metric-expr", "", 3);
-    return [e](const Point3& p) {
-      const auto v = e->at(p);
-      const Tensor3 t{v[0], v[1], v[2], v[3], v[4], v[5]};
-      COADAPT_CHECK(is_spd(t), "--metric-expr at (", p[0], ", ", p[1], ", ", p[2], "): (", v[0],
-                    ", ", v[1], ", ", v[2], ", ", v[3], ", ", v[4], ", ", v[5],
-                    ") is not symmetric positive definite");
-      return t;
-    };
+    return tensor_expression3(metric_expr);
   }
   const std::size_t n = detail::split(size_expr, ';').size();
   COADAPT_CHECK(n == 1, "--size-expr '", size_expr, "': ", mesh,
                 " is 3D and needs one expression h(x, y, z) (found ", n, ")");
-  auto e = std::make_shared<ExpressionList>(size_expr, 1, "--size-expr", "", 3);
-  return [e](const Point3& p) {
-    const double h = e->at(p)[0];
-    COADAPT_CHECK(h > 0, "--size-expr at (", p[0], ", ", p[1], ", ", p[2], "): h = ", h,
-                  " must be > 0");
-    return isotropic3(h);
-  };
+  return size_expression3(size_expr);
 }
 
 nlohmann::json metric_json(const MetricQuality3& q) {

@@ -3,6 +3,7 @@
 #include <string>
 #include <vector>
 
+#include "coadapt/mesh/remesh3.hpp"
 #include "coadapt/mesh/tetmesh.hpp"
 
 namespace coadapt {
@@ -18,6 +19,12 @@ struct TetMeshArgs {
 
 /// Exit status as in docs/cli.md.
 int run_tetmesh(const TetMeshArgs& a);
+
+/// `--metric-expr` (six expressions m11; m12; m13; m22; m23; m33 of x, y,
+/// z) and `--size-expr` (one, h) as 3D metrics; a value that is not SPD
+/// (not positive) throws InputError naming the point.
+MetricFunction3 tensor_expression3(const std::string& text);
+MetricFunction3 size_expression3(const std::string& text);
 
 /// The 3D figures of `coadapt quality --mesh` on a 3D mesh (JSON to stdout
 /// and to `json` when given); with a metric (`metric_expr`: six expressions

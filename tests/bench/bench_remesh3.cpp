@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_shell.hpp"
 #include "coadapt/mesh/expression.hpp"
 #include "coadapt/mesh/io.hpp"
 #include "coadapt/mesh/metric3.hpp"
@@ -73,24 +74,9 @@ std::vector<Case> cases(double scale) {
   return out;
 }
 
-double run(const std::string& cmd) {
-  const auto t = std::chrono::steady_clock::now();
-  const int rc = std::system(cmd.c_str());
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-  if (rc != 0) {
-    std::fprintf(stderr, "bench_remesh3: '%s' failed (status %d)\n", cmd.c_str(), rc);
-    return -1;
-  }
-  return s;
-}
+double run(const std::string& cmd) { return bench::run_timed(cmd, "bench_remesh3"); }
 
-std::string peer() {
-  if (const char* e = std::getenv("MMG3D")) return e;
-  for (const char* name : {"mmg3d_O3", "mmg3d"})
-    if (std::system(("command -v " + std::string(name) + " > /dev/null 2>&1").c_str()) == 0)
-      return name;
-  return "";
-}
+std::string peer() { return bench::find_peer("MMG3D", {"mmg3d_O3", "mmg3d"}); }
 
 nlohmann::json quality(const std::string& mesh, const std::string& expr, const fs::path& dir) {
   const std::string json = (dir / "q.json").string();

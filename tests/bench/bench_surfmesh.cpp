@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_shell.hpp"
 #include "coadapt/mesh/surfmesh.hpp"
 #include "mesh/tet_surfaces.hpp"
 
@@ -68,24 +69,9 @@ Surface saddle_grid(double l, int n) {
   return s;
 }
 
-double run(const std::string& cmd) {
-  const auto t = std::chrono::steady_clock::now();
-  const int rc = std::system(cmd.c_str());
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-  if (rc != 0) {
-    std::fprintf(stderr, "bench_surfmesh: '%s' failed (status %d)\n", cmd.c_str(), rc);
-    return -1;
-  }
-  return s;
-}
+double run(const std::string& cmd) { return bench::run_timed(cmd, "bench_surfmesh"); }
 
-std::string peer() {
-  if (const char* e = std::getenv("MMGS")) return e;
-  for (const char* name : {"mmgs_O3", "mmgs"})
-    if (std::system(("command -v " + std::string(name) + " > /dev/null 2>&1").c_str()) == 0)
-      return name;
-  return "";
-}
+std::string peer() { return bench::find_peer("MMGS", {"mmgs_O3", "mmgs"}); }
 
 struct Case {
   std::string name, shape;
