@@ -74,11 +74,14 @@ int run_surfmesh(const SurfMeshArgs& a) {
   COADAPT_CHECK(ext == ".mesh" || ext == ".stl" || ext == ".off", a.out,
                 ": unknown output format '", ext, "' (.mesh, .stl or .off)");
   const auto geometry = geometry_of(a);
+  const double geometry_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const MetricFunction3 metric = metric_of(a, *geometry);
   SurfMeshOptions o;
   o.method = a.method == "lloyd" ? SurfMeshOptions::Method::Lloyd : SurfMeshOptions::Method::Lbfgs;
   o.acvt_iterations = a.iterations;
   o.vertices = a.vertices;
+  o.measure = !a.quiet || !a.json.empty();
   if (!a.quiet && ::isatty(2))
     o.progress = [](const std::string& s) {
       std::fprintf(stderr, "\r\033[K%s", s.c_str()), std::fflush(stderr);
@@ -127,6 +130,7 @@ int run_surfmesh(const SurfMeshArgs& a) {
       {"rejected_moves", r.rejected_moves},
       {"acvt_energy", r.energy},
   };
+  j["times_s"]["geometry"] = geometry_s;  // reading and checking the input, its search trees
   for (const auto& [name, s] : r.times) j["times_s"][name] = s;
   j["time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const std::string text = j.dump(2) + "\n";

@@ -11,8 +11,11 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <numeric>
 #include <sstream>
+#include <tuple>
 
+#include "bucket_sort.hpp"
 #include "coadapt/common/error.hpp"
 #include "coadapt/mesh/expression.hpp"
 #include "coadapt/mesh/surfmesh.hpp"
@@ -322,6 +325,38 @@ std::vector<double> shape_arguments(const std::string& spec, const std::string& 
 
 // ---- triangulated surfaces ----------------------------------------------
 
+/// Where on a triangle its closest point to p lies: a corner (0, 1, 2),
+/// the edge after a corner (3 + k: corner k to corner k + 1), or inside (6).
+enum ClosestFeature { kInside = 6 };
+
+/// The point of triangle abc closest to p, by its Voronoi regions (Ericson,
+/// Real-Time Collision Detection, 5.1.5), and the feature it lies on. The
+/// projection walk calls it a few times per point; the kernel's
+/// construction, with its filtered orientation tests, was a tenth of a whole
+/// run. A construction, not a decision: no predicate rests on it.
+Point3 closest_on_triangle(const Point3& p, const Point3& a, const Point3& b, const Point3& c,
+                           int* feature) {
+  const Point3 ab = sub(b, a), ac = sub(c, a), ap = sub(p, a);
+  const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+  if (d1 <= 0 && d2 <= 0) return *feature = 0, a;
+  const Point3 bp = sub(p, b);
+  const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+  if (d3 >= 0 && d4 <= d3) return *feature = 1, b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return *feature = 3, add(a, scale(ab, d1 / (d1 - d3)));
+  const Point3 cp = sub(p, c);
+  const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+  if (d6 >= 0 && d5 <= d6) return *feature = 2, c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return *feature = 5, add(a, scale(ac, d2 / (d2 - d6)));
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0)
+    return *feature = 4, add(b, scale(sub(c, b), (d4 - d3) / ((d4 - d3) + (d5 - d6))));
+  const double denom = 1 / (va + vb + vc);
+  *feature = kInside;
+  return add(a, add(scale(ab, vb * denom), scale(ac, vc * denom)));
+}
+
 using K = CGAL::Exact_predicates_inexact_constructions_kernel;
 using Triangle = K::Triangle_3;
 using TriIterator = std::vector<Triangle>::const_iterator;
@@ -348,6 +383,17 @@ class TriangulatedGeometry : public SurfaceGeometry {
     vertex_triangles_.resize(p.size());
     for (int t = 0; t < static_cast<int>(s_.surface.triangles.size()); ++t)
       for (int v : s_.surface.triangles[t]) vertex_triangles_[v].push_back(t);
+    // The triangle across each edge (−1 on the boundary): the input is
+    // manifold, so an edge's other triangle is the other one around both ends.
+    across_.assign(3 * s_.surface.triangles.size(), -1);
+    for (int t = 0; t < static_cast<int>(s_.surface.triangles.size()); ++t)
+      for (int k = 0; k < 3; ++k) {
+        const int a = s_.surface.triangles[t][k], b = s_.surface.triangles[t][(k + 1) % 3];
+        for (int u : vertex_triangles_[a]) {
+          const auto& o = s_.surface.triangles[u];
+          if (u != t && std::find(o.begin(), o.end(), b) != o.end()) across_[3 * t + k] = u;
+        }
+      }
   }
 
   Point3 project(const Point3& p) const override {
@@ -361,41 +407,61 @@ class TriangulatedGeometry : public SurfaceGeometry {
   Point3 project(const Point3& p, Point3* n, int* hint) const override {
     const K::Point_3 q(p[0], p[1], p[2]);
     if (*hint >= 0) {
-      // A walk over the triangles around the hint's corners toward p's
-      // closest point: a vertex moved a little finds it in a step or two.
-      // A long walk, or a point farther off than a triangle's size, goes
-      // to the tree, which finds the closest point wherever it is.
-      int cur = *hint;
-      K::Point_3 best = closest_on(cur, q);
-      double d = CGAL::squared_distance(best, q);
+      // A walk toward p's closest point: from a triangle whose closest
+      // point is inside it, none; from one whose closest point is on an
+      // edge, across it; on a corner, to the nearest of the corner's
+      // triangles. A vertex moved a little finds its place in a step or two.
+      // A long walk, or a point farther off than a triangle's size, goes to
+      // the tree, which finds the closest point wherever it is.
+      int cur = *hint, feature = kInside;
+      Point3 best = closest_on(cur, p, &feature);
+      double d = dot(sub(best, p), sub(best, p));
+      int next = cur, next_feature = feature;
+      const auto consider = [&](int t) {
+        if (t < 0 || t == cur) return;
+        int f = kInside;
+        const Point3 c = closest_on(t, p, &f);
+        const double dt = dot(sub(c, p), sub(c, p));
+        if (dt < d) d = dt, best = c, next = t, next_feature = f;
+      };
       int steps = 0;
-      for (; steps < 8; ++steps) {
-        int next = cur;
-        for (int v : s_.surface.triangles[cur])
-          for (int t : vertex_triangles_[v]) {
-            if (t == cur) continue;
-            const K::Point_3 c = closest_on(t, q);
-            const double dt = CGAL::squared_distance(c, q);
-            if (dt < d) d = dt, best = c, next = t;
-          }
-        if (next == cur) break;
-        cur = next;
+      for (bool checked = false; steps < 16; ++steps) {
+        if (feature == kInside)  // across the edges: a point inside a convex part
+          for (int k = 0; k < 3; ++k) consider(across_[3 * cur + k]);
+        else if (feature >= 3)
+          consider(across_[3 * cur + feature - 3]);
+        else
+          for (int t : vertex_triangles_[s_.surface.triangles[cur][feature]]) consider(t);
+        if (next == cur) {
+          // A local minimum of the edge walk; once, the triangles around
+          // the corners too, where a point inside a convex corner can
+          // have a closer face that shares only a vertex.
+          if (checked) break;
+          checked = true;
+          for (int v : s_.surface.triangles[cur])
+            for (int t : vertex_triangles_[v]) consider(t);
+          if (next == cur) break;
+        }
+        cur = next, feature = next_feature;
       }
       const auto& tri = s_.surface.triangles[cur];
       const auto& pts = s_.surface.points;
       double longest = 0;
       for (int k = 0; k < 3; ++k)
         longest = std::max(longest, norm(sub(pts[tri[k]], pts[tri[(k + 1) % 3]])));
-      if (steps < 8 && d <= longest * longest) {
+      if (steps < 16 && d <= longest * longest) {
         *hint = cur;
         *n = face_normal(cur);
-        return {best.x(), best.y(), best.z()};
+        return best;
       }
     }
     // The hint's own closest point bounds the tree's search from the start.
-    const auto r = *hint >= 0 ? tree_.closest_point_and_primitive(
-                                    q, {closest_on(*hint, q), triangles_.begin() + *hint})
-                              : tree_.closest_point_and_primitive(q);
+    const auto point = [](const Point3& x) { return K::Point_3(x[0], x[1], x[2]); };
+    int none = 0;
+    const auto r = *hint >= 0
+                       ? tree_.closest_point_and_primitive(
+                             q, {point(closest_on(*hint, p, &none)), triangles_.begin() + *hint})
+                       : tree_.closest_point_and_primitive(q);
     *hint = static_cast<int>(r.second - triangles_.begin());
     *n = face_normal(*hint);
     return {r.first.x(), r.first.y(), r.first.z()};
@@ -433,13 +499,21 @@ class TriangulatedGeometry : public SurfaceGeometry {
     }
     return best;
   }
-  FeaturedSurface initial(double) const override { return s_; }
+  FeaturedSurface initial(double) const override {
+    FeaturedSurface f = s_;
+    f.pieces.assign(f.surface.points.size(), -1);
+    for (int t = static_cast<int>(f.surface.triangles.size()) - 1; t >= 0; --t)
+      for (int v : f.surface.triangles[t]) f.pieces[v] = t;
+    return f;
+  }
   std::array<double, 6> box() const override { return box_; }
   std::string name() const override { return what_; }
 
  private:
-  K::Point_3 closest_on(int t, const K::Point_3& q) const {
-    return K().construct_projected_point_3_object()(triangles_[t], q);
+  Point3 closest_on(int t, const Point3& q, int* feature) const {
+    const auto& tri = s_.surface.triangles[t];
+    const auto& x = s_.surface.points;
+    return closest_on_triangle(q, x[tri[0]], x[tri[1]], x[tri[2]], feature);
   }
   Point3 face_normal(int t) const {
     const auto& tri = s_.surface.triangles[t];
@@ -526,6 +600,7 @@ class TriangulatedGeometry : public SurfaceGeometry {
   std::vector<Triangle> triangles_;
   Tree tree_;
   std::vector<std::vector<int>> vertex_triangles_;
+  std::vector<int> across_;
   // Fitted on first use (evaluation is not thread-safe, as for expressions).
   mutable std::vector<char> curvature_known_;
   mutable std::vector<Curvature> curvature_;
@@ -586,21 +661,36 @@ std::unique_ptr<SurfaceGeometry> triangulated_geometry(const Surface& s, const s
                   " (vertices ", tri[0] + 1, ", ", tri[1] + 1, ", ", tri[2] + 1, ") is degenerate");
   }
   {
-    std::map<Point3, int> seen;
-    for (std::size_t v = 0; v < p.size(); ++v) {
-      const auto [it, inserted] = seen.emplace(p[v], static_cast<int>(v));
-      COADAPT_CHECK(inserted, what, ": vertices ", it->second + 1, " and ", v + 1,
+    // Sorted copies, not maps: a scan's input has hundreds of thousands of
+    // vertices, and node allocation was most of this check's time.
+    std::vector<int> order(p.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(),
+              [&](int a, int b) { return p[a] < p[b] || (p[a] == p[b] && a < b); });
+    for (std::size_t i = 1; i < order.size(); ++i) {
+      const int u = order[i - 1], v = order[i];
+      COADAPT_CHECK(p[u] != p[v], what, ": vertices ", u + 1, " and ", v + 1,
                     " are at the same point (", p[v][0], ", ", p[v][1], ", ", p[v][2], ")");
     }
   }
   // Directed edges: each undirected edge in at most two triangles, in
-  // opposite directions (manifold and consistently oriented).
-  std::map<std::pair<int, int>, std::vector<int>> edges;
+  // opposite directions (manifold and consistently oriented). Sorted by
+  // (edge, triangle), so that each edge's triangles are adjacent and in
+  // the order a map of lists would give.
+  struct Half {
+    int a, b, t;  ///< a < b; t + 1, negated when the triangle runs b → a
+  };
+  std::vector<Half> half;
+  half.reserve(3 * s.triangles.size());
   for (int t = 0; t < static_cast<int>(s.triangles.size()); ++t)
     for (int k = 0; k < 3; ++k) {
       const int a = s.triangles[t][k], b = s.triangles[t][(k + 1) % 3];
-      edges[{std::min(a, b), std::max(a, b)}].push_back(a < b ? t + 1 : -(t + 1));
+      half.push_back({std::min(a, b), std::max(a, b), a < b ? t + 1 : -(t + 1)});
     }
+  // Stable on triangle order within an edge, so that ties need no key.
+  detail::bucket_sort(
+      half, p.size(), [](const Half& h) { return static_cast<std::size_t>(h.a); },
+      [](const Half& x, const Half& y) { return x.b < y.b; });
   FeaturedSurface fs;
   fs.surface = s;
   std::vector<int> feature_degree(p.size(), 0);
@@ -609,10 +699,13 @@ std::unique_ptr<SurfaceGeometry> triangulated_geometry(const Surface& s, const s
     const auto& tri = s.triangles[t];
     return unit(cross(sub(p[tri[1]], p[tri[0]]), sub(p[tri[2]], p[tri[0]])));
   };
-  for (const auto& [e, ts] : edges) {
-    COADAPT_CHECK(ts.size() <= 2, what, ": edge (", e.first + 1, ", ", e.second + 1, ") has ",
-                  ts.size(), " triangles (non-manifold)");
-    if (ts.size() == 1) {
+  for (std::size_t i = 0, j = 0; i < half.size(); i = j) {
+    while (j < half.size() && half[j].a == half[i].a && half[j].b == half[i].b) ++j;
+    const std::pair e{half[i].a, half[i].b};
+    const std::array<int, 2> ts{half[i].t, j - i > 1 ? half[i + 1].t : 0};
+    COADAPT_CHECK(j - i <= 2, what, ": edge (", e.first + 1, ", ", e.second + 1, ") has ", j - i,
+                  " triangles (non-manifold)");
+    if (j - i == 1) {
       COADAPT_CHECK(!require_closed, what, ": edge (", e.first + 1, ", ", e.second + 1,
                     ") has only triangle ", std::abs(ts[0]),
                     " (the surface is open; a closed one is required)");

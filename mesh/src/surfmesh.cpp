@@ -80,31 +80,65 @@ Point3 solve3(const Tensor3& a, const Point3& b) {
 enum Kind : char { Free = 0, Feature = 1, Corner = 2 };
 
 /// The edges of the live triangles, sorted by key, each with its one or two
-/// triangles (−1 for none): rebuilt by one sort per pass, where a hash map
-/// spent its time allocating nodes.
+/// triangles (−1 for none, the smaller index first). Rebuilt once per pass
+/// by a counting sort on the edges' smaller vertex and small sorts within
+/// each vertex's bucket: a hash map spent its time allocating nodes, and one
+/// sort of all the half-edges was still a tenth of the whole run.
 class EdgeTable {
  public:
   using Entry = std::pair<std::uint64_t, std::array<int, 2>>;
-  void build(std::vector<std::pair<std::uint64_t, int>>& half) {
-    std::sort(half.begin(), half.end());
+  void build(std::size_t n, const std::vector<std::array<int, 3>>& t,
+             const std::vector<char>& alive) {
+    count_.assign(n + 1, 0);
+    for (std::size_t i = 0; i < t.size(); ++i)
+      if (alive[i])
+        for (int k = 0; k < 3; ++k) ++count_[std::min(t[i][k], t[i][(k + 1) % 3]) + 1];
+    for (std::size_t v = 0; v < n; ++v) count_[v + 1] += count_[v];
+    half_.resize(count_[n]);
+    fill_.assign(count_.begin(), count_.end() - 1);
+    for (std::size_t i = 0; i < t.size(); ++i)
+      if (alive[i])
+        for (int k = 0; k < 3; ++k) {
+          const int a = t[i][k], b = t[i][(k + 1) % 3];
+          half_[fill_[std::min(a, b)]++] = {std::max(a, b), static_cast<int>(i)};
+        }
     e_.clear();
-    for (const auto& [k, tr] : half)
-      if (!e_.empty() && e_.back().first == k)
-        e_.back().second[1] = tr;
-      else
-        e_.push_back({k, {tr, -1}});
+    start_.assign(n + 1, 0);
+    for (std::size_t v = 0; v < n; ++v) {
+      // Triangle indices ascend within a bucket already: only the other
+      // ends need ordering, a handful per vertex.
+      const auto b = half_.begin() + count_[v], e = half_.begin() + count_[v + 1];
+      for (auto i = b; i != e; ++i)  // insertion sort: stable, and no buffer
+        for (auto j = i; j != b && (j - 1)->first > j->first; --j) std::iter_swap(j, j - 1);
+      for (auto it = b; it != e; ++it) {
+        const std::uint64_t k =
+            (static_cast<std::uint64_t>(v) << 32) | static_cast<std::uint32_t>(it->first);
+        if (!e_.empty() && e_.back().first == k)
+          e_.back().second[1] = it->second;
+        else
+          e_.push_back({k, {it->second, -1}});
+      }
+      start_[v + 1] = static_cast<int>(e_.size());
+    }
   }
-  const std::array<int, 2>& at(std::uint64_t k) const {
-    const auto it = std::lower_bound(e_.begin(), e_.end(), k,
-                                     [](const Entry& a, std::uint64_t b) { return a.first < b; });
-    return it->second;
-  }
+  /// The entry of an edge of the table.
+  const std::array<int, 2>& at(std::uint64_t k) const { return find(k)->second; }
+  bool contains(std::uint64_t k) const { return find(k) != e_.end(); }
   std::size_t size() const { return e_.size(); }
   std::vector<Entry>::const_iterator begin() const { return e_.begin(); }
   std::vector<Entry>::const_iterator end() const { return e_.end(); }
 
  private:
+  std::vector<Entry>::const_iterator find(std::uint64_t k) const {
+    const std::size_t a = k >> 32;
+    if (a + 1 >= start_.size()) return e_.end();
+    for (auto it = e_.begin() + start_[a], e = e_.begin() + start_[a + 1]; it != e; ++it)
+      if (it->first == k) return it;
+    return e_.end();
+  }
   std::vector<Entry> e_;
+  std::vector<int> start_, count_, fill_;
+  std::vector<std::pair<int, int>> half_;
 };
 
 /// The triangles of each vertex, compressed rows.
@@ -153,6 +187,9 @@ struct Work {
   std::vector<std::array<int, 3>> t;
   std::vector<char> t_alive;
   std::unordered_set<std::uint64_t> feature;
+  /// (Most surfaces have no features, and a lookup in an empty set still
+  /// hashes.)
+  bool is_feature(std::uint64_t k) const { return !feature.empty() && feature.count(k) > 0; }
   EdgeTable edge_tris;
   VertexTriangles vtris;
   /// Smallest cosine between a triangle's normal and the geometry's.
@@ -187,14 +224,9 @@ struct Work {
   }
 
   void build() {
-    half_.clear();
-    for (int i = 0; i < static_cast<int>(t.size()); ++i)
-      if (t_alive[i])
-        for (int k = 0; k < 3; ++k) half_.push_back({edge_key(t[i][k], t[i][(k + 1) % 3]), i});
-    edge_tris.build(half_);
+    edge_tris.build(x.size(), t, t_alive);
     vtris.build(x.size(), t, t_alive);
   }
-  std::vector<std::pair<std::uint64_t, int>> half_;
   std::vector<int> neighbours(int v) const {
     std::vector<int> n;
     for (int tr : vtris[v])
@@ -261,7 +293,7 @@ struct Work {
       const auto ts = edge_tris.at(k);
       if (locked[ts[0]] || (ts[1] >= 0 && locked[ts[1]])) continue;
       const auto [a, b] = key_edge(k);
-      const bool on_feature = feature.count(k) > 0;
+      const bool on_feature = is_feature(k);
       Point3 np;
       int hint = piece[a];
       const Point3 p = project(midpoint(a, b), on_feature ? Feature : Free, &np, &hint);
@@ -313,7 +345,7 @@ struct Work {
   /// Whether a → b (a removed) keeps the mesh valid; the smallest new quality.
   bool collapsible(int a, int b, std::uint64_t k, double max_new, double* worst) const {
     if (kind[a] == Corner) return false;
-    const bool on_feature = feature.count(k) > 0;
+    const bool on_feature = is_feature(k);
     if (kind[a] == Feature && !(on_feature && kind[b] != Free)) return false;
     const auto ts = edge_tris.at(k);
     const int n_edge_tris = ts[1] >= 0 ? 2 : 1;
@@ -395,10 +427,13 @@ struct Work {
   int flip_pass(bool by_valence = false) {
     build();
     std::vector<char> locked(t.size(), 0);
-    std::unordered_set<std::uint64_t> edges;
+    // The edges now: the table's, less those flipped away, plus those made.
+    std::unordered_set<std::uint64_t> removed, made;
+    const auto exists = [&](std::uint64_t k) {
+      return made.count(k) || (edge_tris.contains(k) && !removed.count(k));
+    };
     std::vector<int> valence(x.size(), 0);
     for (const auto& [k, ts] : edge_tris) {
-      edges.insert(k);
       const auto [u, v] = key_edge(k);
       ++valence[u], ++valence[v];
     }
@@ -407,13 +442,8 @@ struct Work {
       return kind[v] == Free ? d * d : 0;
     };
     int flips = 0;
-    std::vector<std::uint64_t> keys;
-    keys.reserve(edge_tris.size());
-    for (const auto& [k, ts] : edge_tris) keys.push_back(k);
-    std::sort(keys.begin(), keys.end());  // a deterministic order
-    for (const std::uint64_t k : keys) {
-      const auto ts = edge_tris.at(k);
-      if (ts[1] < 0 || locked[ts[0]] || locked[ts[1]] || feature.count(k)) continue;
+    for (const auto& [k, ts] : edge_tris) {  // in key order: deterministic
+      if (ts[1] < 0 || locked[ts[0]] || locked[ts[1]] || is_feature(k)) continue;
       auto t0 = t[ts[0]], t1 = t[ts[1]];
       const auto [p, q] = key_edge(k);
       while (!((t0[0] == p && t0[1] == q) || (t0[0] == q && t0[1] == p)))
@@ -422,12 +452,15 @@ struct Work {
       int d = -1;
       for (int v : t1)
         if (v != a && v != b) d = v;
-      if (d < 0 || c == d || edges.count(edge_key(c, d))) continue;
+      if (d < 0 || c == d || exists(edge_key(c, d))) continue;
       const Tensor3 mm = 0.25 * (m[a] + m[b] + m[c] + m[d]);
+      // cos and sin of the angle at an apex: α + β > π, both in (0, π),
+      // is sin(α + β) < 0, with no arc cosine.
       const auto angle = [&](int apex, int u, int v) {
         const Point3 e1 = sub(x[u], x[apex]), e2 = sub(x[v], x[apex]);
-        const double cs = bilinear(mm, e1, e2) / std::sqrt(mm.quad(e1) * mm.quad(e2));
-        return std::acos(std::clamp(cs, -1.0, 1.0));
+        const double cs =
+            std::clamp(bilinear(mm, e1, e2) / std::sqrt(mm.quad(e1) * mm.quad(e2)), -1.0, 1.0);
+        return std::array<double, 2>{cs, std::sqrt(1 - cs * cs)};
       };
       const std::array<int, 3> n0{c, a, d}, n1{d, b, c};
       if (by_valence) {
@@ -436,8 +469,10 @@ struct Work {
         if (after >= before) continue;
         if (std::min(quality(n0), quality(n1)) < 0.9 * std::min(quality(t0), quality(t[ts[1]])))
           continue;
-      } else if (angle(c, a, b) + angle(d, a, b) <= M_PI + 1e-9) {
-        continue;
+      } else {
+        const auto [ca, sa] = angle(c, a, b);
+        const auto [cb, sb] = angle(d, a, b);
+        if (sa * cb + ca * sb >= -1e-9) continue;
       }
       if (!valid(n0) || !valid(n1)) continue;
       const Point3 f0 = unit(cross(sub(x[a], x[c]), sub(x[d], x[c])));
@@ -446,8 +481,8 @@ struct Work {
       t[ts[0]] = n0;
       t[ts[1]] = n1;
       locked[ts[0]] = locked[ts[1]] = 1;
-      edges.erase(k);
-      edges.insert(edge_key(c, d));
+      if (!made.erase(k)) removed.insert(k);
+      made.insert(edge_key(c, d));
       --valence[a], --valence[b], ++valence[c], ++valence[d];
       ++flips;
     }
@@ -466,7 +501,7 @@ struct Work {
       Point3 target{0, 0, 0};
       double wsum = 0;
       for (int w : nb) {
-        if (kind[v] == Feature && !feature.count(edge_key(v, w))) continue;
+        if (kind[v] == Feature && !is_feature(edge_key(v, w))) continue;
         const double l = length(v, w), wt = l;  // longer edges pull harder
         target = add(target, scale(x[w], wt));
         wsum += wt;
@@ -525,6 +560,36 @@ struct Work {
     return reverted;
   }
 
+  /// Drops the dead vertices and triangles, renumbering the live ones in
+  /// order: the passes and the ACVT loop over all indices, and after the
+  /// first coarsening most of them are dead. Only while no sample owner
+  /// refers to a vertex index.
+  void compact_in_place() {
+    std::vector<int> index(x.size(), -1);
+    int n = 0;
+    for (int v = 0; v < static_cast<int>(x.size()); ++v) {
+      if (!alive[v]) continue;
+      index[v] = n;
+      x[n] = x[v], m[n] = m[v], nrm[n] = nrm[v], piece[n] = piece[v], kind[n] = kind[v];
+      ++n;
+    }
+    for (auto* vec : {&x, &nrm}) vec->resize(n);
+    m.resize(n), piece.resize(n), kind.resize(n);
+    alive.assign(n, 1);
+    redirect.assign(n, -1);
+    std::size_t live = 0;
+    for (std::size_t tr = 0; tr < t.size(); ++tr)
+      if (t_alive[tr]) t[live++] = {index[t[tr][0]], index[t[tr][1]], index[t[tr][2]]};
+    t.resize(live);
+    t_alive.assign(live, 1);
+    std::unordered_set<std::uint64_t> f;
+    for (const std::uint64_t k : feature) {
+      const auto [a, b] = key_edge(k);
+      f.insert(edge_key(index[a], index[b]));
+    }
+    feature.swap(f);
+  }
+
   Surface compact() const {
     Surface s;
     std::vector<int> index(x.size(), -1);
@@ -560,6 +625,7 @@ struct Reference {
 
 Reference make_reference(const Work& work, int levels) {
   Reference r;
+  std::vector<int> piece;  // each point's geometry piece, the hint for its edges' midpoints
   {
     std::vector<int> index(work.x.size(), -1);
     for (int tr = 0; tr < static_cast<int>(work.t.size()); ++tr) {
@@ -568,7 +634,12 @@ Reference make_reference(const Work& work, int levels) {
       for (int k = 0; k < 3; ++k) {
         const int v = work.t[tr][k];
         int& i = index[v];
-        if (i < 0) i = static_cast<int>(r.p.size()), r.p.push_back(work.x[v]), r.owner.push_back(v);
+        if (i < 0) {
+          i = static_cast<int>(r.p.size());
+          r.p.push_back(work.x[v]);
+          r.owner.push_back(v);
+          piece.push_back(work.piece[v]);
+        }
         t[k] = i;
       }
       r.t.push_back(t);
@@ -580,8 +651,11 @@ Reference make_reference(const Work& work, int levels) {
       const auto [it, inserted] = mid.emplace(edge_key(a, b), 0);
       if (inserted) {
         it->second = static_cast<int>(r.p.size());
-        r.p.push_back(work.geo.project(scale(add(r.p[a], r.p[b]), 0.5)));
+        Point3 n;
+        int hint = piece[a];
+        r.p.push_back(work.geo.project(scale(add(r.p[a], r.p[b]), 0.5), &n, &hint));
         r.owner.push_back(r.owner[a]);
+        piece.push_back(hint);
       }
       return it->second;
     };
@@ -756,7 +830,7 @@ class Acvt {
   Point3 feature_tangent(int v) const {
     std::vector<int> ends;
     for (int u : nb_[v])
-      if (w_.feature.count(edge_key(u, v))) ends.push_back(u);
+      if (w_.is_feature(edge_key(u, v))) ends.push_back(u);
     if (ends.size() != 2) return {0, 0, 0};
     return unit(sub(w_.x[ends[1]], w_.x[ends[0]]));
   }
@@ -969,8 +1043,17 @@ Surface surfmesh(const SurfaceGeometry& geometry, const MetricFunction3& metric,
     std::vector<char> k(start.surface.points.size(), Free);
     for (const auto& e : start.features) k[e[0]] = k[e[1]] = Feature;
     for (int c : start.corners) k[c] = Corner;
-    for (std::size_t v = 0; v < start.surface.points.size(); ++v)
-      w.add_vertex(start.surface.points[v], k[v], geometry.normal(start.surface.points[v]));
+    for (std::size_t v = 0; v < start.surface.points.size(); ++v) {
+      const Point3& p = start.surface.points[v];
+      if (start.pieces.empty()) {
+        w.add_vertex(p, k[v], geometry.normal(p));
+      } else {  // the vertex on its own piece: a walk of one step, not a tree search
+        Point3 n;
+        int hint = start.pieces[v];
+        const Point3 q = geometry.project(p, &n, &hint);
+        w.piece[w.add_vertex(q, k[v], n)] = hint;
+      }
+    }
     for (const auto& tr : start.surface.triangles) w.add_triangle(tr);
     for (const auto& e : start.features) w.feature.insert(edge_key(e[0], e[1]));
   }
@@ -1019,7 +1102,8 @@ Surface surfmesh(const SurfaceGeometry& geometry, const MetricFunction3& metric,
       COADAPT_CHECK(w.n_alive() <= options.max_vertices, "the mesh passed ", w.n_alive(),
                     " vertices, more than the limit of ", options.max_vertices,
                     " (a metric that grows without bound?)");
-      if (s + c <= w.n_alive() / 1000) break;
+      w.compact_in_place();
+      if (s + c <= w.n_alive() / 100) break;
     }
   };
   remesh_passes(30);
@@ -1052,6 +1136,7 @@ Surface surfmesh(const SurfaceGeometry& geometry, const MetricFunction3& metric,
     }
   };
   adjust_count();
+  w.compact_in_place();
   phase("remesh");
   // A closed surface has two triangles per vertex, each split into 4^l.
   int levels = 0;
@@ -1080,8 +1165,10 @@ Surface surfmesh(const SurfaceGeometry& geometry, const MetricFunction3& metric,
   Surface out = w.compact();
   r.metric_scale = w.metric_scale;
   const double ms = w.metric_scale;
-  r.quality = measure_surface(out, geometry, [&](const Point3& p) { return ms * metric(p); });
-  phase("measure");
+  if (options.measure) {
+    r.quality = measure_surface(out, geometry, [&](const Point3& p) { return ms * metric(p); });
+    phase("measure");
+  }
   return out;
 }
 

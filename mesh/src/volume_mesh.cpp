@@ -4,6 +4,7 @@
 #include <cmath>
 #include <map>
 
+#include "bucket_sort.hpp"
 #include "coadapt/common/error.hpp"
 
 namespace coadapt {
@@ -45,7 +46,11 @@ std::string check_elements(const std::vector<std::array<int, N>>& elements, int 
   }
   std::vector<std::pair<std::array<int, N>, std::size_t>> keys(elements.size());
   for (std::size_t e = 0; e < elements.size(); ++e) keys[e] = {sorted(elements[e]), e};
-  std::sort(keys.begin(), keys.end());
+  using Key = std::pair<std::array<int, N>, std::size_t>;
+  detail::bucket_sort(
+      keys, static_cast<std::size_t>(nv),
+      [](const Key& k) { return static_cast<std::size_t>(k.first[0]); },
+      [](const Key& x, const Key& y) { return x.first < y.first; });
   for (std::size_t i = 1; i < keys.size(); ++i)
     if (keys[i].first == keys[i - 1].first)
       return detail::concat(plural, " ", keys[i - 1].second, " and ", keys[i].second,
@@ -114,17 +119,27 @@ MeshCheck VolumeMesh::check() const {
   // `limit` when `exact`).
   const auto edge_use = [&](const std::vector<std::array<int, 3>>& faces, bool exact,
                             const char* what) -> std::string {
-    std::map<std::array<int, 2>, int> count;
+    // A sorted list, not a map: reading a large surface spent its time in
+    // the map's node allocations.
+    std::vector<std::array<int, 2>> edges;
+    edges.reserve(3 * faces.size());
     for (const auto& t : faces)
       for (int i = 0; i < 3; ++i) {
         const int a = t[i], b = t[(i + 1) % 3];
-        ++count[{std::min(a, b), std::max(a, b)}];
+        edges.push_back({std::min(a, b), std::max(a, b)});
       }
-    for (const auto& [e, n] : count)
+    detail::bucket_sort(
+        edges, static_cast<std::size_t>(nv),
+        [](const std::array<int, 2>& e) { return static_cast<std::size_t>(e[0]); },
+        [](const std::array<int, 2>& x, const std::array<int, 2>& y) { return x[1] < y[1]; });
+    for (std::size_t i = 0, j = 0; i < edges.size(); i = j) {
+      while (j < edges.size() && edges[j] == edges[i]) ++j;
+      const std::size_t n = j - i;
       if (n > 2 || (exact && n != 2))
         return detail::concat(
-            "edge (", e[0], ", ", e[1], ") has ", n, " ", what,
+            "edge (", edges[i][0], ", ", edges[i][1], ") has ", n, " ", what,
             exact && n < 2 ? " (the boundary is not closed)" : " (non-manifold edge)");
+    }
     return {};
   };
 

@@ -29,6 +29,9 @@ fs::path scratch(const std::string& name) {
 
 Point3 sub(const Point3& a, const Point3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
 double dot(const Point3& a, const Point3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+Point3 add(const Point3& a, const Point3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+Point3 scale(const Point3& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
+double norm(const Point3& a) { return std::sqrt(dot(a, a)); }
 Point3 cross(const Point3& a, const Point3& b) {
   return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
 }
@@ -85,6 +88,34 @@ TEST(SurfaceGeometry, TriangulatedProjectionLandsInTheNearestTrianglesPlane) {
     }
     EXPECT_LE(best, 1e-12);
   }
+}
+
+TEST(SurfaceGeometry, TriangulatedWalkFromAHintFindsTheTreesClosestPoint) {
+  // Points near a sphere, each walked to from the triangle under another
+  // point a few triangles away (the hint a moved vertex carries): the
+  // walk's closest point is the tree's.
+  const Surface s = test::sphere_surface({0, 0, 0}, 1, 4);
+  const auto g = triangulated_geometry(s, "sphere");
+  std::mt19937 rng(7);
+  std::normal_distribution<double> gauss;
+  std::uniform_real_distribution<double> radius(0.97, 1.03), shift(-0.15, 0.15);
+  int walked = 0;
+  for (int i = 0; i < 500; ++i) {
+    Point3 p{gauss(rng), gauss(rng), gauss(rng)};
+    p = scale(p, radius(rng) / norm(p));
+    const Point3 start = add(p, {shift(rng), shift(rng), shift(rng)});
+    Point3 n;
+    int hint = -1;
+    g->project(start, &n, &hint);  // the tree, which sets the hint
+    const int from = hint;
+    const Point3 q = g->project(p, &n, &hint);
+    int none = -1;
+    const Point3 r = g->project(p, &n, &none);
+    EXPECT_NEAR(norm(sub(q, p)), norm(sub(r, p)), 1e-12) << "point " << i;
+    EXPECT_LE(norm(sub(q, r)), 1e-9) << "point " << i;
+    walked += hint != from;
+  }
+  EXPECT_GT(walked, 400);  // most hints were a walk away, not the answer
 }
 
 TEST(SurfaceGeometry, QuadricFitCurvatureOfATriangulatedSphere) {

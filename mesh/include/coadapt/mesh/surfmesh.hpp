@@ -26,6 +26,9 @@ struct FeaturedSurface {
   Surface surface;
   std::vector<std::array<int, 2>> features;
   std::vector<int> corners;
+  /// Optional, one per vertex: the geometry's piece under it, a hint for
+  /// SurfaceGeometry::project (a triangulated geometry's own triangles).
+  std::vector<int> pieces;
 };
 
 /// The geometry a surface mesh approximates.
@@ -116,6 +119,10 @@ struct SurfMeshOptions {
   /// Largest vertex count the metric may ask for (its complexity on the
   /// first triangulation); beyond it the mesher refuses with InputError.
   long long max_vertices = 20'000'000;
+  /// The report's figures of the result (SurfMeshReport::quality, the
+  /// Hausdorff distance among them): off when nobody reads them, since the
+  /// distance both ways costs as much as a remeshing pass.
+  bool measure = true;
   std::function<void(const std::string&)> progress;
 };
 
