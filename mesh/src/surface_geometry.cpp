@@ -438,8 +438,13 @@ class TriangulatedGeometry : public SurfaceGeometry {
           // have a closer face that shares only a vertex.
           if (checked) break;
           checked = true;
+          const int* across = &across_[3 * cur];
           for (int v : s_.surface.triangles[cur])
-            for (int t : vertex_triangles_[v]) consider(t);
+            for (int t : vertex_triangles_[v])
+              // (each triangle across an edge is around two corners, and
+              // was just considered when the closest point is inside)
+              if (feature != kInside || (t != across[0] && t != across[1] && t != across[2]))
+                consider(t);
           if (next == cur) break;
         }
         cur = next, feature = next_feature;
@@ -450,19 +455,15 @@ class TriangulatedGeometry : public SurfaceGeometry {
       for (int k = 0; k < 3; ++k)
         longest = std::max(longest, norm(sub(pts[tri[k]], pts[tri[(k + 1) % 3]])));
       if (steps < 16 && d <= longest * longest) {
-        *hint = cur;
+        *hint = last_piece_ = cur;
         *n = face_normal(cur);
         return best;
       }
     }
-    // The hint's own closest point bounds the tree's search from the start.
-    const auto point = [](const Point3& x) { return K::Point_3(x[0], x[1], x[2]); };
-    int none = 0;
-    const auto r = *hint >= 0
-                       ? tree_.closest_point_and_primitive(
-                             q, {point(closest_on(*hint, p, &none)), triangles_.begin() + *hint})
-                       : tree_.closest_point_and_primitive(q);
-    *hint = static_cast<int>(r.second - triangles_.begin());
+    // The tree starts from the nearest of its sample points (its k-d tree):
+    // a hint the walk could not follow is a far worse first bound.
+    const auto r = tree_.closest_point_and_primitive(q);
+    *hint = last_piece_ = static_cast<int>(r.second - triangles_.begin());
     *n = face_normal(*hint);
     return {r.first.x(), r.first.y(), r.first.z()};
   }
@@ -475,9 +476,11 @@ class TriangulatedGeometry : public SurfaceGeometry {
     return curvature(p, &n);
   }
   Curvature curvature(const Point3& p, Point3* n) const override {
-    const auto r = tree_.closest_point_and_primitive(K::Point_3(p[0], p[1], p[2]));
-    *n = face_normal(static_cast<int>(r.second - triangles_.begin()));
-    const auto& t = s_.surface.triangles[r.second - triangles_.begin()];
+    // A metric is evaluated where the mesher just worked, most often at the
+    // point it just projected: the walk from the last query's triangle
+    // finds p's at once, where the tree search was a third of a chordal run.
+    project(p, n, &last_piece_);
+    const auto& t = s_.surface.triangles[last_piece_];
     // The fit at the triangle's nearest corner.
     int best = t[0];
     for (int v : t)
@@ -601,6 +604,7 @@ class TriangulatedGeometry : public SurfaceGeometry {
   Tree tree_;
   std::vector<std::vector<int>> vertex_triangles_;
   std::vector<int> across_;
+  mutable int last_piece_ = -1;  ///< the last projection's triangle (one thread)
   // Fitted on first use (evaluation is not thread-safe, as for expressions).
   mutable std::vector<char> curvature_known_;
   mutable std::vector<Curvature> curvature_;
