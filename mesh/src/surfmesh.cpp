@@ -492,11 +492,15 @@ struct Work {
 
   /// Moves each vertex toward the metric-weighted mean of its neighbours
   /// (projected back), kept when its ring's worst quality does not drop.
-  int smooth_pass() {
+  /// Only rings whose worst triangle is below `below`, when given.
+  int smooth_pass(double below = INFINITY) {
     build();
     int moves = 0;
     for (int v = 0; v < static_cast<int>(x.size()); ++v) {
       if (!alive[v] || kind[v] == Corner || vtris[v].empty()) continue;
+      double before = 1;
+      for (int tr : vtris[v]) before = std::min(before, quality(t[tr]));
+      if (before >= below) continue;
       const auto nb = neighbours(v);
       Point3 target{0, 0, 0};
       double wsum = 0;
@@ -508,8 +512,6 @@ struct Work {
       }
       if (wsum <= 0) continue;
       target = scale(target, 1 / wsum);
-      double before = 1;
-      for (int tr : vtris[v]) before = std::min(before, quality(t[tr]));
       const Point3 old = x[v], old_n = nrm[v];
       const Tensor3 old_m = m[v];
       place(v, add(scale(old, 0.5), scale(target, 0.5)));
@@ -1157,6 +1159,17 @@ Surface surfmesh(const SurfaceGeometry& geometry, const MetricFunction3& metric,
     if (s + c < w.n_alive() / 200) break;
   }
   if (options.vertices <= 0 && w.split_pass(kSqrt2) > 0) w.flip_pass();
+  // The last iterations can pinch a few triangles where the metric turns
+  // fast (a chordal metric where a curvature crosses zero): collapses of
+  // the short edges the moves left, metric-Delaunay flips, and smoothing of
+  // the rings with a triangle below 0.7 (a move kept only when its ring's
+  // worst triangle does not get worse).
+  for (int round = 0; round < 3; ++round) {
+    const int c = options.vertices > 0 ? 0 : w.collapse_pass(1 / kSqrt2);
+    const int f = w.flip_pass();
+    const int s = w.smooth_pass(0.7);
+    if (c + f + s == 0) break;
+  }
   COADAPT_CHECK(options.vertices <= 0 || w.n_alive() == options.vertices, "--vertices ",
                 options.vertices, ": the mesh stops at ", w.n_alive(),
                 " vertices (no split or collapse left keeps it valid: too few for this surface, "

@@ -254,6 +254,10 @@ TEST(SurfMesh, ExactCountAndChordalDeviation) {
   const double diagonal = std::hypot(b[1] - b[0], b[3] - b[2], b[5] - b[4]);
   EXPECT_LE(rc.quality.hausdorff * diagonal, 1.1 * eps);
   EXPECT_GE(rc.quality.unit_edge_share, 0.98);
+  // Where κ₂ crosses zero (the tube's top and bottom circles) the metric
+  // turns fast; the final polish keeps those triangles above the target.
+  EXPECT_GE(rc.quality.quality_min, 0.65);
+  EXPECT_GE(rc.quality.quality_mean, 0.96);
 }
 
 TEST(SurfMesh, TriangulatedInputIsRemeshedOnItself) {
