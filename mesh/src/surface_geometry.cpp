@@ -724,15 +724,41 @@ std::unique_ptr<SurfaceGeometry> triangulated_geometry(const Surface& s, const s
     ++feature_degree[e.first], ++feature_degree[e.second];
   }
   // Corners: where feature curves end or branch, or turn by more than the
-  // ridge angle.
+  // ridge angle. The turn is between the chords to the vertices up to
+  // kStencil steps back and ahead along the curve, and a vertex is a corner
+  // only where no vertex within those steps turns more. A cut or scanned
+  // boundary zigzags by more than the ridge angle at almost every vertex,
+  // and edge by edge all of them were corners: the boundary could not be
+  // resampled. Short loops shorten the stencil (a square hole keeps its
+  // four corners).
+  constexpr int kStencil = 3;
   std::vector<std::vector<int>> along(p.size());
   for (const auto& e : fs.features) along[e[0]].push_back(e[1]), along[e[1]].push_back(e[0]);
+  const auto step = [&](int from, int at) {  // along the curve, away from `from`
+    return along[at][0] == from ? along[at][1] : along[at][0];
+  };
+  std::vector<double> turn(p.size(), 1);  // cosine of the turn: −1 folds back
+  std::vector<std::vector<int>> window(p.size());
+  for (int v = 0; v < static_cast<int>(p.size()); ++v) {
+    if (feature_degree[v] != 2) continue;
+    int back_prev = v, back = along[v][0], ahead_prev = v, ahead = along[v][1];
+    window[v] = {back, ahead};
+    for (int k = 1; k < kStencil; ++k) {
+      if (feature_degree[back] != 2 || feature_degree[ahead] != 2) break;
+      const int nb = step(back_prev, back), na = step(ahead_prev, ahead);
+      if (nb == na || nb == ahead || na == back || nb == v || na == v) break;  // a short loop
+      back_prev = back, back = nb, ahead_prev = ahead, ahead = na;
+      window[v].push_back(back), window[v].push_back(ahead);
+    }
+    turn[v] = dot(unit(sub(p[v], p[back])), unit(sub(p[ahead], p[v])));
+  }
   for (int v = 0; v < static_cast<int>(p.size()); ++v) {
     if (feature_degree[v] == 0) continue;
     bool corner = feature_degree[v] != 2;
-    if (!corner) {
-      const Point3 a = unit(sub(p[v], p[along[v][0]])), b = unit(sub(p[along[v][1]], p[v]));
-      corner = dot(a, b) < cos_ridge;
+    if (!corner && turn[v] < cos_ridge) {
+      corner = true;
+      for (int w : window[v])
+        if (turn[w] < turn[v]) corner = false;  // a sharper turn nearby is the corner
     }
     if (corner) fs.corners.push_back(v);
   }

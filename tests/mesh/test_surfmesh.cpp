@@ -5,12 +5,14 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <random>
+#include <set>
 #include <sstream>
 
 #include "coadapt/mesh/surfmesh.hpp"
@@ -312,6 +314,72 @@ TEST(SurfMesh, RidgesCornersAndOpenBoundariesOfATriangulatedInputStay) {
   EXPECT_EQ(rh.quality.genus, 0);
   EXPECT_EQ(misoriented(h, *g), 0);
   EXPECT_GE(rh.quality.unit_edge_share, 0.97);
+}
+
+TEST(SurfMesh, AJaggedCutBoundaryIsResampledOnItsPolygon) {
+  // An icosphere's whole triangles above z = 0.2: the boundary zigzags by
+  // more than the ridge angle at most of its vertices, yet it is one smooth
+  // curve, resampled to the size rather than kept vertex by vertex.
+  const Surface sphere = test::sphere_surface({0, 0, 0}, 1, 4);
+  Surface cap;
+  std::vector<int> id(sphere.points.size(), -1);
+  for (const auto& t : sphere.triangles) {
+    if (sphere.points[t[0]][2] < 0.2 || sphere.points[t[1]][2] < 0.2 ||
+        sphere.points[t[2]][2] < 0.2)
+      continue;
+    std::array<int, 3> n{};
+    for (int k = 0; k < 3; ++k) {
+      if (id[t[k]] < 0)
+        id[t[k]] = static_cast<int>(cap.points.size()), cap.points.push_back(sphere.points[t[k]]);
+      n[k] = id[t[k]];
+    }
+    cap.triangles.push_back(n);
+  }
+  cap.refs.assign(cap.triangles.size(), 1);
+  // The input's boundary edges, and how many of its vertices zigzag.
+  std::map<std::pair<int, int>, int> uses;
+  for (const auto& t : cap.triangles)
+    for (int k = 0; k < 3; ++k) ++uses[std::minmax(t[k], t[(k + 1) % 3])];
+  std::vector<std::array<Point3, 2>> boundary;
+  std::map<int, std::vector<int>> next;
+  for (const auto& [e, n] : uses)
+    if (n == 1) {
+      boundary.push_back({cap.points[e.first], cap.points[e.second]});
+      next[e.first].push_back(e.second), next[e.second].push_back(e.first);
+    }
+  int zigzag = 0;
+  for (const auto& [v, w] : next) {
+    const Point3 a = sub(cap.points[v], cap.points[w[0]]), b = sub(cap.points[w[1]], cap.points[v]);
+    zigzag += dot(a, b) < std::cos(M_PI / 4) * norm(a) * norm(b);
+  }
+  ASSERT_GT(zigzag, static_cast<int>(next.size()) / 4);  // a jagged boundary indeed
+  const auto g = triangulated_geometry(cap, "cap");
+  SurfMeshReport r;
+  const double h = 0.2;
+  const Surface out = surfmesh(*g, size(h), {}, &r);
+  EXPECT_EQ(r.quality.boundary_loops, 1);
+  EXPECT_EQ(r.quality.genus, 0);
+  EXPECT_EQ(misoriented(out, *g), 0);
+  std::map<std::pair<int, int>, int> out_uses;
+  for (const auto& t : out.triangles)
+    for (int k = 0; k < 3; ++k) ++out_uses[std::minmax(t[k], t[(k + 1) % 3])];
+  std::set<int> on_boundary;
+  for (const auto& [e, n] : out_uses)
+    if (n == 1) on_boundary.insert(e.first), on_boundary.insert(e.second);
+  // About the perimeter over h (2π √(1 − 0.2²) / 0.2 ≈ 31), far fewer than
+  // the input's boundary vertices, each on the input's boundary polygon.
+  EXPECT_LT(on_boundary.size(), 0.6 * next.size());
+  EXPECT_GT(on_boundary.size(), 20u);
+  for (int v : on_boundary) {
+    double d = INFINITY;
+    for (const auto& [a, b] : boundary) {
+      const Point3 ab = sub(b, a);
+      const double s = std::clamp(dot(sub(out.points[v], a), ab) / dot(ab, ab), 0.0, 1.0);
+      d = std::min(d, norm(sub(out.points[v], add(a, scale(ab, s)))));
+    }
+    EXPECT_LE(d, 1e-12) << "boundary vertex " << v;
+  }
+  EXPECT_GE(r.quality.unit_edge_share, 0.95);
 }
 
 TEST(SurfMesh, Deterministic) {
