@@ -194,6 +194,24 @@ def foundation():
     lines.append(f"\ncoadapt / raw Hypre, best of 2 each: **{j['ratio']:.2f}** (target ≤ 1.2).\n")
 
 
+def surface():
+    log("bench_surfmesh")
+    _, out = run([os.path.join(bin_dir, "bench_surfmesh")])
+    rows = out.strip().splitlines()
+    lines.append("## Surface meshing beside mmgs (`bench_surfmesh`)\n")
+    peer = rows[0].split("peer: ", 1)[-1]
+    lines.append("`build/bin/bench_surfmesh`: whole processes from the shell, peer " + peer + ". Each case "
+                 "gives both meshers the same input file and the same size (mmgs: `-hsiz h -hausd 0.1`); the "
+                 "chordal case gives `--chordal 1e-3` and `-hausd 1e-3`, and the size's columns do not apply "
+                 "to it. " + rows[-1] + ".\n")
+    header = rows[1].split()
+    lines.append("| " + " | ".join(header) + " |")
+    lines.append("|---|---|" + "---:|" * (len(header) - 2))
+    for r in rows[2:-1]:
+        lines.append("| " + " | ".join(r.split()) + " |")
+    lines.append("")
+
+
 def suite():
     log("the co-adaptation suite (about 10 minutes)")
     r = subprocess.run([os.path.join(a.root, "scripts", "suite"), os.path.join(work, "suite")], cwd=a.root, env=env,
@@ -213,6 +231,7 @@ startup()
 shell_remesh()
 file_workflow()
 in_process()
+surface()
 if not a.quick:
     foundation()
 if a.suite:
