@@ -2,6 +2,7 @@
 // along ∇f, curvature from the Hessian), the built-in shapes, and
 // triangulated surfaces taken as the geometry (closest point by CGAL's AABB
 // tree, curvature by quadric fits, ridges and boundary kept as features).
+#include <CGAL/AABB_segment_primitive.h>
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
 #include <CGAL/AABB_triangle_primitive.h>
@@ -11,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <numeric>
 #include <sstream>
 #include <tuple>
@@ -380,6 +382,14 @@ class TriangulatedGeometry : public SurfaceGeometry {
                               K::Point_3(p[t[2]][0], p[t[2]][1], p[t[2]][2]));
     tree_.insert(triangles_.begin(), triangles_.end());
     tree_.accelerate_distance_queries();
+    // A tree of the feature segments too: a scanned or cut input has
+    // thousands of boundary edges, and every feature vertex's move asks.
+    if (!s_.features.empty()) {
+      const auto point = [&](int v) { return K::Point_3(p[v][0], p[v][1], p[v][2]); };
+      for (const auto& e : s_.features) segments_.emplace_back(point(e[0]), point(e[1]));
+      feature_tree_ = std::make_unique<SegmentTree>(segments_.begin(), segments_.end());
+      feature_tree_->accelerate_distance_queries();
+    }
     vertex_triangles_.resize(p.size());
     for (int t = 0; t < static_cast<int>(s_.surface.triangles.size()); ++t)
       for (int v : s_.surface.triangles[t]) vertex_triangles_[v].push_back(t);
@@ -489,18 +499,9 @@ class TriangulatedGeometry : public SurfaceGeometry {
   }
   bool has_features() const override { return !s_.features.empty(); }
   Point3 project_to_feature(const Point3& p) const override {
-    Point3 best = p;
-    double best_d = INFINITY;
-    for (const auto& e : s_.features) {
-      const Point3& a = s_.surface.points[e[0]];
-      const Point3& b = s_.surface.points[e[1]];
-      const Point3 ab = sub(b, a);
-      const double t = std::clamp(dot(sub(p, a), ab) / dot(ab, ab), 0.0, 1.0);
-      const Point3 q = add(a, scale(ab, t));
-      const double d = norm(sub(q, p));
-      if (d < best_d) best_d = d, best = q;
-    }
-    return best;
+    if (!feature_tree_) return p;
+    const auto q = feature_tree_->closest_point(K::Point_3(p[0], p[1], p[2]));
+    return {q.x(), q.y(), q.z()};
   }
   FeaturedSurface initial(double) const override {
     FeaturedSurface f = s_;
@@ -604,7 +605,12 @@ class TriangulatedGeometry : public SurfaceGeometry {
   Tree tree_;
   std::vector<std::vector<int>> vertex_triangles_;
   std::vector<int> across_;
-  mutable int last_piece_ = -1;  ///< the last projection's triangle (one thread)
+  using Segment = K::Segment_3;
+  using SegmentTree = CGAL::AABB_tree<
+      CGAL::AABB_traits<K, CGAL::AABB_segment_primitive<K, std::vector<Segment>::const_iterator>>>;
+  std::vector<Segment> segments_;
+  std::unique_ptr<SegmentTree> feature_tree_;  ///< none without features
+  mutable int last_piece_ = -1;                ///< the last projection's triangle (one thread)
   // Fitted on first use (evaluation is not thread-safe, as for expressions).
   mutable std::vector<char> curvature_known_;
   mutable std::vector<Curvature> curvature_;
