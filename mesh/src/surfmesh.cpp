@@ -20,6 +20,7 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "bucket_sort.hpp"
 #include "coadapt/common/error.hpp"
 #include "surface_vector.hpp"
 
@@ -81,42 +82,35 @@ enum Kind : char { Free = 0, Feature = 1, Corner = 2 };
 
 /// The edges of the live triangles, sorted by key, each with its one or two
 /// triangles (−1 for none, the smaller index first). Rebuilt once per pass
-/// by a counting sort on the edges' smaller vertex and small sorts within
-/// each vertex's bucket: a hash map spent its time allocating nodes, and one
-/// sort of all the half-edges was still a tenth of the whole run.
+/// by a bucket sort on the edges' smaller vertex: a hash map spent its time
+/// allocating nodes, and one sort of all the half-edges was still a tenth
+/// of the whole run.
 class EdgeTable {
  public:
   using Entry = std::pair<std::uint64_t, std::array<int, 2>>;
   void build(std::size_t n, const std::vector<std::array<int, 3>>& t,
              const std::vector<char>& alive) {
-    count_.assign(n + 1, 0);
-    for (std::size_t i = 0; i < t.size(); ++i)
-      if (alive[i])
-        for (int k = 0; k < 3; ++k) ++count_[std::min(t[i][k], t[i][(k + 1) % 3]) + 1];
-    for (std::size_t v = 0; v < n; ++v) count_[v + 1] += count_[v];
-    half_.resize(count_[n]);
-    fill_.assign(count_.begin(), count_.end() - 1);
+    half_.clear();
     for (std::size_t i = 0; i < t.size(); ++i)
       if (alive[i])
         for (int k = 0; k < 3; ++k) {
           const int a = t[i][k], b = t[i][(k + 1) % 3];
-          half_[fill_[std::min(a, b)]++] = {std::max(a, b), static_cast<int>(i)};
+          half_.push_back({std::min(a, b), std::max(a, b), static_cast<int>(i)});
         }
+    // Stable: triangle indices stay ascending within an edge.
+    const auto bucket = detail::bucket_sort(
+        half_, n, [](const Half& h) { return static_cast<std::size_t>(h.a); },
+        [](const Half& x, const Half& y) { return x.b < y.b; });
     e_.clear();
     start_.assign(n + 1, 0);
     for (std::size_t v = 0; v < n; ++v) {
-      // Triangle indices ascend within a bucket already: only the other
-      // ends need ordering, a handful per vertex.
-      const auto b = half_.begin() + count_[v], e = half_.begin() + count_[v + 1];
-      for (auto i = b; i != e; ++i)  // insertion sort: stable, and no buffer
-        for (auto j = i; j != b && (j - 1)->first > j->first; --j) std::iter_swap(j, j - 1);
-      for (auto it = b; it != e; ++it) {
+      for (std::size_t i = bucket[v]; i < bucket[v + 1]; ++i) {
         const std::uint64_t k =
-            (static_cast<std::uint64_t>(v) << 32) | static_cast<std::uint32_t>(it->first);
+            (static_cast<std::uint64_t>(v) << 32) | static_cast<std::uint32_t>(half_[i].b);
         if (!e_.empty() && e_.back().first == k)
-          e_.back().second[1] = it->second;
+          e_.back().second[1] = half_[i].t;
         else
-          e_.push_back({k, {it->second, -1}});
+          e_.push_back({k, {half_[i].t, -1}});
       }
       start_[v + 1] = static_cast<int>(e_.size());
     }
@@ -136,9 +130,12 @@ class EdgeTable {
       if (it->first == k) return it;
     return e_.end();
   }
+  struct Half {
+    int a, b, t;  ///< a < b, and the triangle
+  };
   std::vector<Entry> e_;
-  std::vector<int> start_, count_, fill_;
-  std::vector<std::pair<int, int>> half_;
+  std::vector<int> start_;
+  std::vector<Half> half_;
 };
 
 /// The triangles of each vertex, compressed rows.
