@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cmath>
 #include <deque>
+#include <initializer_list>
 #include <numeric>
 #include <sstream>
 #include <unordered_map>
@@ -709,6 +710,13 @@ void add_polygon(const Point3* q, int n, const Tensor3& m, double rho, const Poi
   }
 }
 
+/// The energy of a piece about y from its moments about z: ∫ q(x − y) =
+/// E(z) + 2 (z − y)ᵀM (F − m z) + m q(z − y).
+double energy_about(const Moments& s, const Point3& z, const Point3& y, const Tensor3& m) {
+  const Point3 d = sub(z, y);
+  return s.energy + 2 * bilinear(m, d, sub(s.first, scale(z, s.mass))) + s.mass * m.quad(d);
+}
+
 class Acvt {
  public:
   Acvt(Work& w, Reference& r) : w_(w), r_(r) {}
@@ -774,14 +782,20 @@ class Acvt {
             hi[nh++] = x;
           }
         }
-        Moments ml, mh;
-        add_polygon(lo, nl, m, r_.rho[i], r_.half_normal[i], z, &ml);
-        add_polygon(hi, nh, m, r_.rho[i], r_.half_normal[i], y, &mh);
-        commit(g[0], m, ml);
-        commit(g[1], m, mh);
+        // Only the side with fewer corners is integrated (a triangle, most
+        // often); the other is the whole triangle less it.
+        const bool low_small = nl <= nh;
+        const Point3 &zs = low_small ? z : y, &zb = low_small ? y : z;
+        Moments small;
+        add_polygon(low_small ? lo : hi, low_small ? nl : nh, m, r_.rho[i], r_.half_normal[i], zs,
+                    &small);
+        commit(low_small ? g[0] : g[1], m, small);
+        commit(low_small ? g[1] : g[0], m, rest(i, m, zb, {{&small, &zs}}));
         continue;
       }
-      for (int k = 0; k < ng; ++k) {
+      // Two regions clipped and integrated; the third is the rest.
+      Moments part[2];
+      for (int k = 0; k < 2; ++k) {
         Point3 poly[9], next[9];
         int np = 3;
         std::copy(corner, corner + 3, poly);
@@ -804,13 +818,29 @@ class Acvt {
           np = nn;
           std::copy(next, next + nn, poly);
         }
-        if (np < 3) continue;
-        Moments mo;
-        add_polygon(poly, np, m, r_.rho[i], r_.half_normal[i], z, &mo);
-        commit(g[k], m, mo);
+        if (np >= 3) add_polygon(poly, np, m, r_.rho[i], r_.half_normal[i], z, &part[k]);
+        commit(g[k], m, part[k]);
       }
+      commit(g[2], m, rest(i, m, w_.x[g[2]], {{&part[0], &w_.x[g[0]]}, {&part[1], &w_.x[g[1]]}}));
     }
     return e;
+  }
+
+  /// Reference triangle i less some of its pieces (each with the point its
+  /// energy is about), as a piece about y.
+  Moments rest(std::size_t i, const Tensor3& m, const Point3& y,
+               std::initializer_list<std::pair<const Moments*, const Point3*>> pieces) const {
+    const double w = r_.mass[i];
+    Moments out;
+    out.mass = w;
+    out.first = scale(r_.centroid[i], w);
+    out.energy = w * m.quad(sub(r_.centroid[i], y)) + r_.spread[i];
+    for (const auto& [s, z] : pieces) {
+      out.mass -= s->mass;
+      out.first = sub(out.first, s->first);
+      out.energy -= energy_about(*s, *z, y, m);
+    }
+    return out;
   }
 
   bool movable(int v) const { return w_.alive[v] && w_.kind[v] != Corner && a_[v].m11 > 0; }
