@@ -332,10 +332,10 @@ std::vector<double> shape_arguments(const std::string& spec, const std::string& 
 enum ClosestFeature { kInside = 6 };
 
 /// The point of triangle abc closest to p, by its Voronoi regions (Ericson,
-/// Real-Time Collision Detection, 5.1.5), and the feature it lies on. The
-/// projection walk calls it a few times per point; the kernel's
-/// construction, with its filtered orientation tests, was a tenth of a whole
-/// run. A construction, not a decision: no predicate rests on it.
+/// Real-Time Collision Detection, 5.1.5), and the feature it lies on, which
+/// steers the walk below. The kernel's construction tells no feature and
+/// runs filtered orientation tests the walk does not need: this is a
+/// construction, not a decision, and no predicate rests on it.
 Point3 closest_on_triangle(const Point3& p, const Point3& a, const Point3& b, const Point3& c,
                            int* feature) {
   const Point3 ab = sub(b, a), ac = sub(c, a), ap = sub(p, a);
@@ -394,15 +394,25 @@ class TriangulatedGeometry : public SurfaceGeometry {
     for (int t = 0; t < static_cast<int>(s_.surface.triangles.size()); ++t)
       for (int v : s_.surface.triangles[t]) vertex_triangles_[v].push_back(t);
     // The triangle across each edge (−1 on the boundary): the input is
-    // manifold, so an edge's other triangle is the other one around both ends.
-    across_.assign(3 * s_.surface.triangles.size(), -1);
+    // manifold, so the half-edges sorted by edge come in pairs at most.
+    struct Half {
+      int a, b, slot;  ///< a < b; 3 t + k for edge k of triangle t
+    };
+    std::vector<Half> half;
+    half.reserve(3 * s_.surface.triangles.size());
     for (int t = 0; t < static_cast<int>(s_.surface.triangles.size()); ++t)
       for (int k = 0; k < 3; ++k) {
         const int a = s_.surface.triangles[t][k], b = s_.surface.triangles[t][(k + 1) % 3];
-        for (int u : vertex_triangles_[a]) {
-          const auto& o = s_.surface.triangles[u];
-          if (u != t && std::find(o.begin(), o.end(), b) != o.end()) across_[3 * t + k] = u;
-        }
+        half.push_back({std::min(a, b), std::max(a, b), 3 * t + k});
+      }
+    detail::bucket_sort(
+        half, p.size(), [](const Half& h) { return static_cast<std::size_t>(h.a); },
+        [](const Half& x, const Half& y) { return x.b < y.b; });
+    across_.assign(3 * s_.surface.triangles.size(), -1);
+    for (std::size_t i = 0; i + 1 < half.size(); ++i)
+      if (half[i].a == half[i + 1].a && half[i].b == half[i + 1].b) {
+        across_[half[i].slot] = half[i + 1].slot / 3;
+        across_[half[i + 1].slot] = half[i].slot / 3;
       }
   }
 
@@ -434,14 +444,26 @@ class TriangulatedGeometry : public SurfaceGeometry {
         const double dt = dot(sub(c, p), sub(c, p));
         if (dt < d) d = dt, best = c, next = t, next_feature = f;
       };
+      // A corner with more triangles than kMaxFan (a fan's apex: a CAD
+      // disc, a cone) would make every step around it cost its degree: the
+      // tree answers instead.
+      constexpr std::size_t kMaxFan = 32;
+      const auto fan = [&](int v) -> const std::vector<int>* {
+        const auto& f = vertex_triangles_[s_.surface.triangles[cur][v]];
+        return f.size() <= kMaxFan ? &f : nullptr;
+      };
       int steps = 0;
       for (bool checked = false; steps < 16; ++steps) {
-        if (feature == kInside)  // across the edges: a point inside a convex part
+        if (feature == kInside) {  // across the edges: a point inside a convex part
           for (int k = 0; k < 3; ++k) consider(across_[3 * cur + k]);
-        else if (feature >= 3)
+        } else if (feature >= 3) {
           consider(across_[3 * cur + feature - 3]);
-        else
-          for (int t : vertex_triangles_[s_.surface.triangles[cur][feature]]) consider(t);
+        } else if (const auto* f = fan(feature)) {
+          for (int t : *f) consider(t);
+        } else {
+          steps = 16;
+          break;
+        }
         if (next == cur) {
           // A local minimum of the edge walk; once, the triangles around
           // the corners too, where a point inside a convex corner can
@@ -449,8 +471,14 @@ class TriangulatedGeometry : public SurfaceGeometry {
           if (checked) break;
           checked = true;
           const int* across = &across_[3 * cur];
-          for (int v : s_.surface.triangles[cur])
-            for (int t : vertex_triangles_[v])
+          bool small = true;
+          for (int k = 0; k < 3 && small; ++k) small = fan(k) != nullptr;
+          if (!small) {
+            steps = 16;
+            break;
+          }
+          for (int k = 0; k < 3; ++k)
+            for (int t : *fan(k))
               // (each triangle across an edge is around two corners, and
               // was just considered when the closest point is inside)
               if (feature != kInside || (t != across[0] && t != across[1] && t != across[2]))
@@ -488,7 +516,7 @@ class TriangulatedGeometry : public SurfaceGeometry {
   Curvature curvature(const Point3& p, Point3* n) const override {
     // A metric is evaluated where the mesher just worked, most often at the
     // point it just projected: the walk from the last query's triangle
-    // finds p's at once, where the tree search was a third of a chordal run.
+    // finds p's at once, where a tree search starts from the root.
     project(p, n, &last_piece_);
     const auto& t = s_.surface.triangles[last_piece_];
     // The fit at the triangle's nearest corner.
@@ -671,8 +699,8 @@ std::unique_ptr<SurfaceGeometry> triangulated_geometry(const Surface& s, const s
                   " (vertices ", tri[0] + 1, ", ", tri[1] + 1, ", ", tri[2] + 1, ") is degenerate");
   }
   {
-    // Sorted copies, not maps: a scan's input has hundreds of thousands of
-    // vertices, and node allocation was most of this check's time.
+    // A sorted index, not a map: no allocation per vertex on inputs of
+    // hundreds of thousands.
     std::vector<int> order(p.size());
     std::iota(order.begin(), order.end(), 0);
     std::sort(order.begin(), order.end(),
@@ -733,10 +761,10 @@ std::unique_ptr<SurfaceGeometry> triangulated_geometry(const Surface& s, const s
   // ridge angle. The turn is between the chords to the vertices up to
   // kStencil steps back and ahead along the curve, and a vertex is a corner
   // only where no vertex within those steps turns more. A cut or scanned
-  // boundary zigzags by more than the ridge angle at almost every vertex,
-  // and edge by edge all of them were corners: the boundary could not be
-  // resampled. Short loops shorten the stencil (a square hole keeps its
-  // four corners).
+  // boundary zigzags by more than the ridge angle at almost every vertex;
+  // measured edge by edge, all of them would be corners and the boundary
+  // could not be resampled. Short loops shorten the stencil (a square hole
+  // keeps its four corners).
   constexpr int kStencil = 3;
   std::vector<std::vector<int>> along(p.size());
   for (const auto& e : fs.features) along[e[0]].push_back(e[1]), along[e[1]].push_back(e[0]);

@@ -83,9 +83,8 @@ enum Kind : char { Free = 0, Feature = 1, Corner = 2 };
 
 /// The edges of the live triangles, sorted by key, each with its one or two
 /// triangles (−1 for none, the smaller index first). Rebuilt once per pass
-/// by a bucket sort on the edges' smaller vertex: a hash map spent its time
-/// allocating nodes, and one sort of all the half-edges was still a tenth
-/// of the whole run.
+/// by a bucket sort on the edges' smaller vertex, linear in the edges, with
+/// no allocation per edge as a hash map has.
 class EdgeTable {
  public:
   using Entry = std::pair<std::uint64_t, std::array<int, 2>>;
@@ -127,9 +126,11 @@ class EdgeTable {
   std::vector<Entry>::const_iterator find(std::uint64_t k) const {
     const std::size_t a = k >> 32;
     if (a + 1 >= start_.size()) return e_.end();
-    for (auto it = e_.begin() + start_[a], e = e_.begin() + start_[a + 1]; it != e; ++it)
-      if (it->first == k) return it;
-    return e_.end();
+    // Sorted within the vertex's bucket (a fan's apex can have thousands).
+    const auto b = e_.begin() + start_[a], e = e_.begin() + start_[a + 1];
+    const auto it =
+        std::lower_bound(b, e, k, [](const Entry& x, std::uint64_t y) { return x.first < y; });
+    return it != e && it->first == k ? it : e_.end();
   }
   struct Half {
     int a, b, t;  ///< a < b, and the triangle

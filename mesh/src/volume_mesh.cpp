@@ -119,8 +119,7 @@ MeshCheck VolumeMesh::check() const {
   // `limit` when `exact`).
   const auto edge_use = [&](const std::vector<std::array<int, 3>>& faces, bool exact,
                             const char* what) -> std::string {
-    // A sorted list, not a map: reading a large surface spent its time in
-    // the map's node allocations.
+    // A sorted list, not a map: no allocation per edge on large surfaces.
     std::vector<std::array<int, 2>> edges;
     edges.reserve(3 * faces.size());
     for (const auto& t : faces)

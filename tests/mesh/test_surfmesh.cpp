@@ -120,6 +120,30 @@ TEST(SurfaceGeometry, TriangulatedWalkFromAHintFindsTheTreesClosestPoint) {
   EXPECT_GT(walked, 400);  // most hints were a walk away, not the answer
 }
 
+TEST(SurfaceGeometry, ProjectionNearTheApexOfALargeFanIsTheTreesClosestPoint) {
+  // A disc as a fan of 1,000 triangles from its centre (as CAD exports
+  // write flat round faces): the walk leaves the apex's fan to the tree.
+  const int n = 1000;
+  Surface fan;
+  fan.points.push_back({0, 0, 0});
+  for (int i = 0; i < n; ++i)
+    fan.points.push_back({std::cos(2 * M_PI * i / n), std::sin(2 * M_PI * i / n), 0});
+  for (int i = 0; i < n; ++i) fan.triangles.push_back({0, 1 + i, 1 + (i + 1) % n});
+  fan.refs.assign(n, 1);
+  const auto g = triangulated_geometry(fan, "fan");
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-0.05, 0.05);
+  for (int i = 0; i < 200; ++i) {
+    const Point3 p{u(rng), u(rng), u(rng)};
+    Point3 n1, n2;
+    int hint = static_cast<int>(rng() % n), none = -1;
+    const Point3 q = g->project(p, &n1, &hint);
+    const Point3 r = g->project(p, &n2, &none);
+    EXPECT_NEAR(norm(sub(q, p)), norm(sub(r, p)), 1e-12) << "point " << i;
+    EXPECT_NEAR(q[2], 0, 1e-15);
+  }
+}
+
 TEST(SurfaceGeometry, QuadricFitCurvatureOfATriangulatedSphere) {
   const auto g = triangulated_geometry(test::sphere_surface({0, 0, 0}, 2, 4), "sphere");
   for (const Point3& p : {Point3{2, 0, 0}, Point3{0, 0, -2}, Point3{1.2, 1.2, 0.8}}) {
