@@ -390,6 +390,8 @@ class TriangulatedGeometry : public SurfaceGeometry {
       feature_tree_ = std::make_unique<SegmentTree>(segments_.begin(), segments_.end());
       feature_tree_->accelerate_distance_queries();
     }
+    for (const auto& t : s_.surface.triangles)
+      normals_.push_back(unit(cross(sub(p[t[1]], p[t[0]]), sub(p[t[2]], p[t[0]]))));
     vertex_triangles_.resize(p.size());
     for (int t = 0; t < static_cast<int>(s_.surface.triangles.size()); ++t)
       for (int v : s_.surface.triangles[t]) vertex_triangles_[v].push_back(t);
@@ -437,64 +439,59 @@ class TriangulatedGeometry : public SurfaceGeometry {
       Point3 best = closest_on(cur, p, &feature);
       double d = dot(sub(best, p), sub(best, p));
       int next = cur, next_feature = feature;
+      const auto& x = s_.surface.points;
       const auto consider = [&](int t) {
         if (t < 0 || t == cur) return;
+        // No point of t is nearer than its plane: around a fan's apex (a CAD
+        // disc, a cone: thousands of needles) most are ruled out by one dot
+        // product, where the tree would open every needle's box, since each
+        // holds the apex's neighbourhood.
+        const double h = dot(normals_[t], sub(p, x[s_.surface.triangles[t][0]]));
+        if (h * h >= d) return;
         int f = kInside;
         const Point3 c = closest_on(t, p, &f);
         const double dt = dot(sub(c, p), sub(c, p));
         if (dt < d) d = dt, best = c, next = t, next_feature = f;
       };
-      // A corner with more triangles than kMaxFan (a fan's apex: a CAD
-      // disc, a cone) would make every step around it cost its degree: the
-      // tree answers instead.
-      constexpr std::size_t kMaxFan = 32;
-      const auto fan = [&](int v) -> const std::vector<int>* {
-        const auto& f = vertex_triangles_[s_.surface.triangles[cur][v]];
-        return f.size() <= kMaxFan ? &f : nullptr;
+      const auto fan = [&](int v) -> const std::vector<int>& {
+        return vertex_triangles_[s_.surface.triangles[cur][v]];
       };
+      double longest = 0;
       int steps = 0;
-      for (bool checked = false; steps < 16; ++steps) {
+      for (bool checked = false; steps < kMaxSteps; ++steps) {
         if (feature == kInside) {  // across the edges: a point inside a convex part
           for (int k = 0; k < 3; ++k) consider(across_[3 * cur + k]);
         } else if (feature >= 3) {
           consider(across_[3 * cur + feature - 3]);
-        } else if (const auto* f = fan(feature)) {
-          for (int t : *f) consider(t);
         } else {
-          steps = 16;
-          break;
+          for (int t : fan(feature)) consider(t);
         }
         if (next == cur) {
           // A local minimum of the edge walk; once, the triangles around
           // the corners too, where a point inside a convex corner can
-          // have a closer face that shares only a vertex.
+          // have a closer face that shares only a vertex. A point on its
+          // triangle up to rounding has none (a needle's barycentric
+          // closest point is off by some 1e-12 of its length).
           if (checked) break;
           checked = true;
+          longest = longest_edge(cur);
+          if (d <= 1e-20 * longest * longest) break;
           const int* across = &across_[3 * cur];
-          bool small = true;
-          for (int k = 0; k < 3 && small; ++k) small = fan(k) != nullptr;
-          if (!small) {
-            steps = 16;
-            break;
-          }
           for (int k = 0; k < 3; ++k)
-            for (int t : *fan(k))
+            for (int t : fan(k))
               // (each triangle across an edge is around two corners, and
               // was just considered when the closest point is inside)
               if (feature != kInside || (t != across[0] && t != across[1] && t != across[2]))
                 consider(t);
           if (next == cur) break;
+          longest = 0;
         }
         cur = next, feature = next_feature;
       }
-      const auto& tri = s_.surface.triangles[cur];
-      const auto& pts = s_.surface.points;
-      double longest = 0;
-      for (int k = 0; k < 3; ++k)
-        longest = std::max(longest, norm(sub(pts[tri[k]], pts[tri[(k + 1) % 3]])));
-      if (steps < 16 && d <= longest * longest) {
+      if (longest == 0) longest = longest_edge(cur);
+      if (steps < kMaxSteps && d <= longest * longest) {
         *hint = last_piece_ = cur;
-        *n = face_normal(cur);
+        *n = normals_[cur];
         return best;
       }
     }
@@ -502,12 +499,12 @@ class TriangulatedGeometry : public SurfaceGeometry {
     // a hint the walk could not follow is a far worse first bound.
     const auto r = tree_.closest_point_and_primitive(q);
     *hint = last_piece_ = static_cast<int>(r.second - triangles_.begin());
-    *n = face_normal(*hint);
+    *n = normals_[*hint];
     return {r.first.x(), r.first.y(), r.first.z()};
   }
   Point3 normal(const Point3& p) const override {
     const auto r = tree_.closest_point_and_primitive(K::Point_3(p[0], p[1], p[2]));
-    return face_normal(static_cast<int>(r.second - triangles_.begin()));
+    return normals_[static_cast<int>(r.second - triangles_.begin())];
   }
   Curvature curvature(const Point3& p) const override {
     Point3 n;
@@ -547,10 +544,12 @@ class TriangulatedGeometry : public SurfaceGeometry {
     const auto& x = s_.surface.points;
     return closest_on_triangle(q, x[tri[0]], x[tri[1]], x[tri[2]], feature);
   }
-  Point3 face_normal(int t) const {
+  double longest_edge(int t) const {
     const auto& tri = s_.surface.triangles[t];
-    const auto& p = s_.surface.points;
-    return unit(cross(sub(p[tri[1]], p[tri[0]]), sub(p[tri[2]], p[tri[0]])));
+    const auto& x = s_.surface.points;
+    double l = 0;
+    for (int k = 0; k < 3; ++k) l = std::max(l, norm(sub(x[tri[k]], x[tri[(k + 1) % 3]])));
+    return l;
   }
   /// A quadric height fit over the two rings of v in the frame of its
   /// area-weighted normal.
@@ -632,7 +631,12 @@ class TriangulatedGeometry : public SurfaceGeometry {
   std::vector<Triangle> triangles_;
   Tree tree_;
   std::vector<std::vector<int>> vertex_triangles_;
+  std::vector<Point3> normals_;  ///< unit, per triangle
   std::vector<int> across_;
+  /// A walk longer than this hands over to the tree: a step costs about
+  /// three closest points, a tree query some hundred, and a needle fan's
+  /// walk crosses a needle a step.
+  static constexpr int kMaxSteps = 64;
   using Segment = K::Segment_3;
   using SegmentTree = CGAL::AABB_tree<
       CGAL::AABB_traits<K, CGAL::AABB_segment_primitive<K, std::vector<Segment>::const_iterator>>>;
@@ -795,6 +799,32 @@ std::unique_ptr<SurfaceGeometry> triangulated_geometry(const Surface& s, const s
         if (turn[w] < turn[v]) corner = false;  // a sharper turn nearby is the corner
     }
     if (corner) fs.corners.push_back(v);
+  }
+  // Singular points off the features: a cone's apex has no ridge (its
+  // needles meet at small dihedral angles), yet faces around it face ways
+  // further apart than the ridge angle. No normal fits such a vertex, and
+  // moving it would round the tip off: it is a corner. The spread is the
+  // angle between the fan's normal farthest from its mean and the normal
+  // farthest from that one (the fan's diameter on the sphere, to within a
+  // factor the ridge test does not need).
+  {
+    std::vector<Point3> normals(s.triangles.size()), mean(p.size(), Point3{0, 0, 0});
+    for (std::size_t t = 0; t < s.triangles.size(); ++t) {
+      normals[t] = face_normal(static_cast<int>(t));
+      for (int v : s.triangles[t]) mean[v] = add(mean[v], normals[t]);
+    }
+    const auto farthest_from = [&](const std::vector<Point3>& from) {
+      std::vector<double> low(p.size(), INFINITY);
+      std::vector<Point3> at(p.size(), Point3{0, 0, 0});
+      for (std::size_t t = 0; t < s.triangles.size(); ++t)
+        for (int v : s.triangles[t])
+          if (const double c = dot(normals[t], from[v]); c < low[v]) low[v] = c, at[v] = normals[t];
+      return std::pair{low, at};
+    };
+    const auto [unused, first] = farthest_from(mean);
+    const auto [spread, second] = farthest_from(first);
+    for (int v = 0; v < static_cast<int>(p.size()); ++v)
+      if (feature_degree[v] == 0 && spread[v] < cos_ridge) fs.corners.push_back(v);
   }
   return std::make_unique<TriangulatedGeometry>(std::move(fs), what);
 }

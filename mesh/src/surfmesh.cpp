@@ -249,10 +249,28 @@ struct Work {
     if (orient3d(a, b, c, add(a, scale(n, l))) <= 0) return false;
     return dot(unit(cross(sub(b, a), sub(c, a))), n) >= min_cos;
   }
-  /// The normal of a triangle's place on the surface: the mean of its
-  /// vertices' (one geometry query per vertex placed, not per test).
+  /// The normal of a triangle's place on the surface: the mean of its free
+  /// vertices' (one geometry query per vertex placed, not per test). A
+  /// vertex on a ridge has one normal per side and its stored one is
+  /// either side's: a cone's base normal would make every triangle up the
+  /// side look folded. A triangle with no free vertex asks the geometry at
+  /// its centroid, from its first vertex's piece.
+  Point3 normal_under(const std::array<const Point3*, 3>& p, const std::array<const Point3*, 3>& n,
+                      const std::array<char, 3>& k, int hint) const {
+    Point3 sum{0, 0, 0};
+    bool free = false;
+    for (int i = 0; i < 3; ++i)
+      if (k[i] == Free) sum = add(sum, *n[i]), free = true;
+    if (free) return unit(sum);
+    Point3 c = scale(add(add(*p[0], *p[1]), *p[2]), 1.0 / 3), nc;
+    geo.project(c, &nc, &hint);
+    return nc;
+  }
   bool valid(const std::array<int, 3>& tr) const {
-    return valid(x[tr[0]], x[tr[1]], x[tr[2]], unit(add(add(nrm[tr[0]], nrm[tr[1]]), nrm[tr[2]])));
+    return valid(
+        x[tr[0]], x[tr[1]], x[tr[2]],
+        normal_under({&x[tr[0]], &x[tr[1]], &x[tr[2]]}, {&nrm[tr[0]], &nrm[tr[1]], &nrm[tr[2]]},
+                     {kind[tr[0]], kind[tr[1]], kind[tr[2]]}, piece[tr[0]]));
   }
   /// p placed on the surface (or its feature curve), with the normal there.
   Point3 project(const Point3& p, char k, Point3* n, int* hint) const {
@@ -311,8 +329,10 @@ struct Work {
         // (u, v, w) → (u, p, w) and (p, v, w); p's index is filled in below.
         const Point3 &u = x[tri[0]], &v = x[tri[1]], &w = x[tri[2]];
         const Point3 &nu = nrm[tri[0]], &nv = nrm[tri[1]], &nw = nrm[tri[2]];
-        if (!valid(u, p, w, unit(add(add(nu, np), nw))) ||
-            !valid(p, v, w, unit(add(add(np, nv), nw))))
+        const char ku = kind[tri[0]], kv = kind[tri[1]], kw = kind[tri[2]];
+        const char kp = on_feature ? Feature : Free;
+        if (!valid(u, p, w, normal_under({&u, &p, &w}, {&nu, &np, &nw}, {ku, kp, kw}, hint)) ||
+            !valid(p, v, w, normal_under({&p, &v, &w}, {&np, &nv, &nw}, {kp, kv, kw}, hint)))
           ok = false;
         made.push_back({tri[0], -1, tri[2]});
         made.push_back({-1, tri[1], tri[2]});
@@ -353,15 +373,21 @@ struct Work {
     std::vector<int> common;
     std::set_intersection(na.begin(), na.end(), nb.begin(), nb.end(), std::back_inserter(common));
     if (static_cast<int>(common.size()) != n_edge_tris) return false;
-    double q = 1;
+    double q = 1, before = 1;
     for (int tr : vtris[a]) {
+      if (!t_alive[tr]) continue;
       auto tri = t[tr];
-      if (!t_alive[tr] || std::find(tri.begin(), tri.end(), b) != tri.end()) continue;
+      before = std::min(before, quality(tri));
+      if (std::find(tri.begin(), tri.end(), b) != tri.end()) continue;
       for (int& v : tri)
         if (v == a) v = b;
       if (!valid(tri)) return false;
       q = std::min(q, quality(tri));
     }
+    // No collapse leaves a triangle below 0.05, unless the ring already had
+    // one as bad: a fine fan's needles (a CAD disc's rim, 5,000 around) are
+    // far below it, and only collapses remove them.
+    if (q < std::min(0.05, before)) return false;
     for (int w : na)
       if (w != b && !std::binary_search(nb.begin(), nb.end(), w) && length(b, w) > max_new)
         return false;
@@ -389,7 +415,6 @@ struct Work {
                  ba = collapsible(b0, a0, k, max_new, &qb);
       if (!ab && !ba) continue;
       const int a = (ab && (!ba || qa >= qb)) ? a0 : b0, b = a == a0 ? b0 : a0;
-      if (std::max(qa, qb) < 0.05) continue;
       // Only a and b: the other vertices' triangle lists stay right (a
       // triangle keeps its index when a becomes b, dead ones are skipped).
       locked[a] = locked[b] = 1;
@@ -1302,14 +1327,19 @@ SurfMeshQuality measure_surface(const Surface& s, const SurfaceGeometry& geometr
   const auto box = geometry.box();
   const double diagonal = std::hypot(box[1] - box[0], box[3] - box[2], box[5] - box[4]);
   double h = 0;
-  for (const auto& t : s.triangles)
-    for (const auto& bc : {std::array<double, 3>{0.5, 0.5, 0}, {1.0 / 3, 1.0 / 3, 1.0 / 3}}) {
+  // The centroid is projected by the tree, the midpoints by walks from its
+  // piece, half an edge away: a walk from a far hint could stop at a local
+  // minimum (a coin's other face), and this would overstate the distance.
+  for (const auto& t : s.triangles) {
+    int hint = -1;
+    for (const auto& bc : {std::array<double, 3>{1.0 / 3, 1.0 / 3, 1.0 / 3}, {0.5, 0.5, 0}}) {
       for (int rot = 0; rot < (bc[0] == bc[1] && bc[1] == bc[2] ? 1 : 3); ++rot) {
-        Point3 x{0, 0, 0};
+        Point3 x{0, 0, 0}, n;
         for (int k = 0; k < 3; ++k) x = add(x, scale(p[t[(k + rot) % 3]], bc[k]));
-        h = std::max(h, geometry.distance(x));
+        h = std::max(h, norm(sub(x, geometry.project(x, &n, &hint))));
       }
     }
+  }
   if (!tris.empty()) {
     Tree tree(tris.begin(), tris.end());
     tree.accelerate_distance_queries();
