@@ -18,6 +18,7 @@ namespace {
 
 constexpr double kLong = 1.4142135623730951;   // √2
 constexpr double kShort = 0.7071067811865476;  // 1/√2
+constexpr double kCollapseLongest = 1.5;       // the longest edge a collapse may make
 // Thresholds on the cubed quality the remesher works with internally.
 constexpr double kCollapseFloor = 0.25 * 0.25 * 0.25;  // a collapse may not go below q = 0.25 …
 constexpr double kSwapBelow = 0.6 * 0.6 * 0.6;         // swaps are tried on q < 0.6
@@ -425,10 +426,14 @@ class Remesher3 {
       changed.push_back({t, nt});
     }
     if (new_min < std::min(kCollapseFloor, 0.512 * old_min)) return false;  // q: 0.25, 0.8×
-    // No edge longer than √2 appears: it would be split again next pass.
+    // No edge much longer than √2 appears. Up to 1.5 is let through, to be
+    // split next pass: with √2 as the bound, collapses in anisotropic
+    // fields were refused so often that the meshes kept 23–28 % more
+    // vertices than predicted (shock, shell, rotated benchmarks), with a
+    // mean edge of 0.96.
     for (const auto& [t, nt] : changed)
       for (const int x : nt)
-        if (x != w && length(w, x) > kLong) return false;
+        if (x != w && length(w, x) > kCollapseLongest) return false;
     // Boundary faces: those on the edge go, the others of v become w's, and
     // each must stay in its plane (the geometry is the input surface).
     if (kind_[v] != Interior) {

@@ -32,9 +32,12 @@ TEST(Remesh3, PlanarShockOnTheCube) {
   const VolumeMesh out = remesh3(in, m, {}, &r);
   ASSERT_TRUE(out.check().ok) << out.check().message;
   EXPECT_NEAR(out.volume(), 1.0, 1e-12);
-  EXPECT_GT(r.quality.unit_edge_fraction, 0.85);
+  EXPECT_GT(r.quality.unit_edge_fraction, 0.94);
   EXPECT_GT(r.quality.quality_mean, 0.7);
   EXPECT_GT(r.quality.quality_min, 0.05);
+  // The count over the complexity's prediction: on so small a mesh the
+  // boundary adds about a fifth (collapses bounded at √2 left 1.36).
+  EXPECT_LT(out.n_vertices(), 1.3 * r.quality.expected_vertices);
   // The boundary: every marker kept, the faces of marker k on their plane.
   for (int f = 0; f < out.n_triangles(); ++f) {
     const int k = out.triangle_markers[f];
@@ -81,9 +84,10 @@ TEST(Remesh3, RegionsAndInterfacesAreKept) {
   Remesh3Report r;
   const VolumeMesh out = remesh3(in, rotated, {}, &r);
   ASSERT_TRUE(out.check().ok) << out.check().message;
-  EXPECT_GT(r.quality.unit_edge_fraction, 0.85);
+  EXPECT_GT(r.quality.unit_edge_fraction, 0.91);
   EXPECT_GT(r.quality.quality_mean, 0.7);
   EXPECT_GT(out.n_vertices(), 3 * in.n_vertices());
+  EXPECT_LT(out.n_vertices(), 1.45 * r.quality.expected_vertices);  // 1.52 at the √2 bound
   double volume[3] = {0, 0, 0};
   for (int t = 0; t < out.n_tetrahedra(); ++t) {
     const int region = out.tetrahedron_regions[t];
