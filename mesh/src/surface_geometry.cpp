@@ -376,6 +376,7 @@ class TriangulatedGeometry : public SurfaceGeometry {
         box_[2 * d] = std::min(box_[2 * d], q[d]);
         box_[2 * d + 1] = std::max(box_[2 * d + 1], q[d]);
       }
+    triangles_.reserve(s_.surface.triangles.size());
     for (const auto& t : s_.surface.triangles)
       triangles_.emplace_back(K::Point_3(p[t[0]][0], p[t[0]][1], p[t[0]][2]),
                               K::Point_3(p[t[1]][0], p[t[1]][1], p[t[1]][2]),
@@ -392,9 +393,18 @@ class TriangulatedGeometry : public SurfaceGeometry {
     }
     for (const auto& t : s_.surface.triangles)
       normals_.push_back(unit(cross(sub(p[t[1]], p[t[0]]), sub(p[t[2]], p[t[0]]))));
-    vertex_triangles_.resize(p.size());
-    for (int t = 0; t < static_cast<int>(s_.surface.triangles.size()); ++t)
-      for (int v : s_.surface.triangles[t]) vertex_triangles_[v].push_back(t);
+    // Each vertex's triangles, in one array (a list per vertex was one
+    // allocation per vertex, a twentieth of reading a 96k-triangle input).
+    fan_start_.assign(p.size() + 1, 0);
+    for (const auto& t : s_.surface.triangles)
+      for (int v : t) ++fan_start_[v + 1];
+    for (std::size_t v = 0; v < p.size(); ++v) fan_start_[v + 1] += fan_start_[v];
+    fan_.resize(fan_start_.back());
+    {
+      std::vector<int> at(fan_start_.begin(), fan_start_.end() - 1);
+      for (int t = 0; t < static_cast<int>(s_.surface.triangles.size()); ++t)
+        for (int v : s_.surface.triangles[t]) fan_[at[v]++] = t;
+    }
     // The triangle across each edge (−1 on the boundary): the input is
     // manifold, so the half-edges sorted by edge come in pairs at most.
     struct Half {
@@ -453,9 +463,7 @@ class TriangulatedGeometry : public SurfaceGeometry {
         const double dt = dot(sub(c, p), sub(c, p));
         if (dt < d) d = dt, best = c, next = t, next_feature = f;
       };
-      const auto fan = [&](int v) -> const std::vector<int>& {
-        return vertex_triangles_[s_.surface.triangles[cur][v]];
-      };
+      const auto fan = [&](int v) { return vertex_triangles(s_.surface.triangles[cur][v]); };
       double longest = 0;
       int steps = 0;
       for (bool checked = false; steps < kMaxSteps; ++steps) {
@@ -563,7 +571,7 @@ class TriangulatedGeometry : public SurfaceGeometry {
   Curvature fit_curvature(int v) const {
     const auto& p = s_.surface.points;
     Point3 n{0, 0, 0};
-    for (int t : vertex_triangles_[v]) {
+    for (int t : vertex_triangles(v)) {
       const auto& tri = s_.surface.triangles[t];
       n = add(n, cross(sub(p[tri[1]], p[tri[0]]), sub(p[tri[2]], p[tri[0]])));
     }
@@ -572,7 +580,7 @@ class TriangulatedGeometry : public SurfaceGeometry {
     for (int pass = 0; pass < 2; ++pass) {
       const std::size_t end = ring.size();
       for (std::size_t i = 0; i < end; ++i)
-        for (int t : vertex_triangles_[ring[i]])
+        for (int t : vertex_triangles(ring[i]))
           for (int w : s_.surface.triangles[t])
             if (std::find(ring.begin(), ring.end(), w) == ring.end()) ring.push_back(w);
     }
@@ -630,8 +638,17 @@ class TriangulatedGeometry : public SurfaceGeometry {
   std::array<double, 6> box_{};
   std::vector<Triangle> triangles_;
   Tree tree_;
-  std::vector<std::vector<int>> vertex_triangles_;
-  std::vector<Point3> normals_;  ///< unit, per triangle
+  /// The triangles around a vertex: a range of `fan_`.
+  struct Fan {
+    const int *first, *last;
+    const int* begin() const { return first; }
+    const int* end() const { return last; }
+  };
+  Fan vertex_triangles(int v) const {
+    return {fan_.data() + fan_start_[v], fan_.data() + fan_start_[v + 1]};
+  }
+  std::vector<int> fan_start_, fan_;  ///< vertex v's triangles: fan_[fan_start_[v] .. [v + 1])
+  std::vector<Point3> normals_;       ///< unit, per triangle
   std::vector<int> across_;
   /// A walk longer than this hands over to the tree: a step costs about
   /// three closest points, a tree query some hundred, and a needle fan's

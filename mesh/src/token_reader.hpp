@@ -6,6 +6,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -24,9 +25,23 @@ class TokenReader {
   explicit TokenReader(const std::string& path) : path_(path) {
     std::ifstream in(path, std::ios::binary);
     COADAPT_CHECK(in.good(), path, ": cannot open file for reading");
-    std::ostringstream all;
-    all << in.rdbuf();
-    data_ = std::move(all).str();
+    // A regular file in one read of its size: a string stream's growth
+    // copies the buffer several times over (a tenth of a 96k-triangle
+    // remesh's time). Anything else (a pipe) is read to its end.
+    std::error_code ec;
+    const bool regular = std::filesystem::is_regular_file(path, ec);
+    const auto size = regular ? std::filesystem::file_size(path, ec) : 0;
+    if (regular && !ec) {
+      data_.resize(static_cast<std::size_t>(size));
+      in.read(data_.data(), static_cast<std::streamsize>(size));
+      COADAPT_CHECK(in.gcount() == static_cast<std::streamsize>(size), path, ": read ", in.gcount(),
+                    " of its ", size, " bytes");
+    } else {
+      std::ostringstream all;
+      all << in.rdbuf();
+      data_ = std::move(all).str();
+    }
+    tokens_.reserve(count_tokens());
     int line = 1;
     const char* p = data_.data();
     const char* const end = p + data_.size();
@@ -130,6 +145,24 @@ class TokenReader {
   }
 
  private:
+  /// The tokens the constructor's scan will find, to allocate them once.
+  std::size_t count_tokens() const {
+    std::size_t n = 0;
+    bool in_token = false, comment = false;
+    for (const char c : data_) {
+      if (c == '\n') {
+        comment = false, in_token = false;
+      } else if (comment) {
+      } else if (c == '#') {
+        comment = true, in_token = false;
+      } else if (is_space(c)) {
+        in_token = false;
+      } else if (!in_token) {
+        in_token = true, ++n;
+      }
+    }
+    return n;
+  }
   struct Token {
     std::size_t begin, length;
     int line;
