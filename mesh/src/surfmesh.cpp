@@ -362,17 +362,38 @@ struct Work {
   }
 
   /// Whether a → b (a removed) keeps the mesh valid; the smallest new quality.
-  bool collapsible(int a, int b, std::uint64_t k, double max_new, double* worst) const {
+  /// Whether a's kind lets it move onto b along the edge k.
+  bool may_move(int a, int b, std::uint64_t k) const {
     if (kind[a] == Corner) return false;
-    const bool on_feature = is_feature(k);
-    if (kind[a] == Feature && !(on_feature && kind[b] != Free)) return false;
+    return kind[a] != Feature || (is_feature(k) && kind[b] != Free);
+  }
+  /// The link condition: a and b (their sorted rings na, nb) share exactly
+  /// the edge's opposite vertices.
+  bool link_condition(std::uint64_t k, const std::vector<int>& na,
+                      const std::vector<int>& nb) const {
     const auto ts = edge_tris.at(k);
-    const int n_edge_tris = ts[1] >= 0 ? 2 : 1;
-    // Link condition: a and b share exactly the edge's opposite vertices.
-    const auto na = neighbours(a), nb = neighbours(b);
-    std::vector<int> common;
-    std::set_intersection(na.begin(), na.end(), nb.begin(), nb.end(), std::back_inserter(common));
-    if (static_cast<int>(common.size()) != n_edge_tris) return false;
+    const std::size_t n_edge_tris = ts[1] >= 0 ? 2 : 1;
+    std::size_t common = 0;
+    for (auto i = na.begin(), j = nb.begin(); i != na.end() && j != nb.end();)
+      if (*i < *j) {
+        ++i;
+      } else if (*j < *i) {
+        ++j;
+      } else {
+        if (++common > n_edge_tris) return false;
+        ++i, ++j;
+      }
+    return common == n_edge_tris;
+  }
+  /// Whether a → b (a removed) keeps the mesh valid, given the link
+  /// condition and a's kind (`may_move`); the smallest new quality. The
+  /// metric lengths are tested before the exact predicates: coarsening
+  /// refuses most candidates for an edge that would be too long.
+  bool collapsible(int a, int b, double max_new, const std::vector<int>& na,
+                   const std::vector<int>& nb, double* worst) const {
+    for (int w : na)
+      if (w != b && !std::binary_search(nb.begin(), nb.end(), w) && length(b, w) > max_new)
+        return false;
     double q = 1, before = 1;
     for (int tr : vtris[a]) {
       if (!t_alive[tr]) continue;
@@ -388,9 +409,6 @@ struct Work {
     // one as bad: a fine fan's needles (a CAD disc's rim, 5,000 around) are
     // far below it, and only collapses remove them.
     if (q < std::min(0.05, before)) return false;
-    for (int w : na)
-      if (w != b && !std::binary_search(nb.begin(), nb.end(), w) && length(b, w) > max_new)
-        return false;
     *worst = q;
     return true;
   }
@@ -410,15 +428,19 @@ struct Work {
       if (collapses >= limit) break;
       const auto [a0, b0] = key_edge(k);
       if (locked[a0] || locked[b0] || n_alive() <= 4) continue;
+      const bool move_a = may_move(a0, b0, k), move_b = may_move(b0, a0, k);
+      if (!move_a && !move_b) continue;
+      const auto n0 = neighbours(a0), n1 = neighbours(b0);
+      if (!link_condition(k, n0, n1)) continue;
       double qa = -1, qb = -1;
-      const bool ab = collapsible(a0, b0, k, max_new, &qa),
-                 ba = collapsible(b0, a0, k, max_new, &qb);
+      const bool ab = move_a && collapsible(a0, b0, max_new, n0, n1, &qa),
+                 ba = move_b && collapsible(b0, a0, max_new, n1, n0, &qb);
       if (!ab && !ba) continue;
       const int a = (ab && (!ba || qa >= qb)) ? a0 : b0, b = a == a0 ? b0 : a0;
       // Only a and b: the other vertices' triangle lists stay right (a
       // triangle keeps its index when a becomes b, dead ones are skipped).
       locked[a] = locked[b] = 1;
-      const auto ring = neighbours(a);
+      const auto& ring = a == a0 ? n0 : n1;
       for (int tr : vtris[a]) {
         if (!t_alive[tr]) continue;
         auto& tri = t[tr];
