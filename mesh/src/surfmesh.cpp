@@ -213,6 +213,7 @@ struct Work {
   void add_triangle(const std::array<int, 3>& tri) {
     t.push_back(tri);
     t_alive.push_back(1);
+    stale = true;
   }
   int n_alive() const { return alive_count; }
   int alive_count = 0;
@@ -222,10 +223,16 @@ struct Work {
     metric_scale = s;
   }
 
+  /// The edge table and the vertex → triangles lists, when the
+  /// connectivity changed since they were built (moves do not change them:
+  /// the ACVT's flip passes and the polish's rounds often find no flip).
   void build() {
+    if (!stale) return;
     edge_tris.build(x.size(), t, t_alive);
     vtris.build(x.size(), t, t_alive);
+    stale = false;
   }
+  bool stale = true;  ///< t or t_alive changed since build()
   std::vector<int> neighbours(int v) const {
     std::vector<int> n;
     for (int tr : vtris[v])
@@ -460,6 +467,7 @@ struct Work {
       ++collapses;
     }
     if (report) report->collapses += collapses;
+    if (collapses > 0) stale = true;
     return collapses;
   }
 
@@ -533,6 +541,7 @@ struct Work {
       ++flips;
     }
     if (report) report->flips += flips;
+    if (flips > 0) stale = true;
     return flips;
   }
 
@@ -630,6 +639,7 @@ struct Work {
       if (t_alive[tr]) t[live++] = {index[t[tr][0]], index[t[tr][1]], index[t[tr][2]]};
     t.resize(live);
     t_alive.assign(live, 1);
+    stale = true;
     std::unordered_set<std::uint64_t> f;
     for (const std::uint64_t k : feature) {
       const auto [a, b] = key_edge(k);
