@@ -1,7 +1,7 @@
 // bench_surfmesh: the ACVT surface mesher beside mmgs, from the shell, file
 // to file, on the same triangulated input and the same size.
 //
-//   bench_surfmesh [--cases torus,sphere,ellipsoid,saddle,chordal] [--scale 1] [--no-peers]
+//   bench_surfmesh [--cases torus,sphere,ellipsoid,saddle,chordal,coin] [--scale 1] [--no-peers]
 //
 // Each case is a fine triangulation of an analytic surface (the torus of
 // 96k triangles, R = 1, r = 0.3, as in the mmgs figures of the surface
@@ -10,8 +10,10 @@
 // Both outputs are measured in this program against the analytic surface
 // and the size: edges within [h/√2, √2 h], metric quality, minimum angle,
 // Hausdorff distance, genus, and the whole process's time. The chordal
-// case gives both the deviation ε (coadapt --chordal, mmgs -hausd). Prints a
-// table; asserts nothing (benchmarks are not tests).
+// case gives both the deviation ε (coadapt --chordal, mmgs -hausd). The coin
+// is a CAD export's round solid, faces fanned into 5,000 needles each,
+// measured against itself. Prints a table; asserts nothing (benchmarks are
+// not tests).
 #include <sys/wait.h>
 
 #include <chrono>
@@ -69,12 +71,30 @@ Surface saddle_grid(double l, int n) {
   return s;
 }
 
+/// A CAD coin of radius 1 and height `height`: each face a fan of n needles
+/// from its centre, the side n strips (as CAD exports write round faces).
+Surface coin(int n, double height) {
+  Surface s;
+  s.points = {{0, 0, 0}, {0, 0, height}};
+  for (const double z : {0.0, height})
+    for (int i = 0; i < n; ++i)
+      s.points.push_back({std::cos(2 * M_PI * i / n), std::sin(2 * M_PI * i / n), z});
+  for (int i = 0; i < n; ++i) {
+    const int a = 2 + i, b = 2 + (i + 1) % n, c = a + n, d = b + n;
+    for (const std::array<int, 3>& t :
+         {std::array<int, 3>{0, b, a}, {1, c, d}, {a, b, d}, {a, d, c}})
+      s.triangles.push_back(t);
+  }
+  s.refs.assign(s.triangles.size(), 1);
+  return s;
+}
+
 double run(const std::string& cmd) { return bench::run_timed(cmd, "bench_surfmesh"); }
 
 std::string peer() { return bench::find_peer("MMGS", {"mmgs_O3", "mmgs"}); }
 
 struct Case {
-  std::string name, shape;
+  std::string name, shape;  ///< shape: the analytic surface measured against ("": the input)
   Surface input;
   double h, chordal;
 };
@@ -94,7 +114,7 @@ void row(const char* who, const Case& c, double seconds, const Surface& out,
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string which = "torus,sphere,ellipsoid,saddle,chordal";
+  std::string which = "torus,sphere,ellipsoid,saddle,chordal,coin";
   double scale = 1;
   bool peers = true;
   for (int i = 1; i < argc; ++i) {
@@ -107,7 +127,7 @@ int main(int argc, char** argv) {
       peers = false;
     else {
       std::fprintf(stderr,
-                   "usage: bench_surfmesh [--cases torus,sphere,ellipsoid,saddle,chordal] "
+                   "usage: bench_surfmesh [--cases torus,sphere,ellipsoid,saddle,chordal,coin] "
                    "[--scale S] [--no-peers]\n");
       return 1;
     }
@@ -123,6 +143,7 @@ int main(int argc, char** argv) {
       {"ellipsoid", "ellipsoid(1,0.5,0.1)", ellipsoid, 0.03 / scale, 0},
       {"saddle", "saddle(1)", saddle_grid(1, 200), 0.04 / scale, 0},
       {"chordal", "torus(1,0.3)", torus_grid(1, 0.3, 400, 120), 0, 1e-3 / scale},
+      {"coin", "", coin(5000, 0.2), 0.05 / scale, 0},
   };
   const fs::path dir = fs::temp_directory_path() / "coadapt_bench_surfmesh";
   fs::create_directories(dir);
@@ -131,7 +152,8 @@ int main(int argc, char** argv) {
               "hausd_abs");
   for (const Case& c : cases) {
     if (which.find(c.name) == std::string::npos) continue;
-    const auto geometry = shape_geometry(c.shape);
+    const auto geometry =
+        c.shape.empty() ? triangulated_geometry(c.input, c.name) : shape_geometry(c.shape);
     const std::string in = (dir / (c.name + "_in.mesh")).string();
     write_surface(c.input, in);
     const std::string out = (dir / (c.name + "_coadapt.mesh")).string();
