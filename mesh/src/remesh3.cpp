@@ -427,10 +427,9 @@ class Remesher3 {
     }
     if (new_min < std::min(kCollapseFloor, 0.512 * old_min)) return false;  // q: 0.25, 0.8×
     // No edge much longer than √2 appears. Up to 1.5 is let through, to be
-    // split next pass: with √2 as the bound, collapses in anisotropic
-    // fields were refused so often that the meshes kept 23–28 % more
-    // vertices than predicted (shock, shell, rotated benchmarks), with a
-    // mean edge of 0.96.
+    // split next pass: in an anisotropic field nearly every collapse of a
+    // short edge makes a neighbour a little over √2, and refusing those
+    // leaves the short edges, and too many vertices, in place.
     for (const auto& [t, nt] : changed)
       for (const int x : nt)
         if (x != w && length(w, x) > kCollapseLongest) return false;

@@ -393,8 +393,8 @@ class TriangulatedGeometry : public SurfaceGeometry {
     }
     for (const auto& t : s_.surface.triangles)
       normals_.push_back(unit(cross(sub(p[t[1]], p[t[0]]), sub(p[t[2]], p[t[0]]))));
-    // Each vertex's triangles, in one array (a list per vertex was one
-    // allocation per vertex, a twentieth of reading a 96k-triangle input).
+    // Each vertex's triangles, in one array: a list per vertex is one
+    // allocation per vertex of inputs of hundreds of thousands.
     fan_start_.assign(p.size() + 1, 0);
     for (const auto& t : s_.surface.triangles)
       for (int v : t) ++fan_start_[v + 1];

@@ -368,7 +368,6 @@ struct Work {
     return splits;
   }
 
-  /// Whether a → b (a removed) keeps the mesh valid; the smallest new quality.
   /// Whether a's kind lets it move onto b along the edge k.
   bool may_move(int a, int b, std::uint64_t k) const {
     if (kind[a] == Corner) return false;

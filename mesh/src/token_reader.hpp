@@ -26,8 +26,8 @@ class TokenReader {
     std::ifstream in(path, std::ios::binary);
     COADAPT_CHECK(in.good(), path, ": cannot open file for reading");
     // A regular file in one read of its size: a string stream's growth
-    // copies the buffer several times over (a tenth of a 96k-triangle
-    // remesh's time). Anything else (a pipe) is read to its end.
+    // copies the buffer several times over. Anything else (a pipe) is read
+    // to its end.
     std::error_code ec;
     const bool regular = std::filesystem::is_regular_file(path, ec);
     const auto size = regular ? std::filesystem::file_size(path, ec) : 0;

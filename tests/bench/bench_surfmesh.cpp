@@ -71,24 +71,6 @@ Surface saddle_grid(double l, int n) {
   return s;
 }
 
-/// A CAD coin of radius 1 and height `height`: each face a fan of n needles
-/// from its centre, the side n strips (as CAD exports write round faces).
-Surface coin(int n, double height) {
-  Surface s;
-  s.points = {{0, 0, 0}, {0, 0, height}};
-  for (const double z : {0.0, height})
-    for (int i = 0; i < n; ++i)
-      s.points.push_back({std::cos(2 * M_PI * i / n), std::sin(2 * M_PI * i / n), z});
-  for (int i = 0; i < n; ++i) {
-    const int a = 2 + i, b = 2 + (i + 1) % n, c = a + n, d = b + n;
-    for (const std::array<int, 3>& t :
-         {std::array<int, 3>{0, b, a}, {1, c, d}, {a, b, d}, {a, d, c}})
-      s.triangles.push_back(t);
-  }
-  s.refs.assign(s.triangles.size(), 1);
-  return s;
-}
-
 double run(const std::string& cmd) { return bench::run_timed(cmd, "bench_surfmesh"); }
 
 std::string peer() { return bench::find_peer("MMGS", {"mmgs_O3", "mmgs"}); }
@@ -143,7 +125,7 @@ int main(int argc, char** argv) {
       {"ellipsoid", "ellipsoid(1,0.5,0.1)", ellipsoid, 0.03 / scale, 0},
       {"saddle", "saddle(1)", saddle_grid(1, 200), 0.04 / scale, 0},
       {"chordal", "torus(1,0.3)", torus_grid(1, 0.3, 400, 120), 0, 1e-3 / scale},
-      {"coin", "", coin(5000, 0.2), 0.05 / scale, 0},
+      {"coin", "", test::needle_coin(5000, 0.2), 0.05 / scale, 0},
   };
   const fs::path dir = fs::temp_directory_path() / "coadapt_bench_surfmesh";
   fs::create_directories(dir);

@@ -407,6 +407,18 @@ TEST(SurfMesh, AJaggedCutBoundaryIsResampledOnItsPolygon) {
   EXPECT_GE(r.quality.unit_edge_share, 0.95);
 }
 
+/// What every remesh of a closed triangulated input must give: closed,
+/// genus 0, oriented with it, a unit mesh of good quality, every vertex on it.
+void expect_a_unit_mesh_of_its_input(const Surface& out, const SurfaceGeometry& g,
+                                     const SurfMeshReport& r) {
+  EXPECT_TRUE(r.quality.closed);
+  EXPECT_EQ(r.quality.genus, 0);
+  EXPECT_EQ(misoriented(out, g), 0);
+  EXPECT_GE(r.quality.unit_edge_share, 0.98);
+  EXPECT_GE(r.quality.quality_min, 0.5);
+  for (const auto& p : out.points) EXPECT_LE(g.distance(p), 1e-12);
+}
+
 TEST(SurfMesh, AConeOfFineFansKeepsItsTipAndMeetsTheMetric) {
   // A CAD cone: 3,000 needles from the tip to the base circle, and the base
   // a fan of 3,000 from its centre. The tip has no ridge (adjacent needles
@@ -414,32 +426,17 @@ TEST(SurfMesh, AConeOfFineFansKeepsItsTipAndMeetsTheMetric) {
   // A triangle up the side with both base vertices on the rim's ridge has
   // no free vertex to take a normal from (the rim's stored normal may be
   // the base's, 135 degrees off).
-  const int n = 3000;
-  Surface cone;
-  cone.points = {{0, 0, 1}, {0, 0, 0}};
-  for (int i = 0; i < n; ++i)
-    cone.points.push_back({std::cos(2 * M_PI * i / n), std::sin(2 * M_PI * i / n), 0});
-  for (int i = 0; i < n; ++i) {
-    const int a = 2 + i, b = 2 + (i + 1) % n;
-    cone.triangles.push_back({0, a, b});
-    cone.triangles.push_back({1, b, a});
-  }
-  cone.refs.assign(cone.triangles.size(), 1);
+  const Surface cone = test::needle_cone(3000);
   const auto g = triangulated_geometry(cone, "cone");
   const auto corners = g->initial(0).corners;
   EXPECT_EQ(std::count(corners.begin(), corners.end(), 0), 1);  // the tip
   EXPECT_EQ(std::count(corners.begin(), corners.end(), 1), 0);  // the flat base's centre
   SurfMeshReport r;
   const Surface out = surfmesh(*g, size(0.1), {}, &r);
-  EXPECT_TRUE(r.quality.closed);
-  EXPECT_EQ(r.quality.genus, 0);
-  EXPECT_EQ(misoriented(out, *g), 0);
-  EXPECT_GE(r.quality.unit_edge_share, 0.98);
-  EXPECT_GE(r.quality.quality_min, 0.5);
+  expect_a_unit_mesh_of_its_input(out, *g, r);
   EXPECT_GE(r.quality.quality_mean, 0.95);
   EXPECT_NEAR(r.quality.vertices, r.quality.expected_vertices, 0.05 * r.quality.expected_vertices);
   EXPECT_EQ(std::count(out.points.begin(), out.points.end(), Point3{0, 0, 1}), 1);
-  for (const auto& p : out.points) EXPECT_LE(g->distance(p), 1e-12);
 }
 
 TEST(SurfMesh, ACoinOfNeedlesIsCoarsenedToTheMetric) {
@@ -447,31 +444,13 @@ TEST(SurfMesh, ACoinOfNeedlesIsCoarsenedToTheMetric) {
   // 0.5 by 0.002. Every triangle of the side, split to the size, stays far
   // below quality 0.05; collapses along the rims are what removes them, and
   // they must be allowed to leave triangles as bad as those they remove.
-  const int n = 3000;
-  const double height = 0.5;
-  Surface coin;
-  coin.points = {{0, 0, 0}, {0, 0, height}};
-  for (double z : {0.0, height})
-    for (int i = 0; i < n; ++i)
-      coin.points.push_back({std::cos(2 * M_PI * i / n), std::sin(2 * M_PI * i / n), z});
-  for (int i = 0; i < n; ++i) {
-    const int a = 2 + i, b = 2 + (i + 1) % n, c = a + n, d = b + n;
-    for (const std::array<int, 3>& t :
-         {std::array<int, 3>{0, b, a}, {1, c, d}, {a, b, d}, {a, d, c}})
-      coin.triangles.push_back(t);
-  }
-  coin.refs.assign(coin.triangles.size(), 1);
+  const Surface coin = test::needle_coin(3000, 0.5);
   const auto g = triangulated_geometry(coin, "coin");
   SurfMeshReport r;
   const Surface out = surfmesh(*g, size(0.1), {}, &r);
-  EXPECT_TRUE(r.quality.closed);
-  EXPECT_EQ(r.quality.genus, 0);
-  EXPECT_EQ(misoriented(out, *g), 0);
-  EXPECT_GE(r.quality.unit_edge_share, 0.98);
-  EXPECT_GE(r.quality.quality_min, 0.5);
+  expect_a_unit_mesh_of_its_input(out, *g, r);
   // About 2π/0.1 ≈ 63 vertices on each rim, not the input's 3,000.
   EXPECT_LT(r.quality.vertices, 1.15 * r.quality.expected_vertices);
-  for (const auto& p : out.points) EXPECT_LE(g->distance(p), 1e-12);
 }
 
 TEST(SurfMesh, Deterministic) {

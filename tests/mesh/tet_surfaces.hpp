@@ -67,6 +67,41 @@ inline Surface sphere_surface(Point3 c, double r, int level, int ref = 1) {
   return icosphere(c, r, level, ref);
 }
 
+/// A CAD coin of radius 1 and height `height` about the z axis: each face a
+/// fan of n needles from its centre, the side n strips (as CAD exports write
+/// round faces).
+inline Surface needle_coin(int n, double height) {
+  Surface s;
+  s.points = {{0, 0, 0}, {0, 0, height}};
+  for (const double z : {0.0, height})
+    for (int i = 0; i < n; ++i)
+      s.points.push_back({std::cos(2 * M_PI * i / n), std::sin(2 * M_PI * i / n), z});
+  for (int i = 0; i < n; ++i) {
+    const int a = 2 + i, b = 2 + (i + 1) % n, c = a + n, d = b + n;
+    for (const std::array<int, 3>& t :
+         {std::array<int, 3>{0, b, a}, {1, c, d}, {a, b, d}, {a, d, c}})
+      s.triangles.push_back(t);
+  }
+  s.refs.assign(s.triangles.size(), 1);
+  return s;
+}
+
+/// A CAD cone: n needles from the tip (0, 0, 1) (vertex 0) to the unit base
+/// circle, the base a fan of n from its centre (vertex 1).
+inline Surface needle_cone(int n) {
+  Surface s;
+  s.points = {{0, 0, 1}, {0, 0, 0}};
+  for (int i = 0; i < n; ++i)
+    s.points.push_back({std::cos(2 * M_PI * i / n), std::sin(2 * M_PI * i / n), 0});
+  for (int i = 0; i < n; ++i) {
+    const int a = 2 + i, b = 2 + (i + 1) % n;
+    s.triangles.push_back({0, a, b});
+    s.triangles.push_back({1, b, a});
+  }
+  s.refs.assign(s.triangles.size(), 1);
+  return s;
+}
+
 /// The seed paper's composite material: the unit cube (faces split 2 × 2)
 /// with eight spherical inclusions of radius 0.15 (reference 7): 9 regions.
 inline Surface cube_with_inclusions() {
