@@ -10,6 +10,10 @@ add_library(coadapt_hypre INTERFACE)
 target_include_directories(coadapt_hypre SYSTEM INTERFACE ${HYPRE_INCLUDE_DIR})
 target_link_libraries(coadapt_hypre INTERFACE ${HYPRE_LIBRARY} MPI::MPI_C MPI::MPI_CXX)
 
+# METIS partitions the cells of a distributed system (Debian: no CMake config).
+find_path(METIS_INCLUDE_DIR metis.h REQUIRED)
+find_library(METIS_LIBRARY metis REQUIRED)
+
 # The problem and its file, without deal.II or MPI: the mesh commands read
 # problem files too, and must start at once.
 find_package(nlohmann_json 3.10 REQUIRED)
@@ -37,11 +41,11 @@ set_target_properties(coadapt_solver PROPERTIES EXPORT_NAME solver OUTPUT_NAME c
 target_include_directories(coadapt_solver PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_include_directories(coadapt_solver SYSTEM PRIVATE ${DEAL_II_INCLUDE_DIRS})
+target_include_directories(coadapt_solver SYSTEM PRIVATE ${DEAL_II_INCLUDE_DIRS} ${METIS_INCLUDE_DIR})
 target_compile_definitions(coadapt_solver PRIVATE ${DEAL_II_USER_DEFINITIONS} NDEBUG)
 target_link_libraries(coadapt_solver
   PUBLIC coadapt::problem
-  PRIVATE deal.ii coadapt_hypre Eigen3::Eigen)
+  PRIVATE deal.ii coadapt_hypre Eigen3::Eigen ${METIS_LIBRARY})
 
 install(TARGETS coadapt_problem coadapt_solver EXPORT coadaptTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -71,6 +71,22 @@ add_test(NAME mpi.driver_solve_two_ranks
 set_tests_properties(mpi.two_ranks_equal_one mpi.driver_solve_two_ranks PROPERTIES
   ENVIRONMENT "${COADAPT_TEST_ENV}" TIMEOUT ${COADAPT_TEST_TIMEOUT} PROCESSORS 2)
 
+# The distributed system (each rank assembles its own rows) equals the
+# serial one, on 2 ranks and on 3 (oversubscribed on 2 cores).
+add_executable(test_distributed solver/test_distributed.cpp)
+target_include_directories(test_distributed PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(test_distributed PRIVATE
+  COADAPT_PROBLEMS_DIR="${PROJECT_SOURCE_DIR}/examples/problems")
+target_link_libraries(test_distributed PRIVATE coadapt_test_main coadapt::adapt GTest::gtest
+  MPI::MPI_CXX)
+foreach(ranks 2 3)
+  add_test(NAME mpi.distributed_${ranks}_ranks
+    COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} $<TARGET_FILE:test_distributed>)
+  set_tests_properties(mpi.distributed_${ranks}_ranks PROPERTIES
+    ENVIRONMENT "${COADAPT_TEST_ENV};OMPI_MCA_rmaps_base_oversubscribe=1"
+    TIMEOUT ${COADAPT_TEST_TIMEOUT} PROCESSORS 2)
+endforeach()
+
 # find_package(coadapt) from the build tree, in a project of its own.
 add_test(NAME package.find_package_and_link
   COMMAND ${CMAKE_COMMAND} -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/package

@@ -97,22 +97,6 @@ int count_bound_violations(const std::vector<double>& values, const std::array<d
   }));
 }
 
-// Rows of A with a positive off-diagonal entry (M-matrix violations).
-int rows_with_positive_offdiagonal(const CsrMatrix& A) {
-  int n = 0;
-  for (int i = 0; i < A.n_rows; ++i) {
-    double diag = 0;
-    for (int k = A.row_ptr[i]; k < A.row_ptr[i + 1]; ++k)
-      if (A.col_idx[k] == i) diag = std::abs(A.values[k]);
-    for (int k = A.row_ptr[i]; k < A.row_ptr[i + 1]; ++k)
-      if (A.col_idx[k] != i && A.values[k] > 1e-12 * diag) {
-        ++n;
-        break;
-      }
-  }
-  return n;
-}
-
 }  // namespace
 
 // What one cycle computes and hands from phase to phase.
@@ -374,7 +358,7 @@ void AdaptiveRun::State::next_mesh(int k, CycleRecord& rec) {
 void AdaptiveRun::State::assemble_and_solve(int k, CycleRecord& rec, CycleWork& w) {
   progress(k, detail::concat("assemble (", mesh.n_triangles(), " triangles)"));
   auto t = Clock::now();
-  FeProblem& fe = w.fe.emplace(mesh, problem, FeOptions{degree});
+  FeProblem& fe = w.fe.emplace(mesh, problem, fe_options_for(degree, file.solver));
   fe.assemble();
   rec.times.assemble_s = seconds_since(t);
   rec.n_dofs = fe.n_dofs();
@@ -447,11 +431,11 @@ void AdaptiveRun::State::solve_on(int k, CycleRecord& rec, CycleWork& w, double 
 // Diagnostics on the same matrix (not counted as work but for the M-matrix
 // rows, which the policy reads).
 void AdaptiveRun::State::diagnose_matrix(int k, CycleRecord& rec, CycleWork& w) {
-  const CsrMatrix& A = w.fe->matrix();
   const auto t = Clock::now();
-  w.positive_rows = rows_with_positive_offdiagonal(A);
+  const OffDiagonalCount positive = count_positive_offdiagonal(w.fe->matrix_rows());
+  w.positive_rows = positive.rows;
   w.count_s = seconds_since(t);
-  rec.diagnostics.positive_offdiagonal = A.count_positive_offdiagonal();
+  rec.diagnostics.positive_offdiagonal = positive.entries;
   rec.diagnostics.positive_offdiagonal_rows = w.positive_rows;
   if (file.coadaptation.cg_diagnostic_iterations > 0 && file.solver.type == SolverType::AmgPcg) {
     progress(k, "CG-Jacobi diagnostic");
@@ -460,7 +444,7 @@ void AdaptiveRun::State::diagnose_matrix(int k, CycleRecord& rec, CycleWork& w) 
     cg.tolerance = file.solver.tolerance;
     cg.max_iterations = file.coadaptation.cg_diagnostic_iterations;
     std::vector<double> x;
-    const SolveReport r = solve_linear(A, w.fe->rhs(), x, cg);
+    const SolveReport r = w.fe->solve_copy(cg, x);
     rec.diagnostics.cg_jacobi_iterations = r.iterations;
     rec.diagnostics.cg_jacobi_converged = r.converged() ? 1 : 0;
     rec.diagnostics.cg_jacobi_convergence_factor = r.convergence_factor;
@@ -590,7 +574,7 @@ void AdaptiveRun::State::observe_and_decide(CycleRecord& rec, const CycleWork& w
     obs.iterations_done = rec.solver.iterations;
     rec.diagnostics.iterations_to_tolerance = obs.iterations;
     obs.converged = rec.solver.converged();
-    obs.n_rows = w.fe->matrix().n_rows;
+    obs.n_rows = w.fe->n_dofs();
     obs.positive_offdiagonal_rows = w.positive_rows;
     obs.mesh_anisotropy_max = w.quality.anisotropy_max;
     obs.metric_quality_min = remesher_quality_min;

@@ -151,7 +151,7 @@ StudyReport run_uniform_study(const ProblemFile& file, const StudyOptions& optio
 
     progress(k, detail::concat("assemble (", mesh.n_triangles(), " triangles)"));
     t = Clock::now();
-    FeProblem fe(mesh, problem, {file.discretization.degree});
+    FeProblem fe(mesh, problem, fe_options_for(file.discretization.degree, file.solver));
     fe.assemble();
     rec.times.assemble_s = seconds_since(t);
     rec.n_dofs = fe.n_dofs();
@@ -171,7 +171,7 @@ StudyReport run_uniform_study(const ProblemFile& file, const StudyOptions& optio
     rec.mesh_quality.quality_mean = q.quality_mean;
     rec.mesh_quality.anisotropy_max = q.anisotropy_max;
     rec.mesh_quality.max_angle_deg = q.max_angle_deg;
-    rec.diagnostics.positive_offdiagonal = fe.matrix().count_positive_offdiagonal();
+    rec.diagnostics.positive_offdiagonal = count_positive_offdiagonal(fe.matrix_rows()).entries;
 
     if (writer && options.write_cycle_files) {
       progress(k, "write");

@@ -6,6 +6,7 @@
 #include <deal.II/base/function.h>
 #include <deal.II/base/quadrature_lib.h>
 #include <deal.II/dofs/dof_handler.h>
+#include <deal.II/dofs/dof_renumbering.h>
 #include <deal.II/dofs/dof_tools.h>
 #include <deal.II/fe/fe_simplex_p.h>
 #include <deal.II/fe/fe_values.h>
@@ -13,6 +14,8 @@
 #include <deal.II/grid/manifold_lib.h>
 #include <deal.II/grid/tria.h>
 #include <deal.II/lac/affine_constraints.h>
+// The generic distribute_local_to_global, for the distributed assembly's sink.
+#include <deal.II/lac/affine_constraints.templates.h>
 #include <deal.II/lac/dynamic_sparsity_pattern.h>
 #include <deal.II/lac/full_matrix.h>
 #include <deal.II/lac/sparse_matrix.h>
@@ -20,6 +23,8 @@
 #include <deal.II/lac/vector.h>
 #include <deal.II/numerics/data_out.h>
 #include <deal.II/numerics/vector_tools.h>
+#include <metis.h>
+#include <mpi.h>
 
 #include <algorithm>
 #include <chrono>
@@ -31,6 +36,7 @@
 #include "coadapt/common/error.hpp"
 #include "coadapt/mesh/domain.hpp"
 #include "coadapt/mesh/io.hpp"
+#include "coadapt/solver/mpi.hpp"
 #include "dealii_messages.hpp"
 #include "dealii_system.hpp"
 
@@ -60,6 +66,188 @@ class ScalarFunction : public Function<2> {
   std::function<double(const Point2&)> f_;
 };
 
+/// One entry of the condensed system: a matrix entry, or (column −1) a
+/// right-hand-side entry.
+struct Triplet {
+  int row, col;
+  double value;
+};
+
+/// The global matrix AffineConstraints::distribute_local_to_global writes a
+/// rank's cells into: it keeps the (row, column, value) additions, whoever
+/// owns the row. Polymorphic because the generic code dynamic_casts it.
+class TripletSink {
+ public:
+  using size_type = types::global_dof_index;
+  using value_type = double;
+  explicit TripletSink(size_type n) : n_(n) {}
+  virtual ~TripletSink() = default;
+  size_type m() const { return n_; }
+  size_type n() const { return n_; }
+  void add(size_type row, size_type n_cols, const size_type* cols, const double* values, bool,
+           bool) {
+    for (size_type k = 0; k < n_cols; ++k)
+      entries.push_back({static_cast<int>(row), static_cast<int>(cols[k]), values[k]});
+  }
+  void add(size_type row, size_type col, double value) {
+    entries.push_back({static_cast<int>(row), static_cast<int>(col), value});
+  }
+  std::vector<Triplet> entries;
+
+ private:
+  size_type n_;
+};
+
+/// Sends every triplet to the rank owning its row (`first[r]`: the first row
+/// of rank r, `first[size]` = n) and returns the ones this rank receives,
+/// grouped by source rank in the order they were added.
+std::vector<Triplet> exchange_triplets(const std::vector<Triplet>& mine,
+                                       const std::vector<int>& first) {
+  const int size = static_cast<int>(first.size()) - 1;
+  const auto rank_of = [&](int row) {
+    return static_cast<int>(std::upper_bound(first.begin(), first.end(), row) - first.begin()) - 1;
+  };
+  // A counting sort by destination (stable: the cells' order is kept).
+  std::vector<int> count(size, 0), send_counts(size), send_displs(size), recv_counts(size),
+      recv_displs(size);
+  std::vector<int> dest(mine.size());
+  for (std::size_t k = 0; k < mine.size(); ++k) count[dest[k] = rank_of(mine[k].row)]++;
+  std::vector<int> at(size, 0);
+  for (int r = 1; r < size; ++r) at[r] = at[r - 1] + count[r - 1];
+  std::vector<Triplet> send(mine.size());
+  for (int r = 0; r < size; ++r) {
+    send_counts[r] = count[r] * static_cast<int>(sizeof(Triplet));
+    send_displs[r] = at[r] * static_cast<int>(sizeof(Triplet));
+  }
+  for (std::size_t k = 0; k < mine.size(); ++k) send[at[dest[k]]++] = mine[k];
+  MPI_Alltoall(send_counts.data(), 1, MPI_INT, recv_counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
+  int total = 0;
+  for (int r = 0; r < size; ++r) {
+    recv_displs[r] = total;
+    total += recv_counts[r];
+  }
+  std::vector<Triplet> out(total / sizeof(Triplet));
+  MPI_Alltoallv(send.data(), send_counts.data(), send_displs.data(), MPI_BYTE, out.data(),
+                recv_counts.data(), recv_displs.data(), MPI_BYTE, MPI_COMM_WORLD);
+  return out;
+}
+
+// METIS k-way on the cells' adjacency across edges, on rank 0, and the
+// cells' ranks broadcast: every rank then has the same partition whatever
+// METIS would do on each. (GridTools::partition_triangulation builds the
+// same graph through a sparsity pattern at several times the cost.)
+void partition(Triangulation<2>& tria) {
+  const int rank = mpi_rank();
+  idx_t size = mpi_size();
+  idx_t n = static_cast<idx_t>(tria.n_active_cells());
+  std::vector<idx_t> owner(n, 0);
+  if (rank == 0) {
+    std::vector<idx_t> xadj(n + 1, 0), adjncy;
+    adjncy.reserve(3 * static_cast<std::size_t>(n));
+    for (const auto& cell : tria.active_cell_iterators()) {
+      for (const auto f : cell->face_indices())
+        if (!cell->at_boundary(f))
+          adjncy.push_back(static_cast<idx_t>(cell->neighbor(f)->active_cell_index()));
+      xadj[cell->active_cell_index() + 1] = static_cast<idx_t>(adjncy.size());
+    }
+    idx_t options[METIS_NOPTIONS];
+    METIS_SetDefaultOptions(options);
+    idx_t constraints = 1, cut = 0;
+    const int status =
+        METIS_PartGraphKway(&n, &constraints, xadj.data(), adjncy.data(), nullptr, nullptr, nullptr,
+                            &size, nullptr, nullptr, options, &cut, owner.data());
+    COADAPT_VERIFY(status == METIS_OK, "METIS failed to partition ", n, " cells (status ", status,
+                   ")");
+  }
+  static_assert(sizeof(idx_t) == sizeof(int), "METIS with 32-bit indices");
+  MPI_Bcast(owner.data(), static_cast<int>(n), MPI_INT, 0, MPI_COMM_WORLD);
+  for (const auto& cell : tria.active_cell_iterators())
+    cell->set_subdomain_id(static_cast<types::subdomain_id>(owner[cell->active_cell_index()]));
+}
+
+// The DoFs rank by rank, so that each rank's rows are one contiguous block.
+std::vector<int> number_rank_by_rank(DoFHandler<2>& dof) {
+  DoFRenumbering::subdomain_wise(dof);
+  std::vector<types::subdomain_id> association(dof.n_dofs());
+  DoFTools::get_subdomain_association(dof, association);
+  const int size = mpi_size();
+  std::vector<int> first_row(size + 1, 0);
+  for (std::size_t i = 0; i < association.size(); ++i) {
+    COADAPT_VERIFY(i == 0 || association[i] >= association[i - 1],
+                   "DoFs not numbered rank by rank");
+    first_row[association[i] + 1]++;
+  }
+  for (int r = 0; r < size; ++r) first_row[r + 1] += first_row[r];
+  return first_row;
+}
+
+// The rank's rows: its own cells' additions and the other ranks' to rows it
+// owns, summed per entry in a fixed order (its own cells first, in cell
+// order, then the other ranks' by rank). Only the interface rows travel.
+void gather_rows(std::vector<Triplet> entries, Vector<double>& system_rhs,
+                 const std::vector<int>& first_row, int rank, CsrRowBlock& block,
+                 std::vector<double>& rhs) {
+  for (unsigned i = 0; i < system_rhs.size(); ++i)
+    if (system_rhs[i] != 0) entries.push_back({static_cast<int>(i), -1, system_rhs[i]});
+  system_rhs.reinit(0);
+  const int first = first_row[rank], n_local = first_row[rank + 1] - first;
+  const auto is_mine = [&](const Triplet& t) { return t.row >= first && t.row < first + n_local; };
+  std::vector<Triplet> foreign;
+  for (const Triplet& t : entries)
+    if (!is_mine(t)) foreign.push_back(t);
+  const std::vector<Triplet> received = exchange_triplets(foreign, first_row);
+  block.first_row = first;
+  // A counting sort by row, then each row's few entries by column.
+  std::vector<int> start(n_local + 1, 0);
+  for (const std::vector<Triplet>* list : {&std::as_const(entries), &received})
+    for (const Triplet& t : *list)
+      if (is_mine(t)) start[t.row - first + 1]++;
+  for (int i = 0; i < n_local; ++i) start[i + 1] += start[i];
+  std::vector<Triplet> by_row(start[n_local]);
+  {
+    std::vector<int> at(start.begin(), start.end() - 1);
+    for (const std::vector<Triplet>* list : {&std::as_const(entries), &received})
+      for (const Triplet& t : *list)
+        if (is_mine(t)) by_row[at[t.row - first]++] = t;
+  }
+  COADAPT_VERIFY(
+      static_cast<std::size_t>(start[n_local]) == entries.size() - foreign.size() + received.size(),
+      "rank ", rank, " received rows it does not own");
+  entries = {};
+  CsrMatrix& A = block.rows;
+  A.n_rows = n_local;
+  A.row_ptr.assign(n_local + 1, 0);
+  A.col_idx.clear();
+  A.values.clear();
+  A.col_idx.reserve(by_row.size() / 2);
+  A.values.reserve(by_row.size() / 2);
+  rhs.assign(n_local, 0.0);
+  for (int i = 0; i < n_local; ++i) {
+    Triplet* b = by_row.data() + start[i];
+    Triplet* e = by_row.data() + start[i + 1];
+    // Insertion sort: stable, and a row holds a few dozen entries.
+    for (Triplet* k = b + 1; k < e; ++k) {
+      const Triplet t = *k;
+      Triplet* j = k;
+      for (; j > b && (j - 1)->col > t.col; --j) *j = *(j - 1);
+      *j = t;
+    }
+    for (Triplet* k = b; k != e;) {
+      double sum = 0;
+      Triplet* j = k;
+      for (; j != e && j->col == k->col; ++j) sum += j->value;
+      if (k->col < 0) {
+        rhs[i] = sum;
+      } else {
+        A.col_idx.push_back(k->col);
+        A.values.push_back(sum);
+      }
+      k = j;
+    }
+    A.row_ptr[i + 1] = static_cast<int>(A.col_idx.size());
+  }
+}
+
 }  // namespace
 
 struct FeProblem::Impl {
@@ -79,8 +267,15 @@ struct FeProblem::Impl {
   SparsityPattern sparsity;
   SparseMatrix<double> matrix;
   Vector<double> system_rhs, solution_vec;
-  CsrMatrix csr;
-  std::vector<double> rhs, solution;
+  CsrRowBlock block;  ///< the matrix, or this rank's rows of it
+  CsrMatrix& csr = block.rows;
+  std::vector<double> rhs;       ///< this rank's rows
+  std::vector<double> solution;  ///< all DoFs
+  /// Distributed: the rank of each cell and the first DoF of each rank (one
+  /// more entry: n_dofs); this rank.
+  bool distributed = false;
+  std::vector<int> first_row;
+  int rank = 0;
   bool assembled = false;
   double setup_s = 0, assemble_s = 0;
 };
@@ -132,7 +327,13 @@ FeProblem::FeProblem(const Mesh& mesh, const Problem& problem, const FeOptions& 
   for (const auto& c : circles)
     d.tria.set_manifold(static_cast<types::manifold_id>(c.marker),
                         SphericalManifold<2>(Point<2>(c.centre[0], c.centre[1])));
+  d.distributed = options.distributed && mpi_size() > 1;
+  if (d.distributed) {
+    d.rank = mpi_rank();
+    partition(d.tria);
+  }
   d.dof.distribute_dofs(d.fe);
+  if (d.distributed) d.first_row = number_rank_by_rank(d.dof);
 
   ScalarFunction g([&problem](const Point2& p) { return problem.dirichlet_value(p); });
   std::map<types::boundary_id, const Function<2>*> dirichlet;
@@ -141,13 +342,22 @@ FeProblem::FeProblem(const Mesh& mesh, const Problem& problem, const FeOptions& 
   VectorTools::interpolate_boundary_values(d.mapping, d.dof, dirichlet, d.constraints);
   d.constraints.close();
 
-  DynamicSparsityPattern dsp(d.dof.n_dofs());
-  DoFTools::make_sparsity_pattern(d.dof, dsp, d.constraints, false);
-  d.sparsity.copy_from(dsp);
+  if (!d.distributed) {
+    DynamicSparsityPattern dsp(d.dof.n_dofs());
+    DoFTools::make_sparsity_pattern(d.dof, dsp, d.constraints, false);
+    d.sparsity.copy_from(dsp);
+  }
   d.setup_s = seconds_since(start);
 }
 
 FeProblem::~FeProblem() = default;
+
+FeOptions fe_options_for(int degree, const LinearSolverOptions& solver) {
+  FeOptions o;
+  o.degree = degree;
+  o.distributed = solver.type == SolverType::AmgPcg && solver.distributed && mpi_size() > 1;
+  return o;
+}
 
 int FeProblem::n_dofs() const { return static_cast<int>(impl_->dof.n_dofs()); }
 int FeProblem::degree() const { return static_cast<int>(impl_->fe.degree); }
@@ -157,8 +367,12 @@ double FeProblem::assemble_seconds() const { return impl_->assemble_s; }
 void FeProblem::assemble() {
   auto& d = *impl_;
   const auto start = Clock::now();
-  d.matrix.reinit(d.sparsity);
+  if (!d.distributed) d.matrix.reinit(d.sparsity);
   d.system_rhs.reinit(d.dof.n_dofs());
+  TripletSink sink(d.dof.n_dofs());
+  if (d.distributed)
+    sink.entries.reserve(d.tria.n_active_cells() / mpi_size() * d.fe.n_dofs_per_cell() *
+                         d.fe.n_dofs_per_cell() * 11 / 10);
   const unsigned p = d.fe.degree;
   const QGaussSimplex<2> quadrature(p + 1);
   const QGauss<1> face_quadrature(p + 1);
@@ -174,6 +388,7 @@ void FeProblem::assemble() {
   const Problem& problem = d.problem;
 
   for (const auto& cell : d.dof.active_cell_iterators()) {
+    if (d.distributed && static_cast<int>(cell->subdomain_id()) != d.rank) continue;
     fv.reinit(cell);
     cell_matrix = 0;
     cell_rhs = 0;
@@ -209,12 +424,22 @@ void FeProblem::assemble() {
       }
     }
     cell->get_dof_indices(dofs);
-    d.constraints.distribute_local_to_global(cell_matrix, cell_rhs, dofs, d.matrix, d.system_rhs);
+    if (d.distributed)
+      d.constraints.distribute_local_to_global(cell_matrix, cell_rhs, dofs, sink, d.system_rhs);
+    else
+      d.constraints.distribute_local_to_global(cell_matrix, cell_rhs, dofs, d.matrix, d.system_rhs);
   }
 
-  copy_to_csr(d.matrix, d.csr);
   const unsigned n_rows = d.dof.n_dofs();
-  d.rhs.assign(d.system_rhs.begin(), d.system_rhs.end());
+  d.block.n_global = static_cast<int>(n_rows);
+  d.block.distributed = d.distributed;
+  if (d.distributed) {
+    gather_rows(std::move(sink.entries), d.system_rhs, d.first_row, d.rank, d.block, d.rhs);
+  } else {
+    copy_to_csr(d.matrix, d.csr);
+    d.block.first_row = 0;
+    d.rhs.assign(d.system_rhs.begin(), d.system_rhs.end());
+  }
   d.solution.assign(n_rows, 0.0);
   impose_dirichlet(d.constraints, d.solution);
   d.assembled = true;
@@ -223,7 +448,21 @@ void FeProblem::assemble() {
 
 const CsrMatrix& FeProblem::matrix() const {
   COADAPT_VERIFY(impl_->assembled, "assemble() first");
+  COADAPT_VERIFY(!impl_->distributed, "a distributed system has no whole matrix: matrix_rows()");
   return impl_->csr;
+}
+const CsrRowBlock& FeProblem::matrix_rows() const {
+  COADAPT_VERIFY(impl_->assembled, "assemble() first");
+  return impl_->block;
+}
+bool FeProblem::is_distributed() const { return impl_->distributed; }
+
+std::vector<int> FeProblem::cell_owners() const {
+  std::vector<int> out(impl_->tria.n_active_cells(), 0);
+  if (impl_->distributed)
+    for (const auto& cell : impl_->tria.active_cell_iterators())
+      out[cell->active_cell_index()] = static_cast<int>(cell->subdomain_id());
+  return out;
 }
 const std::vector<double>& FeProblem::rhs() const {
   COADAPT_VERIFY(impl_->assembled, "assemble() first");
@@ -233,8 +472,25 @@ const std::vector<double>& FeProblem::rhs() const {
 SolveReport FeProblem::solve(const LinearSolverOptions& options) {
   COADAPT_VERIFY(impl_->assembled, "assemble() first");
   auto& d = *impl_;
-  SolveReport report = solve_linear(d.csr, d.rhs, d.solution, options);
+  SolveReport report = solve_copy(options, d.solution);
   set_solution(d.solution);
+  return report;
+}
+
+SolveReport FeProblem::solve_copy(const LinearSolverOptions& options,
+                                  std::vector<double>& x) const {
+  const auto& d = *impl_;
+  COADAPT_VERIFY(d.assembled, "assemble() first");
+  if (!d.distributed) return solve_linear(d.csr, d.rhs, x, options);
+  const int n = static_cast<int>(d.dof.n_dofs());
+  if (static_cast<int>(x.size()) != n) x.assign(n, 0.0);
+  const int first = d.block.first_row, n_local = d.csr.n_rows;
+  std::vector<double> local(x.begin() + first, x.begin() + first + n_local);
+  const SolveReport report = solve_distributed(d.block, d.rhs, local, options);
+  std::vector<int> counts(d.first_row.size() - 1);
+  for (std::size_t r = 0; r < counts.size(); ++r) counts[r] = d.first_row[r + 1] - d.first_row[r];
+  MPI_Allgatherv(local.data(), n_local, MPI_DOUBLE, x.data(), counts.data(), d.first_row.data(),
+                 MPI_DOUBLE, MPI_COMM_WORLD);
   return report;
 }
 
@@ -260,6 +516,28 @@ std::vector<types::global_dof_index> vertex_dofs(const DoFHandler<2>& dof, int n
   return out;
 }
 }  // namespace
+
+std::vector<int> FeProblem::node_dofs() const {
+  const auto& d = *impl_;
+  const auto v = vertex_dofs(d.dof, d.mesh.n_vertices());
+  std::vector<int> out(v.begin(), v.end());
+  if (d.fe.degree == 2) {
+    const auto edges = unique_edges(d.mesh);
+    const std::size_t nv = out.size();
+    out.resize(nv + edges.size(), -1);
+    for (const auto& cell : d.dof.active_cell_iterators())
+      for (const auto e : cell->face_indices()) {
+        const auto face = cell->face(e);
+        std::array<int, 2> key{static_cast<int>(face->vertex_index(0)),
+                               static_cast<int>(face->vertex_index(1))};
+        if (key[0] > key[1]) std::swap(key[0], key[1]);
+        const auto it = std::lower_bound(edges.begin(), edges.end(), key);
+        COADAPT_VERIFY(it != edges.end() && *it == key, "cell edge missing from unique_edges");
+        out[nv + (it - edges.begin())] = static_cast<int>(face->dof_index(0));
+      }
+  }
+  return out;
+}
 
 std::vector<double> FeProblem::vertex_values() const {
   const auto& d = *impl_;

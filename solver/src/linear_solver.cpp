@@ -99,14 +99,40 @@ SolveReport solve_linear(const CsrMatrix& A, const std::vector<double>& b, std::
   if (report.rows_per_rank.empty()) report.rows_per_rank = {A.n_rows};
   // Every rank of a distributed solve reaches this point (all take the
   // same path: they pass the same system), so the gather cannot hang.
+  record_peak_rss(report, MPI_COMM_WORLD);
+  return report;
+}
+
+void record_peak_rss(SolveReport& report, MPI_Comm comm) {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
   const double rss_mb = usage.ru_maxrss / 1024.0;  // Linux: KiB
   report.peak_rss_mb_per_rank.assign(report.rows_per_rank.size(), rss_mb);
   if (report.rows_per_rank.size() > 1)
-    MPI_Allgather(&rss_mb, 1, MPI_DOUBLE, report.peak_rss_mb_per_rank.data(), 1, MPI_DOUBLE,
-                  MPI_COMM_WORLD);
-  return report;
+    MPI_Allgather(&rss_mb, 1, MPI_DOUBLE, report.peak_rss_mb_per_rank.data(), 1, MPI_DOUBLE, comm);
+}
+
+OffDiagonalCount count_positive_offdiagonal(const CsrRowBlock& A, double tolerance) {
+  OffDiagonalCount c;
+  const CsrMatrix& m = A.rows;
+  for (int i = 0; i < m.n_rows; ++i) {
+    const int row = A.first_row + i;
+    double diag = 0;
+    for (int k = m.row_ptr[i]; k < m.row_ptr[i + 1]; ++k)
+      if (m.col_idx[k] == row) diag = std::abs(m.values[k]);
+    int in_row = 0;
+    for (int k = m.row_ptr[i]; k < m.row_ptr[i + 1]; ++k)
+      if (m.col_idx[k] != row && m.values[k] > tolerance * diag) ++in_row;
+    c.entries += in_row;
+    c.rows += in_row > 0 ? 1 : 0;
+  }
+  if (A.distributed) {
+    int local[2] = {c.entries, c.rows}, total[2] = {0, 0};
+    MPI_Allreduce(local, total, 2, MPI_INT, MPI_SUM, MPI_COMM_WORLD);
+    c.entries = total[0];
+    c.rows = total[1];
+  }
+  return c;
 }
 
 }  // namespace coadapt

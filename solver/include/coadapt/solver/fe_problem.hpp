@@ -17,7 +17,21 @@ namespace coadapt {
 
 struct FeOptions {
   int degree = 1;  ///< 1 | 2
+  /// With several ranks in MPI_COMM_WORLD: split the system over them. The
+  /// cells are partitioned by METIS, the degrees of freedom numbered rank by
+  /// rank (an interface DoF goes to the lowest rank among its cells'), each
+  /// rank assembles only its own cells and holds only its own rows of the
+  /// matrix (`matrix_rows()`). Every rank still holds the whole mesh, and
+  /// each solve's solution is gathered onto every rank. Every rank must
+  /// construct, assemble and solve alike (the steps are collective). With
+  /// one rank it changes nothing.
+  bool distributed = false;
 };
+
+/// The FE options of a problem solved with `solver`: distributed when the
+/// solve is (AMG-PCG on several ranks), so that no rank holds the whole
+/// matrix.
+FeOptions fe_options_for(int degree, const LinearSolverOptions& solver);
 
 /// Errors of the discrete solution against the exact one (needs an exact solution).
 struct ErrorNorms {
@@ -62,12 +76,29 @@ class FeProblem {
   /// Assembles the stiffness matrix (with Dirichlet rows condensed
   /// symmetrically) and the right-hand side.
   void assemble();
-  /// \pre `assemble()` was called.
+  /// The whole matrix. \pre `assemble()` was called, and the system is
+  /// not distributed (`is_distributed()`).
   const CsrMatrix& matrix() const;
+  /// This rank's rows of the matrix (all of them unless distributed).
+  /// \pre `assemble()` was called.
+  const CsrRowBlock& matrix_rows() const;
+  /// The right-hand side of this rank's rows (all rows unless distributed).
   const std::vector<double>& rhs() const;
+  /// Whether the system is split over several ranks (FeOptions::distributed).
+  bool is_distributed() const;
+  /// The rank that assembles each triangle (all 0 unless distributed).
+  std::vector<int> cell_owners() const;
+  /// The degree of freedom of each node: the vertices in mesh order, then
+  /// (P2) the edge midpoints in the order of `unique_edges(mesh)`. The
+  /// numbering of a distributed system differs from a serial one's.
+  std::vector<int> node_dofs() const;
 
   /// Solves the assembled system; the solution is kept.
   SolveReport solve(const LinearSolverOptions& options);
+  /// Solves the assembled system into `x` (all `n_dofs()` values; the
+  /// initial guess on entry, zeros when its size is wrong) and keeps
+  /// nothing: a diagnostic solve beside the loop's own.
+  SolveReport solve_copy(const LinearSolverOptions& options, std::vector<double>& x) const;
   /// Sets the solution from a vector of `n_dofs()` values (e.g. solved elsewhere);
   /// the Dirichlet values are imposed.
   void set_solution(const std::vector<double>& x);

@@ -100,4 +100,38 @@ struct SolveReport {
 SolveReport solve_linear(const CsrMatrix& A, const std::vector<double>& b, std::vector<double>& x,
                          const LinearSolverOptions& options);
 
+/// The rows a rank holds of a square matrix split in contiguous row blocks
+/// over the ranks of MPI_COMM_WORLD (rank r holds the r-th block): rows
+/// [first_row, first_row + rows.n_rows) of n_global, with global column
+/// indices. With `distributed` false the block is the whole matrix on this
+/// rank alone (first_row 0, rows.n_rows == n_global).
+struct CsrRowBlock {
+  int n_global = 0;
+  int first_row = 0;
+  CsrMatrix rows;  ///< the local rows; `rows.multiply` does not apply (global columns)
+  bool distributed = false;
+};
+
+/// Positive off-diagonal entries (M-matrix violations) above `tolerance` ×
+/// the row's |diagonal|, and the rows with at least one, over all ranks of
+/// a distributed block. Collective when `A.distributed`.
+struct OffDiagonalCount {
+  int entries = 0;
+  int rows = 0;
+};
+OffDiagonalCount count_positive_offdiagonal(const CsrRowBlock& A, double tolerance = 1e-12);
+
+/// Solves A x = b on the ranks of a row block, each rank passing its own
+/// rows of A, b and x (the initial guess on entry, resized to zeros when
+/// its size is wrong; the rank's rows of the solution on exit). AMG-PCG, as
+/// `solve_linear`, or CG with Jacobi scaling (SolverType::CgJacobi); the
+/// report's times are the slowest rank's. Collective.
+/// \throws InputError for another solver type.
+SolveReport solve_distributed(const CsrRowBlock& A, const std::vector<double>& b,
+                              std::vector<double>& x, const LinearSolverOptions& options);
+
+/// y = A x on a row block: x and y are the rank's rows. Collective.
+void multiply_distributed(const CsrRowBlock& A, const std::vector<double>& x,
+                          std::vector<double>& y);
+
 }  // namespace coadapt
