@@ -622,12 +622,16 @@ void AdaptiveRun::State::observe_and_decide(CycleRecord& rec, const CycleWork& w
 // The cycle's files: mesh, solution, VTU and the mesh drawn.
 void AdaptiveRun::State::write(int k, CycleWork& w) {
   namespace fs = std::filesystem;
-  if (!writer || !options.write_cycle_files) return;
+  // A distributed system's VTU is written by every rank (its own cells).
+  const bool every_rank = file.output.vtu && w.fe->is_distributed();
+  if (!options.write_cycle_files || (!writer && !every_rank)) return;
   progress(k, "write");
   const fs::path dir(options.output_dir);
   const std::string stem = "cycle-" + std::to_string(k);
-  write_medit_mesh(mesh, (dir / (stem + ".mesh")).string());
-  write_medit_sol({1, w.u.vertex_values}, (dir / (stem + ".sol")).string());
+  if (writer) {
+    write_medit_mesh(mesh, (dir / (stem + ".mesh")).string());
+    write_medit_sol({1, w.u.vertex_values}, (dir / (stem + ".sol")).string());
+  }
   const auto quality = triangle_qualities(mesh);
   if (file.output.vtu) {
     std::map<std::string, std::vector<double>> fields{{"quality", quality}};
@@ -638,7 +642,7 @@ void AdaptiveRun::State::write(int k, CycleWork& w) {
     if (!w.cell_error.empty()) fields["error_H1"] = w.cell_error;
     w.fe->write_vtu((dir / (stem + ".vtu")).string(), fields);
   }
-  if (file.output.plots) {
+  if (writer && file.output.plots) {
     const std::string svg =
         mesh_svg(mesh, cell_quality_metric.empty() ? quality : cell_quality_metric);
     write_file_atomically((dir / ("mesh-" + std::to_string(k) + ".svg")).string(),

@@ -173,19 +173,23 @@ StudyReport run_uniform_study(const ProblemFile& file, const StudyOptions& optio
     rec.mesh_quality.max_angle_deg = q.max_angle_deg;
     rec.diagnostics.positive_offdiagonal = count_positive_offdiagonal(fe.matrix_rows()).entries;
 
-    if (writer && options.write_cycle_files) {
+    // A distributed system's VTU is written by every rank (its own cells).
+    const bool every_rank = file.output.vtu && fe.is_distributed();
+    if (options.write_cycle_files && (writer || every_rank)) {
       progress(k, "write");
       const fs::path dir(options.output_dir);
       const std::string stem = "cycle-" + std::to_string(k);
-      write_medit_mesh(mesh, (dir / (stem + ".mesh")).string());
-      write_medit_sol({1, fe.vertex_values()}, (dir / (stem + ".sol")).string());
+      if (writer) {
+        write_medit_mesh(mesh, (dir / (stem + ".mesh")).string());
+        write_medit_sol({1, fe.vertex_values()}, (dir / (stem + ".sol")).string());
+      }
       const auto quality = triangle_qualities(mesh);
       if (file.output.vtu) {
         std::map<std::string, std::vector<double>> fields{{"quality", quality}};
         if (!cell_error.empty()) fields["error_H1"] = cell_error;
         fe.write_vtu((dir / (stem + ".vtu")).string(), fields);
       }
-      if (file.output.plots) {
+      if (writer && file.output.plots) {
         const std::string svg = mesh_svg(mesh, quality);
         write_file_atomically((dir / ("mesh-" + std::to_string(k) + ".svg")).string(),
                               [&](std::ostream& o) { o << svg; });

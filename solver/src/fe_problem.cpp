@@ -6,7 +6,6 @@
 #include <deal.II/base/function.h>
 #include <deal.II/base/quadrature_lib.h>
 #include <deal.II/dofs/dof_handler.h>
-#include <deal.II/dofs/dof_renumbering.h>
 #include <deal.II/dofs/dof_tools.h>
 #include <deal.II/fe/fe_simplex_p.h>
 #include <deal.II/fe/fe_values.h>
@@ -14,8 +13,6 @@
 #include <deal.II/grid/manifold_lib.h>
 #include <deal.II/grid/tria.h>
 #include <deal.II/lac/affine_constraints.h>
-// The generic distribute_local_to_global, for the distributed assembly's sink.
-#include <deal.II/lac/affine_constraints.templates.h>
 #include <deal.II/lac/dynamic_sparsity_pattern.h>
 #include <deal.II/lac/full_matrix.h>
 #include <deal.II/lac/sparse_matrix.h>
@@ -29,6 +26,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <functional>
 #include <set>
 #include <unordered_map>
@@ -73,31 +71,6 @@ struct Triplet {
   double value;
 };
 
-/// The global matrix AffineConstraints::distribute_local_to_global writes a
-/// rank's cells into: it keeps the (row, column, value) additions, whoever
-/// owns the row. Polymorphic because the generic code dynamic_casts it.
-class TripletSink {
- public:
-  using size_type = types::global_dof_index;
-  using value_type = double;
-  explicit TripletSink(size_type n) : n_(n) {}
-  virtual ~TripletSink() = default;
-  size_type m() const { return n_; }
-  size_type n() const { return n_; }
-  void add(size_type row, size_type n_cols, const size_type* cols, const double* values, bool,
-           bool) {
-    for (size_type k = 0; k < n_cols; ++k)
-      entries.push_back({static_cast<int>(row), static_cast<int>(cols[k]), values[k]});
-  }
-  void add(size_type row, size_type col, double value) {
-    entries.push_back({static_cast<int>(row), static_cast<int>(col), value});
-  }
-  std::vector<Triplet> entries;
-
- private:
-  size_type n_;
-};
-
 /// Sends every triplet to the rank owning its row (`first[r]`: the first row
 /// of rank r, `first[size]` = n) and returns the ones this rank receives,
 /// grouped by source rank in the order they were added.
@@ -132,24 +105,51 @@ std::vector<Triplet> exchange_triplets(const std::vector<Triplet>& mine,
   return out;
 }
 
-// METIS k-way on the cells' adjacency across edges, on rank 0, and the
-// cells' ranks broadcast: every rank then has the same partition whatever
-// METIS would do on each. (GridTools::partition_triangulation builds the
-// same graph through a sparsity pattern at several times the cost.)
-void partition(Triangulation<2>& tria) {
-  const int rank = mpi_rank();
-  idx_t size = mpi_size();
-  idx_t n = static_cast<idx_t>(tria.n_active_cells());
-  std::vector<idx_t> owner(n, 0);
-  if (rank == 0) {
-    std::vector<idx_t> xadj(n + 1, 0), adjncy;
-    adjncy.reserve(3 * static_cast<std::size_t>(n));
-    for (const auto& cell : tria.active_cell_iterators()) {
-      for (const auto f : cell->face_indices())
-        if (!cell->at_boundary(f))
-          adjncy.push_back(static_cast<idx_t>(cell->neighbor(f)->active_cell_index()));
-      xadj[cell->active_cell_index() + 1] = static_cast<idx_t>(adjncy.size());
+// The triangles adjacent to each across an edge (CSR), through the
+// vertices' triangle lists.
+void triangle_adjacency(const Mesh& mesh, std::vector<idx_t>& xadj, std::vector<idx_t>& adjncy) {
+  const int nv = mesh.n_vertices(), nt = mesh.n_triangles();
+  std::vector<int> start(nv + 1, 0);
+  for (const auto& t : mesh.triangles)
+    for (const int v : t) start[v + 1]++;
+  for (int v = 0; v < nv; ++v) start[v + 1] += start[v];
+  std::vector<int> tris(start[nv]);
+  {
+    std::vector<int> at(start.begin(), start.end() - 1);
+    for (int t = 0; t < nt; ++t)
+      for (const int v : mesh.triangles[t]) tris[at[v]++] = t;
+  }
+  xadj.assign(nt + 1, 0);
+  adjncy.clear();
+  adjncy.reserve(3 * static_cast<std::size_t>(nt));
+  for (int t = 0; t < nt; ++t) {
+    const auto& tri = mesh.triangles[t];
+    for (int i = 0; i < 3; ++i) {
+      const int a = tri[i], b = tri[(i + 1) % 3];
+      for (int k = start[a]; k < start[a + 1]; ++k) {
+        const int s = tris[k];
+        const auto& o = mesh.triangles[s];
+        if (s != t && (o[0] == b || o[1] == b || o[2] == b)) {
+          adjncy.push_back(s);
+          break;
+        }
+      }
     }
+    xadj[t + 1] = static_cast<idx_t>(adjncy.size());
+  }
+}
+
+// METIS k-way on the triangles' adjacency across edges, on rank 0, and the
+// triangles' ranks broadcast: every rank then has the same partition
+// whatever METIS would do on each.
+std::vector<int> partition_cells(const Mesh& mesh) {
+  idx_t size = mpi_size();
+  idx_t n = mesh.n_triangles();
+  static_assert(sizeof(idx_t) == sizeof(int), "METIS with 32-bit indices");
+  std::vector<idx_t> owner(n, 0);
+  if (mpi_rank() == 0) {
+    std::vector<idx_t> xadj, adjncy;
+    triangle_adjacency(mesh, xadj, adjncy);
     idx_t options[METIS_NOPTIONS];
     METIS_SetDefaultOptions(options);
     idx_t constraints = 1, cut = 0;
@@ -159,37 +159,30 @@ void partition(Triangulation<2>& tria) {
     COADAPT_VERIFY(status == METIS_OK, "METIS failed to partition ", n, " cells (status ", status,
                    ")");
   }
-  static_assert(sizeof(idx_t) == sizeof(int), "METIS with 32-bit indices");
   MPI_Bcast(owner.data(), static_cast<int>(n), MPI_INT, 0, MPI_COMM_WORLD);
-  for (const auto& cell : tria.active_cell_iterators())
-    cell->set_subdomain_id(static_cast<types::subdomain_id>(owner[cell->active_cell_index()]));
+  return {owner.begin(), owner.end()};
 }
 
-// The DoFs rank by rank, so that each rank's rows are one contiguous block.
-std::vector<int> number_rank_by_rank(DoFHandler<2>& dof) {
-  DoFRenumbering::subdomain_wise(dof);
-  std::vector<types::subdomain_id> association(dof.n_dofs());
-  DoFTools::get_subdomain_association(dof, association);
-  const int size = mpi_size();
-  std::vector<int> first_row(size + 1, 0);
-  for (std::size_t i = 0; i < association.size(); ++i) {
-    COADAPT_VERIFY(i == 0 || association[i] >= association[i - 1],
-                   "DoFs not numbered rank by rank");
-    first_row[association[i] + 1]++;
-  }
-  for (int r = 0; r < size; ++r) first_row[r + 1] += first_row[r];
-  return first_row;
+// The index in `edges` (= unique_edges(mesh)) of each triangle's edge i
+// (from vertex i to vertex i + 1).
+std::vector<std::array<int, 3>> triangle_edges(const Mesh& mesh,
+                                               const std::vector<std::array<int, 2>>& edges) {
+  std::vector<std::array<int, 3>> out(mesh.n_triangles());
+  for (int t = 0; t < mesh.n_triangles(); ++t)
+    for (int i = 0; i < 3; ++i) {
+      const int a = mesh.triangles[t][i], b = mesh.triangles[t][(i + 1) % 3];
+      const std::array<int, 2> key{std::min(a, b), std::max(a, b)};
+      out[t][i] =
+          static_cast<int>(std::lower_bound(edges.begin(), edges.end(), key) - edges.begin());
+    }
+  return out;
 }
 
 // The rank's rows: its own cells' additions and the other ranks' to rows it
-// owns, summed per entry in a fixed order (its own cells first, in cell
-// order, then the other ranks' by rank). Only the interface rows travel.
-void gather_rows(std::vector<Triplet> entries, Vector<double>& system_rhs,
-                 const std::vector<int>& first_row, int rank, CsrRowBlock& block,
-                 std::vector<double>& rhs) {
-  for (unsigned i = 0; i < system_rhs.size(); ++i)
-    if (system_rhs[i] != 0) entries.push_back({static_cast<int>(i), -1, system_rhs[i]});
-  system_rhs.reinit(0);
+// owns, summed per entry in a fixed order (its own first, then the other
+// ranks' by rank). Only the interface rows travel.
+void gather_rows(std::vector<Triplet> entries, const std::vector<int>& first_row, int rank,
+                 CsrRowBlock& block, std::vector<double>& rhs) {
   const int first = first_row[rank], n_local = first_row[rank + 1] - first;
   const auto is_mine = [&](const Triplet& t) { return t.row >= first && t.row < first + n_local; };
   std::vector<Triplet> foreign;
@@ -250,6 +243,17 @@ void gather_rows(std::vector<Triplet> entries, Vector<double>& system_rhs,
 
 }  // namespace
 
+std::pair<std::string, std::vector<std::string>> parallel_vtu_names(const std::string& path,
+                                                                    int ranks) {
+  namespace fs = std::filesystem;
+  fs::path p(path);
+  if (p.extension() == ".vtu") p.replace_extension();
+  const std::string stem = p.string(), name = p.filename().string();
+  std::vector<std::string> pieces;
+  for (int r = 0; r < ranks; ++r) pieces.push_back(detail::concat(name, "-", r, ".vtu"));
+  return {stem, pieces};
+}
+
 struct FeProblem::Impl {
   /// A curved domain gets a mapping of the element's degree: P2 on a disc
   /// with straight-sided triangles would lose its rate to the boundary's
@@ -259,26 +263,194 @@ struct FeProblem::Impl {
 
   const Mesh& mesh;
   const Problem& problem;
-  Triangulation<2> tria;
+  Triangulation<2> tria;  ///< the mesh, or (distributed) this rank's cells and ghosts
   FE_SimplexP<2> fe;
   MappingFE<2> mapping;
   DoFHandler<2> dof;
-  AffineConstraints<double> constraints;
+  AffineConstraints<double> constraints;  ///< in the global numbering
+  /// Distributed: the same, in `dof`'s numbering (the local assembly's).
+  AffineConstraints<double> local_constraints;
   SparsityPattern sparsity;
   SparseMatrix<double> matrix;
-  Vector<double> system_rhs, solution_vec;
-  CsrRowBlock block;  ///< the matrix, or this rank's rows of it
+  Vector<double> system_rhs;
+  Vector<double> solution_vec;  ///< the solution at `dof`'s DoFs
+  CsrRowBlock block;            ///< the matrix, or this rank's rows of it
   CsrMatrix& csr = block.rows;
   std::vector<double> rhs;       ///< this rank's rows
-  std::vector<double> solution;  ///< all DoFs
-  /// Distributed: the rank of each cell and the first DoF of each rank (one
-  /// more entry: n_dofs); this rank.
-  bool distributed = false;
-  std::vector<int> first_row;
-  int rank = 0;
+  std::vector<double> solution;  ///< all DoFs, global numbering
+  bool solved = false;
   bool assembled = false;
   double setup_s = 0, assemble_s = 0;
+
+  /// Distributed: every rank holds the whole `mesh` but builds `tria` from
+  /// its own triangles and the ghost layer (every triangle sharing a vertex
+  /// with one of its own: then each DoF of its cells sees all its boundary
+  /// faces, and is constrained as in the serial system).
+  bool distributed = false;
+  int rank = 0;
+  int n_global = 0;
+  std::vector<int> cell_owner;                      ///< per mesh triangle
+  std::vector<int> first_row;                       ///< per rank, and n_global
+  std::vector<int> node_dof;                        ///< per node: vertices, then (P2) unique_edges
+  std::vector<int> cells;                           ///< tria's cell → mesh triangle
+  std::vector<int> vertex;                          ///< tria's vertex → mesh vertex
+  std::vector<char> owned;                          ///< per tria cell
+  std::vector<types::global_dof_index> global_dof;  ///< per `dof` DoF
+  std::vector<std::array<int, 2>> edges;            ///< P2: unique_edges(mesh)
+
+  void number_nodes();
+  void choose_cells();
+  void build_triangulation(const std::vector<BoundaryCircle>& circles);
+  void map_dofs();
+  /// Imposes the Dirichlet values on this rank's rows of `x` and gathers
+  /// those rows from every rank: every rank then has the same `x`.
+  void impose_and_gather(std::vector<double>& x) const;
+  /// `solution_vec` from `solution`, through `global_dof`.
+  void localise_solution();
+  bool is_owned(int dof_index) const {
+    return dof_index >= first_row[rank] && dof_index < first_row[rank + 1];
+  }
 };
+
+// Nodes (the vertices, then for P2 the edges) go to the lowest rank among
+// their triangles'; the DoFs are numbered rank by rank, in node order.
+void FeProblem::Impl::number_nodes() {
+  const int size = mpi_size(), nv = mesh.n_vertices();
+  std::vector<std::array<int, 3>> tri_edges;
+  if (fe.degree == 2) {
+    edges = unique_edges(mesh);
+    tri_edges = triangle_edges(mesh, edges);
+  }
+  const std::size_t n_nodes = nv + edges.size();
+  std::vector<int> node_owner(n_nodes, size);
+  for (int t = 0; t < mesh.n_triangles(); ++t)
+    for (int i = 0; i < 3; ++i) {
+      int& v = node_owner[mesh.triangles[t][i]];
+      v = std::min(v, cell_owner[t]);
+      if (fe.degree == 2) {
+        int& e = node_owner[nv + tri_edges[t][i]];
+        e = std::min(e, cell_owner[t]);
+      }
+    }
+  first_row.assign(size + 1, 0);
+  for (const int r : node_owner) first_row[r + 1]++;
+  for (int r = 0; r < size; ++r) first_row[r + 1] += first_row[r];
+  n_global = first_row[size];
+  std::vector<int> next(first_row.begin(), first_row.end() - 1);
+  node_dof.resize(n_nodes);
+  for (std::size_t k = 0; k < n_nodes; ++k) node_dof[k] = next[node_owner[k]]++;
+}
+
+void FeProblem::Impl::choose_cells() {
+  std::vector<char> touched(mesh.n_vertices(), 0);
+  for (int t = 0; t < mesh.n_triangles(); ++t)
+    if (cell_owner[t] == rank)
+      for (const int v : mesh.triangles[t]) touched[v] = 1;
+  for (int t = 0; t < mesh.n_triangles(); ++t) {
+    const auto& tri = mesh.triangles[t];
+    if (touched[tri[0]] || touched[tri[1]] || touched[tri[2]]) {
+      cells.push_back(t);
+      owned.push_back(cell_owner[t] == rank ? 1 : 0);
+    }
+  }
+}
+
+void FeProblem::Impl::build_triangulation(const std::vector<BoundaryCircle>& circles) {
+  const bool all = !distributed;
+  std::vector<int> local(all ? 0 : mesh.n_vertices(), -1);
+  if (all) {
+    vertex.resize(mesh.n_vertices());
+    for (int v = 0; v < mesh.n_vertices(); ++v) vertex[v] = v;
+  } else {
+    for (const int t : cells)
+      for (const int v : mesh.triangles[t])
+        if (local[v] < 0) {
+          local[v] = static_cast<int>(vertex.size());
+          vertex.push_back(v);
+        }
+  }
+  std::vector<Point<2>> points(vertex.size());
+  for (std::size_t v = 0; v < vertex.size(); ++v)
+    points[v] = Point<2>(mesh.points[vertex[v]][0], mesh.points[vertex[v]][1]);
+  const std::size_t n_cells = all ? mesh.n_triangles() : cells.size();
+  std::vector<CellData<2>> data(n_cells, CellData<2>(3));
+  for (std::size_t c = 0; c < n_cells; ++c) {
+    const int t = all ? static_cast<int>(c) : cells[c];
+    for (int i = 0; i < 3; ++i) {
+      const int v = mesh.triangles[t][i];
+      data[c].vertices[i] = static_cast<unsigned>(all ? v : local[v]);
+    }
+    const int region = mesh.triangle_regions.empty() ? 0 : mesh.triangle_regions[t];
+    data[c].material_id = region >= 0 ? static_cast<types::material_id>(region) : 0;
+  }
+  try {
+    tria.create_triangulation(points, data, SubCellData());
+  } catch (const ExceptionBase& e) {
+    throw InputError(detail::concat("deal.II rejected the mesh: ", dealii_message(e)));
+  }
+  // Boundary ids from the mesh's markers (deal.II gives every boundary face
+  // id 0); a ghost layer's outer faces are no boundary of the domain.
+  std::unordered_map<std::uint64_t, int> marker_of;
+  marker_of.reserve(mesh.edges.size());
+  for (int e = 0; e < mesh.n_edges(); ++e)
+    marker_of[edge_key(mesh.edges[e][0], mesh.edges[e][1])] = mesh.edge_markers[e];
+  const auto artificial = static_cast<types::boundary_id>(-2);
+  for (const auto& cell : tria.active_cell_iterators()) {
+    if (!all) cell->set_subdomain_id(owned[cell->active_cell_index()] ? 0 : 1);
+    for (const auto f : cell->face_indices()) {
+      if (!cell->face(f)->at_boundary()) continue;
+      const auto it = marker_of.find(
+          edge_key(vertex[cell->face(f)->vertex_index(0)], vertex[cell->face(f)->vertex_index(1)]));
+      if (it == marker_of.end()) {
+        COADAPT_VERIFY(!all && !owned[cell->active_cell_index()], "boundary face without a marker");
+        cell->face(f)->set_boundary_id(artificial);
+        continue;
+      }
+      COADAPT_CHECK(it->second >= 0, "boundary marker ", it->second, " must be >= 0");
+      cell->face(f)->set_boundary_id(static_cast<types::boundary_id>(it->second));
+      for (const auto& c : circles)
+        if (c.marker == it->second)
+          cell->face(f)->set_manifold_id(static_cast<types::manifold_id>(c.marker));
+    }
+  }
+  // The mapping's edge midpoints on the circle (the vertices are on it).
+  for (const auto& c : circles)
+    tria.set_manifold(static_cast<types::manifold_id>(c.marker),
+                      SphericalManifold<2>(Point<2>(c.centre[0], c.centre[1])));
+}
+
+void FeProblem::Impl::map_dofs() {
+  const int nv = mesh.n_vertices();
+  global_dof.assign(dof.n_dofs(), numbers::invalid_dof_index);
+  for (const auto& cell : dof.active_cell_iterators()) {
+    for (const auto i : cell->vertex_indices())
+      global_dof[cell->vertex_dof_index(i, 0)] = node_dof[vertex[cell->vertex_index(i)]];
+    if (fe.degree == 2)
+      for (const auto f : cell->face_indices()) {
+        const auto face = cell->face(f);
+        const int a = vertex[face->vertex_index(0)], b = vertex[face->vertex_index(1)];
+        const std::array<int, 2> key{std::min(a, b), std::max(a, b)};
+        const auto it = std::lower_bound(edges.begin(), edges.end(), key);
+        COADAPT_VERIFY(it != edges.end() && *it == key, "cell edge missing from unique_edges");
+        global_dof[face->dof_index(0)] = node_dof[nv + (it - edges.begin())];
+      }
+  }
+}
+
+void FeProblem::Impl::impose_and_gather(std::vector<double>& x) const {
+  for (const auto& line : constraints.get_lines())
+    if (line.entries.empty() && is_owned(static_cast<int>(line.index)))
+      x[line.index] = line.inhomogeneity;
+  std::vector<int> counts(first_row.size() - 1);
+  for (std::size_t r = 0; r < counts.size(); ++r) counts[r] = first_row[r + 1] - first_row[r];
+  MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, x.data(), counts.data(), first_row.data(),
+                 MPI_DOUBLE, MPI_COMM_WORLD);
+}
+
+void FeProblem::Impl::localise_solution() {
+  solution_vec.reinit(dof.n_dofs());
+  for (unsigned i = 0; i < dof.n_dofs(); ++i) solution_vec[i] = solution[global_dof[i]];
+}
 
 FeProblem::FeProblem(const Mesh& mesh, const Problem& problem, const FeOptions& options) {
   COADAPT_CHECK(options.degree == 1 || options.degree == 2,
@@ -290,63 +462,43 @@ FeProblem::FeProblem(const Mesh& mesh, const Problem& problem, const FeOptions& 
   const auto circles = boundary_circles(problem.spec().domain);
   impl_ = std::make_unique<Impl>(mesh, problem, options.degree, !circles.empty());
   auto& d = *impl_;
-
-  std::vector<Point<2>> vertices(mesh.n_vertices());
-  for (int v = 0; v < mesh.n_vertices(); ++v)
-    vertices[v] = Point<2>(mesh.points[v][0], mesh.points[v][1]);
-  std::vector<CellData<2>> cells(mesh.n_triangles(), CellData<2>(3));
-  for (int t = 0; t < mesh.n_triangles(); ++t) {
-    for (int i = 0; i < 3; ++i) cells[t].vertices[i] = static_cast<unsigned>(mesh.triangles[t][i]);
-    const int region = mesh.triangle_regions.empty() ? 0 : mesh.triangle_regions[t];
-    cells[t].material_id = region >= 0 ? static_cast<types::material_id>(region) : 0;
-  }
-  try {
-    d.tria.create_triangulation(vertices, cells, SubCellData());
-  } catch (const ExceptionBase& e) {
-    throw InputError(detail::concat("deal.II rejected the mesh: ", dealii_message(e)));
-  }
-  // Boundary ids from the mesh's markers (deal.II gives every boundary face id 0).
-  std::unordered_map<std::uint64_t, int> marker_of;
-  marker_of.reserve(mesh.edges.size());
-  for (int e = 0; e < mesh.n_edges(); ++e)
-    marker_of[edge_key(mesh.edges[e][0], mesh.edges[e][1])] = mesh.edge_markers[e];
-  for (const auto& cell : d.tria.active_cell_iterators()) {
-    for (const auto f : cell->face_indices()) {
-      if (!cell->face(f)->at_boundary()) continue;
-      const auto it =
-          marker_of.find(edge_key(cell->face(f)->vertex_index(0), cell->face(f)->vertex_index(1)));
-      COADAPT_VERIFY(it != marker_of.end(), "boundary face without a marker");
-      COADAPT_CHECK(it->second >= 0, "boundary marker ", it->second, " must be >= 0");
-      cell->face(f)->set_boundary_id(static_cast<types::boundary_id>(it->second));
-      for (const auto& c : circles)
-        if (c.marker == it->second)
-          cell->face(f)->set_manifold_id(static_cast<types::manifold_id>(c.marker));
-    }
-  }
-  // The mapping's edge midpoints on the circle (the vertices are on it).
-  for (const auto& c : circles)
-    d.tria.set_manifold(static_cast<types::manifold_id>(c.marker),
-                        SphericalManifold<2>(Point<2>(c.centre[0], c.centre[1])));
   d.distributed = options.distributed && mpi_size() > 1;
   if (d.distributed) {
     d.rank = mpi_rank();
-    partition(d.tria);
+    d.cell_owner = partition_cells(mesh);
+    d.number_nodes();
+    d.choose_cells();
   }
+  d.build_triangulation(circles);
   d.dof.distribute_dofs(d.fe);
-  if (d.distributed) d.first_row = number_rank_by_rank(d.dof);
 
   ScalarFunction g([&problem](const Point2& p) { return problem.dirichlet_value(p); });
   std::map<types::boundary_id, const Function<2>*> dirichlet;
   for (const int m : std::set<int>(mesh.edge_markers.begin(), mesh.edge_markers.end()))
     if (problem.is_dirichlet(m)) dirichlet[static_cast<types::boundary_id>(m)] = &g;
-  VectorTools::interpolate_boundary_values(d.mapping, d.dof, dirichlet, d.constraints);
+  if (d.distributed) {
+    d.map_dofs();
+    auto& local = d.local_constraints;
+    VectorTools::interpolate_boundary_values(d.mapping, d.dof, dirichlet, local);
+    local.close();
+    for (const auto& line : local.get_lines()) {
+      const auto row = d.global_dof[line.index];
+      d.constraints.add_line(row);
+      d.constraints.set_inhomogeneity(row, line.inhomogeneity);
+    }
+  } else {
+    d.n_global = static_cast<int>(d.dof.n_dofs());
+    VectorTools::interpolate_boundary_values(d.mapping, d.dof, dirichlet, d.constraints);
+  }
   d.constraints.close();
 
-  if (!d.distributed) {
-    DynamicSparsityPattern dsp(d.dof.n_dofs());
+  // Distributed: the rank's own cells (subdomain 0 of its triangulation).
+  DynamicSparsityPattern dsp(d.dof.n_dofs());
+  if (d.distributed)
+    DoFTools::make_sparsity_pattern(d.dof, dsp, d.local_constraints, false, 0);
+  else
     DoFTools::make_sparsity_pattern(d.dof, dsp, d.constraints, false);
-    d.sparsity.copy_from(dsp);
-  }
+  d.sparsity.copy_from(dsp);
   d.setup_s = seconds_since(start);
 }
 
@@ -359,7 +511,7 @@ FeOptions fe_options_for(int degree, const LinearSolverOptions& solver) {
   return o;
 }
 
-int FeProblem::n_dofs() const { return static_cast<int>(impl_->dof.n_dofs()); }
+int FeProblem::n_dofs() const { return impl_->n_global; }
 int FeProblem::degree() const { return static_cast<int>(impl_->fe.degree); }
 double FeProblem::setup_seconds() const { return impl_->setup_s; }
 double FeProblem::assemble_seconds() const { return impl_->assemble_s; }
@@ -367,12 +519,9 @@ double FeProblem::assemble_seconds() const { return impl_->assemble_s; }
 void FeProblem::assemble() {
   auto& d = *impl_;
   const auto start = Clock::now();
-  if (!d.distributed) d.matrix.reinit(d.sparsity);
+  d.matrix.reinit(d.sparsity);
   d.system_rhs.reinit(d.dof.n_dofs());
-  TripletSink sink(d.dof.n_dofs());
-  if (d.distributed)
-    sink.entries.reserve(d.tria.n_active_cells() / mpi_size() * d.fe.n_dofs_per_cell() *
-                         d.fe.n_dofs_per_cell() * 11 / 10);
+  const auto& constraints = d.distributed ? d.local_constraints : d.constraints;
   const unsigned p = d.fe.degree;
   const QGaussSimplex<2> quadrature(p + 1);
   const QGauss<1> face_quadrature(p + 1);
@@ -388,7 +537,7 @@ void FeProblem::assemble() {
   const Problem& problem = d.problem;
 
   for (const auto& cell : d.dof.active_cell_iterators()) {
-    if (d.distributed && static_cast<int>(cell->subdomain_id()) != d.rank) continue;
+    if (d.distributed && !d.owned[cell->active_cell_index()]) continue;
     fv.reinit(cell);
     cell_matrix = 0;
     cell_rhs = 0;
@@ -424,17 +573,26 @@ void FeProblem::assemble() {
       }
     }
     cell->get_dof_indices(dofs);
-    if (d.distributed)
-      d.constraints.distribute_local_to_global(cell_matrix, cell_rhs, dofs, sink, d.system_rhs);
-    else
-      d.constraints.distribute_local_to_global(cell_matrix, cell_rhs, dofs, d.matrix, d.system_rhs);
+    constraints.distribute_local_to_global(cell_matrix, cell_rhs, dofs, d.matrix, d.system_rhs);
   }
 
-  const unsigned n_rows = d.dof.n_dofs();
+  const unsigned n_rows = d.n_global;
   d.block.n_global = static_cast<int>(n_rows);
   d.block.distributed = d.distributed;
   if (d.distributed) {
-    gather_rows(std::move(sink.entries), d.system_rhs, d.first_row, d.rank, d.block, d.rhs);
+    // The local rows in the global numbering; the rank's own and the
+    // interface rows other ranks own alike.
+    std::vector<Triplet> entries;
+    entries.reserve(d.matrix.n_nonzero_elements() + d.dof.n_dofs());
+    for (unsigned i = 0; i < d.dof.n_dofs(); ++i) {
+      const int row = static_cast<int>(d.global_dof[i]);
+      for (auto it = d.matrix.begin(i); it != d.matrix.end(i); ++it)
+        entries.push_back({row, static_cast<int>(d.global_dof[it->column()]), it->value()});
+      if (d.system_rhs[i] != 0) entries.push_back({row, -1, d.system_rhs[i]});
+    }
+    d.matrix.clear();
+    d.system_rhs.reinit(0);
+    gather_rows(std::move(entries), d.first_row, d.rank, d.block, d.rhs);
   } else {
     copy_to_csr(d.matrix, d.csr);
     d.block.first_row = 0;
@@ -458,11 +616,8 @@ const CsrRowBlock& FeProblem::matrix_rows() const {
 bool FeProblem::is_distributed() const { return impl_->distributed; }
 
 std::vector<int> FeProblem::cell_owners() const {
-  std::vector<int> out(impl_->tria.n_active_cells(), 0);
-  if (impl_->distributed)
-    for (const auto& cell : impl_->tria.active_cell_iterators())
-      out[cell->active_cell_index()] = static_cast<int>(cell->subdomain_id());
-  return out;
+  if (impl_->distributed) return impl_->cell_owner;
+  return std::vector<int>(impl_->mesh.n_triangles(), 0);
 }
 const std::vector<double>& FeProblem::rhs() const {
   COADAPT_VERIFY(impl_->assembled, "assemble() first");
@@ -482,7 +637,7 @@ SolveReport FeProblem::solve_copy(const LinearSolverOptions& options,
   const auto& d = *impl_;
   COADAPT_VERIFY(d.assembled, "assemble() first");
   if (!d.distributed) return solve_linear(d.csr, d.rhs, x, options);
-  const int n = static_cast<int>(d.dof.n_dofs());
+  const int n = d.n_global;
   if (static_cast<int>(x.size()) != n) x.assign(n, 0.0);
   const int first = d.block.first_row, n_local = d.csr.n_rows;
   std::vector<double> local(x.begin() + first, x.begin() + first + n_local);
@@ -496,8 +651,14 @@ SolveReport FeProblem::solve_copy(const LinearSolverOptions& options,
 
 void FeProblem::set_solution(const std::vector<double>& x) {
   auto& d = *impl_;
-  COADAPT_CHECK(x.size() == d.dof.n_dofs(), "solution has ", x.size(), " values for ",
-                d.dof.n_dofs(), " degrees of freedom");
+  COADAPT_CHECK(static_cast<int>(x.size()) == d.n_global, "solution has ", x.size(), " values for ",
+                d.n_global, " degrees of freedom");
+  if (d.distributed) {
+    if (&x != &d.solution) d.solution = x;
+    d.impose_and_gather(d.solution);
+    d.localise_solution();
+    return;
+  }
   d.solution_vec.reinit(d.dof.n_dofs());
   std::copy(x.begin(), x.end(), d.solution_vec.begin());
   d.constraints.distribute(d.solution_vec);
@@ -519,6 +680,7 @@ std::vector<types::global_dof_index> vertex_dofs(const DoFHandler<2>& dof, int n
 
 std::vector<int> FeProblem::node_dofs() const {
   const auto& d = *impl_;
+  if (d.distributed) return d.node_dof;
   const auto v = vertex_dofs(d.dof, d.mesh.n_vertices());
   std::vector<int> out(v.begin(), v.end());
   if (d.fe.degree == 2) {
@@ -542,6 +704,11 @@ std::vector<int> FeProblem::node_dofs() const {
 std::vector<double> FeProblem::vertex_values() const {
   const auto& d = *impl_;
   COADAPT_VERIFY(d.solution_vec.size() == d.dof.n_dofs(), "solve() first");
+  if (d.distributed) {
+    std::vector<double> out(d.mesh.n_vertices());
+    for (std::size_t a = 0; a < out.size(); ++a) out[a] = d.solution[d.node_dof[a]];
+    return out;
+  }
   const auto dofs = vertex_dofs(d.dof, d.mesh.n_vertices());
   std::vector<double> out(dofs.size());
   for (std::size_t a = 0; a < dofs.size(); ++a) {
@@ -557,7 +724,12 @@ NodalField FeProblem::nodal_field() const {
   NodalField f;
   f.degree = static_cast<int>(d.fe.degree);
   f.vertex_values = vertex_values();
-  if (f.degree == 2) {
+  if (f.degree == 2 && d.distributed) {
+    const std::size_t nv = f.vertex_values.size();
+    f.edge_values.resize(d.edges.size());
+    for (std::size_t e = 0; e < d.edges.size(); ++e)
+      f.edge_values[e] = d.solution[d.node_dof[nv + e]];
+  } else if (f.degree == 2) {
     const auto edges = unique_edges(d.mesh);
     f.edge_values.assign(edges.size(), 0.0);
     for (const auto& cell : d.dof.active_cell_iterators())
@@ -584,6 +756,18 @@ void FeProblem::set_initial_guess(const std::function<double(const Point2&)>& f)
   // points through FEValues: 6× per vertex, and the whole warm start cost
   // as much as the AMG solve it shortened (smooth-aniso, 32k vertices).
   const int nv = d.mesh.n_vertices();
+  if (d.distributed) {
+    std::vector<double> v(d.n_global, 0.0);
+    for (int a = 0; a < nv; ++a) v[d.node_dof[a]] = f(d.mesh.points[a]);
+    for (std::size_t e = 0; e < d.edges.size(); ++e) {
+      const auto& p = d.mesh.points[d.edges[e][0]];
+      const auto& q = d.mesh.points[d.edges[e][1]];
+      v[d.node_dof[nv + e]] = f({0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1])});
+    }
+    impose_dirichlet(d.constraints, v);  // this rank's rows: the ones its solve starts from
+    d.solution = std::move(v);
+    return;
+  }
   const auto vertex_dof = vertex_dofs(d.dof, nv);
   std::vector<double> v(d.dof.n_dofs(), 0.0);
   for (int a = 0; a < nv; ++a) {
@@ -620,10 +804,13 @@ ErrorNorms FeProblem::errors() const {
   std::vector<double> values(quadrature.size());
   std::vector<Tensor<1, 2>> grads(quadrature.size());
   ErrorNorms out;
-  out.cell_L2_squared.assign(d.tria.n_active_cells(), 0.0);
-  out.cell_H1_squared.assign(d.tria.n_active_cells(), 0.0);
+  out.cell_L2_squared.assign(d.mesh.n_triangles(), 0.0);
+  out.cell_H1_squared.assign(d.mesh.n_triangles(), 0.0);
   double l2 = 0, h1 = 0, en = 0;
   for (const auto& cell : d.dof.active_cell_iterators()) {
+    const unsigned c = cell->active_cell_index();
+    if (d.distributed && !d.owned[c]) continue;
+    const unsigned t = d.distributed ? d.cells[c] : c;
     fv.reinit(cell);
     fv.get_function_values(d.solution_vec, values);
     fv.get_function_gradients(d.solution_vec, grads);
@@ -638,10 +825,20 @@ ErrorNorms FeProblem::errors() const {
       const auto K = d.problem.diffusion(x);
       en += (K[0] * ex * ex + 2 * K[1] * ex * ey + K[2] * ey * ey) * fv.JxW(q);
     }
-    out.cell_L2_squared[cell->active_cell_index()] = cl2;
-    out.cell_H1_squared[cell->active_cell_index()] = ch1;
+    out.cell_L2_squared[t] = cl2;
+    out.cell_H1_squared[t] = ch1;
     l2 += cl2;
     h1 += ch1;
+  }
+  if (d.distributed) {  // each rank integrated its own cells
+    double sums[3] = {l2, h1, en};
+    MPI_Allreduce(MPI_IN_PLACE, sums, 3, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+    l2 = sums[0];
+    h1 = sums[1];
+    en = sums[2];
+    for (auto* cells : {&out.cell_L2_squared, &out.cell_H1_squared})
+      MPI_Allreduce(MPI_IN_PLACE, cells->data(), static_cast<int>(cells->size()), MPI_DOUBLE,
+                    MPI_SUM, MPI_COMM_WORLD);
   }
   out.L2 = std::sqrt(l2);
   out.H1 = std::sqrt(h1);
@@ -669,10 +866,16 @@ void FeProblem::write_vtu(const std::string& path,
   std::vector<Vector<double>> fields;
   fields.reserve(cell_fields.size() + 1);
   std::vector<std::string> names;
+  const auto n_cells = static_cast<std::size_t>(d.mesh.n_triangles());
   for (const auto& [name, values] : cell_fields) {
-    COADAPT_VERIFY(values.size() == d.tria.n_active_cells(), "cell field '", name, "' has ",
-                   values.size(), " values for ", d.tria.n_active_cells(), " cells");
-    fields.emplace_back(values.begin(), values.end());
+    COADAPT_VERIFY(values.size() == n_cells, "cell field '", name, "' has ", values.size(),
+                   " values for ", n_cells, " cells");
+    if (d.distributed) {
+      fields.emplace_back(d.tria.n_active_cells());
+      for (unsigned c = 0; c < d.tria.n_active_cells(); ++c) fields.back()[c] = values[d.cells[c]];
+    } else {
+      fields.emplace_back(values.begin(), values.end());
+    }
     names.push_back(name);
   }
   Vector<double> region(d.tria.n_active_cells());
@@ -681,12 +884,27 @@ void FeProblem::write_vtu(const std::string& path,
   for (std::size_t i = 0; i < fields.size(); ++i)
     out.add_data_vector(fields[i], names[i], DataOut<2>::type_cell_data);
   out.add_data_vector(region, "region", DataOut<2>::type_cell_data);
+  if (d.distributed)  // a rank writes its own cells, not its ghosts
+    out.set_cell_selection([](const Triangulation<2>::cell_iterator& cell) {
+      return cell->is_active() && cell->subdomain_id() == 0;
+    });
   out.build_patches(d.mapping, d.fe.degree);
   // zlib at its best compression costs more than the solve on large meshes.
   DataOutBase::VtkFlags flags;
   flags.compression_level = DataOutBase::VtkFlags::best_speed;
   out.set_flags(flags);
-  write_file_atomically(path, [&](std::ostream& os) { out.write_vtu(os); });
+  if (!d.distributed) {
+    write_file_atomically(path, [&](std::ostream& os) { out.write_vtu(os); });
+    return;
+  }
+  const auto [stem, pieces] = parallel_vtu_names(path, mpi_size());
+  namespace fs = std::filesystem;
+  write_file_atomically((fs::path(path).parent_path() / pieces[d.rank]).string(),
+                        [&](std::ostream& os) { out.write_vtu(os); });
+  MPI_Barrier(MPI_COMM_WORLD);  // the record names pieces that exist
+  if (d.rank == 0)
+    write_file_atomically(stem + ".pvtu",
+                          [&](std::ostream& os) { out.write_pvtu_record(os, pieces); });
 }
 
 }  // namespace coadapt

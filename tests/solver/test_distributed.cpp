@@ -6,6 +6,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <random>
 
 #include "coadapt/adapt/adaptive_loop.hpp"
@@ -239,6 +242,45 @@ TEST_P(Distributed, SolveAndErrorsEqualSerial) {
   EXPECT_GT(rs.iterations, 50);
   EXPECT_LE(std::abs(rd.iterations - rs.iterations), 2 + rs.iterations / 50);
   EXPECT_LT(rd.relative_residual, 1e-8);
+}
+
+// A distributed system's VTU: every rank writes its own cells to a piece,
+// rank 0 the record naming them; the pieces hold every cell once.
+TEST(Distributed, WritesParallelVtu) {
+  const Problem problem = test_problem();
+  const Mesh mesh = test_mesh();
+  FeProblem fe(mesh, problem, {1, true});
+  fe.assemble();
+  LinearSolverOptions o;
+  ASSERT_TRUE(fe.solve(o).converged());
+  // Rank 0 makes the directory (temp_dir empties it) before anyone writes.
+  std::string where = mpi_rank() == 0 ? test::temp_dir().string() : std::string();
+  int length = static_cast<int>(where.size());
+  MPI_Bcast(&length, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  where.resize(length);
+  MPI_Bcast(where.data(), length, MPI_CHAR, 0, MPI_COMM_WORLD);
+  const std::filesystem::path dir = where;
+  const std::string path = (dir / "u.vtu").string();
+  const std::vector<int> owners = fe.cell_owners();
+  fe.write_vtu(path, {{"owner", std::vector<double>(owners.begin(), owners.end())}});
+  MPI_Barrier(MPI_COMM_WORLD);
+  const auto [stem, pieces] = parallel_vtu_names(path, mpi_size());
+  EXPECT_EQ(stem, (dir / "u").string());
+  std::ifstream record(stem + ".pvtu");
+  ASSERT_TRUE(record) << stem << ".pvtu";
+  const std::string text((std::istreambuf_iterator<char>(record)), {});
+  EXPECT_FALSE(std::filesystem::exists(path));
+  int cells = 0;
+  for (const auto& piece : pieces) {
+    EXPECT_NE(text.find("Source=\"" + piece + "\""), std::string::npos) << piece;
+    std::ifstream in(dir / piece);
+    ASSERT_TRUE(in) << piece;
+    const std::string vtu((std::istreambuf_iterator<char>(in)), {});
+    const auto at = vtu.find("NumberOfCells=\"");
+    ASSERT_NE(at, std::string::npos);
+    cells += std::stoi(vtu.substr(at + 15));
+  }
+  EXPECT_EQ(cells, mesh.n_triangles());
 }
 
 // The adaptation loop on the distributed system equals the loop each rank

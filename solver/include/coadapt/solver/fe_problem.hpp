@@ -7,6 +7,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "coadapt/mesh/mesh.hpp"
@@ -27,6 +28,12 @@ struct FeOptions {
   /// one rank it changes nothing.
   bool distributed = false;
 };
+
+/// The files of a distributed VTU output asked for as `path` (X.vtu): the
+/// record X.pvtu's path without its extension, and each rank's piece
+/// (X-R.vtu, relative to the record's directory).
+std::pair<std::string, std::vector<std::string>> parallel_vtu_names(const std::string& path,
+                                                                    int ranks);
 
 /// The FE options of a problem solved with `solver`: distributed when the
 /// solve is (AMG-PCG on several ranks), so that no rank holds the whole
@@ -120,6 +127,8 @@ class FeProblem {
 
   /// Writes a VTU file: the solution (quadratic cells for P2), the exact
   /// solution and the error when known, plus the given per-triangle fields.
+  /// Distributed, every rank must call it: each writes its own cells to a
+  /// piece and rank 0 the record (`parallel_vtu_names`).
   void write_vtu(const std::string& path,
                  const std::map<std::string, std::vector<double>>& cell_fields = {}) const;
 
