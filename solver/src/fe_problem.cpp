@@ -139,28 +139,89 @@ void triangle_adjacency(const Mesh& mesh, std::vector<idx_t>& xadj, std::vector<
   }
 }
 
-// METIS k-way on the triangles' adjacency across edges, on rank 0, and the
-// triangles' ranks broadcast: every rank then has the same partition
-// whatever METIS would do on each.
+/// Triangles per node of the graph METIS partitions.
+constexpr int kBlock = 16;
+
+// METIS k-way on rank 0, the triangles' ranks broadcast: every rank then
+// has the same partition whatever METIS would do on each. METIS's cost
+// grows faster than the mesh (3.2 s for 4.5M triangles), so it partitions
+// blocks of kBlock triangles consecutive along a Morton curve of their
+// centroids (compact patches), weighted by the edges between them.
 std::vector<int> partition_cells(const Mesh& mesh) {
   idx_t size = mpi_size();
-  idx_t n = mesh.n_triangles();
+  const int n = mesh.n_triangles();
   static_assert(sizeof(idx_t) == sizeof(int), "METIS with 32-bit indices");
-  std::vector<idx_t> owner(n, 0);
+  std::vector<int> owner(n, 0);
   if (mpi_rank() == 0) {
+    // Morton order of the centroids, quantised to 16 bits per axis.
+    double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+    for (const auto& p : mesh.points)
+      for (int a = 0; a < 2; ++a) {
+        lo[a] = std::min(lo[a], p[a]);
+        hi[a] = std::max(hi[a], p[a]);
+      }
+    const auto spread = [](std::uint32_t v) {  // the bits of v at even places
+      v &= 0xffff;
+      v = (v | (v << 8)) & 0x00ff00ff;
+      v = (v | (v << 4)) & 0x0f0f0f0f;
+      v = (v | (v << 2)) & 0x33333333;
+      return (v | (v << 1)) & 0x55555555;
+    };
+    std::vector<std::uint64_t> order(n);
+    for (int t = 0; t < n; ++t) {
+      std::uint32_t q[2];
+      for (int a = 0; a < 2; ++a) {
+        const auto& tri = mesh.triangles[t];
+        const double c =
+            (mesh.points[tri[0]][a] + mesh.points[tri[1]][a] + mesh.points[tri[2]][a]) / 3;
+        const double u = hi[a] > lo[a] ? (c - lo[a]) / (hi[a] - lo[a]) : 0.0;
+        q[a] = static_cast<std::uint32_t>(std::clamp(u, 0.0, 1.0) * 65535.0);
+      }
+      order[t] = (static_cast<std::uint64_t>(spread(q[0]) | (spread(q[1]) << 1)) << 32) |
+                 static_cast<std::uint32_t>(t);
+    }
+    std::sort(order.begin(), order.end());
+    const idx_t n_blocks = (n + kBlock - 1) / kBlock;
+    std::vector<int> block(n);
+    for (int k = 0; k < n; ++k) block[static_cast<std::uint32_t>(order[k])] = k / kBlock;
+
     std::vector<idx_t> xadj, adjncy;
     triangle_adjacency(mesh, xadj, adjncy);
+    std::vector<idx_t> bxadj(n_blocks + 1, 0), badj, bwgt, vwgt(n_blocks, 0);
+    std::vector<int> near;
+    for (idx_t b = 0; b < n_blocks; ++b) {
+      near.clear();
+      for (int k = b * kBlock; k < std::min(n, (b + 1) * kBlock); ++k) {
+        const int t = static_cast<std::uint32_t>(order[k]);
+        vwgt[b]++;
+        for (idx_t e = xadj[t]; e < xadj[t + 1]; ++e)
+          if (block[adjncy[e]] != b) near.push_back(block[adjncy[e]]);
+      }
+      std::sort(near.begin(), near.end());
+      for (std::size_t k = 0; k < near.size();) {
+        std::size_t j = k;
+        while (j < near.size() && near[j] == near[k]) ++j;
+        badj.push_back(near[k]);
+        bwgt.push_back(static_cast<idx_t>(j - k));
+        k = j;
+      }
+      bxadj[b + 1] = static_cast<idx_t>(badj.size());
+    }
+    std::vector<idx_t> part(n_blocks, 0);
+    idx_t nb = n_blocks, constraints = 1, cut = 0;
     idx_t options[METIS_NOPTIONS];
     METIS_SetDefaultOptions(options);
-    idx_t constraints = 1, cut = 0;
-    const int status =
-        METIS_PartGraphKway(&n, &constraints, xadj.data(), adjncy.data(), nullptr, nullptr, nullptr,
-                            &size, nullptr, nullptr, options, &cut, owner.data());
-    COADAPT_VERIFY(status == METIS_OK, "METIS failed to partition ", n, " cells (status ", status,
-                   ")");
+    const int status = size > 1 && n_blocks > 1
+                           ? METIS_PartGraphKway(&nb, &constraints, bxadj.data(), badj.data(),
+                                                 vwgt.data(), nullptr, bwgt.data(), &size, nullptr,
+                                                 nullptr, options, &cut, part.data())
+                           : METIS_OK;
+    COADAPT_VERIFY(status == METIS_OK, "METIS failed to partition ", n_blocks,
+                   " blocks of triangles (status ", status, ")");
+    for (int t = 0; t < n; ++t) owner[t] = part[block[t]];
   }
-  MPI_Bcast(owner.data(), static_cast<int>(n), MPI_INT, 0, MPI_COMM_WORLD);
-  return {owner.begin(), owner.end()};
+  MPI_Bcast(owner.data(), n, MPI_INT, 0, MPI_COMM_WORLD);
+  return owner;
 }
 
 // The index in `edges` (= unique_edges(mesh)) of each triangle's edge i
@@ -176,69 +237,6 @@ std::vector<std::array<int, 3>> triangle_edges(const Mesh& mesh,
           static_cast<int>(std::lower_bound(edges.begin(), edges.end(), key) - edges.begin());
     }
   return out;
-}
-
-// The rank's rows: its own cells' additions and the other ranks' to rows it
-// owns, summed per entry in a fixed order (its own first, then the other
-// ranks' by rank). Only the interface rows travel.
-void gather_rows(std::vector<Triplet> entries, const std::vector<int>& first_row, int rank,
-                 CsrRowBlock& block, std::vector<double>& rhs) {
-  const int first = first_row[rank], n_local = first_row[rank + 1] - first;
-  const auto is_mine = [&](const Triplet& t) { return t.row >= first && t.row < first + n_local; };
-  std::vector<Triplet> foreign;
-  for (const Triplet& t : entries)
-    if (!is_mine(t)) foreign.push_back(t);
-  const std::vector<Triplet> received = exchange_triplets(foreign, first_row);
-  block.first_row = first;
-  // A counting sort by row, then each row's few entries by column.
-  std::vector<int> start(n_local + 1, 0);
-  for (const std::vector<Triplet>* list : {&std::as_const(entries), &received})
-    for (const Triplet& t : *list)
-      if (is_mine(t)) start[t.row - first + 1]++;
-  for (int i = 0; i < n_local; ++i) start[i + 1] += start[i];
-  std::vector<Triplet> by_row(start[n_local]);
-  {
-    std::vector<int> at(start.begin(), start.end() - 1);
-    for (const std::vector<Triplet>* list : {&std::as_const(entries), &received})
-      for (const Triplet& t : *list)
-        if (is_mine(t)) by_row[at[t.row - first]++] = t;
-  }
-  COADAPT_VERIFY(
-      static_cast<std::size_t>(start[n_local]) == entries.size() - foreign.size() + received.size(),
-      "rank ", rank, " received rows it does not own");
-  entries = {};
-  CsrMatrix& A = block.rows;
-  A.n_rows = n_local;
-  A.row_ptr.assign(n_local + 1, 0);
-  A.col_idx.clear();
-  A.values.clear();
-  A.col_idx.reserve(by_row.size() / 2);
-  A.values.reserve(by_row.size() / 2);
-  rhs.assign(n_local, 0.0);
-  for (int i = 0; i < n_local; ++i) {
-    Triplet* b = by_row.data() + start[i];
-    Triplet* e = by_row.data() + start[i + 1];
-    // Insertion sort: stable, and a row holds a few dozen entries.
-    for (Triplet* k = b + 1; k < e; ++k) {
-      const Triplet t = *k;
-      Triplet* j = k;
-      for (; j > b && (j - 1)->col > t.col; --j) *j = *(j - 1);
-      *j = t;
-    }
-    for (Triplet* k = b; k != e;) {
-      double sum = 0;
-      Triplet* j = k;
-      for (; j != e && j->col == k->col; ++j) sum += j->value;
-      if (k->col < 0) {
-        rhs[i] = sum;
-      } else {
-        A.col_idx.push_back(k->col);
-        A.values.push_back(sum);
-      }
-      k = j;
-    }
-    A.row_ptr[i + 1] = static_cast<int>(A.col_idx.size());
-  }
 }
 
 }  // namespace
@@ -299,6 +297,7 @@ struct FeProblem::Impl {
   std::vector<std::array<int, 2>> edges;            ///< P2: unique_edges(mesh)
 
   void number_nodes();
+  void gather_rows();
   void choose_cells();
   void build_triangulation(const std::vector<BoundaryCircle>& circles);
   void map_dofs();
@@ -313,7 +312,7 @@ struct FeProblem::Impl {
 };
 
 // Nodes (the vertices, then for P2 the edges) go to the lowest rank among
-// their triangles'; the DoFs are numbered rank by rank, in node order.
+// their triangles'; the DoFs are numbered rank by rank.
 void FeProblem::Impl::number_nodes() {
   const int size = mpi_size(), nv = mesh.n_vertices();
   std::vector<std::array<int, 3>> tri_edges;
@@ -336,9 +335,92 @@ void FeProblem::Impl::number_nodes() {
   for (const int r : node_owner) first_row[r + 1]++;
   for (int r = 0; r < size; ++r) first_row[r + 1] += first_row[r];
   n_global = first_row[size];
+  // Within a rank, in the order the triangles first reach them (as deal.II
+  // numbers a serial mesh): rows that meet in a cell are near in memory.
   std::vector<int> next(first_row.begin(), first_row.end() - 1);
-  node_dof.resize(n_nodes);
-  for (std::size_t k = 0; k < n_nodes; ++k) node_dof[k] = next[node_owner[k]]++;
+  node_dof.assign(n_nodes, -1);
+  const auto number = [&](std::size_t k) {
+    if (node_dof[k] < 0) node_dof[k] = next[node_owner[k]]++;
+  };
+  for (int t = 0; t < mesh.n_triangles(); ++t) {
+    for (const int v : mesh.triangles[t]) number(v);
+    if (fe.degree == 2)
+      for (const int e : tri_edges[t]) number(nv + e);
+  }
+  for (std::size_t k = 0; k < n_nodes; ++k)
+    COADAPT_VERIFY(node_dof[k] >= 0, "node ", k, " is on no triangle");
+}
+
+// The rank's rows in the global numbering: its own cells' sums from the
+// local matrix, plus what the other ranks' cells add to its interface rows
+// (only those travel), summed in a fixed order: its own, then by rank.
+void FeProblem::Impl::gather_rows() {
+  const int first = first_row[rank], n_local = first_row[rank + 1] - first;
+  std::vector<int> local_of(n_local, -1);
+  std::vector<Triplet> foreign;
+  std::size_t nnz = 0;
+  for (unsigned i = 0; i < dof.n_dofs(); ++i) {
+    const int row = static_cast<int>(global_dof[i]);
+    if (is_owned(row)) {
+      local_of[row - first] = static_cast<int>(i);
+      nnz += matrix.get_row_length(i);
+      continue;
+    }
+    for (auto it = matrix.begin(i); it != matrix.end(i); ++it)
+      foreign.push_back({row, static_cast<int>(global_dof[it->column()]), it->value()});
+    if (system_rhs[i] != 0) foreign.push_back({row, -1, system_rhs[i]});
+  }
+  const std::vector<Triplet> received = exchange_triplets(foreign, first_row);
+  std::vector<int> start(n_local + 1, 0);
+  for (const Triplet& t : received) {
+    COADAPT_VERIFY(is_owned(t.row), "row ", t.row, " sent to rank ", rank);
+    start[t.row - first + 1]++;
+  }
+  for (int i = 0; i < n_local; ++i) start[i + 1] += start[i];
+  std::vector<Triplet> by_row(received.size());
+  {
+    std::vector<int> at(start.begin(), start.end() - 1);
+    for (const Triplet& t : received) by_row[at[t.row - first]++] = t;
+  }
+  block.first_row = first;
+  CsrMatrix& A = block.rows;
+  A.n_rows = n_local;
+  A.row_ptr.assign(n_local + 1, 0);
+  A.col_idx.clear();
+  A.values.clear();
+  A.col_idx.reserve(nnz);
+  A.values.reserve(nnz);
+  rhs.assign(n_local, 0.0);
+  std::vector<std::pair<int, double>> row;  // (column, value); column −1: the right-hand side
+  for (int r = 0; r < n_local; ++r) {
+    const int i = local_of[r];
+    COADAPT_VERIFY(i >= 0, "DoF ", first + r, " of rank ", rank, " is on none of its cells");
+    row.clear();
+    for (auto it = matrix.begin(i); it != matrix.end(i); ++it)
+      row.emplace_back(static_cast<int>(global_dof[it->column()]), it->value());
+    row.emplace_back(-1, system_rhs[i]);
+    for (int k = start[r]; k < start[r + 1]; ++k) row.emplace_back(by_row[k].col, by_row[k].value);
+    // Insertion sort: stable (own before received), and a row is short.
+    for (std::size_t k = 1; k < row.size(); ++k) {
+      const auto e = row[k];
+      std::size_t j = k;
+      for (; j > 0 && row[j - 1].first > e.first; --j) row[j] = row[j - 1];
+      row[j] = e;
+    }
+    for (std::size_t k = 0; k < row.size();) {
+      double sum = 0;
+      std::size_t j = k;
+      for (; j < row.size() && row[j].first == row[k].first; ++j) sum += row[j].second;
+      if (row[k].first < 0) {
+        rhs[r] = sum;
+      } else {
+        A.col_idx.push_back(row[k].first);
+        A.values.push_back(sum);
+      }
+      k = j;
+    }
+    A.row_ptr[r + 1] = static_cast<int>(A.col_idx.size());
+  }
 }
 
 void FeProblem::Impl::choose_cells() {
@@ -580,19 +662,9 @@ void FeProblem::assemble() {
   d.block.n_global = static_cast<int>(n_rows);
   d.block.distributed = d.distributed;
   if (d.distributed) {
-    // The local rows in the global numbering; the rank's own and the
-    // interface rows other ranks own alike.
-    std::vector<Triplet> entries;
-    entries.reserve(d.matrix.n_nonzero_elements() + d.dof.n_dofs());
-    for (unsigned i = 0; i < d.dof.n_dofs(); ++i) {
-      const int row = static_cast<int>(d.global_dof[i]);
-      for (auto it = d.matrix.begin(i); it != d.matrix.end(i); ++it)
-        entries.push_back({row, static_cast<int>(d.global_dof[it->column()]), it->value()});
-      if (d.system_rhs[i] != 0) entries.push_back({row, -1, d.system_rhs[i]});
-    }
+    d.gather_rows();
     d.matrix.clear();
     d.system_rhs.reinit(0);
-    gather_rows(std::move(entries), d.first_row, d.rank, d.block, d.rhs);
   } else {
     copy_to_csr(d.matrix, d.csr);
     d.block.first_row = 0;

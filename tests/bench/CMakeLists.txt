@@ -44,3 +44,10 @@ target_compile_definitions(bench_surfmesh PRIVATE COADAPT_BINARY="$<TARGET_FILE:
 add_dependencies(bench_surfmesh coadapt)
 add_test(NAME bench.surfmesh_smoke COMMAND bench_surfmesh --scale 0.25 --no-peers)
 set_tests_properties(bench.surfmesh_smoke PROPERTIES TIMEOUT 300)
+
+add_executable(bench_distributed bench_distributed.cpp)
+target_link_libraries(bench_distributed PRIVATE coadapt::solver nlohmann_json::nlohmann_json MPI::MPI_CXX)
+target_compile_definitions(bench_distributed PRIVATE COADAPT_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+add_test(NAME bench.distributed_smoke COMMAND bench_distributed --refinements 1 --ranks 1,2)
+set_tests_properties(bench.distributed_smoke PROPERTIES ENVIRONMENT "${COADAPT_TEST_ENV}" TIMEOUT 300
+  PROCESSORS 2)
