@@ -20,12 +20,13 @@ struct FeOptions {
   int degree = 1;  ///< 1 | 2
   /// With several ranks in MPI_COMM_WORLD: split the system over them. The
   /// cells are partitioned by METIS, the degrees of freedom numbered rank by
-  /// rank (an interface DoF goes to the lowest rank among its cells'), each
-  /// rank assembles only its own cells and holds only its own rows of the
-  /// matrix (`matrix_rows()`). Every rank still holds the whole mesh, and
-  /// each solve's solution is gathered onto every rank. Every rank must
-  /// construct, assemble and solve alike (the steps are collective). With
-  /// one rank it changes nothing.
+  /// rank (an interface DoF goes to the lowest rank among its cells'). Each
+  /// rank builds its deal.II triangulation from its own cells and a ghost
+  /// layer, assembles and integrates only its own cells, and holds only its
+  /// own rows of the matrix (`matrix_rows()`). Every rank still holds the
+  /// whole `Mesh`, and each solve's solution is gathered onto every rank.
+  /// Every rank must construct, assemble, solve, set solutions and write
+  /// VTU alike (the steps are collective). With one rank it changes nothing.
   bool distributed = false;
 };
 
