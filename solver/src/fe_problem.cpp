@@ -969,7 +969,10 @@ void FeProblem::write_vtu(const std::string& path,
     write_file_atomically(path, [&](std::ostream& os) { out.write_vtu(os); });
     return;
   }
-  const auto [stem, pieces] = parallel_vtu_names(path, mpi_size());
+  // Not a structured binding: clang's C++17 cannot capture one in the lambda below.
+  const auto vtu = parallel_vtu_names(path, mpi_size());
+  const std::string& stem = vtu.first;
+  const std::vector<std::string>& pieces = vtu.second;
   namespace fs = std::filesystem;
   write_file_atomically((fs::path(path).parent_path() / pieces[d.rank]).string(),
                         [&](std::ostream& os) { out.write_vtu(os); });
