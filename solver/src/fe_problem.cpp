@@ -144,9 +144,9 @@ constexpr int kBlock = 16;
 
 // METIS k-way on rank 0, the triangles' ranks broadcast: every rank then
 // has the same partition whatever METIS would do on each. METIS's cost
-// grows faster than the mesh (3.2 s for 4.5M triangles), so it partitions
-// blocks of kBlock triangles consecutive along a Morton curve of their
-// centroids (compact patches), weighted by the edges between them.
+// grows faster than the mesh and would dominate the distributed set-up, so
+// it partitions blocks of kBlock triangles consecutive along a Morton curve
+// of their centroids (compact patches), weighted by the edges between them.
 std::vector<int> partition_cells(const Mesh& mesh) {
   idx_t size = mpi_size();
   const int n = mesh.n_triangles();
@@ -224,18 +224,22 @@ std::vector<int> partition_cells(const Mesh& mesh) {
   return owner;
 }
 
+// The index in `edges` (= unique_edges(mesh), sorted) of the edge (a, b).
+int edge_index(const std::vector<std::array<int, 2>>& edges, int a, int b) {
+  const std::array<int, 2> key{std::min(a, b), std::max(a, b)};
+  const auto it = std::lower_bound(edges.begin(), edges.end(), key);
+  COADAPT_VERIFY(it != edges.end() && *it == key, "cell edge missing from unique_edges");
+  return static_cast<int>(it - edges.begin());
+}
+
 // The index in `edges` (= unique_edges(mesh)) of each triangle's edge i
 // (from vertex i to vertex i + 1).
 std::vector<std::array<int, 3>> triangle_edges(const Mesh& mesh,
                                                const std::vector<std::array<int, 2>>& edges) {
   std::vector<std::array<int, 3>> out(mesh.n_triangles());
   for (int t = 0; t < mesh.n_triangles(); ++t)
-    for (int i = 0; i < 3; ++i) {
-      const int a = mesh.triangles[t][i], b = mesh.triangles[t][(i + 1) % 3];
-      const std::array<int, 2> key{std::min(a, b), std::max(a, b)};
-      out[t][i] =
-          static_cast<int>(std::lower_bound(edges.begin(), edges.end(), key) - edges.begin());
-    }
+    for (int i = 0; i < 3; ++i)
+      out[t][i] = edge_index(edges, mesh.triangles[t][i], mesh.triangles[t][(i + 1) % 3]);
   return out;
 }
 
@@ -510,11 +514,9 @@ void FeProblem::Impl::map_dofs() {
     if (fe.degree == 2)
       for (const auto f : cell->face_indices()) {
         const auto face = cell->face(f);
-        const int a = vertex[face->vertex_index(0)], b = vertex[face->vertex_index(1)];
-        const std::array<int, 2> key{std::min(a, b), std::max(a, b)};
-        const auto it = std::lower_bound(edges.begin(), edges.end(), key);
-        COADAPT_VERIFY(it != edges.end() && *it == key, "cell edge missing from unique_edges");
-        global_dof[face->dof_index(0)] = node_dof[nv + (it - edges.begin())];
+        const int e =
+            edge_index(edges, vertex[face->vertex_index(0)], vertex[face->vertex_index(1)]);
+        global_dof[face->dof_index(0)] = node_dof[nv + e];
       }
   }
 }
@@ -760,14 +762,11 @@ std::vector<int> FeProblem::node_dofs() const {
     const std::size_t nv = out.size();
     out.resize(nv + edges.size(), -1);
     for (const auto& cell : d.dof.active_cell_iterators())
-      for (const auto e : cell->face_indices()) {
-        const auto face = cell->face(e);
-        std::array<int, 2> key{static_cast<int>(face->vertex_index(0)),
-                               static_cast<int>(face->vertex_index(1))};
-        if (key[0] > key[1]) std::swap(key[0], key[1]);
-        const auto it = std::lower_bound(edges.begin(), edges.end(), key);
-        COADAPT_VERIFY(it != edges.end() && *it == key, "cell edge missing from unique_edges");
-        out[nv + (it - edges.begin())] = static_cast<int>(face->dof_index(0));
+      for (const auto f : cell->face_indices()) {
+        const auto face = cell->face(f);
+        const int e = edge_index(edges, static_cast<int>(face->vertex_index(0)),
+                                 static_cast<int>(face->vertex_index(1)));
+        out[nv + e] = static_cast<int>(face->dof_index(0));
       }
   }
   return out;
@@ -796,24 +795,12 @@ NodalField FeProblem::nodal_field() const {
   NodalField f;
   f.degree = static_cast<int>(d.fe.degree);
   f.vertex_values = vertex_values();
-  if (f.degree == 2 && d.distributed) {
+  if (f.degree == 2) {  // `solution` holds every DoF in either numbering
+    const auto dofs = node_dofs();
     const std::size_t nv = f.vertex_values.size();
-    f.edge_values.resize(d.edges.size());
-    for (std::size_t e = 0; e < d.edges.size(); ++e)
-      f.edge_values[e] = d.solution[d.node_dof[nv + e]];
-  } else if (f.degree == 2) {
-    const auto edges = unique_edges(d.mesh);
-    f.edge_values.assign(edges.size(), 0.0);
-    for (const auto& cell : d.dof.active_cell_iterators())
-      for (const auto e : cell->face_indices()) {
-        const auto face = cell->face(e);
-        std::array<int, 2> key{static_cast<int>(face->vertex_index(0)),
-                               static_cast<int>(face->vertex_index(1))};
-        if (key[0] > key[1]) std::swap(key[0], key[1]);
-        const auto it = std::lower_bound(edges.begin(), edges.end(), key);
-        COADAPT_VERIFY(it != edges.end() && *it == key, "cell edge missing from unique_edges");
-        f.edge_values[it - edges.begin()] = d.solution_vec[face->dof_index(0)];
-      }
+    f.edge_values.resize(dofs.size() - nv);
+    for (std::size_t e = 0; e < f.edge_values.size(); ++e)
+      f.edge_values[e] = d.solution[dofs[nv + e]];
   }
   return f;
 }

@@ -59,6 +59,19 @@ std::vector<int> invert(const std::vector<int>& node_dofs) {
 
 class Distributed : public ::testing::TestWithParam<int> {};
 
+// The test problem assembled twice on the test mesh: alone on each rank,
+// and split over the ranks.
+struct SerialAndDistributed {
+  explicit SerialAndDistributed(int degree)
+      : serial(mesh, problem, {degree, false}), dist(mesh, problem, {degree, true}) {
+    serial.assemble();
+    dist.assemble();
+  }
+  const Problem problem = test_problem();
+  const Mesh mesh = test_mesh();
+  FeProblem serial, dist;
+};
+
 }  // namespace
 
 TEST(Distributed, RunsOnSeveralRanks) {
@@ -69,15 +82,10 @@ TEST(Distributed, RunsOnSeveralRanks) {
 // serial matrix's product to 1e-12, and so do the right-hand sides and the
 // M-matrix counts the policy reads.
 TEST_P(Distributed, MatrixTimesRandomVectorEqualsSerial) {
-  const int degree = GetParam();
-  const Problem problem = test_problem();
-  const Mesh mesh = test_mesh();
-  FeProblem serial(mesh, problem, {degree, false});
-  FeProblem dist(mesh, problem, {degree, true});
+  SerialAndDistributed both(GetParam());
+  FeProblem &serial = both.serial, &dist = both.dist;
   ASSERT_FALSE(serial.is_distributed());
   ASSERT_TRUE(dist.is_distributed());
-  serial.assemble();
-  dist.assemble();
   ASSERT_EQ(serial.n_dofs(), dist.n_dofs());
   const auto serial_dofs = serial.node_dofs();
   const auto dist_node = invert(dist.node_dofs());
@@ -196,13 +204,8 @@ TEST_P(Distributed, PartitionIsConsistent) {
 // serial errors to 1e-10; CG with Jacobi scaling, the loop's diagnostic,
 // takes about as many iterations as Eigen's on the whole matrix.
 TEST_P(Distributed, SolveAndErrorsEqualSerial) {
-  const int degree = GetParam();
-  const Problem problem = test_problem();
-  const Mesh mesh = test_mesh();
-  FeProblem serial(mesh, problem, {degree, false});
-  FeProblem dist(mesh, problem, {degree, true});
-  serial.assemble();
-  dist.assemble();
+  SerialAndDistributed both(GetParam());
+  FeProblem &serial = both.serial, &dist = both.dist;
   LinearSolverOptions o;
   o.tolerance = 1e-13;
   o.distributed = false;
