@@ -9,6 +9,7 @@ add_library(coadapt_adapt
   src/cycle_records.cpp
   src/diagnostics.cpp
   src/error_metric.cpp
+  src/error_metric3.cpp
   src/estimators.cpp
   src/policy.cpp
   src/recovery.cpp

@@ -87,17 +87,6 @@ int run_study(const ProblemFile& file, const cli::StudyArgs& a, const std::strin
 int run_adapt(ProblemFile file, const cli::StudyArgs& a, const std::string& command) {
   namespace fs = std::filesystem;
   const bool root = mpi_rank() == 0;
-  if (file.problem.dimension == 3) {
-    // The co-adaptation policy and the side-by-side comparison are 2D: a 3D
-    // problem runs the error-driven loop alone.
-    if (root && !a.quiet && file.coadaptation.enabled)
-      std::fprintf(stdout,
-                   "coadapt %s: 3D problem: the error-driven loop (the co-adaptation policy and "
-                   "its comparison are 2D for now)\n",
-                   command.c_str());
-    file.coadaptation.enabled = false;
-    file.coadaptation.compare = false;
-  }
   const bool compare = file.coadaptation.enabled && file.coadaptation.compare;
   if (root && !a.quiet)
     std::fprintf(

@@ -21,6 +21,7 @@
 #include "coadapt/mesh/resources.hpp"
 #include "coadapt/solver/fe_problem.hpp"
 #include "coadapt/solver/mpi.hpp"
+#include "loop_run.hpp"
 
 namespace coadapt {
 
@@ -132,10 +133,6 @@ struct AdaptiveRun::State {
         gradient(parse_gradient_recovery(f.adaptation.gradient_recovery)),
         degree(f.discretization.degree),
         n(f.adaptation.cycles) {
-    COADAPT_CHECK(f.problem.dimension == 2, f.path.empty() ? std::string("problem") : f.path,
-                  ": Problem/domain '", f.problem.domain,
-                  "' is 3D: the co-adaptation loop is 2D for now (run_adaptive_study "
-                  "runs the 3D error-driven loop)");
     const double last = file.adaptation.initial_complexity *
                         std::pow(file.adaptation.complexity_growth, file.adaptation.cycles - 1);
     check_vertex_budget(
@@ -710,15 +707,20 @@ void AdaptiveRun::State::advance(CycleRecord rec, CycleWork& w) {
   previous_Q = std::move(w.Q);
 }
 
-AdaptiveRun::AdaptiveRun(const ProblemFile& file, const StudyOptions& options)
-    : state_(std::make_unique<State>(file, options)) {}
+AdaptiveRun::AdaptiveRun(const ProblemFile& file, const StudyOptions& options) {
+  if (file.problem.dimension == 3)
+    run3_ = detail::make_loop3(file, options);
+  else
+    state_ = std::make_unique<State>(file, options);
+}
 AdaptiveRun::~AdaptiveRun() = default;
 AdaptiveRun::AdaptiveRun(AdaptiveRun&&) noexcept = default;
 AdaptiveRun& AdaptiveRun::operator=(AdaptiveRun&&) noexcept = default;
 
-bool AdaptiveRun::done() const { return state_->next >= state_->n; }
+bool AdaptiveRun::done() const { return run3_ ? run3_->done() : state_->next >= state_->n; }
 
 void AdaptiveRun::step() {
+  if (run3_) return run3_->step();
   COADAPT_VERIFY(!done(), "AdaptiveRun::step after the last cycle");
   state_->cycle(state_->next);
   ++state_->next;
@@ -726,6 +728,7 @@ void AdaptiveRun::step() {
 
 StudyReport AdaptiveRun::finish() {
   namespace fs = std::filesystem;
+  if (run3_) return run3_->finish();
   State& s = *state_;
   if (s.writer && s.options.write_cycle_files && s.file.output.plots) {
     const std::string svg = convergence_svg(s.report, s.degree);
@@ -735,7 +738,6 @@ StudyReport AdaptiveRun::finish() {
 }
 
 StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& options) {
-  if (file.problem.dimension == 3) return run_adaptive_study_3d(file, options);
   AdaptiveRun run(file, options);
   while (!run.done()) run.step();
   return run.finish();

@@ -1,19 +1,21 @@
-// The adaptation loop on tetrahedra (error-driven, P1): solve, estimate,
-// recover the Hessian, build the Lq-optimal metric at the next vertex
-// count, remesh with the tetrahedral metric remesher, interpolate the
-// solution for the warm start.
+// The adaptation loop on tetrahedra (P1), phase by phase as in 2D: the next
+// mesh (the Lq-optimal metric of the recovered Hessian with the policy's
+// shape targets, realised by the tetrahedral remesher), assembly and the
+// solve (warm start, balanced stop), the M-matrix rows, estimation, the
+// exact errors, the element shape, the policy's decision, the cycle files.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <limits>
+#include <memory>
+#include <optional>
 
-#include "coadapt/adapt/adaptive_loop.hpp"
-#include "coadapt/adapt/error_metric.hpp"
+#include "coadapt/adapt/error_metric3.hpp"
+#include "coadapt/adapt/policy.hpp"
 #include "coadapt/adapt/recovery3.hpp"
-#include "coadapt/adapt/study.hpp"
 #include "coadapt/adapt/svg_plot.hpp"
 #include "coadapt/common/error.hpp"
-#include "coadapt/mesh/io.hpp"
-#include "coadapt/mesh/mesh_svg.hpp"
 #include "coadapt/mesh/remesh3.hpp"
 #include "coadapt/mesh/resources.hpp"
 #include "coadapt/mesh/tetmesh.hpp"
@@ -21,8 +23,9 @@
 #include "coadapt/solver/fe_problem3.hpp"
 #include "coadapt/solver/mpi.hpp"
 #include "cycle_records.hpp"
+#include "loop_run.hpp"
 
-namespace coadapt {
+namespace coadapt::detail {
 
 namespace {
 
@@ -31,168 +34,386 @@ double seconds_since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
 
-/// The Lq-optimal shape det(Q)^{−α} Q in 3D: the vertex density of the
-/// optimal metric goes like |D|^{3q/(rq+3)}, so α = ((r − p − 1) q + 2) /
-/// (2 (r q + 3)): 1/7 for P1 in L² (Loseille–Alauzet's det^{−1/(2p+3)}),
-/// 0 for H¹ and L∞ (as in 2D, error_metric.hpp).
-double lq_exponent(ErrorNorm norm) {
-  if (norm != ErrorNorm::L2) return 0;
-  const double p = 1, r = p + 1, q = 2;
-  return ((r - p - 1) * q + 2) / (2 * (r * q + 3));
+// Balanced stopping's norm factor in 3D, as in 2D (adaptive_loop.cpp):
+// ‖e‖_A ≥ √k_min |e|_H1, and with Dirichlet conditions everywhere |e|²_H1 ≥
+// π²(1/W² + 1/H² + 1/D²) ‖e‖²_L2 on a W × H × D bounding box.
+double stopping_factor3(const Problem& problem, const VolumeMesh& mesh, ErrorNorm norm) {
+  if (norm == ErrorNorm::Linf) return 0;
+  double k_min = std::numeric_limits<double>::infinity();
+  Point3 lo{k_min, k_min, k_min}, hi{-k_min, -k_min, -k_min};
+  for (const auto& p : mesh.points) {
+    const auto K = problem.diffusion(p);
+    k_min = std::min(k_min, eigen3({K[0], K[1], K[2], K[3], K[4], K[5]}).lambda[2]);
+    for (int i = 0; i < 3; ++i) lo[i] = std::min(lo[i], p[i]), hi[i] = std::max(hi[i], p[i]);
+  }
+  if (!(k_min > 0)) return 0;
+  if (norm == ErrorNorm::H1) return std::sqrt(k_min);
+  const auto& spec = problem.spec();
+  const bool dirichlet_everywhere =
+      spec.dirichlet_markers == "all" &&
+      spec.neumann_markers.find_first_not_of(" \t") == std::string::npos;
+  double s = 0;
+  for (int i = 0; i < 3; ++i) {
+    if (!(hi[i] > lo[i])) return 0;
+    s += 1 / ((hi[i] - lo[i]) * (hi[i] - lo[i]));
+  }
+  return dirichlet_everywhere ? std::sqrt(k_min * M_PI * M_PI * s) : 0.0;
 }
 
-/// |H| with its eigenvalues floored at 1e-10 × the largest of the field.
-std::vector<Tensor3> error_model3(const std::vector<Tensor3>& hessian) {
-  std::vector<EigenDecomposition3> e(hessian.size());
-  double largest = 0;
-  for (std::size_t v = 0; v < hessian.size(); ++v) {
-    e[v] = eigen3(hessian[v]);
-    for (const double l : e[v].lambda) largest = std::max(largest, std::abs(l));
+// What one cycle computes and hands from phase to phase.
+struct CycleWork3 {
+  std::optional<FeProblem3> fe;
+  LinearSolverOptions solver;
+  double c_stop = 0;      // balanced stopping's norm factor (0: off)
+  int positive_rows = 0;  // M-matrix violations by row
+  double count_s = 0;     // their count's time (the co-adapted loop's work)
+  std::vector<double> u;  // u_h at the vertices
+  std::vector<double> indicator;
+  std::vector<Tensor3> Q;  // the error model: the next metric's source
+  ErrorEstimate interpolation;
+  double anisotropy_max = 1;
+};
+
+class Loop3 final : public LoopRun {
+ public:
+  Loop3(const ProblemFile& f, const StudyOptions& o)
+      : file_(f),
+        options_(o),
+        writer_(mpi_rank() == 0),
+        coadapt_(f.coadaptation.enabled),
+        solver_practice_(f.coadaptation.enabled || f.coadaptation.baseline == "fair"),
+        problem_(f.problem),
+        norm_(parse_error_norm(f.adaptation.norm)),
+        n_(f.adaptation.cycles) {
+    const std::string name = file_.path.empty() ? std::string("problem") : file_.path;
+    COADAPT_CHECK(file_.discretization.degree == 1, name,
+                  ": Discretization/degree = 2: the 3D adaptation loop is P1 for now "
+                  "(`coadapt solve` runs P2 on tetrahedra)");
+    const auto& a = file_.adaptation;
+    const double last = a.initial_complexity * std::pow(a.complexity_growth, n_ - 1);
+    check_vertex_budget(last, solve_bytes_per_vertex(1, 3),
+                        name +
+                            ": Adaptation: the last cycle's target (initial complexity × "
+                            "complexity growth^(cycles−1))");
+    report_.command = "adapt";
+    report_.dimension = 3;
+    report_.problem = file_.path.empty() ? "(embedded)" : file_.path;
+    report_.parameters = file_.entries;
+    const auto t = Clock::now();
+    progress(0, "initial mesh");
+    mesh_ = initial_volume_mesh(file_);
+    problem_.check_markers(mesh_);
+    mesh_s_ = seconds_since(t);
+    policy_ =
+        std::make_unique<CoadaptationPolicy>(file_, diffusion_anisotropy3(problem_, mesh_), 3);
   }
-  const double floor = std::max(1e-10 * largest, 1e-300);
-  std::vector<Tensor3> q(hessian.size());
-  for (std::size_t v = 0; v < hessian.size(); ++v) {
-    std::array<double, 3> l{};
-    for (int i = 0; i < 3; ++i) l[i] = std::max(std::abs(e[v].lambda[i]), floor);
-    q[v] = from_eigen3(l, e[v].vectors);
+
+  bool done() const override { return next_ >= n_; }
+
+  void step() override {
+    COADAPT_VERIFY(!done(), "AdaptiveRun::step after the last cycle");
+    cycle(next_++);
   }
-  return q;
-}
 
-/// Scales the shape to `n_vertices` (`expected_vertices3`)
-/// under the bounds, a few fixed-point steps as in 2D.
-void normalise3(const VolumeMesh& mesh, Metric3& m, double n_vertices, double h_min, double h_max,
-                double max_anisotropy) {
-  const Metric3 shape = m;
-  double alpha = 1;
-  for (int it = 0; it < 6; ++it) {
-    for (std::size_t v = 0; v < m.tensors.size(); ++v)
-      m.tensors[v] = bound(alpha * shape.tensors[v], h_min, h_max, max_anisotropy);
-    const double n = expected_vertices3(complexity(mesh, m));
-    if (std::abs(n / n_vertices - 1) < 0.01) break;
-    alpha *= std::pow(n_vertices / n, 2.0 / 3.0);
+  StudyReport finish() override {
+    namespace fs = std::filesystem;
+    if (writer_ && options_.write_cycle_files && file_.output.plots)
+      write_plot(convergence_svg(report_, 1),
+                 (fs::path(options_.output_dir) / "convergence.svg").string());
+    return std::move(report_);
   }
-}
 
-}  // namespace
+ private:
+  void progress(int k, const std::string& phase) const {
+    if (options_.progress)
+      options_.progress(
+          concat(coadapt_ ? "" : "error-only ", "cycle ", k + 1, "/", n_, ": ", phase));
+  }
 
-StudyReport run_adaptive_study_3d(const ProblemFile& file, const StudyOptions& options) {
-  namespace fs = std::filesystem;
-  const std::string name = file.path.empty() ? std::string("problem") : file.path;
-  COADAPT_CHECK(file.discretization.degree == 1, name,
-                ": Discretization/degree = 2: the 3D adaptation loop is P1 for now "
-                "(`coadapt solve` runs P2 on tetrahedra)");
-  const bool writer = mpi_rank() == 0;
-  const Problem problem(file.problem);
-  const ErrorNorm norm = parse_error_norm(file.adaptation.norm);
-  const auto& a = file.adaptation;
-  const int n = a.cycles;
-  const double last = a.initial_complexity * std::pow(a.complexity_growth, n - 1);
-  check_vertex_budget(last, solve_bytes_per_vertex(1, 3),
-                      name +
-                          ": Adaptation: the last cycle's target (initial complexity × "
-                          "complexity growth^(cycles−1))");
-  StudyReport report;
-  report.command = "adapt";
-  report.dimension = 3;
-  report.problem = file.path.empty() ? "(embedded)" : file.path;
-  report.parameters = file.entries;
-  auto progress = [&](int k, const std::string& phase) {
-    if (options.progress) options.progress(detail::concat("cycle ", k + 1, "/", n, ": ", phase));
-  };
-  auto t = Clock::now();
-  progress(0, "initial mesh");
-  VolumeMesh mesh = initial_volume_mesh(file);
-  problem.check_markers(mesh);
-  double mesh_s = seconds_since(t);
-  std::optional<MeshQualityRecord> remesh_quality;
-  std::vector<double> previous;  // u_h at the previous mesh's vertices
-  std::optional<VolumeMesh> previous_mesh;
-  const bool warm = file.coadaptation.warm_start;
-  double count_ratio = 1;  // delivered / requested vertices, fed forward
-
-  for (int k = 0; k < n; ++k) {
+  void cycle(int k) {
     CycleRecord rec;
     rec.cycle = k;
-    rec.n_vertices = mesh.n_vertices();
-    rec.n_cells = mesh.n_tetrahedra();
-    rec.times.mesh_s = mesh_s;
-    rec.decision = "error-only";
+    CycleWork3 w;
+    if (k > 0) next_mesh(k, rec);
+    rec.n_vertices = mesh_.n_vertices();
+    rec.n_cells = mesh_.n_tetrahedra();
+    rec.times.mesh_s = mesh_s_;
+    assemble_and_solve(k, rec, w);
+    diagnose_matrix(rec, w);
+    estimate(k, rec, w);
+    errors(k, rec, w);
+    measure_shape(rec, w);
+    observe_and_decide(rec, w);
+    write(k, w);
+    advance(std::move(rec), w);
+  }
 
-    progress(k, detail::concat("assemble (", mesh.n_tetrahedra(), " tetrahedra)"));
-    t = Clock::now();
-    FeProblem3 fe(mesh, problem, {1});
+  // The metric of the previous solution's error model at the next vertex
+  // count, with the policy's anisotropy cap and K⁻¹ alignment, graded,
+  // realised by the remesher. What it delivers against the prediction
+  // varies with the problem, so it is fed forward to the next request.
+  void next_mesh(int k, CycleRecord& rec) {
+    const auto t = Clock::now();
+    const auto& a = file_.adaptation;
+    const double target = a.initial_complexity * std::pow(a.complexity_growth, k - 1);
+    progress(k, concat("metric and remesh (", static_cast<long>(target), " vertices)"));
+    const ShapeTargets& shape = policy_->shape();
+    const double a_max =
+        coadapt_ ? std::min(shape.max_anisotropy, a.max_anisotropy) : a.max_anisotropy;
+    const double request = target / count_ratio_;
+    Metric3 metric = lp_shape3(previous_Q_, norm_);
+    const auto normalise = [&] {
+      normalise_to_vertices3(previous_mesh_, metric, request, a.h_min, a.h_max, a_max);
+    };
+    normalise();
+    if (coadapt_ && shape.alignment > 0) {
+      intersect_diffusion_alignment3(previous_mesh_, metric, problem_, shape.alignment, a_max);
+      normalise();
+    }
+    // The gradation only adds vertices: scale, grade, scale again.
+    if (a.gradation > 1) {
+      gradate(previous_mesh_, metric, a.gradation);
+      normalise();
+    }
+    rec.diagnostics.target_vertices = target;
+    rec.diagnostics.asked_vertices = request;
+    const BackgroundMetric3 field(previous_mesh_, metric, "the cycle's metric");
+    Remesh3Report rr;
+    mesh_ = remesh3(
+        previous_mesh_, [&](const Point3& p) { return field(p); }, {}, &rr);
+    unit_edge_fraction_ = rr.quality.unit_edge_fraction;
+    metric_quality_min_ = rr.quality.quality_min;
+    count_ratio_ *= mesh_.n_vertices() / target;
+    mesh_s_ = seconds_since(t);
+  }
+
+  void assemble_and_solve(int k, CycleRecord& rec, CycleWork3& w) {
+    progress(k, concat("assemble (", mesh_.n_tetrahedra(), " tetrahedra)"));
+    auto t = Clock::now();
+    FeProblem3& fe = w.fe.emplace(mesh_, problem_, FeOptions{1});
     fe.assemble();
     rec.times.assemble_s = seconds_since(t);
     rec.n_dofs = fe.n_dofs();
 
-    progress(k, detail::concat("solve (", fe.n_dofs(), " dofs)"));
+    w.solver = file_.solver;
+    if (coadapt_) w.solver.amg = policy_->amg();
+    progress(k, concat("solve (", fe.n_dofs(), " dofs)"));
     t = Clock::now();
-    if (warm && previous_mesh) {
-      const TetLocator locator(*previous_mesh);
-      fe.set_initial_guess([&](const Point3& p) { return locator.interpolate(previous, p); });
+    if (solver_practice_ && file_.coadaptation.warm_start && k > 0) {
+      const TetLocator locator(previous_mesh_);
+      fe.set_initial_guess([&](const Point3& p) { return locator.interpolate(previous_u_, p); });
     }
-    const double warm_s = seconds_since(t);
-    rec.solver = fe.solve(file.solver);
-    rec.times.solve_s = warm_s + rec.solver.setup_s + rec.solver.solve_s;
+    // Balanced stopping: an algebraic error of `share` × the discretization
+    // error the previous estimate predicts at this size (η N^{r/3} constant).
+    const double share = file_.coadaptation.stopping_share;
+    const int rate_order = norm_ == ErrorNorm::H1 ? 1 : 2;
+    w.c_stop =
+        solver_practice_ && share > 0 && w.solver.type == SolverType::AmgPcg && last_estimate_ > 0
+            ? stopping_factor3(problem_, mesh_, norm_)
+            : 0.0;
+    if (w.c_stop > 0) {
+      const double predicted =
+          last_estimate_ *
+          std::pow(static_cast<double>(last_n_dofs_) / fe.n_dofs(), rate_order / 3.0);
+      w.solver.energy_tolerance = share * predicted * w.c_stop;
+      rec.diagnostics.stopping_predicted_estimate = predicted;
+      rec.diagnostics.stopping_energy_tolerance = w.solver.energy_tolerance;
+    }
+    const double guess_s = seconds_since(t);
+    rec.solver = fe.solve(w.solver);
+    rec.times.solve_s = guess_s + rec.solver.setup_s + rec.solver.solve_s;
+  }
 
-    if (problem.has_exact_solution()) {
-      progress(k, "errors");
-      detail::record_errors(fe, rec);
-    }
+  // The M-matrix rows (the policy reads them: the co-adapted loop's work).
+  void diagnose_matrix(CycleRecord& rec, CycleWork3& w) {
+    const auto t = Clock::now();
+    const OffDiagonalCount positive = count_positive_offdiagonal(w.fe->matrix());
+    w.positive_rows = positive.rows;
+    w.count_s = seconds_since(t);
+    rec.diagnostics.positive_offdiagonal = positive.entries;
+    rec.diagnostics.positive_offdiagonal_rows = positive.rows;
+  }
+
+  // ZZ (H¹) and the Hessian's interpolation estimate (L²), and the balanced
+  // stop's check against them: a stop off by more than twice its share
+  // solves on to the share of the estimate now known.
+  void estimate(int k, CycleRecord& rec, CycleWork3& w) {
     progress(k, "estimate");
-    const std::vector<double> u = fe.vertex_values();
-    Recovered3 rd;
-    const std::vector<double> indicator = detail::record_estimate3(mesh, u, rec, &rd);
-    detail::record_quality3(mesh, fe, rec);
-    if (remesh_quality) rec.mesh_quality.unit_edge_fraction = remesh_quality->unit_edge_fraction;
-
-    if (writer && options.write_cycle_files) {
-      progress(k, "write");
-      detail::write_cycle_files3(options.output_dir, k, mesh, fe, {{"indicator", indicator}},
-                                 file.output);
+    const auto run = [&] {
+      w.u = w.fe->vertex_values();
+      Recovered3 rd;
+      w.indicator = record_estimate3(mesh_, w.u, rec, &rd);
+      const auto t = Clock::now();
+      w.Q = error_model3(rd.hessian);
+      w.interpolation = interpolation_estimate3(mesh_, w.Q);
+      return seconds_since(t) + rec.times.estimate_s;
+    };
+    double estimate_s = run();
+    const auto in_norm = [&] {
+      return norm_ == ErrorNorm::H1 ? *rec.estimate : w.interpolation.total;
+    };
+    const double share = file_.coadaptation.stopping_share;
+    if (w.c_stop > 0 && rec.solver.energy_error_estimate >= 0 && in_norm() > 0) {
+      double realised = rec.solver.energy_error_estimate / w.c_stop / in_norm();
+      if (rec.solver.stopped_on_energy && realised > 2 * share) {
+        rec.diagnostics.stopping_share_before_resolve = realised;
+        progress(k, "solve on (balanced stop)");
+        const auto t = Clock::now();
+        LinearSolverOptions on = w.solver;
+        on.energy_tolerance = share * in_norm() * w.c_stop;
+        const SolveReport more = w.fe->solve(on);
+        rec.times.solve_s += seconds_since(t);
+        rec.solver.iterations += more.iterations;
+        rec.solver.status = more.status;
+        rec.solver.relative_residual = more.relative_residual;
+        rec.solver.energy_error_estimate = more.energy_error_estimate;
+        rec.solver.stopped_on_energy = more.stopped_on_energy;
+        rec.solver.asymptotic_factor = more.asymptotic_factor;
+        rec.diagnostics.stopping_resolves = 1;
+        estimate_s += run();
+        const double e = rec.solver.energy_error_estimate, eta = in_norm();
+        realised = e >= 0 && eta > 0 ? e / w.c_stop / eta : 0.0;
+      }
+      rec.diagnostics.stopping_share = realised;
     }
-
-    // The next mesh: the Lq-optimal metric of the recovered Hessian at the
-    // next vertex count, graded, realised by the remesher.
-    if (k + 1 < n) {
-      progress(k, "metric and remesh");
-      t = Clock::now();
-      const std::vector<Tensor3> Q = error_model3(rd.hessian);
-      Metric3 metric;
-      metric.tensors.resize(Q.size());
-      const double alpha = lq_exponent(norm);
-      for (std::size_t v = 0; v < Q.size(); ++v)
-        metric.tensors[v] = std::pow(Q[v].det(), -alpha) * Q[v];
-      // The gradation only adds vertices: scale, grade, scale again. What
-      // the remesher then delivers against the prediction varies with the
-      // problem, so it is fed forward to the next cycle's request.
-      const double target = a.initial_complexity * std::pow(a.complexity_growth, k);
-      const double request = target / count_ratio;
-      normalise3(mesh, metric, request, a.h_min, a.h_max, a.max_anisotropy);
-      gradate(mesh, metric, a.gradation);
-      normalise3(mesh, metric, request, a.h_min, a.h_max, a.max_anisotropy);
-      const BackgroundMetric3 field(mesh, metric, "the cycle's metric");
-      Remesh3Report rr;
-      VolumeMesh next = remesh3(
-          mesh, [&](const Point3& p) { return field(p); }, {}, &rr);
-      MeshQualityRecord mq;
-      mq.unit_edge_fraction = rr.quality.unit_edge_fraction;
-      remesh_quality = mq;
-      count_ratio *= next.n_vertices() / target;
-      previous = u;
-      previous_mesh = std::move(mesh);
-      mesh = std::move(next);
-      mesh_s = seconds_since(t);
+    if (share > 0) {
+      last_estimate_ = in_norm();
+      last_n_dofs_ = rec.n_dofs;
     }
+    rec.times.estimate_s = estimate_s;
+    rec.diagnostics.estimate_zz = *rec.estimate;
+    rec.diagnostics.estimate_interpolation_L2 = w.interpolation.total;
+  }
+
+  void errors(int k, CycleRecord& rec, const CycleWork3& w) {
+    if (!problem_.has_exact_solution()) return;
+    progress(k, "errors");
+    record_errors(*w.fe, rec);
+    if (rec.error_H1 && *rec.error_H1 > 0) {
+      rec.effectivity = *rec.estimate / *rec.error_H1;
+      rec.diagnostics.effectivity_zz = rec.effectivity;
+    }
+  }
+
+  // The element shape (the policy's anisotropy: the co-adapted loop's work
+  // with the M-matrix rows) and the cycle's total.
+  void measure_shape(CycleRecord& rec, CycleWork3& w) {
+    const auto t = Clock::now();
+    w.anisotropy_max = max_tet_anisotropy(mesh_);
+    if (coadapt_) rec.times.estimate_s += seconds_since(t) + w.count_s;
+    record_quality3(mesh_, *w.fe, rec);
+    rec.mesh_quality.anisotropy_max = w.anisotropy_max;
+    if (unit_edge_fraction_) rec.mesh_quality.unit_edge_fraction = *unit_edge_fraction_;
+    if (metric_quality_min_) rec.diagnostics.metric_quality_min = *metric_quality_min_;
+    rec.diagnostics.positive_offdiagonal_rows = w.positive_rows;
     rec.times.total_s =
         rec.times.mesh_s + rec.times.assemble_s + rec.times.solve_s + rec.times.estimate_s;
-    report.cycles.push_back(std::move(rec));
   }
-  if (writer && options.write_cycle_files && file.output.plots)
-    write_plot(convergence_svg(report, 1),
-               (fs::path(options.output_dir) / "convergence.svg").string());
-  return report;
+
+  // What the solver measured goes to the policy (the 2D rules, priced with
+  // the 3D error model), which sets the next cycle's shape targets and AMG
+  // parameters.
+  void observe_and_decide(CycleRecord& rec, const CycleWork3& w) {
+    if (!coadapt_) {
+      rec.decision = "error-only";
+      return;
+    }
+    SolverObservation obs;
+    obs.iterations = rec.solver.iterations;
+    obs.convergence_factor = rec.solver.convergence_factor;
+    // A balanced stop short of Solver/tolerance: the iterations the full
+    // solve would have taken, extrapolated at the last iterations' rate.
+    const double tol = file_.solver.tolerance;
+    const double rho = rec.solver.asymptotic_factor;
+    if (rec.solver.stopped_on_energy && rec.solver.relative_residual > tol && rho > 0 && rho < 1) {
+      obs.iterations =
+          rec.solver.iterations +
+          static_cast<int>(std::ceil(std::log(tol / rec.solver.relative_residual) / std::log(rho)));
+      obs.convergence_factor = std::pow(tol, 1.0 / obs.iterations);
+    }
+    obs.balanced = rec.solver.stopped_on_energy;
+    obs.iterations_done = rec.solver.iterations;
+    rec.diagnostics.iterations_to_tolerance = obs.iterations;
+    obs.converged = rec.solver.converged();
+    obs.n_rows = rec.n_dofs;
+    obs.positive_offdiagonal_rows = w.positive_rows;
+    obs.mesh_anisotropy_max = w.anisotropy_max;
+    obs.metric_quality_min = metric_quality_min_.value_or(1.0);
+    obs.estimate = norm_ == ErrorNorm::H1 ? *rec.estimate : w.interpolation.total;
+    obs.n_dofs = rec.n_dofs;
+    // The prices of shape steps: the continuous model's error of the next
+    // metric's shape with the step over without, at equal complexity.
+    const ShapeTargets& now = policy_->shape();
+    const double a_now = std::min(now.max_anisotropy, file_.adaptation.max_anisotropy);
+    const auto model_error = [this, &w](double a_cap, double alignment) {
+      Metric3 M = lp_shape3(w.Q, norm_);
+      for (auto& t : M.tensors) t = bound(t, 1e-150, 1e150, a_cap);
+      if (alignment > 0) intersect_diffusion_alignment3(mesh_, M, problem_, alignment, a_cap);
+      return model_error_at_equal_complexity3(mesh_, w.Q, M, norm_);
+    };
+    const double alignment_now = now.alignment;
+    auto current = std::make_shared<std::optional<double>>();
+    const auto current_error = [=]() {
+      if (!*current) *current = model_error(a_now, alignment_now);
+      return **current;
+    };
+    obs.cap_error_ratio = [=](double a_cap) {
+      return model_error(a_cap, alignment_now) / current_error();
+    };
+    obs.alignment_error_ratio = [=](double alignment) {
+      return model_error(a_now, alignment) / current_error();
+    };
+    if (file_.coadaptation.feedback) {
+      PolicyDecision d = policy_->update(obs);
+      rec.decision = std::move(d.text);
+      rec.policy = d.numbers;
+    } else {
+      rec.decision = "feedback off: keep";
+    }
+  }
+
+  void write(int k, const CycleWork3& w) {
+    if (!writer_ || !options_.write_cycle_files) return;
+    progress(k, "write");
+    write_cycle_files3(options_.output_dir, k, mesh_, *w.fe, {{"indicator", w.indicator}},
+                       file_.output);
+  }
+
+  void advance(CycleRecord rec, CycleWork3& w) {
+    report_.cycles.push_back(std::move(rec));
+    previous_u_ = std::move(w.u);
+    previous_Q_ = std::move(w.Q);
+    previous_mesh_ = std::move(mesh_);  // mesh_ is the next cycle's remesh
+  }
+
+  const ProblemFile file_;
+  const StudyOptions options_;
+  const bool writer_, coadapt_;
+  // Warm start and balanced stopping: the co-adapted loop's, and the
+  // error-only loop's too with the fair baseline.
+  const bool solver_practice_;
+  const Problem problem_;
+  const ErrorNorm norm_;
+  const int n_;
+  int next_ = 0;
+  StudyReport report_;
+  VolumeMesh mesh_, previous_mesh_;
+  double mesh_s_ = 0;
+  std::unique_ptr<CoadaptationPolicy> policy_;
+  std::vector<double> previous_u_;
+  std::vector<Tensor3> previous_Q_;
+  double count_ratio_ = 1;  // delivered / requested vertices, fed forward
+  std::optional<double> unit_edge_fraction_, metric_quality_min_;  // of the last remesh
+  // Balanced stopping: the previous cycle's estimate in the adaptation norm
+  // and its dof count.
+  double last_estimate_ = 0;
+  int last_n_dofs_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<LoopRun> make_loop3(const ProblemFile& file, const StudyOptions& options) {
+  return std::make_unique<Loop3>(file, options);
 }
 
-}  // namespace coadapt
+}  // namespace coadapt::detail

@@ -138,7 +138,8 @@ double model_error_at_equal_complexity(const Mesh& mesh, const std::vector<Tenso
 
 double ShapePrice::equal_error_time_ratio() const {
   const double s = std::clamp(solve_share, 0.0, 1.0);
-  return std::pow(std::max(error_ratio, 0.0), 2.0 / std::max(1, rate_order)) *
+  return std::pow(std::max(error_ratio, 0.0),
+                  static_cast<double>(dimension) / std::max(1, rate_order)) *
          (1 - s + s * solve_ratio + std::max(0.0, added_work_share));
 }
 

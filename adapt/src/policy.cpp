@@ -41,6 +41,11 @@ constexpr int kMaxAcvtIterations = 40;
 // an ACVT iteration costs about two AMG iterations (docs/policy.md).
 constexpr double kSetupIterations = 5;
 constexpr double kOtherWorkIterations = 200;
+// The same on tetrahedra: the set-up is about 12 iterations and the rest of
+// a cycle (the remesher most of it) 1,700–2,000 on aniso-3d's cycles of
+// 4k–8k vertices; the lower end keeps the solve's share on the high side.
+constexpr double kSetupIterations3 = 10;
+constexpr double kOtherWorkIterations3 = 1500;
 constexpr double kAcvtIterationWork = 2;
 // Where the operator is isotropic a shape step may not cost accuracy at all
 // (beyond the model's own noise).
@@ -60,13 +65,17 @@ bool same_amg(const AmgOptions& a, const AmgOptions& b) {
 
 }  // namespace
 
-CoadaptationPolicy::CoadaptationPolicy(const ProblemFile& file, double diffusion_anisotropy)
+CoadaptationPolicy::CoadaptationPolicy(const ProblemFile& file, double diffusion_anisotropy,
+                                       int dimension)
     : tolerance_(file.solver.tolerance),
       target_(file.coadaptation.target_iterations),
       file_max_anisotropy_(file.adaptation.max_anisotropy),
       min_quality_(file.coadaptation.min_quality),
       diffusion_anisotropy_(diffusion_anisotropy),
       degree_(file.discretization.degree),
+      dimension_(dimension),
+      setup_iterations_(dimension == 3 ? kSetupIterations3 : kSetupIterations),
+      other_work_iterations_(dimension == 3 ? kOtherWorkIterations3 : kOtherWorkIterations),
       amg_(file.solver.amg) {
   shape_.max_anisotropy = file.adaptation.max_anisotropy;
   shape_.acvt_iterations = file.adaptation.acvt_iterations;
@@ -92,7 +101,7 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
   second_sweep_price(obs, n, actions);
   n.bound_violations = obs.bound_violations;
   maximum_principle(obs, actions);
-  const bool aligned_ahead = feed_forward_alignment(j, actions);
+  const bool aligned_ahead = feed_forward_alignment(obs, j, n, actions);
   // Whichever rule switched it on: a balanced stop's count with aggressive
   // coarsening is judged on the iterations done.
   const bool setup_rule_on = obs.balanced && amg_.aggressive_levels > 0 && j.amg_sees_isotropic;
@@ -151,7 +160,7 @@ bool CoadaptationPolicy::error_guard(const SolverObservation& obs, PolicyNumbers
                                      Actions& actions) {
   const auto scale = [&](const std::optional<double>& eta) -> std::optional<double> {
     if (!eta || obs.n_dofs <= 0) return std::nullopt;
-    return *eta * std::pow(obs.n_dofs, 0.5 * guard_order_);
+    return *eta * std::pow(obs.n_dofs, static_cast<double>(guard_order_) / dimension_);
   };
   const std::optional<double> scaled = scale(obs.estimate),
                               scaled_zz = scale(obs.estimate_zz_energy),
@@ -222,7 +231,8 @@ void CoadaptationPolicy::second_sweep_price(const SolverObservation& obs, Policy
 // u_h outside the solution bounds: K-Delaunay connectivity for the rest of
 // the run (vertices from the error metric, Delaunay in K⁻¹).
 void CoadaptationPolicy::maximum_principle(const SolverObservation& obs, Actions& actions) {
-  if (obs.bound_violations <= 0 || diffusion_anisotropy_ <= kNotIsotropic || shape_.k_delaunay)
+  if (obs.bound_violations <= 0 || diffusion_anisotropy_ <= kNotIsotropic || shape_.k_delaunay ||
+      dimension_ == 3)
     return;
   shape_.k_delaunay = true;
   shape_.alignment = 0;
@@ -235,10 +245,17 @@ void CoadaptationPolicy::maximum_principle(const SolverObservation& obs, Actions
 // leaves unaligned makes AMG slower with every refinement; align from the
 // first adapted mesh instead of waiting for the iterations to show it.
 // Undone by the error guard like any alignment step.
-bool CoadaptationPolicy::feed_forward_alignment(const Judgement& j, Actions& actions) {
+bool CoadaptationPolicy::feed_forward_alignment(const SolverObservation& obs, const Judgement& j,
+                                                PolicyNumbers& n, Actions& actions) {
   if (!(j.first && !shape_.k_delaunay && !alignment_rejected_ &&
         j.violation_share > kFeedForwardShare && diffusion_anisotropy_ > kAnisotropic &&
         shape_.alignment < 1))
+    return false;
+  // On tetrahedra the solve is a few per cent of a cycle: an alignment
+  // that costs accuracy rarely pays there, so it is priced first.
+  if (dimension_ == 3 && obs.alignment_error_ratio &&
+      !priced_step_pays(price(obs.alignment_error_ratio(1), obs.iterations),
+                        "feed-forward alignment", n, actions))
     return false;
   const double before = shape_.alignment;
   shape_.alignment = 1;
@@ -345,9 +362,10 @@ ShapePrice CoadaptationPolicy::price(double error_ratio, int iterations) const {
   p.error_ratio = error_ratio;
   const double its = std::max(1, iterations);
   const double after = std::min<double>(its, target_);
-  p.solve_ratio = (kSetupIterations + after) / (kSetupIterations + its);
-  p.solve_share = (kSetupIterations + its) / (kOtherWorkIterations + kSetupIterations + its);
+  p.solve_ratio = (setup_iterations_ + after) / (setup_iterations_ + its);
+  p.solve_share = (setup_iterations_ + its) / (other_work_iterations_ + setup_iterations_ + its);
   p.rate_order = guard_order_;
+  p.dimension = dimension_;
   return p;
 }
 
@@ -355,7 +373,7 @@ ShapePrice CoadaptationPolicy::price_acvt(int iterations, int acvt_before, int a
   ShapePrice p = price(1.0, iterations);  // better elements cost no accuracy
   const double its = std::max(1, iterations);
   p.added_work_share = kAcvtIterationWork * (acvt_after - acvt_before) /
-                       (kOtherWorkIterations + kSetupIterations + its);
+                       (other_work_iterations_ + setup_iterations_ + its);
   return p;
 }
 
@@ -400,7 +418,8 @@ void CoadaptationPolicy::tighten_amg(const SolverObservation& obs, const Judgeme
 // minimum is below Co-adaptation/min quality.
 void CoadaptationPolicy::tighten_quality(const SolverObservation& obs, PolicyNumbers& n,
                                          Actions& actions) {
-  if (!(obs.metric_quality_min < min_quality_ && shape_.acvt_iterations < kMaxAcvtIterations))
+  if (dimension_ == 3 ||
+      !(obs.metric_quality_min < min_quality_ && shape_.acvt_iterations < kMaxAcvtIterations))
     return;
   const int before = shape_.acvt_iterations;
   const int after = std::min(kMaxAcvtIterations, std::max(kMinAcvtIterations, 2 * before));

@@ -21,18 +21,6 @@ void CsrMatrix::multiply(const std::vector<double>& x, std::vector<double>& y) c
   }
 }
 
-int CsrMatrix::count_positive_offdiagonal(double tolerance) const {
-  int count = 0;
-  for (int i = 0; i < n_rows; ++i) {
-    double diag = 0;
-    for (int k = row_ptr[i]; k < row_ptr[i + 1]; ++k)
-      if (col_idx[k] == i) diag = std::abs(values[k]);
-    for (int k = row_ptr[i]; k < row_ptr[i + 1]; ++k)
-      if (col_idx[k] != i && values[k] > tolerance * diag) ++count;
-  }
-  return count;
-}
-
 SolveReport solve_linear(const CsrMatrix& A, const std::vector<double>& b, std::vector<double>& x,
                          const LinearSolverOptions& options) {
   COADAPT_CHECK(A.n_rows > 0 && static_cast<int>(A.row_ptr.size()) == A.n_rows + 1,
@@ -112,11 +100,13 @@ void record_peak_rss(SolveReport& report, MPI_Comm comm) {
     MPI_Allgather(&rss_mb, 1, MPI_DOUBLE, report.peak_rss_mb_per_rank.data(), 1, MPI_DOUBLE, comm);
 }
 
-OffDiagonalCount count_positive_offdiagonal(const CsrRowBlock& A, double tolerance) {
+namespace {
+
+// The rows of `m` are rows first_row, first_row + 1, ... of the whole matrix.
+OffDiagonalCount count_positive_rows(const CsrMatrix& m, int first_row, double tolerance) {
   OffDiagonalCount c;
-  const CsrMatrix& m = A.rows;
   for (int i = 0; i < m.n_rows; ++i) {
-    const int row = A.first_row + i;
+    const int row = first_row + i;
     double diag = 0;
     for (int k = m.row_ptr[i]; k < m.row_ptr[i + 1]; ++k)
       if (m.col_idx[k] == row) diag = std::abs(m.values[k]);
@@ -126,6 +116,21 @@ OffDiagonalCount count_positive_offdiagonal(const CsrRowBlock& A, double toleran
     c.entries += in_row;
     c.rows += in_row > 0 ? 1 : 0;
   }
+  return c;
+}
+
+}  // namespace
+
+OffDiagonalCount count_positive_offdiagonal(const CsrMatrix& A, double tolerance) {
+  return count_positive_rows(A, 0, tolerance);
+}
+
+int CsrMatrix::count_positive_offdiagonal(double tolerance) const {
+  return count_positive_rows(*this, 0, tolerance).entries;
+}
+
+OffDiagonalCount count_positive_offdiagonal(const CsrRowBlock& A, double tolerance) {
+  OffDiagonalCount c = count_positive_rows(A.rows, A.first_row, tolerance);
   if (A.distributed) {
     int local[2] = {c.entries, c.rows}, total[2] = {0, 0};
     MPI_Allreduce(local, total, 2, MPI_INT, MPI_SUM, MPI_COMM_WORLD);

@@ -1,6 +1,7 @@
-// The 3D error-driven loop: Fichera's corner adapted with P1 converges at
-// the optimal H¹ rate, with a ZZ effectivity near 1 and vertex counts on
-// target; a short regression table of the loop.
+// The 3D loop: Fichera's corner adapted with P1 converges at the optimal H¹
+// rate, with a ZZ effectivity near 1 and vertex counts on target; the
+// co-adapted loop beside the error-only one on rotated anisotropic
+// diffusion; a short regression table of the loop.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -31,7 +32,9 @@ TEST(Loop3, FicheraAdaptsAtTheOptimalRate) {
     EXPECT_LE(*c.effectivity, 1.4);
     EXPECT_TRUE(c.solver.converged());
     EXPECT_LE(c.solver.iterations, 20);
-    EXPECT_EQ(c.decision, "error-only");
+    // The co-adapted loop (the default): the policy's decision, logged.
+    EXPECT_NE(c.decision, "error-only");
+    EXPECT_FALSE(c.decision.empty());
   }
   // Counts: the request is corrected by what the last remesh delivered.
   for (int k = 2; k < 5; ++k) {
@@ -54,4 +57,43 @@ TEST(Loop3, P2IsRefusedWithAMessage) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("P1 for now"), std::string::npos) << e.what();
   }
+}
+
+// Rotated anisotropic diffusion (K of anisotropy 100 along the diagonal):
+// the co-adapted loop and the fair error-only one interleaved. Both keep
+// warm starts and the balanced stop; the co-adapted one keeps within 10 %
+// of error-only's errors and 20 AMG iterations a cycle, the policy's steps
+// logged, and each cycle's M-matrix rows and element anisotropy recorded.
+TEST(Loop3, CoadaptedBesideTheFairErrorOnlyLoopOnRotatedDiffusion) {
+  const std::vector<std::string> sets{"Adaptation/cycles=4", "Output/vtu=false"};
+  const ProblemFile co = read_problem_file(test::problems_dir() + "/aniso-3d.prm", sets);
+  std::vector<std::string> eo_sets = sets;
+  eo_sets.push_back("Co-adaptation/enabled=false");
+  const ProblemFile eo = read_problem_file(test::problems_dir() + "/aniso-3d.prm", eo_sets);
+  StudyOptions o;
+  o.write_cycle_files = false;
+  const auto [c, e] = run_adaptive_comparison(co, o, eo, o);
+  ASSERT_EQ(c.cycles.size(), 4u);
+  ASSERT_EQ(e.cycles.size(), 4u);
+  for (int k = 0; k < 4; ++k) {
+    SCOPED_TRACE(k);
+    const CycleRecord& x = c.cycles[k];
+    const CycleRecord& y = e.cycles[k];
+    EXPECT_EQ(y.decision, "error-only");
+    EXPECT_NE(x.decision, "error-only");
+    ASSERT_TRUE(x.policy.has_value());
+    EXPECT_TRUE(x.policy->iterations.has_value());
+    EXPECT_LE(x.solver.iterations, 20);
+    EXPECT_TRUE(x.solver.converged());
+    EXPECT_GE(x.mesh_quality.anisotropy_max, 1);
+    EXPECT_TRUE(x.diagnostics.positive_offdiagonal_rows.has_value());
+    EXPECT_GT(x.mesh_quality.quality_min, 0.1);
+    // The fair baseline: the balanced stop in both loops after cycle 0.
+    EXPECT_EQ(x.diagnostics.stopping_energy_tolerance.has_value(), k > 0);
+    EXPECT_EQ(y.diagnostics.stopping_energy_tolerance.has_value(), k > 0);
+  }
+  EXPECT_LE(*c.cycles[3].error_L2 / *e.cycles[3].error_L2, 1.10);
+  EXPECT_LE(*c.cycles[3].error_H1 / *e.cycles[3].error_H1, 1.10);
+  EXPECT_NEAR(c.cycles[3].n_vertices, e.cycles[3].n_vertices, 0.1 * e.cycles[3].n_vertices);
+  EXPECT_LT(*c.cycles[3].error_L2, *c.cycles[0].error_L2 / 4);
 }

@@ -436,3 +436,69 @@ TEST(Policy, MoreAcvtIterationsAreTakenOnlyWhenTheyPay) {
   EXPECT_EQ(q.shape().acvt_iterations, 2 * AcvtOptions{}.iterations);
   EXPECT_LT(e.numbers.shape_equal_error_time_ratio.value(), 1);
 }
+
+// On tetrahedra the solve is a few per cent of a cycle: the feed-forward
+// alignment is priced there, and a 3× solve saving no longer pays for 5 %
+// of error (1.05^{3/2} in vertices against a 4 % share of the work).
+TEST(Policy, OnTetrahedraShapeStepsArePricedAgainstTheLargerRestOfTheCycle) {
+  const ProblemFile file = file_with();
+  auto first = observe(13, 0.147, 721);
+  first.alignment_error_ratio = [](double) { return 1.05; };
+  CoadaptationPolicy two(file, 1000.0);
+  two.update(first);
+  EXPECT_DOUBLE_EQ(two.shape().alignment, 1.0);  // 2D: unpriced
+  CoadaptationPolicy three(file, 1000.0, 3);
+  const auto d = three.update(first);
+  EXPECT_DOUBLE_EQ(three.shape().alignment, 0.0);
+  EXPECT_NE(d.text.find("feed-forward alignment step refused"), std::string::npos) << d.text;
+  EXPECT_GT(d.numbers.shape_equal_error_time_ratio.value(), 1);
+  // Free, and over the target (a saving to price): taken. On target it
+  // saves nothing by the price and waits for the iterations to grow.
+  auto free = observe(20, 0.3, 721);
+  free.alignment_error_ratio = [](double) { return 1.0; };
+  CoadaptationPolicy three_free(file, 1000.0, 3);
+  three_free.update(free);
+  EXPECT_DOUBLE_EQ(three_free.shape().alignment, 1.0);
+
+  auto slow = observe(55, 0.66, 0, 100);
+  slow.cap_error_ratio = [](double) { return 1.05; };
+  CoadaptationPolicy cap(file, 100.0, 3);
+  const auto e = cap.update(slow);
+  EXPECT_DOUBLE_EQ(cap.shape().max_anisotropy, 1e4);
+  const double share = (10.0 + 55) / (1500 + 10 + 55);
+  EXPECT_NEAR(e.numbers.shape_solve_share.value(), share, 1e-12);
+  EXPECT_NEAR(e.numbers.shape_equal_error_time_ratio.value(),
+              std::pow(1.05, 1.5) * (1 - share + share * 25.0 / 65), 1e-12);
+}
+
+// The 3D error guard scales by N^{r/3}: an L² estimate a quarter as large
+// at 8× the DoFs is the optimal rate in 3D (no guard), but a loss in 2D.
+TEST(Policy, OnTetrahedraTheGuardScalesTheEstimateByTheThreeDimensionalRate) {
+  const ProblemFile file = file_with();
+  for (const int dim : {2, 3}) {
+    CoadaptationPolicy p(file, 1000.0, dim);
+    auto o = observe(20, 0.3, 721);
+    o.alignment_error_ratio = [](double) { return 1.0; };
+    o.estimate = 1e-2;
+    p.update(o);
+    ASSERT_DOUBLE_EQ(p.shape().alignment, 1.0) << dim;
+    auto o2 = observe(8, 0.05, 0);
+    o2.n_dofs = 8000;
+    o2.estimate = 0.25e-2;
+    const auto d = p.update(o2);
+    EXPECT_EQ(d.text.find("error guard") != std::string::npos, dim == 2) << dim << ": " << d.text;
+  }
+}
+
+// No K-Delaunay and no ACVT on tetrahedra: those rules do not act.
+TEST(Policy, OnTetrahedraTheMaximumPrincipleAndQualityRulesDoNotAct) {
+  CoadaptationPolicy p(file_with(), 1000.0, 3);
+  auto o = observe(60, 0.7);
+  o.bound_violations = 7;
+  o.metric_quality_min = 0.05;
+  const auto d = p.update(o);
+  EXPECT_FALSE(p.shape().k_delaunay);
+  EXPECT_EQ(p.shape().acvt_iterations, AcvtOptions{}.iterations);
+  EXPECT_EQ(d.text.find("K-Delaunay"), std::string::npos) << d.text;
+  EXPECT_EQ(d.text.find("ACVT"), std::string::npos) << d.text;
+}

@@ -501,7 +501,8 @@ TEST(Driver, Solve3dWritesTetrahedralOutputs) {
   EXPECT_EQ(read_medit_sol((dir / "res" / "cycle-1.sol").string()).n_vertices(), m.n_vertices());
   EXPECT_NE(slurp(dir / "res" / "cycle-1.vtu").find("NumberOfCells"), std::string::npos);
 
-  // The 3D loop from the command line: error-driven, its table and files.
+  // The 3D loop from the command line: co-adapted beside the fair
+  // error-only loop, its tables, files and the comparison.
   const Outcome ad = run_coadapt(
       dir, "adapt " + problem("poisson-3d") +
                " --set Adaptation/cycles=3 --set 'Adaptation/initial complexity=800' --output "
@@ -511,7 +512,13 @@ TEST(Driver, Solve3dWritesTetrahedralOutputs) {
   EXPECT_EQ(aj["dimension"], 3);
   EXPECT_EQ(aj["cycles"].size(), 3u);
   EXPECT_TRUE(fs::exists(dir / "ad" / "cycle-2.vtu"));
-  EXPECT_FALSE(fs::exists(dir / "ad" / "comparison.md"));
+  EXPECT_TRUE(fs::exists(dir / "ad" / "comparison.md"));
+  EXPECT_TRUE(fs::exists(dir / "ad" / "error-only" / "report.json"));
+  EXPECT_TRUE(fs::exists(dir / "ad" / "work-precision.svg"));
+  ASSERT_TRUE(aj.contains("comparison"));
+  EXPECT_EQ(aj["comparison"]["baseline"]["stopping"], "balanced");
+  EXPECT_TRUE(aj["comparison"]["baseline"]["warm_start"].get<bool>());
+  EXPECT_NE(aj["cycles"][1]["coadaptation"]["decision"].get<std::string>(), "error-only");
 
   const Outcome mesh = run_coadapt(dir, "mesh " + problem("fichera") + " --out f.mesh");
   ASSERT_EQ(mesh.status, 0) << mesh.err;

@@ -10,6 +10,10 @@
 /// with the policy's BoomerAMG parameters, estimates the error (ZZ and
 /// residual), runs the CG-Jacobi diagnostic on the same matrix, and lets the
 /// policy decide the next targets from what the solver measured.
+///
+/// On a 3D problem (P1 on tetrahedra) the cycle has the same phases with
+/// the tetrahedral remesher, the ZZ and interpolation estimates, and the
+/// same policy without its K-Delaunay and ACVT rules (policy.hpp).
 
 #include <memory>
 #include <utility>
@@ -20,21 +24,15 @@
 
 namespace coadapt {
 
+namespace detail {
+struct LoopRun;
+}
+
 /// Runs the loop with `file.coadaptation.enabled` deciding between the
 /// co-adapted and the error-only variant. Solver failures do not stop it
 /// (their status is in the cycle's record); a remesher that cannot reach the
 /// metric keeps its best valid mesh and the cycle's decision says so.
 StudyReport run_adaptive_study(const ProblemFile& file, const StudyOptions& options);
-
-/// The loop on a 3D problem (`run_adaptive_study` hands 3D problems to it):
-/// error-driven P1 adaptation on tetrahedra. Each cycle solves (BoomerAMG-
-/// PCG to Solver/tolerance, warm-started from the previous solution when
-/// Co-adaptation/warm start), integrates the errors, estimates (ZZ), and
-/// builds the next mesh: the recovered Hessian's Lq-optimal metric
-/// (Adaptation/norm) at the next vertex count, bounded and graded, realised
-/// by `remesh3`. The co-adaptation policy is 2D only: the cycles' decision
-/// is "error-only". \throws InputError for P2.
-StudyReport run_adaptive_study_3d(const ProblemFile& file, const StudyOptions& options);
 
 /// The same loop a cycle at a time: `run_adaptive_study` is
 /// `while (!run.done()) run.step(); return run.finish();`.
@@ -56,7 +54,8 @@ class AdaptiveRun {
 
  private:
   struct State;
-  std::unique_ptr<State> state_;
+  std::unique_ptr<State> state_;           // a 2D problem's loop
+  std::unique_ptr<detail::LoopRun> run3_;  // a 3D problem's (adaptive_loop3.cpp)
 };
 
 /// Two loops (the co-adapted and the error-only one) interleaved cycle by

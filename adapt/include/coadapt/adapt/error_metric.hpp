@@ -62,8 +62,8 @@ double model_error_at_equal_complexity(const Mesh& mesh, const std::vector<Tenso
 /// The price of an element-shape decision (an anisotropy cap, an alignment
 /// weight): the predicted error with it over the error without, at equal
 /// vertex count, and the predicted solve time with it over the solve time
-/// without. With the error's rate r in the vertex count (e ∝ N^{−r/2}),
-/// equal error costs error_ratio^{2/r} times the vertices, and the total
+/// without. With the error's rate r in the vertex count (e ∝ N^{−r/d} in
+/// dimension d), equal error costs error_ratio^{d/r} times the vertices, and the total
 /// time (mesh, assembly, solve, all about linear in N) scales by that and
 /// by 1 − s + s·solve_ratio + the work the step adds, s the solve's share
 /// of the total.
@@ -71,7 +71,8 @@ struct ShapePrice {
   double error_ratio = 1;  ///< predicted error with / without, at equal N
   double solve_ratio = 1;  ///< predicted solve time with / without
   double solve_share = 0;  ///< the solve's share of a cycle's work, in [0, 1]
-  int rate_order = 1;      ///< r: the error goes like N^{−r/2}
+  int rate_order = 1;      ///< r: the error goes like N^{−r/d}
+  int dimension = 2;       ///< d
   /// Work the step adds (a longer remesh), as a share of a cycle's work.
   double added_work_share = 0;
   /// The total time to reach the same error, with / without.

@@ -92,7 +92,12 @@ struct PolicyDecision {
 class CoadaptationPolicy {
  public:
   /// \param diffusion_anisotropy the largest eigenvalue ratio of K over the domain (1: isotropic).
-  CoadaptationPolicy(const ProblemFile& file, double diffusion_anisotropy);
+  /// \param dimension 2 or 3. On tetrahedra there is no K-Delaunay
+  /// connectivity and no ACVT (the maximum-principle and quality rules do
+  /// not act), the rest of a cycle outweighs the solve far more (the
+  /// prices), the error goes like N^{−r/3}, and the feed-forward alignment
+  /// is priced like any other shape step.
+  CoadaptationPolicy(const ProblemFile& file, double diffusion_anisotropy, int dimension = 2);
 
   const ShapeTargets& shape() const { return shape_; }
   const AmgOptions& amg() const { return amg_; }
@@ -117,7 +122,8 @@ class CoadaptationPolicy {
   bool error_guard(const SolverObservation& obs, PolicyNumbers& n, Actions& actions);
   void second_sweep_price(const SolverObservation& obs, PolicyNumbers& n, Actions& actions);
   void maximum_principle(const SolverObservation& obs, Actions& actions);
-  bool feed_forward_alignment(const Judgement& j, Actions& actions);
+  bool feed_forward_alignment(const SolverObservation& obs, const Judgement& j, PolicyNumbers& n,
+                              Actions& actions);
   std::string balanced_setup_judgement(const SolverObservation& obs, const Judgement& j,
                                        PolicyNumbers& n, Actions& actions);
   std::string tighten(const SolverObservation& obs, const Judgement& j, bool guard,
@@ -147,6 +153,8 @@ class CoadaptationPolicy {
   int target_;
   double file_max_anisotropy_, min_quality_, diffusion_anisotropy_;
   int degree_;
+  int dimension_ = 2;
+  double setup_iterations_, other_work_iterations_;
   ShapeTargets shape_;
   AmgOptions amg_;
   std::optional<double> last_scaled_estimate_, last_scaled_zz_energy_, last_scaled_interpolation_;

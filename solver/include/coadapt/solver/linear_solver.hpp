@@ -120,6 +120,8 @@ struct OffDiagonalCount {
   int rows = 0;
 };
 OffDiagonalCount count_positive_offdiagonal(const CsrRowBlock& A, double tolerance = 1e-12);
+/// The same for a whole matrix on this rank.
+OffDiagonalCount count_positive_offdiagonal(const CsrMatrix& A, double tolerance = 1e-12);
 
 /// Solves A x = b on the ranks of a row block, each rank passing its own
 /// rows of A, b and x (the initial guess on entry, resized to zeros when
