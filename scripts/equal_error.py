@@ -36,3 +36,34 @@ def equal_error_ratio(co_report, eo_report, co_costs, eo_costs):
     target = max(ec[-1], ee[-1])
     tc, te = time_to(ec, co_costs, target), time_to(ee, eo_costs, target)
     return (te / tc if tc and te else None), name
+
+
+def cumulative_vertices(report):
+    """Cumulative vertex count after each cycle: a deterministic cost (a
+    cycle's work is about linear in its vertices), free of the machine's
+    timing noise."""
+    total, out = 0, []
+    for c in report["cycles"]:
+        total += c["n_vertices"]
+        out.append(total)
+    return out
+
+
+def vertex_ratio(co_report, eo_report):
+    """Error-only's cumulative vertices over the co-adapted loop's to reach
+    the same error (None when undefined): the accuracy side of the
+    equal-error ratio alone."""
+    return equal_error_ratio(co_report, eo_report, cumulative_vertices(co_report),
+                             cumulative_vertices(eo_report))[0]
+
+
+def replica_band(eo_report, replicas):
+    """The spread of the vertex ratio among error-only loops that differ only
+    in their AMG settings (the replicas), against the reference error-only
+    loop: the same meshing and solver practice, so the spread is the
+    adapted meshes' sensitivity to the solve's history. Returns (lo, hi),
+    with 1 (the reference against itself) inside; None without replicas."""
+    ratios = [r for r in (vertex_ratio(rep, eo_report) for rep in replicas) if r]
+    if not ratios:
+        return None
+    return min(ratios + [1.0]), max(ratios + [1.0])

@@ -76,6 +76,10 @@ double stopping_factor(const Problem& problem, const Mesh& mesh, ErrorNorm norm)
   return std::sqrt(k_min * pi2 * (1 / ((x1 - x0) * (x1 - x0)) + 1 / ((y1 - y0) * (y1 - y0))));
 }
 
+}  // namespace
+
+namespace detail {
+
 // "lo, hi" of Problem/solution bounds, or none.
 std::optional<std::array<double, 2>> parse_bounds(const std::string& text) {
   if (text.find_first_not_of(" \t") == std::string::npos) return std::nullopt;
@@ -98,7 +102,10 @@ int count_bound_violations(const std::vector<double>& values, const std::array<d
   }));
 }
 
-}  // namespace
+}  // namespace detail
+
+using detail::count_bound_violations;
+using detail::parse_bounds;
 
 // What one cycle computes and hands from phase to phase.
 struct CycleWork {

@@ -83,6 +83,7 @@ class Loop3 final : public LoopRun {
         coadapt_(f.coadaptation.enabled),
         solver_practice_(f.coadaptation.enabled || f.coadaptation.baseline == "fair"),
         problem_(f.problem),
+        bounds_(parse_bounds(f.problem.solution_bounds)),
         norm_(parse_error_norm(f.adaptation.norm)),
         n_(f.adaptation.cycles) {
     const std::string name = file_.path.empty() ? std::string("problem") : file_.path;
@@ -222,6 +223,34 @@ class Loop3 final : public LoopRun {
     const double guess_s = seconds_since(t);
     rec.solver = fe.solve(w.solver);
     rec.times.solve_s = guess_s + rec.solver.setup_s + rec.solver.solve_s;
+    // The discrete maximum principle holds for the discrete solution, not
+    // for every iterate: a balanced stop outside Problem/solution bounds
+    // solves on to Solver/tolerance (the check is the stop's own work).
+    if (bounds_ && rec.solver.stopped_on_energy) {
+      const auto t_check = Clock::now();
+      const bool outside = count_bound_violations(fe.vertex_values(), *bounds_) > 0;
+      rec.times.solve_s += seconds_since(t_check);
+      if (outside) solve_on(k, rec, w, 0, "bounds", &CycleDiagnostics::stopping_bounds_resolves);
+    }
+  }
+
+  // A balanced stop solved on from where it ended, to `energy_tolerance`
+  // (0: to Solver/tolerance); counted in solve_s, its iterations added.
+  void solve_on(int k, CycleRecord& rec, CycleWork3& w, double energy_tolerance, const char* why,
+                CycleDiagnostics::Value CycleDiagnostics::*flag) {
+    progress(k, concat("solve on (", why, ")"));
+    const auto t = Clock::now();
+    LinearSolverOptions on = w.solver;
+    on.energy_tolerance = energy_tolerance;
+    const SolveReport more = w.fe->solve(on);
+    rec.times.solve_s += seconds_since(t);
+    rec.solver.iterations += more.iterations;
+    rec.solver.status = more.status;
+    rec.solver.relative_residual = more.relative_residual;
+    rec.solver.energy_error_estimate = more.energy_error_estimate;
+    rec.solver.stopped_on_energy = more.stopped_on_energy;
+    rec.solver.asymptotic_factor = more.asymptotic_factor;
+    rec.diagnostics.*flag = 1;
   }
 
   // The M-matrix rows (the policy reads them: the co-adapted loop's work).
@@ -257,19 +286,8 @@ class Loop3 final : public LoopRun {
       double realised = rec.solver.energy_error_estimate / w.c_stop / in_norm();
       if (rec.solver.stopped_on_energy && realised > 2 * share) {
         rec.diagnostics.stopping_share_before_resolve = realised;
-        progress(k, "solve on (balanced stop)");
-        const auto t = Clock::now();
-        LinearSolverOptions on = w.solver;
-        on.energy_tolerance = share * in_norm() * w.c_stop;
-        const SolveReport more = w.fe->solve(on);
-        rec.times.solve_s += seconds_since(t);
-        rec.solver.iterations += more.iterations;
-        rec.solver.status = more.status;
-        rec.solver.relative_residual = more.relative_residual;
-        rec.solver.energy_error_estimate = more.energy_error_estimate;
-        rec.solver.stopped_on_energy = more.stopped_on_energy;
-        rec.solver.asymptotic_factor = more.asymptotic_factor;
-        rec.diagnostics.stopping_resolves = 1;
+        solve_on(k, rec, w, share * in_norm() * w.c_stop, "balanced stop",
+                 &CycleDiagnostics::stopping_resolves);
         estimate_s += run();
         const double e = rec.solver.energy_error_estimate, eta = in_norm();
         realised = e >= 0 && eta > 0 ? e / w.c_stop / eta : 0.0;
@@ -285,7 +303,11 @@ class Loop3 final : public LoopRun {
     rec.diagnostics.estimate_interpolation_L2 = w.interpolation.total;
   }
 
+  // The exact errors (reports only) and the discrete solution's range.
   void errors(int k, CycleRecord& rec, const CycleWork3& w) {
+    rec.diagnostics.u_h_min = *std::min_element(w.u.begin(), w.u.end());
+    rec.diagnostics.u_h_max = *std::max_element(w.u.begin(), w.u.end());
+    if (bounds_) rec.diagnostics.bound_violations = count_bound_violations(w.u, *bounds_);
     if (!problem_.has_exact_solution()) return;
     progress(k, "errors");
     record_errors(*w.fe, rec);
@@ -341,6 +363,8 @@ class Loop3 final : public LoopRun {
     obs.metric_quality_min = metric_quality_min_.value_or(1.0);
     obs.estimate = norm_ == ErrorNorm::H1 ? *rec.estimate : w.interpolation.total;
     obs.n_dofs = rec.n_dofs;
+    if (rec.diagnostics.bound_violations)
+      obs.bound_violations = static_cast<int>(*rec.diagnostics.bound_violations);
     // The prices of shape steps: the continuous model's error of the next
     // metric's shape with the step over without, at equal complexity.
     const ShapeTargets& now = policy_->shape();
@@ -393,6 +417,7 @@ class Loop3 final : public LoopRun {
   // error-only loop's too with the fair baseline.
   const bool solver_practice_;
   const Problem problem_;
+  const std::optional<std::array<double, 2>> bounds_;
   const ErrorNorm norm_;
   const int n_;
   int next_ = 0;

@@ -66,6 +66,7 @@ const std::vector<std::pair<const char*, std::optional<double> PolicyNumbers::*>
       COADAPT_FIELD(P, shape_solve_ratio),
       COADAPT_FIELD(P, shape_solve_share),
       COADAPT_FIELD(P, shape_equal_error_time_ratio),
+      COADAPT_FIELD(P, standing_cap_error_ratio),
       COADAPT_FIELD(P, a_max),
       COADAPT_FIELD(P, alignment),
       COADAPT_FIELD(P, k_delaunay),

@@ -50,6 +50,10 @@ constexpr double kAcvtIterationWork = 2;
 // Where the operator is isotropic a shape step may not cost accuracy at all
 // (beyond the model's own noise).
 constexpr double kNoAccuracyLoss = 1.001;
+// A standing cap there is relaxed once it costs more than this: looser than
+// the step's own bound, so that a cap is not relaxed and retaken on the
+// model's cycle-to-cycle noise.
+constexpr double kStandingCapLoss = 1.01;
 
 std::string fmt(double x) {
   std::ostringstream o;
@@ -99,6 +103,7 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
   Actions actions;
   const bool guard = error_guard(obs, n, actions);
   second_sweep_price(obs, n, actions);
+  const bool cap_relaxed = reprice_standing_cap(obs, n, actions);
   n.bound_violations = obs.bound_violations;
   maximum_principle(obs, actions);
   const bool aligned_ahead = feed_forward_alignment(obs, j, n, actions);
@@ -110,7 +115,7 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
   if (setup_rule_on)
     verdict = balanced_setup_judgement(obs, j, n, actions);
   else if (j.slow)
-    verdict = tighten(obs, j, guard, aligned_ahead, n, actions);
+    verdict = tighten(obs, j, guard || cap_relaxed, aligned_ahead, n, actions);
   else if (j.fast)
     verdict = relax(obs, guard, actions);
   else
@@ -206,6 +211,37 @@ bool CoadaptationPolicy::error_guard(const SolverObservation& obs, PolicyNumbers
   last_alignment_step_ = 0;
   last_anisotropy_step_ = 1;
   return guard;
+}
+
+// The standing anisotropy cap, priced again on every cycle's error model: a
+// solution's anisotropy grows as the meshes resolve it (line singularities,
+// layers), so a cap that was free when it was taken can cost accuracy later.
+// Where the operator is isotropic (co-adaptation may only tune the solver
+// there) a cap that would now cost more than kStandingCapLoss is doubled
+// until it does not (up to the file's), and not tightened below that again.
+// Returns whether it relaxed the cap.
+bool CoadaptationPolicy::reprice_standing_cap(const SolverObservation& obs, PolicyNumbers& n,
+                                              Actions& actions) {
+  if (!obs.cap_error_ratio || diffusion_anisotropy_ > kNotIsotropic ||
+      shape_.max_anisotropy >= file_max_anisotropy_)
+    return false;
+  // cap_error_ratio(a) is the error with cap a over the error with the
+  // current one: the current cap's cost is 1 / cap_error_ratio(file's).
+  const double uncapped = obs.cap_error_ratio(file_max_anisotropy_);
+  if (!(uncapped > 0)) return false;
+  const double cost = 1 / uncapped;
+  n.standing_cap_error_ratio = cost;
+  if (!(cost > kStandingCapLoss)) return false;
+  const double before = shape_.max_anisotropy;
+  double a = before;
+  while (a < file_max_anisotropy_ && obs.cap_error_ratio(a) / uncapped > kStandingCapLoss)
+    a = std::min(file_max_anisotropy_, 2 * a);
+  shape_.max_anisotropy = a;
+  anisotropy_floor_ = std::max(anisotropy_floor_, a);
+  last_anisotropy_step_ = 1;
+  actions.push_back("standing cap a_max " + fmt(before) + " now costs x" + fmt(cost) +
+                    " in error (isotropic operator): a_max -> " + fmt(a) + " (not below again)");
+  return true;
 }
 
 // Rule 3's second smoother sweep, judged by its price on the first cycle
@@ -307,7 +343,12 @@ std::string CoadaptationPolicy::tighten(const SolverObservation& obs, const Judg
   bool mesh_step = false;
   if (!aligned_ahead && !guard) {
     mesh_step = tighten_alignment(obs, j, n, actions);
-    if (!mesh_step && j.over) mesh_step = tighten_anisotropy_cap(obs, n, actions);
+    // With aggressive coarsening on, a slow count is first its doing: it
+    // goes off below (rule 3), and the cap waits for a slow cycle without
+    // it (interior-line's cycle 2: 19 iterations with it, 9 without, and
+    // the cap taken with it cost 9 % of the final H¹ error).
+    if (!mesh_step && j.over && amg_.aggressive_levels == 0)
+      mesh_step = tighten_anisotropy_cap(obs, n, actions);
   }
   last_tightened_mesh_ = mesh_step || aligned_ahead;
   tighten_amg(obs, j, actions);

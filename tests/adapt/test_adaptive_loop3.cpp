@@ -65,7 +65,8 @@ TEST(Loop3, P2IsRefusedWithAMessage) {
 // of error-only's errors and 20 AMG iterations a cycle, the policy's steps
 // logged, and each cycle's M-matrix rows and element anisotropy recorded.
 TEST(Loop3, CoadaptedBesideTheFairErrorOnlyLoopOnRotatedDiffusion) {
-  const std::vector<std::string> sets{"Adaptation/cycles=4", "Output/vtu=false"};
+  const std::vector<std::string> sets{"Adaptation/cycles=4", "Output/vtu=false",
+                                      "Problem/solution bounds=0, 1"};
   const ProblemFile co = read_problem_file(test::problems_dir() + "/aniso-3d.prm", sets);
   std::vector<std::string> eo_sets = sets;
   eo_sets.push_back("Co-adaptation/enabled=false");
@@ -87,6 +88,13 @@ TEST(Loop3, CoadaptedBesideTheFairErrorOnlyLoopOnRotatedDiffusion) {
     EXPECT_TRUE(x.solver.converged());
     EXPECT_GE(x.mesh_quality.anisotropy_max, 1);
     EXPECT_TRUE(x.diagnostics.positive_offdiagonal_rows.has_value());
+    // The discrete solution's range against the bounds, in both loops (P1
+    // on this K is no M-matrix: u_h overshoots 1 by up to 2 %).
+    ASSERT_TRUE(x.diagnostics.bound_violations.has_value());
+    ASSERT_TRUE(y.diagnostics.bound_violations.has_value());
+    EXPECT_EQ(*x.diagnostics.bound_violations > 0,
+              *x.diagnostics.u_h_max > 1 + 1e-9 || *x.diagnostics.u_h_min < -1e-9);
+    EXPECT_LT(*x.diagnostics.u_h_max, 1.05);
     EXPECT_GT(x.mesh_quality.quality_min, 0.1);
     // The fair baseline: the balanced stop in both loops after cycle 0.
     EXPECT_EQ(x.diagnostics.stopping_energy_tolerance.has_value(), k > 0);

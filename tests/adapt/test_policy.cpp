@@ -502,3 +502,42 @@ TEST(Policy, OnTetrahedraTheMaximumPrincipleAndQualityRulesDoNotAct) {
   EXPECT_EQ(d.text.find("K-Delaunay"), std::string::npos) << d.text;
   EXPECT_EQ(d.text.find("ACVT"), std::string::npos) << d.text;
 }
+
+// A cap that was free when taken is priced again on every cycle's error
+// model: where the operator is isotropic, one that now costs 5 % is doubled
+// until it costs at most 1 %, and not tightened below that again.
+TEST(Policy, AStandingCapThatNowCostsAccuracyIsRelaxedWhereTheOperatorIsIsotropic) {
+  const ProblemFile file = file_with();
+  CoadaptationPolicy p(file, 1.0);
+  auto slow = observe(55, 0.66, 0, 100);
+  slow.cap_error_ratio = [](double) { return 1.0; };
+  p.update(slow);
+  ASSERT_DOUBLE_EQ(p.shape().max_anisotropy, 50);
+  // Now: error 1.05 with a cap below 100, 1.004 below 200, 1 above (the
+  // ratios are against the current cap's error).
+  auto later = observe(12, 0.14, 0, 60);
+  later.cap_error_ratio = [](double a) { return (a < 100 ? 1.05 : a < 200 ? 1.004 : 1.0) / 1.05; };
+  const auto d = p.update(later);
+  EXPECT_DOUBLE_EQ(p.shape().max_anisotropy, 100);
+  EXPECT_NEAR(d.numbers.standing_cap_error_ratio.value(), 1.05, 1e-12);
+  EXPECT_NE(d.text.find("standing cap a_max 50 now costs x1.05"), std::string::npos) << d.text;
+  // Not tightened below it again.
+  auto slow_again = observe(55, 0.66, 0, 150);
+  slow_again.cap_error_ratio = [](double) { return 1.0; };
+  p.update(slow_again);
+  EXPECT_GE(p.shape().max_anisotropy, 100);
+  // A cap that still costs nothing stays; an anisotropic operator's is left
+  // to the error guard.
+  CoadaptationPolicy q(file, 1.0);
+  q.update(slow);
+  auto free = observe(12, 0.14, 0, 60);
+  free.cap_error_ratio = [](double a) { return a < 100 ? 1.0 : 0.999; };
+  q.update(free);
+  EXPECT_DOUBLE_EQ(q.shape().max_anisotropy, 50);
+  CoadaptationPolicy r(file, 100.0);
+  auto slow_r = slow;
+  r.update(slow_r);
+  ASSERT_DOUBLE_EQ(r.shape().max_anisotropy, 50);
+  r.update(later);
+  EXPECT_DOUBLE_EQ(r.shape().max_anisotropy, 50);
+}

@@ -8,11 +8,12 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "scripts"
 import equal_error  # noqa: E402
 
 
-def report(norm, errors_l2, errors_h1=None, estimates=None):
+def report(norm, errors_l2, errors_h1=None, estimates=None, vertices=None):
     cycles = []
     for k, e in enumerate(errors_l2):
         cycles.append({"error_L2": e, "error_H1": None if errors_h1 is None else errors_h1[k],
-                       "estimate": None if estimates is None else estimates[k]})
+                       "estimate": None if estimates is None else estimates[k],
+                       "n_vertices": 1000 * 2 ** k if vertices is None else vertices[k]})
     return {"parameters": {"Adaptation/norm": norm}, "cycles": cycles}
 
 
@@ -59,6 +60,29 @@ class Ratio(unittest.TestCase):
         co = report("L2", [None, None], estimates=[1.0, 0.5])
         _, name = equal_error.equal_error_ratio(co, co, [1, 2], [1, 2])
         self.assertEqual(name, "est.")
+
+
+class Vertices(unittest.TestCase):
+    def test_the_vertex_ratio_counts_cumulative_vertices(self):
+        # The same counts, co-adapted errors a cycle ahead: error-only needs
+        # 1000 + 2000 + 4000 cumulative vertices for what the co-adapted loop
+        # reaches at 1000 + 2000.
+        co = report("L2", [1e-2, 2.5e-3, 1e-3])
+        eo = report("L2", [1e-2, 5e-3, 2.5e-3])
+        self.assertEqual(equal_error.cumulative_vertices(co), [1000, 3000, 7000])
+        self.assertAlmostEqual(equal_error.vertex_ratio(co, eo), 7000 / 3000, places=12)
+
+    def test_the_replica_band_holds_one_and_the_replicas(self):
+        eo = report("L2", [1e-2, 5e-3, 2.5e-3])
+        better = report("L2", [1e-2, 4e-3, 2.5e-3 * 0.9])
+        worse = report("L2", [1e-2, 6e-3, 2.5e-3 * 1.1])
+        lo, hi = equal_error.replica_band(eo, [better, worse])
+        self.assertLess(lo, 1.0)
+        self.assertGreater(hi, 1.0)
+        self.assertAlmostEqual(lo, equal_error.vertex_ratio(worse, eo), places=12)
+        self.assertAlmostEqual(hi, equal_error.vertex_ratio(better, eo), places=12)
+        self.assertEqual(equal_error.replica_band(eo, [eo]), (1.0, 1.0))
+        self.assertIsNone(equal_error.replica_band(eo, []))
 
 
 if __name__ == "__main__":

@@ -62,6 +62,9 @@ struct PolicyNumbers {
   /// predicted error ratio at equal N, solve-time ratio, solve share, and
   /// the total time at equal error with / without (taken when < 1).
   Value shape_error_ratio, shape_solve_ratio, shape_solve_share, shape_equal_error_time_ratio;
+  /// The standing anisotropy cap, priced again: the predicted error with it
+  /// over without it on this cycle's error model (isotropic operators).
+  Value standing_cap_error_ratio;
   // the targets for the next cycle
   Value a_max, alignment, k_delaunay, acvt_iterations;
   Value amg_strong_threshold, amg_aggressive_levels, amg_sweeps;

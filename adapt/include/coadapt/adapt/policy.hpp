@@ -13,6 +13,9 @@
 ///   by more than 10 % is undone;
 /// - second sweep: a second AMG smoother sweep that does not pay its price
 ///   is dropped;
+/// - standing cap: where the operator is isotropic, an anisotropy cap taken
+///   earlier is priced again on this cycle's error model and relaxed when it
+///   now costs accuracy;
 /// - maximum principle: u_h outside the solution bounds switches to
 ///   K-Delaunay connectivity;
 /// - feed-forward: an unaligned anisotropic operator on the initial mesh is
@@ -121,6 +124,7 @@ class CoadaptationPolicy {
   Judgement judge(const SolverObservation& obs);
   bool error_guard(const SolverObservation& obs, PolicyNumbers& n, Actions& actions);
   void second_sweep_price(const SolverObservation& obs, PolicyNumbers& n, Actions& actions);
+  bool reprice_standing_cap(const SolverObservation& obs, PolicyNumbers& n, Actions& actions);
   void maximum_principle(const SolverObservation& obs, Actions& actions);
   bool feed_forward_alignment(const SolverObservation& obs, const Judgement& j, PolicyNumbers& n,
                               Actions& actions);
