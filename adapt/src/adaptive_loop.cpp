@@ -8,6 +8,7 @@
 #include <memory>
 #include <optional>
 #include <sstream>
+#include <tuple>
 
 #include "coadapt/adapt/error_metric.hpp"
 #include "coadapt/adapt/estimators.hpp"
@@ -463,9 +464,8 @@ void AdaptiveRun::State::estimate(int k, CycleRecord& rec, CycleWork& w) {
   const auto run = [&] {
     w.u = w.fe->nodal_field();
     const MeshTopology& topo = w.topology ? *w.topology : w.topology.emplace(mesh);
-    w.zz = zz_estimate(topo, w.u, gradient);
+    std::tie(w.zz, w.zz_energy) = zz_estimates(topo, w.u, gradient, problem);
     w.residual = residual_estimate(topo, w.u, problem);
-    w.zz_energy = zz_estimate(topo, w.u, gradient, &problem);
     w.residual_l2 = residual_estimate_L2(mesh, w.residual);
     w.Q = error_model(topo, w.u, hessian);
     w.interpolation = interpolation_estimate(mesh, w.Q, degree);

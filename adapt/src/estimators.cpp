@@ -49,8 +49,12 @@ ErrorEstimate finish(std::vector<double> cell) {
 
 }  // namespace
 
-ErrorEstimate zz_estimate(const MeshTopology& topo, const NodalField& u, GradientRecovery method,
-                          const Problem* problem) {
+namespace {
+
+// One recovery and one pass for both ZZ estimates: the plain one into
+// `plain` and, with `problem`, the energy-norm one into `energy`.
+void zz_pass(const MeshTopology& topo, const NodalField& u, GradientRecovery method,
+             const Problem* problem, std::vector<double>* plain, std::vector<double>* energy) {
   const Mesh& mesh = topo.mesh();
   const auto G = recover_gradient(topo, u, method);
   const NodalField gx{u.degree,
@@ -62,7 +66,8 @@ ErrorEstimate zz_estimate(const MeshTopology& topo, const NodalField& u, Gradien
   // At interfaces each side's triangles see their side's recovered gradient
   // (a patch across the jump averages two different gradients).
   const SidedGradients sided = recover_sided_gradients(topo, u, method);
-  std::vector<double> cell(mesh.n_triangles(), 0.0);
+  if (plain) plain->assign(mesh.n_triangles(), 0.0);
+  if (energy) energy->assign(mesh.n_triangles(), 0.0);
   for (int t = 0; t < mesh.n_triangles(); ++t) {
     const auto& tri = mesh.triangles[t];
     const double area = signed_area(mesh.points[tri[0]], mesh.points[tri[1]], mesh.points[tri[2]]);
@@ -77,7 +82,7 @@ ErrorEstimate zz_estimate(const MeshTopology& topo, const NodalField& u, Gradien
                      ? it->second
                      : std::array<double, 2>{gx.vertex_values[tri[i]], gy.vertex_values[tri[i]]};
       }
-    double s = 0;
+    double s = 0, se = 0;
     for (const auto& q : triangle_quadrature_degree5()) {
       const auto g = field_gradient(topo, u, t, q.b);
       double rx = 0, ry = 0;
@@ -89,16 +94,32 @@ ErrorEstimate zz_estimate(const MeshTopology& topo, const NodalField& u, Gradien
       }
       const double ex = rx - g[0];
       const double ey = ry - g[1];
-      if (problem) {
+      if (energy) {
         const auto K = problem->diffusion(at(mesh, t, q.b));
-        s += q.w * (K[0] * ex * ex + 2 * K[1] * ex * ey + K[2] * ey * ey);
-      } else {
-        s += q.w * (ex * ex + ey * ey);
+        se += q.w * (K[0] * ex * ex + 2 * K[1] * ex * ey + K[2] * ey * ey);
       }
+      if (plain) s += q.w * (ex * ex + ey * ey);
     }
-    cell[t] = s * area;
+    if (plain) (*plain)[t] = s * area;
+    if (energy) (*energy)[t] = se * area;
   }
+}
+
+}  // namespace
+
+ErrorEstimate zz_estimate(const MeshTopology& topo, const NodalField& u, GradientRecovery method,
+                          const Problem* problem) {
+  std::vector<double> cell;
+  zz_pass(topo, u, method, problem, problem ? nullptr : &cell, problem ? &cell : nullptr);
   return finish(std::move(cell));
+}
+
+std::pair<ErrorEstimate, ErrorEstimate> zz_estimates(const MeshTopology& topo, const NodalField& u,
+                                                     GradientRecovery method,
+                                                     const Problem& problem) {
+  std::vector<double> plain, energy;
+  zz_pass(topo, u, method, &problem, &plain, &energy);
+  return {finish(std::move(plain)), finish(std::move(energy))};
 }
 
 ErrorEstimate residual_estimate(const MeshTopology& topo, const NodalField& u,

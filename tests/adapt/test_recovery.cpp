@@ -219,6 +219,28 @@ TEST(Estimators, ZzIsOneSidedAtInterfaces) {
   EXPECT_GT(zz_estimate(one, nodal(one, 1, f), GradientRecovery::Ppr).total, 0.1);
 }
 
+// Both ZZ estimates from one recovery are bitwise the two computed apart,
+// P1 and P2, with and without interfaces, for an anisotropic K.
+TEST(Estimators, BothZzEstimatesAtOnceAreTheTwoApart) {
+  ProblemSpec spec;
+  spec.diffusion = "2 + x; 0.5*y; 1";
+  const Problem problem(spec);
+  const auto f = [](double x, double y) { return std::sin(3 * x) * std::cos(2 * y) + x * x * y; };
+  for (const Mesh& m : {cdt_mesh(0.1), interface_mesh()})
+    for (const int degree : {1, 2}) {
+      const MeshTopology topo(m);
+      const NodalField u = nodal(topo, degree, f);
+      const auto [plain, energy] = zz_estimates(topo, u, GradientRecovery::Ppr, problem);
+      const ErrorEstimate p = zz_estimate(topo, u, GradientRecovery::Ppr);
+      const ErrorEstimate e = zz_estimate(topo, u, GradientRecovery::Ppr, &problem);
+      EXPECT_EQ(plain.cell_squared, p.cell_squared) << degree;
+      EXPECT_EQ(energy.cell_squared, e.cell_squared) << degree;
+      EXPECT_EQ(plain.total, p.total);
+      EXPECT_EQ(energy.total, e.total);
+      EXPECT_NE(energy.total, plain.total);
+    }
+}
+
 TEST(Estimators, ResidualEstimateOfTheExactDiscreteLinearSolutionIsZero) {
   // u = 1 + 2x − y solves −Δu = 0 and is in P1: no residual, no jumps.
   const Mesh mesh = cdt_mesh(0.1);

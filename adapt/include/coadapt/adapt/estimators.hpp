@@ -4,6 +4,7 @@
 /// estimator and the residual estimator with anisotropic scaling (Kunert).
 
 #include <array>
+#include <utility>
 #include <vector>
 
 #include "coadapt/adapt/recovery.hpp"
@@ -31,6 +32,10 @@ struct ErrorEstimate {
 /// With `problem`, the energy-norm version η_K² = ∫_K (G − ∇u_h)ᵀ K (G − ∇u_h).
 ErrorEstimate zz_estimate(const MeshTopology& topo, const NodalField& u, GradientRecovery method,
                           const Problem* problem = nullptr);
+/// Both at once (the plain one first), from one recovery: the loop needs both.
+std::pair<ErrorEstimate, ErrorEstimate> zz_estimates(const MeshTopology& topo, const NodalField& u,
+                                                     GradientRecovery method,
+                                                     const Problem& problem);
 
 /// Residual estimator with Kunert's anisotropic scaling:
 /// η_K² = h_min,K² ‖f + ∇·(K∇u_h) − c u_h‖²_K
