@@ -461,13 +461,16 @@ void AdaptiveRun::State::diagnose_matrix(int k, CycleRecord& rec, CycleWork& w) 
 void AdaptiveRun::State::estimate(int k, CycleRecord& rec, CycleWork& w) {
   progress(k, "estimate");
   auto t = Clock::now();
+  // A distributed system: every rank holds u_h and the mesh, and the
+  // recoveries and integrals are split over the ranks (the same values).
+  const bool collective = w.fe->is_distributed();
   const auto run = [&] {
     w.u = w.fe->nodal_field();
     const MeshTopology& topo = w.topology ? *w.topology : w.topology.emplace(mesh);
-    std::tie(w.zz, w.zz_energy) = zz_estimates(topo, w.u, gradient, problem);
-    w.residual = residual_estimate(topo, w.u, problem);
+    std::tie(w.zz, w.zz_energy) = zz_estimates(topo, w.u, gradient, problem, collective);
+    w.residual = residual_estimate(topo, w.u, problem, collective);
     w.residual_l2 = residual_estimate_L2(mesh, w.residual);
-    w.Q = error_model(topo, w.u, hessian);
+    w.Q = error_model(topo, w.u, hessian, collective);
     w.interpolation = interpolation_estimate(mesh, w.Q, degree);
   };
   run();

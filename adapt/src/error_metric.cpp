@@ -40,12 +40,12 @@ Tensor2 metric_from_cubic(const CubicForm& t) {
 }
 
 std::vector<Tensor2> error_model(const MeshTopology& topo, const NodalField& u,
-                                 HessianRecovery method) {
+                                 HessianRecovery method, bool collective) {
   const int nv = topo.mesh().n_vertices();
   std::vector<Tensor2> Q(nv);
   std::vector<EigenDecomposition> ed(nv);
   if (u.degree == 1) {
-    const auto H = recover_hessian(topo, u, method);
+    const auto H = recover_hessian(topo, u, method, collective);
     for (int v = 0; v < nv; ++v) {
       const auto e = eigen(H[v]);
       ed[v] = {std::abs(e.lambda1), std::abs(e.lambda2), e.theta};

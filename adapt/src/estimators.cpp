@@ -5,6 +5,7 @@
 #include <unordered_map>
 
 #include "coadapt/common/error.hpp"
+#include "coadapt/solver/mpi.hpp"
 
 namespace coadapt {
 
@@ -52,11 +53,13 @@ ErrorEstimate finish(std::vector<double> cell) {
 namespace {
 
 // One recovery and one pass for both ZZ estimates: the plain one into
-// `plain` and, with `problem`, the energy-norm one into `energy`.
+// `plain` and, with `problem`, the energy-norm one into `energy`
+// (`collective`: see zz_estimates).
 void zz_pass(const MeshTopology& topo, const NodalField& u, GradientRecovery method,
-             const Problem* problem, std::vector<double>* plain, std::vector<double>* energy) {
+             const Problem* problem, std::vector<double>* plain, std::vector<double>* energy,
+             bool collective = false) {
   const Mesh& mesh = topo.mesh();
-  const auto G = recover_gradient(topo, u, method);
+  const auto G = recover_gradient(topo, u, method, collective);
   const NodalField gx{u.degree,
                       {G[0].begin(), G[0].begin() + mesh.n_vertices()},
                       {G[0].begin() + mesh.n_vertices(), G[0].end()}};
@@ -66,9 +69,11 @@ void zz_pass(const MeshTopology& topo, const NodalField& u, GradientRecovery met
   // At interfaces each side's triangles see their side's recovered gradient
   // (a patch across the jump averages two different gradients).
   const SidedGradients sided = recover_sided_gradients(topo, u, method);
-  if (plain) plain->assign(mesh.n_triangles(), 0.0);
-  if (energy) energy->assign(mesh.n_triangles(), 0.0);
-  for (int t = 0; t < mesh.n_triangles(); ++t) {
+  const int nt = mesh.n_triangles();
+  if (plain) plain->assign(nt, 0.0);
+  if (energy) energy->assign(nt, 0.0);
+  const IndexBlock block = collective ? mpi_own_block(nt) : IndexBlock{0, nt};
+  for (int t = block.first; t < block.last; ++t) {
     const auto& tri = mesh.triangles[t];
     const double area = signed_area(mesh.points[tri[0]], mesh.points[tri[1]], mesh.points[tri[2]]);
     std::array<std::array<double, 2>, 3>
@@ -103,6 +108,10 @@ void zz_pass(const MeshTopology& topo, const NodalField& u, GradientRecovery met
     if (plain) (*plain)[t] = s * area;
     if (energy) (*energy)[t] = se * area;
   }
+  if (collective) {
+    if (plain) mpi_allgather_blocks(plain->data(), nt, 1);
+    if (energy) mpi_allgather_blocks(energy->data(), nt, 1);
+  }
 }
 
 }  // namespace
@@ -116,14 +125,14 @@ ErrorEstimate zz_estimate(const MeshTopology& topo, const NodalField& u, Gradien
 
 std::pair<ErrorEstimate, ErrorEstimate> zz_estimates(const MeshTopology& topo, const NodalField& u,
                                                      GradientRecovery method,
-                                                     const Problem& problem) {
+                                                     const Problem& problem, bool collective) {
   std::vector<double> plain, energy;
-  zz_pass(topo, u, method, &problem, &plain, &energy);
+  zz_pass(topo, u, method, &problem, &plain, &energy, collective);
   return {finish(std::move(plain)), finish(std::move(energy))};
 }
 
 ErrorEstimate residual_estimate(const MeshTopology& topo, const NodalField& u,
-                                const Problem& problem) {
+                                const Problem& problem, bool collective) {
   const Mesh& mesh = topo.mesh();
   const int nt = mesh.n_triangles();
   std::vector<double> cell(nt, 0.0), hmin(nt, 0.0), area(nt, 0.0);
@@ -134,6 +143,12 @@ ErrorEstimate residual_estimate(const MeshTopology& topo, const NodalField& u,
     for (int i = 0; i < 3; ++i)
       longest = std::max(longest, distance(mesh.points[tri[i]], mesh.points[tri[(i + 1) % 3]]));
     hmin[t] = 2 * area[t] / longest;
+  }
+  // The element residuals, then the edge jumps: each rank its own block of
+  // either when collective, gathered before the jumps are added in edge
+  // order (the same sums as on one rank).
+  const IndexBlock cells = collective ? mpi_own_block(nt) : IndexBlock{0, nt};
+  for (int t = cells.first; t < cells.last; ++t) {
     const Tensor2 H = field_hessian(topo, u, t);
     double r2 = 0;
     for (const auto& q : triangle_quadrature_degree5()) {
@@ -145,6 +160,7 @@ ErrorEstimate residual_estimate(const MeshTopology& topo, const NodalField& u,
     }
     cell[t] = hmin[t] * hmin[t] * r2 * area[t];
   }
+  if (collective) mpi_allgather_blocks(cell.data(), nt, 1);
   // Edge jumps, by two-point Gauss quadrature along each edge.
   std::unordered_map<long long, int> marker;
   for (int e = 0; e < mesh.n_edges(); ++e) {
@@ -167,7 +183,11 @@ ErrorEstimate residual_estimate(const MeshTopology& topo, const NodalField& u,
       }
     }
   const double g = 0.5 / std::sqrt(3.0);
-  for (std::size_t e = 0; e < edges.size(); ++e) {
+  const int ne = static_cast<int>(edges.size());
+  // Per edge, its weight and ‖[K∇u_h·n]‖²_e (weight 0: a Dirichlet edge).
+  std::vector<double> jumps(2 * static_cast<std::size_t>(ne), 0.0);
+  const IndexBlock own_edges = collective ? mpi_own_block(ne) : IndexBlock{0, ne};
+  for (int e = own_edges.first; e < own_edges.last; ++e) {
     const auto& s = sides[e];
     const int t0 = s[0], i0 = s[1];
     const auto& tri0 = mesh.triangles[t0];
@@ -211,6 +231,16 @@ ErrorEstimate residual_estimate(const MeshTopology& topo, const NodalField& u,
       j2 += 0.5 * flux * flux;
     }
     j2 *= len;
+    jumps[2 * e] = weight;
+    jumps[2 * e + 1] = j2;
+  }
+  if (collective) mpi_allgather_blocks(jumps.data(), ne, 2);
+  for (int e = 0; e < ne; ++e) {
+    const double weight = jumps[2 * e], j2 = jumps[2 * e + 1];
+    if (weight == 0) continue;
+    const auto& s = sides[e];
+    const auto& tri0 = mesh.triangles[s[0]];
+    const double len = distance(mesh.points[tri0[s[1]]], mesh.points[tri0[(s[1] + 1) % 3]]);
     for (int side = 0; side < (s[2] < 0 ? 1 : 2); ++side) {
       const int t = s[2 * side];
       const double he = 2 * area[t] / len;

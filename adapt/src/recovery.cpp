@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "coadapt/common/error.hpp"
+#include "coadapt/solver/mpi.hpp"
 
 namespace coadapt {
 
@@ -367,7 +368,7 @@ Tensor2 field_hessian(const MeshTopology& topo, const NodalField& u, int t) {
 }
 
 std::array<std::vector<double>, 2> recover_gradient(const MeshTopology& topo, const NodalField& u,
-                                                    GradientRecovery method) {
+                                                    GradientRecovery method, bool collective) {
   check_field(topo, u);
   const Mesh& mesh = topo.mesh();
   const int nv = mesh.n_vertices();
@@ -381,7 +382,10 @@ std::array<std::vector<double>, 2> recover_gradient(const MeshTopology& topo, co
     const int degree = u.degree + 1;
     std::vector<LocalFit> fits(u.degree == 2 ? nv : 0);
     std::vector<int> sides;
-    for (int v = 0; v < nv; ++v) {
+    // P2's edge values need both endpoints' fits: split only P1.
+    const bool split = collective && u.degree == 1;
+    const IndexBlock block = split ? mpi_own_block(nv) : IndexBlock{0, nv};
+    for (int v = block.first; v < block.last; ++v) {
       const int first = mesh.vertex_kinds[v] == VertexKind::Interior ? 1 : 2;
       // With interfaces, a vertex of one side fits on that side alone (its
       // enlarged patch would reach across); interface vertices keep the
@@ -398,6 +402,10 @@ std::array<std::vector<double>, 2> recover_gradient(const MeshTopology& topo, co
       g[0][v] = gv[0];
       g[1][v] = gv[1];
       if (u.degree == 2) fits[v] = std::move(lf);
+    }
+    if (split) {
+      mpi_allgather_blocks(g[0].data(), nv, 1);
+      mpi_allgather_blocks(g[1].data(), nv, 1);
     }
     if (u.degree == 2) {
       // Edge midpoints: the mean of the endpoint fits evaluated there.
@@ -480,7 +488,7 @@ SidedGradients recover_sided_gradients(const MeshTopology& topo, const NodalFiel
 }
 
 std::vector<Tensor2> recover_hessian(const MeshTopology& topo, const NodalField& u,
-                                     HessianRecovery method) {
+                                     HessianRecovery method, bool collective) {
   check_field(topo, u);
   const Mesh& mesh = topo.mesh();
   const int nv = mesh.n_vertices();
@@ -494,7 +502,8 @@ std::vector<Tensor2> recover_hessian(const MeshTopology& topo, const NodalField&
     const int degree = u.degree + 1;
     const int first = u.degree == 1 ? 2 : 1;
     std::vector<int> sides;
-    for (int v = 0; v < nv; ++v) {
+    const IndexBlock block = collective ? mpi_own_block(nv) : IndexBlock{0, nv};
+    for (int v = block.first; v < block.last; ++v) {
       if (topo.n_sides() == 1) {
         const LocalFit lf =
             vertex_fit(patches, mesh, v, degree, first, degree == 2 ? 12 : 16, x, f);
@@ -516,6 +525,13 @@ std::vector<Tensor2> recover_hessian(const MeshTopology& topo, const NodalField&
         const double size = std::max(std::abs(e.lambda1), std::abs(e.lambda2));
         if (size > largest) largest = size, H[v] = h;
       }
+    }
+    if (collective) {
+      std::vector<double> flat(3 * static_cast<std::size_t>(nv));
+      for (int v = block.first; v < block.last; ++v)
+        flat[3 * v] = H[v].m11, flat[3 * v + 1] = H[v].m12, flat[3 * v + 2] = H[v].m22;
+      mpi_allgather_blocks(flat.data(), nv, 3);
+      for (int v = 0; v < nv; ++v) H[v] = Tensor2{flat[3 * v], flat[3 * v + 1], flat[3 * v + 2]};
     }
     return H;
   }

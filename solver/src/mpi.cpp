@@ -3,6 +3,9 @@
 #include <HYPRE_utilities.h>
 #include <mpi.h>
 
+#include <algorithm>
+#include <vector>
+
 namespace coadapt {
 
 namespace {
@@ -43,6 +46,26 @@ int mpi_size() {
   int s = 1;
   MPI_Comm_size(MPI_COMM_WORLD, &s);
   return s;
+}
+
+IndexBlock mpi_block(int n, int rank, int size) {
+  const auto at = [&](int r) {
+    return static_cast<int>(static_cast<long long>(n) * r / std::max(1, size));
+  };
+  return {at(rank), at(rank + 1)};
+}
+
+void mpi_allgather_blocks(double* data, int n, int stride) {
+  const int size = mpi_size();
+  if (size == 1) return;
+  std::vector<int> counts(size), displs(size);
+  for (int r = 0; r < size; ++r) {
+    const IndexBlock b = mpi_block(n, r, size);
+    counts[r] = (b.last - b.first) * stride;
+    displs[r] = b.first * stride;
+  }
+  MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, data, counts.data(), displs.data(), MPI_DOUBLE,
+                 MPI_COMM_WORLD);
 }
 
 double mpi_max(double v) {

@@ -1,6 +1,7 @@
 // Run with 2 or 3 MPI ranks: the distributed system (METIS cells, each rank
 // assembling its own rows into Hypre) equals the serial one, its partition
-// is consistent, and its solve gives the serial solution and errors.
+// is consistent, and its solve gives the serial solution and errors; the
+// estimators split over the ranks give the serial estimates bitwise.
 #include <gtest/gtest.h>
 #include <mpi.h>
 
@@ -13,6 +14,8 @@
 
 #include "coadapt/adapt/adaptive_loop.hpp"
 #include "coadapt/adapt/convergence_table.hpp"
+#include "coadapt/adapt/error_metric.hpp"
+#include "coadapt/adapt/estimators.hpp"
 #include "coadapt/mesh/domain.hpp"
 #include "coadapt/solver/fe_problem.hpp"
 #include "coadapt/solver/mpi.hpp"
@@ -336,3 +339,44 @@ INSTANTIATE_TEST_SUITE_P(Degrees, Distributed, ::testing::Values(1, 2),
                          [](const ::testing::TestParamInfo<int>& p) {
                            return "P" + std::to_string(p.param);
                          });
+
+// The estimation split over the ranks (each its block of vertices, triangles
+// and edges, gathered) is bitwise the serial one: both ZZ estimates, the
+// residual estimate and the error model, P1 and P2 (P2's gradient recovery
+// stays whole), with Dirichlet and Neumann sides.
+TEST(Distributed, SplitEstimatorsEqualTheSerialOnesBitwise) {
+  const Mesh mesh = test_mesh();
+  const MeshTopology topo(mesh);
+  const Problem problem = test_problem();
+  const auto f = [](const Point2& p) {
+    return std::sin(3 * p[0]) * std::cos(2 * p[1]) + p[0] * p[1];
+  };
+  for (const int degree : {1, 2}) {
+    SCOPED_TRACE(degree);
+    NodalField u{degree, {}, {}};
+    for (const auto& p : mesh.points) u.vertex_values.push_back(f(p));
+    if (degree == 2)
+      for (const auto& e : topo.edges()) {
+        const Point2& a = mesh.points[e[0]];
+        const Point2& b = mesh.points[e[1]];
+        u.edge_values.push_back(f({0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])}));
+      }
+    const auto [zz, zz_energy] = zz_estimates(topo, u, GradientRecovery::Ppr, problem);
+    const auto [zz_c, zz_energy_c] = zz_estimates(topo, u, GradientRecovery::Ppr, problem, true);
+    EXPECT_EQ(zz.cell_squared, zz_c.cell_squared);
+    EXPECT_EQ(zz_energy.cell_squared, zz_energy_c.cell_squared);
+    EXPECT_EQ(zz.total, zz_c.total);
+    const ErrorEstimate r = residual_estimate(topo, u, problem);
+    const ErrorEstimate r_c = residual_estimate(topo, u, problem, true);
+    EXPECT_EQ(r.cell_squared, r_c.cell_squared);
+    EXPECT_EQ(r.total, r_c.total);
+    EXPECT_GT(r.total, 0);
+    const auto Q = error_model(topo, u, HessianRecovery::LeastSquares);
+    const auto Q_c = error_model(topo, u, HessianRecovery::LeastSquares, true);
+    ASSERT_EQ(Q.size(), Q_c.size());
+    int differ = 0;
+    for (std::size_t v = 0; v < Q.size(); ++v)
+      differ += !(Q[v].m11 == Q_c[v].m11 && Q[v].m12 == Q_c[v].m12 && Q[v].m22 == Q_c[v].m22);
+    EXPECT_EQ(differ, 0);
+  }
+}

@@ -24,8 +24,9 @@ ErrorNorm parse_error_norm(const std::string& name);
 /// Q(d) ≥ |∂³u/∂d³|^{2/3} for all directions d, the tightest such ellipse
 /// through the direction of largest third derivative. Eigenvalues are
 /// floored at 1e-10 × the largest one of the field (no zero tensors).
+/// `collective`: the P1 Hessian's fits split over the ranks (`recover_hessian`).
 std::vector<Tensor2> error_model(const MeshTopology& topo, const NodalField& u,
-                                 HessianRecovery method);
+                                 HessianRecovery method, bool collective = false);
 
 /// The P2 error model tensor of one cubic form (see `error_model`).
 Tensor2 metric_from_cubic(const CubicForm& t);

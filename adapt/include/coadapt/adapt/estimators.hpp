@@ -33,9 +33,13 @@ struct ErrorEstimate {
 ErrorEstimate zz_estimate(const MeshTopology& topo, const NodalField& u, GradientRecovery method,
                           const Problem* problem = nullptr);
 /// Both at once (the plain one first), from one recovery: the loop needs both.
+/// `collective`: each rank of MPI_COMM_WORLD recovers and integrates its own
+/// block of vertices and triangles, and every rank gets the whole estimate,
+/// bitwise what one rank computes alone.
 std::pair<ErrorEstimate, ErrorEstimate> zz_estimates(const MeshTopology& topo, const NodalField& u,
                                                      GradientRecovery method,
-                                                     const Problem& problem);
+                                                     const Problem& problem,
+                                                     bool collective = false);
 
 /// Residual estimator with Kunert's anisotropic scaling:
 /// η_K² = h_min,K² ‖f + ∇·(K∇u_h) − c u_h‖²_K
@@ -45,8 +49,9 @@ std::pair<ErrorEstimate, ErrorEstimate> zz_estimates(const MeshTopology& topo, c
 /// shape-regular meshes it reduces to the classical h_K‖R‖ + h_e^{1/2}‖J‖.
 /// (K is taken as smooth inside a triangle: its derivatives are not in the
 /// element residual.)
+/// `collective`: as in `zz_estimates`, over triangles and edges.
 ErrorEstimate residual_estimate(const MeshTopology& topo, const NodalField& u,
-                                const Problem& problem);
+                                const Problem& problem, bool collective = false);
 
 /// The L² version of the residual estimator (Kunert): η_L²,K = h_min,K η_K.
 /// Unlike the interpolation model and ZZ, it sees the pollution of strongly

@@ -75,8 +75,13 @@ Tensor2 field_hessian(const MeshTopology& topo, const NodalField& u, int t);
 /// Recovered gradient as a nodal field of the same degree as `u` (for P2 the
 /// edge values are the mean of the two endpoint fits at the midpoint; with
 /// `Averaging` a P2 field gets its element gradients averaged at the nodes).
+/// `collective`: every rank of MPI_COMM_WORLD calls it with the same mesh
+/// and field, fits the vertices of its own block (`mpi_own_block`) and gets
+/// all of them, bitwise what one rank computes alone (P1 with PPR; the other
+/// cases compute everything on every rank).
 std::array<std::vector<double>, 2> recover_gradient(const MeshTopology& topo, const NodalField& u,
-                                                    GradientRecovery method);
+                                                    GradientRecovery method,
+                                                    bool collective = false);
 
 /// One-sided recovered gradients at the vertices of more than one side
 /// (interfaces, where u's gradient jumps): (vertex, side) → gradient of the
@@ -86,8 +91,9 @@ SidedGradients recover_sided_gradients(const MeshTopology& topo, const NodalFiel
                                        GradientRecovery method);
 
 /// Recovered Hessian at each vertex (symmetric, possibly indefinite).
+/// `collective`: as in `recover_gradient` (the least-squares fits).
 std::vector<Tensor2> recover_hessian(const MeshTopology& topo, const NodalField& u,
-                                     HessianRecovery method);
+                                     HessianRecovery method, bool collective = false);
 
 /// Recovered third derivatives at each vertex by a least-squares cubic fit
 /// (for the P2 error model).
