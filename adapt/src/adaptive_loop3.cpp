@@ -72,6 +72,11 @@ struct CycleWork3 {
   std::vector<Tensor3> Q;  // the error model: the next metric's source
   ErrorEstimate interpolation;
   double anisotropy_max = 1;
+  // The 99th percentile: the policy's element anisotropy on tetrahedra,
+  // where the remesher's worst few (slivers, needles: a mean-ratio minimum
+  // of 0.2–0.3 whatever the metric) set the maximum but not the operator
+  // AMG sees.
+  double anisotropy_p99 = 1;
 };
 
 class Loop3 final : public LoopRun {
@@ -321,7 +326,9 @@ class Loop3 final : public LoopRun {
   // with the M-matrix rows) and the cycle's total.
   void measure_shape(CycleRecord& rec, CycleWork3& w) {
     const auto t = Clock::now();
-    w.anisotropy_max = max_tet_anisotropy(mesh_);
+    const TetAnisotropy a = tet_anisotropy_stats(mesh_);
+    w.anisotropy_max = a.max;
+    w.anisotropy_p99 = a.p99;
     if (coadapt_) rec.times.estimate_s += seconds_since(t) + w.count_s;
     record_quality3(mesh_, *w.fe, rec);
     rec.mesh_quality.anisotropy_max = w.anisotropy_max;
@@ -359,7 +366,7 @@ class Loop3 final : public LoopRun {
     obs.converged = rec.solver.converged();
     obs.n_rows = rec.n_dofs;
     obs.positive_offdiagonal_rows = w.positive_rows;
-    obs.mesh_anisotropy_max = w.anisotropy_max;
+    obs.mesh_anisotropy_max = w.anisotropy_p99;
     obs.metric_quality_min = metric_quality_min_.value_or(1.0);
     obs.estimate = norm_ == ErrorNorm::H1 ? *rec.estimate : w.interpolation.total;
     obs.n_dofs = rec.n_dofs;

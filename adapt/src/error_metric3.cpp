@@ -196,12 +196,22 @@ double tet_anisotropy(const Point3& a, const Point3& b, const Point3& c, const P
   return std::sqrt(e.lambda[0] / e.lambda[2]);
 }
 
-double max_tet_anisotropy(const VolumeMesh& mesh) {
-  double a = 1;
-  for (const auto& t : mesh.tetrahedra)
-    a = std::max(a, tet_anisotropy(mesh.points[t[0]], mesh.points[t[1]], mesh.points[t[2]],
-                                   mesh.points[t[3]]));
-  return a;
+double max_tet_anisotropy(const VolumeMesh& mesh) { return tet_anisotropy_stats(mesh).max; }
+
+TetAnisotropy tet_anisotropy_stats(const VolumeMesh& mesh) {
+  std::vector<double> a(mesh.tetrahedra.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const auto& t = mesh.tetrahedra[i];
+    a[i] =
+        tet_anisotropy(mesh.points[t[0]], mesh.points[t[1]], mesh.points[t[2]], mesh.points[t[3]]);
+  }
+  TetAnisotropy s;
+  if (a.empty()) return s;
+  s.max = std::max(1.0, *std::max_element(a.begin(), a.end()));
+  const auto k = a.begin() + static_cast<std::ptrdiff_t>(0.99 * static_cast<double>(a.size() - 1));
+  std::nth_element(a.begin(), k, a.end());
+  s.p99 = std::max(1.0, *k);
+  return s;
 }
 
 double diffusion_anisotropy3(const Problem& problem, const VolumeMesh& mesh) {

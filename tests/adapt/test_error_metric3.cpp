@@ -117,3 +117,20 @@ TEST(ErrorMetric3, TetAnisotropyIsTheSizeRatioOfItsMetric) {
   EXPECT_LT(k, 4);
   EXPECT_GT(tet_anisotropy(a, b, c, {0.5, 0.5, 1e-9}), 1e8);
 }
+
+// The policy's anisotropy on tetrahedra is the 99th percentile: one needle
+// among 200 regular tetrahedra sets the maximum, not the percentile.
+TEST(ErrorMetric3, TetAnisotropyPercentileIgnoresTheWorstFew) {
+  const double s3 = std::sqrt(3.0), s23 = std::sqrt(2.0 / 3);
+  VolumeMesh m;
+  m.points = {{0, 0, 0}, {1, 0, 0}, {0.5, s3 / 2, 0}, {0.5, s3 / 6, s23}, {0.5, s3 / 6, 1e-3}};
+  for (int i = 0; i < 200; ++i) m.tetrahedra.push_back({0, 1, 2, 3});
+  m.tetrahedra.push_back({0, 1, 2, 4});
+  const TetAnisotropy a = tet_anisotropy_stats(m);
+  EXPECT_NEAR(a.p99, 1, 1e-9);
+  EXPECT_GT(a.max, 100);
+  EXPECT_DOUBLE_EQ(a.max, max_tet_anisotropy(m));
+  const VolumeMesh box = structured_box(2, 2, 2, {0, 1, 0, 1, 0, 1});
+  const TetAnisotropy b = tet_anisotropy_stats(box);
+  EXPECT_NEAR(b.p99, b.max, 1e-12);  // the Kuhn tetrahedra are congruent
+}

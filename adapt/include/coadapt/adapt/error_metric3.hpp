@@ -64,6 +64,11 @@ int intersect_diffusion_alignment3(const VolumeMesh& mesh, Metric3& metric, cons
 double tet_anisotropy(const Point3& a, const Point3& b, const Point3& c, const Point3& d);
 /// The largest over the mesh.
 double max_tet_anisotropy(const VolumeMesh& mesh);
+/// The largest and the 99th percentile over the mesh (one pass).
+struct TetAnisotropy {
+  double max = 1, p99 = 1;
+};
+TetAnisotropy tet_anisotropy_stats(const VolumeMesh& mesh);
 
 /// The largest eigenvalue ratio of K at the mesh's vertices (1: isotropic).
 double diffusion_anisotropy3(const Problem& problem, const VolumeMesh& mesh);
