@@ -616,7 +616,13 @@ void AdaptiveRun::State::observe_and_decide(CycleRecord& rec, const CycleWork& w
     if (rec.diagnostics.bound_violations)
       obs.bound_violations = static_cast<int>(*rec.diagnostics.bound_violations);
     if (file.coadaptation.feedback) {
+      // The decision and its prices (model errors of the candidate metrics)
+      // are the co-adapted loop's work.
+      const auto t = Clock::now();
       PolicyDecision d = policy->update(obs);
+      const double decide_s = seconds_since(t);
+      rec.times.estimate_s += decide_s;
+      rec.times.total_s += decide_s;
       rec.decision = std::move(d.text);
       rec.policy = d.numbers;
     } else {

@@ -395,7 +395,12 @@ class Loop3 final : public LoopRun {
       return model_error(a_now, alignment) / current_error();
     };
     if (file_.coadaptation.feedback) {
+      // The decision and its prices are the co-adapted loop's work.
+      const auto t = Clock::now();
       PolicyDecision d = policy_->update(obs);
+      const double decide_s = seconds_since(t);
+      rec.times.estimate_s += decide_s;
+      rec.times.total_s += decide_s;
       rec.decision = std::move(d.text);
       rec.policy = d.numbers;
     } else {
