@@ -30,6 +30,12 @@ namespace coadapt::detail {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// Estimator grading, as in 2D (adaptive_loop.cpp): an element whose
+// indicator is this many times the mean's is under-resolved; a cycle raises
+// a metric by at most e^kMaxLogGradingStep.
+constexpr double kGradingExcess = 4;
+constexpr double kMaxLogGradingStep = 4.6;  // 100×
 double seconds_since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
@@ -168,6 +174,9 @@ class Loop3 final : public LoopRun {
         coadapt_ ? std::min(shape.max_anisotropy, a.max_anisotropy) : a.max_anisotropy;
     const double request = target / count_ratio_;
     Metric3 metric = lp_shape3(previous_Q_, norm_);
+    if (!previous_log_grading_.empty())
+      for (std::size_t v = 0; v < metric.tensors.size(); ++v)
+        metric.tensors[v] = std::exp(previous_log_grading_[v]) * metric.tensors[v];
     const auto normalise = [&] {
       normalise_to_vertices3(previous_mesh_, metric, request, a.h_min, a.h_max, a_max);
     };
@@ -415,7 +424,54 @@ class Loop3 final : public LoopRun {
                        file_.output);
   }
 
+  // Estimator grading (Adaptation/estimator grading), the 2D rule on
+  // tetrahedra: where a tetrahedron's indicator in the adaptation norm
+  // exceeds kGradingExcess times the mean, the recovered Hessian
+  // under-resolves the solution there; the metric at its vertices is raised
+  // by the factor that would equidistribute it, (η_K²/(kGradingExcess² η̄²))^{2/(2r+3)}
+  // (η_K² ∝ h^{2r+3} at a fixed solution in 3D, the metric ∝ h⁻²),
+  // accumulated over the cycles (carried by interpolation) and given back
+  // where every tetrahedron at a graded vertex is below the mean.
+  std::vector<double> log_grading(const CycleWork3& w) const {
+    const int nt = mesh_.n_tetrahedra();
+    std::vector<double> eta2(nt);
+    if (norm_ == ErrorNorm::H1) {
+      if (static_cast<int>(w.indicator.size()) != nt) return {};
+      for (int t = 0; t < nt; ++t) eta2[t] = w.indicator[t] * w.indicator[t];
+    } else {
+      if (static_cast<int>(w.interpolation.cell_squared.size()) != nt) return {};
+      eta2 = w.interpolation.cell_squared;
+    }
+    if (nt == 0) return {};
+    double mean = 0;
+    for (const double e : eta2) mean += e;
+    mean /= nt;
+    std::vector<double> log_g(mesh_.n_vertices(), 0.0);
+    if (!previous_log_grading_.empty()) {
+      const TetLocator locator(previous_mesh_);
+      for (int v = 0; v < mesh_.n_vertices(); ++v)
+        log_g[v] = locator.interpolate(previous_log_grading_, mesh_.points[v]);
+    }
+    if (!(mean > 0)) return log_g;
+    const double r = norm_ == ErrorNorm::H1 ? 1 : 2;
+    const double power = 2 / (2 * r + 3);
+    std::vector<double> share(mesh_.n_vertices(), 0.0);
+    for (int t = 0; t < nt; ++t)
+      for (const int v : mesh_.tetrahedra[t]) share[v] = std::max(share[v], eta2[t] / mean);
+    const double excess_share = kGradingExcess * kGradingExcess;
+    for (int v = 0; v < mesh_.n_vertices(); ++v) {
+      if (share[v] > excess_share) {
+        log_g[v] += std::min(power * std::log(share[v] / excess_share), kMaxLogGradingStep);
+      } else if (share[v] < 1 && log_g[v] > 0) {
+        log_g[v] = std::max(0.0, log_g[v] + std::max(power * std::log(std::max(share[v], 1e-300)),
+                                                     -kMaxLogGradingStep));
+      }
+    }
+    return log_g;
+  }
+
   void advance(CycleRecord rec, CycleWork3& w) {
+    if (file_.adaptation.estimator_grading) previous_log_grading_ = log_grading(w);
     report_.cycles.push_back(std::move(rec));
     previous_u_ = std::move(w.u);
     previous_Q_ = std::move(w.Q);
@@ -439,6 +495,9 @@ class Loop3 final : public LoopRun {
   std::unique_ptr<CoadaptationPolicy> policy_;
   std::vector<double> previous_u_;
   std::vector<Tensor3> previous_Q_;
+  // Estimator grading: per vertex of the previous mesh, the log of the
+  // factor its metric is raised by (empty: none).
+  std::vector<double> previous_log_grading_;
   double count_ratio_ = 1;  // delivered / requested vertices, fed forward
   std::optional<double> unit_edge_fraction_, metric_quality_min_;  // of the last remesh
   // Balanced stopping: the previous cycle's estimate in the adaptation norm

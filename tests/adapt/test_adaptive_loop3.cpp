@@ -105,3 +105,24 @@ TEST(Loop3, CoadaptedBesideTheFairErrorOnlyLoopOnRotatedDiffusion) {
   EXPECT_NEAR(c.cycles[3].n_vertices, e.cycles[3].n_vertices, 0.1 * e.cycles[3].n_vertices);
   EXPECT_LT(*c.cycles[3].error_L2, *c.cycles[0].error_L2 / 4);
 }
+
+// Estimator grading on tetrahedra: at Fichera's re-entrant vertex the ZZ
+// indicators peak, the graded metric refines there, and the next mesh's H¹
+// error is lower at the same vertex count (measured 0.184 against 0.197).
+TEST(Loop3, EstimatorGradingRefinesWhereTheIndicatorsPeak) {
+  std::vector<std::string> sets{"Adaptation/cycles=2", "Adaptation/initial complexity=2000",
+                                "Output/vtu=false", "Co-adaptation/enabled=false"};
+  StudyOptions o;
+  o.write_cycle_files = false;
+  sets.push_back("Adaptation/estimator grading=true");
+  const StudyReport graded =
+      run_adaptive_study(read_problem_file(test::problems_dir() + "/fichera.prm", sets), o);
+  sets.back() = "Adaptation/estimator grading=false";
+  const StudyReport plain =
+      run_adaptive_study(read_problem_file(test::problems_dir() + "/fichera.prm", sets), o);
+  ASSERT_EQ(graded.cycles.size(), 2u);
+  EXPECT_EQ(*graded.cycles[0].error_H1, *plain.cycles[0].error_H1);
+  EXPECT_NEAR(graded.cycles[1].n_vertices, plain.cycles[1].n_vertices,
+              0.05 * plain.cycles[1].n_vertices);
+  EXPECT_LT(*graded.cycles[1].error_H1, 0.97 * *plain.cycles[1].error_H1);
+}
