@@ -19,6 +19,12 @@ constexpr double kAnisotropic = 8;
 constexpr double kNotIsotropic = 1.5;
 // BoomerAMG's strength threshold for an anisotropic K (rule 3).
 constexpr double kAnisotropicThreshold = 0.5;
+// The same on tetrahedra, set from the first cycle: on aniso-3d (K of
+// anisotropy 100), solved to 1e-10 over 8 cycles, 0.9 took 0.256–0.259 s of
+// cumulative solve against 0.327–0.334 s at the 3D default 0.6 (a set-up 2.5×
+// cheaper for 29 iterations instead of 21 on the last cycle); 0.5 and 0.75
+// were no faster than 0.6.
+constexpr double kAnisotropicThreshold3 = 0.9;
 // An iteration with two smoother sweeps per level, in iterations with one.
 constexpr double kSecondSweepCost = 1.6;
 // Error guard: the largest growth of the rate-scaled estimate after a
@@ -107,6 +113,11 @@ PolicyDecision CoadaptationPolicy::update(const SolverObservation& obs) {
   n.bound_violations = obs.bound_violations;
   maximum_principle(obs, actions);
   const bool aligned_ahead = feed_forward_alignment(obs, j, n, actions);
+  // On tetrahedra an anisotropic K gets its strength threshold on the first
+  // cycle: it costs no accuracy, and the saving is measured, not predicted.
+  if (j.first && dimension_ == 3 && diffusion_anisotropy_ > kAnisotropic &&
+      amg_.strong_threshold < anisotropic_threshold())
+    raise_threshold(actions);
   // Whichever rule switched it on: a balanced stop's count with aggressive
   // coarsening is judged on the iterations done.
   const bool setup_rule_on = obs.balanced && amg_.aggressive_levels > 0 && j.amg_sees_isotropic;
@@ -300,14 +311,18 @@ bool CoadaptationPolicy::feed_forward_alignment(const SolverObservation& obs, co
   actions.push_back("M-matrix violations in " + fmt(100 * j.violation_share) +
                     " % of rows, diffusion anisotropy " + fmt(diffusion_anisotropy_) +
                     ": K^-1 alignment " + fmt(before) + " -> 1 before the iterations grow");
-  if (amg_.strong_threshold < kAnisotropicThreshold) raise_threshold(actions);
+  if (amg_.strong_threshold < anisotropic_threshold()) raise_threshold(actions);
   return true;
+}
+
+double CoadaptationPolicy::anisotropic_threshold() const {
+  return dimension_ == 3 ? kAnisotropicThreshold3 : kAnisotropicThreshold;
 }
 
 void CoadaptationPolicy::raise_threshold(Actions& actions) {
   actions.push_back("anisotropic operator: AMG strong threshold " + fmt(amg_.strong_threshold) +
-                    " -> " + fmt(kAnisotropicThreshold));
-  amg_.strong_threshold = kAnisotropicThreshold;
+                    " -> " + fmt(anisotropic_threshold()));
+  amg_.strong_threshold = anisotropic_threshold();
 }
 
 // Rule 5, judging: with aggressive coarsening on and a balanced stop, the
@@ -446,7 +461,7 @@ void CoadaptationPolicy::tighten_amg(const SolverObservation& obs, const Judgeme
     aggressive_failed_ = aggressive_failed_ || j.over;
     actions.push_back("AMG aggressive coarsening off");
   } else if (diffusion_anisotropy_ > kAnisotropic &&
-             amg_.strong_threshold < kAnisotropicThreshold) {
+             amg_.strong_threshold < anisotropic_threshold()) {
     raise_threshold(actions);
   } else if (j.over && amg_.sweeps < 2 && !sweeps_failed_) {
     amg_.sweeps = 2;

@@ -541,3 +541,20 @@ TEST(Policy, AStandingCapThatNowCostsAccuracyIsRelaxedWhereTheOperatorIsIsotropi
   r.update(later);
   EXPECT_DOUBLE_EQ(r.shape().max_anisotropy, 50);
 }
+
+// On tetrahedra an anisotropic K gets the strength threshold 0.9 on the first
+// cycle (measured faster than 0.5–0.75 and the 3D default 0.6); an isotropic
+// one keeps its threshold, and triangles keep rule 3's 0.5.
+TEST(Policy, OnTetrahedraAnAnisotropicOperatorGetsItsThresholdOnTheFirstCycle) {
+  const ProblemFile file = file_with({"Solver/amg strong threshold=0.6"});
+  CoadaptationPolicy p(file, 100.0, 3);
+  const auto d = p.update(observe(4, 0.002));
+  EXPECT_DOUBLE_EQ(p.amg().strong_threshold, 0.9);
+  EXPECT_NE(d.text.find("AMG strong threshold 0.6 -> 0.9"), std::string::npos) << d.text;
+  CoadaptationPolicy iso(file, 1.0, 3);
+  iso.update(observe(4, 0.002));
+  EXPECT_DOUBLE_EQ(iso.amg().strong_threshold, 0.6);
+  CoadaptationPolicy two(file, 100.0);
+  two.update(observe(4, 0.002));
+  EXPECT_DOUBLE_EQ(two.amg().strong_threshold, 0.6);
+}

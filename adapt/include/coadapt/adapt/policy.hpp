@@ -141,6 +141,9 @@ class CoadaptationPolicy {
   void balanced_setup_switch_on(const SolverObservation& obs, const Judgement& j,
                                 bool setup_rule_on, Actions& actions);
   void raise_threshold(Actions& actions);
+  /// BoomerAMG's strength threshold for an anisotropic K (rule 3): 0.5 on
+  /// triangles, 0.9 on tetrahedra.
+  double anisotropic_threshold() const;
   /// The price of a shape step with predicted error ratio `error_ratio`
   /// (at equal N) after a cycle of `iterations`: the step is assumed to bring
   /// the count to the target at best (the solve's saving), the set-up and
