@@ -103,6 +103,69 @@ int count_bound_violations(const std::vector<double>& values, const std::array<d
   }));
 }
 
+SolverObservation observe_solve(CycleRecord& rec, double tolerance) {
+  SolverObservation obs;
+  obs.iterations = rec.solver.iterations;
+  obs.convergence_factor = rec.solver.convergence_factor;
+  const double rho = rec.solver.asymptotic_factor;
+  if (rec.solver.stopped_on_energy && rec.solver.relative_residual > tolerance && rho > 0 &&
+      rho < 1) {
+    obs.iterations = rec.solver.iterations +
+                     static_cast<int>(std::ceil(std::log(tolerance / rec.solver.relative_residual) /
+                                                std::log(rho)));
+    obs.convergence_factor = std::pow(tolerance, 1.0 / obs.iterations);
+  }
+  obs.balanced = rec.solver.stopped_on_energy;
+  obs.iterations_done = rec.solver.iterations;
+  rec.diagnostics.iterations_to_tolerance = obs.iterations;
+  obs.converged = rec.solver.converged();
+  obs.n_dofs = rec.n_dofs;
+  obs.n_rows = rec.n_dofs;
+  if (rec.diagnostics.bound_violations)
+    obs.bound_violations = static_cast<int>(*rec.diagnostics.bound_violations);
+  return obs;
+}
+
+void add_solve_on(CycleRecord& rec, const SolveReport& more) {
+  rec.solver.iterations += more.iterations;
+  rec.solver.status = more.status;
+  rec.solver.relative_residual = more.relative_residual;
+  rec.solver.energy_error_estimate = more.energy_error_estimate;
+  rec.solver.stopped_on_energy = more.stopped_on_energy;
+  rec.solver.asymptotic_factor = more.asymptotic_factor;
+}
+
+void set_shape_prices(SolverObservation& obs,
+                      std::function<double(double a_cap, double alignment)> model_error,
+                      double a_now, double alignment_now) {
+  auto current = std::make_shared<std::optional<double>>();
+  const auto current_error = [=]() {
+    if (!*current) *current = model_error(a_now, alignment_now);
+    return **current;
+  };
+  obs.cap_error_ratio = [=](double a_cap) {
+    return model_error(a_cap, alignment_now) / current_error();
+  };
+  obs.alignment_error_ratio = [=](double alignment) {
+    return model_error(a_now, alignment) / current_error();
+  };
+}
+
+void decide(CoadaptationPolicy& policy, const SolverObservation& obs, bool feedback,
+            CycleRecord& rec) {
+  if (!feedback) {
+    rec.decision = "feedback off: keep";
+    return;
+  }
+  const auto t = Clock::now();
+  PolicyDecision d = policy.update(obs);
+  const double decide_s = seconds_since(t);
+  rec.times.estimate_s += decide_s;
+  rec.times.total_s += decide_s;
+  rec.decision = std::move(d.text);
+  rec.policy = d.numbers;
+}
+
 }  // namespace detail
 
 using detail::count_bound_violations;
@@ -422,14 +485,8 @@ void AdaptiveRun::State::solve_on(int k, CycleRecord& rec, CycleWork& w, double 
   const auto t = Clock::now();
   LinearSolverOptions on = w.solver;
   on.energy_tolerance = energy_tolerance;
-  const SolveReport more = w.fe->solve(on);
+  detail::add_solve_on(rec, w.fe->solve(on));
   rec.times.solve_s += seconds_since(t);
-  rec.solver.iterations += more.iterations;
-  rec.solver.status = more.status;
-  rec.solver.relative_residual = more.relative_residual;
-  rec.solver.energy_error_estimate = more.energy_error_estimate;
-  rec.solver.stopped_on_energy = more.stopped_on_energy;
-  rec.solver.asymptotic_factor = more.asymptotic_factor;
   rec.diagnostics.*flag = 1;
 }
 
@@ -563,32 +620,13 @@ void AdaptiveRun::State::observe_and_decide(CycleRecord& rec, const CycleWork& w
   if (!coadapt) {
     rec.decision = "error-only";
   } else {
-    SolverObservation obs;
-    obs.iterations = rec.solver.iterations;
-    obs.convergence_factor = rec.solver.convergence_factor;
-    // A balanced stop ended short of Solver/tolerance: the policy judges the
-    // iterations the full solve would have taken, extrapolated at the last
-    // iterations' rate, and the factor that count implies.
-    const double tol = file.solver.tolerance;
-    const double rho = rec.solver.asymptotic_factor;
-    if (rec.solver.stopped_on_energy && rec.solver.relative_residual > tol && rho > 0 && rho < 1) {
-      obs.iterations =
-          rec.solver.iterations +
-          static_cast<int>(std::ceil(std::log(tol / rec.solver.relative_residual) / std::log(rho)));
-      obs.convergence_factor = std::pow(tol, 1.0 / obs.iterations);
-    }
-    obs.balanced = rec.solver.stopped_on_energy;
-    obs.iterations_done = rec.solver.iterations;
-    rec.diagnostics.iterations_to_tolerance = obs.iterations;
-    obs.converged = rec.solver.converged();
-    obs.n_rows = w.fe->n_dofs();
+    SolverObservation obs = detail::observe_solve(rec, file.solver.tolerance);
     obs.positive_offdiagonal_rows = w.positive_rows;
     obs.mesh_anisotropy_max = w.quality.anisotropy_max;
     obs.metric_quality_min = remesher_quality_min;
     obs.estimate = norm == ErrorNorm::H1 ? w.residual.total : w.residual_l2.total;
     if (norm == ErrorNorm::H1) obs.estimate_zz_energy = w.zz_energy.total;
     if (norm != ErrorNorm::H1) obs.estimate_interpolation_l2 = w.interpolation.total;
-    obs.n_dofs = rec.n_dofs;
     // The prices of shape steps: the continuous model's error of the next
     // metric's shape (from this solution's error model) with the step over
     // without, at equal complexity.
@@ -600,34 +638,8 @@ void AdaptiveRun::State::observe_and_decide(CycleRecord& rec, const CycleWork& w
       if (alignment > 0) intersect_diffusion_alignment(mesh, M, problem, alignment, a_cap);
       return model_error_at_equal_complexity(mesh, w.Q, M, degree, norm);
     };
-    const double alignment_now = now.k_delaunay ? 0.0 : now.alignment;
-    // The current shape's error, computed once, on the first price asked.
-    auto current = std::make_shared<std::optional<double>>();
-    const auto current_error = [=]() {
-      if (!*current) *current = model_error(a_now, alignment_now);
-      return **current;
-    };
-    obs.cap_error_ratio = [=](double a_cap) {
-      return model_error(a_cap, alignment_now) / current_error();
-    };
-    obs.alignment_error_ratio = [=](double alignment) {
-      return model_error(a_now, alignment) / current_error();
-    };
-    if (rec.diagnostics.bound_violations)
-      obs.bound_violations = static_cast<int>(*rec.diagnostics.bound_violations);
-    if (file.coadaptation.feedback) {
-      // The decision and its prices (model errors of the candidate metrics)
-      // are the co-adapted loop's work.
-      const auto t = Clock::now();
-      PolicyDecision d = policy->update(obs);
-      const double decide_s = seconds_since(t);
-      rec.times.estimate_s += decide_s;
-      rec.times.total_s += decide_s;
-      rec.decision = std::move(d.text);
-      rec.policy = d.numbers;
-    } else {
-      rec.decision = "feedback off: keep";
-    }
+    detail::set_shape_prices(obs, model_error, a_now, now.k_delaunay ? 0.0 : now.alignment);
+    detail::decide(*policy, obs, file.coadaptation.feedback, rec);
   }
   if (!remesh_note.empty()) rec.decision += "; remesher: " + remesh_note;
 }

@@ -79,9 +79,8 @@ struct CycleWork3 {
   ErrorEstimate interpolation;
   double anisotropy_max = 1;
   // The 99th percentile: the policy's element anisotropy on tetrahedra,
-  // where the remesher's worst few (slivers, needles: a mean-ratio minimum
-  // of 0.2–0.3 whatever the metric) set the maximum but not the operator
-  // AMG sees.
+  // where the remesher's worst few (slivers, needles, whatever the metric)
+  // set the maximum but not the operator AMG sees.
   double anisotropy_p99 = 1;
 };
 
@@ -256,14 +255,8 @@ class Loop3 final : public LoopRun {
     const auto t = Clock::now();
     LinearSolverOptions on = w.solver;
     on.energy_tolerance = energy_tolerance;
-    const SolveReport more = w.fe->solve(on);
+    add_solve_on(rec, w.fe->solve(on));
     rec.times.solve_s += seconds_since(t);
-    rec.solver.iterations += more.iterations;
-    rec.solver.status = more.status;
-    rec.solver.relative_residual = more.relative_residual;
-    rec.solver.energy_error_estimate = more.energy_error_estimate;
-    rec.solver.stopped_on_energy = more.stopped_on_energy;
-    rec.solver.asymptotic_factor = more.asymptotic_factor;
     rec.diagnostics.*flag = 1;
   }
 
@@ -339,11 +332,10 @@ class Loop3 final : public LoopRun {
     w.anisotropy_max = a.max;
     w.anisotropy_p99 = a.p99;
     if (coadapt_) rec.times.estimate_s += seconds_since(t) + w.count_s;
-    record_quality3(mesh_, *w.fe, rec);
+    record_quality3(mesh_, rec);
     rec.mesh_quality.anisotropy_max = w.anisotropy_max;
     if (unit_edge_fraction_) rec.mesh_quality.unit_edge_fraction = *unit_edge_fraction_;
     if (metric_quality_min_) rec.diagnostics.metric_quality_min = *metric_quality_min_;
-    rec.diagnostics.positive_offdiagonal_rows = w.positive_rows;
     rec.times.total_s =
         rec.times.mesh_s + rec.times.assemble_s + rec.times.solve_s + rec.times.estimate_s;
   }
@@ -356,31 +348,11 @@ class Loop3 final : public LoopRun {
       rec.decision = "error-only";
       return;
     }
-    SolverObservation obs;
-    obs.iterations = rec.solver.iterations;
-    obs.convergence_factor = rec.solver.convergence_factor;
-    // A balanced stop short of Solver/tolerance: the iterations the full
-    // solve would have taken, extrapolated at the last iterations' rate.
-    const double tol = file_.solver.tolerance;
-    const double rho = rec.solver.asymptotic_factor;
-    if (rec.solver.stopped_on_energy && rec.solver.relative_residual > tol && rho > 0 && rho < 1) {
-      obs.iterations =
-          rec.solver.iterations +
-          static_cast<int>(std::ceil(std::log(tol / rec.solver.relative_residual) / std::log(rho)));
-      obs.convergence_factor = std::pow(tol, 1.0 / obs.iterations);
-    }
-    obs.balanced = rec.solver.stopped_on_energy;
-    obs.iterations_done = rec.solver.iterations;
-    rec.diagnostics.iterations_to_tolerance = obs.iterations;
-    obs.converged = rec.solver.converged();
-    obs.n_rows = rec.n_dofs;
+    SolverObservation obs = observe_solve(rec, file_.solver.tolerance);
     obs.positive_offdiagonal_rows = w.positive_rows;
     obs.mesh_anisotropy_max = w.anisotropy_p99;
     obs.metric_quality_min = metric_quality_min_.value_or(1.0);
     obs.estimate = norm_ == ErrorNorm::H1 ? *rec.estimate : w.interpolation.total;
-    obs.n_dofs = rec.n_dofs;
-    if (rec.diagnostics.bound_violations)
-      obs.bound_violations = static_cast<int>(*rec.diagnostics.bound_violations);
     // The prices of shape steps: the continuous model's error of the next
     // metric's shape with the step over without, at equal complexity.
     const ShapeTargets& now = policy_->shape();
@@ -391,30 +363,8 @@ class Loop3 final : public LoopRun {
       if (alignment > 0) intersect_diffusion_alignment3(mesh_, M, problem_, alignment, a_cap);
       return model_error_at_equal_complexity3(mesh_, w.Q, M, norm_);
     };
-    const double alignment_now = now.alignment;
-    auto current = std::make_shared<std::optional<double>>();
-    const auto current_error = [=]() {
-      if (!*current) *current = model_error(a_now, alignment_now);
-      return **current;
-    };
-    obs.cap_error_ratio = [=](double a_cap) {
-      return model_error(a_cap, alignment_now) / current_error();
-    };
-    obs.alignment_error_ratio = [=](double alignment) {
-      return model_error(a_now, alignment) / current_error();
-    };
-    if (file_.coadaptation.feedback) {
-      // The decision and its prices are the co-adapted loop's work.
-      const auto t = Clock::now();
-      PolicyDecision d = policy_->update(obs);
-      const double decide_s = seconds_since(t);
-      rec.times.estimate_s += decide_s;
-      rec.times.total_s += decide_s;
-      rec.decision = std::move(d.text);
-      rec.policy = d.numbers;
-    } else {
-      rec.decision = "feedback off: keep";
-    }
+    set_shape_prices(obs, model_error, a_now, now.alignment);
+    decide(*policy_, obs, file_.coadaptation.feedback, rec);
   }
 
   void write(int k, const CycleWork3& w) {

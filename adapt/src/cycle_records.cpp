@@ -24,13 +24,12 @@ std::vector<double> record_estimate3(const VolumeMesh& mesh, const std::vector<d
   return indicator;
 }
 
-void record_quality3(const VolumeMesh& mesh, const FeProblem3& fe, CycleRecord& rec) {
+void record_quality3(const VolumeMesh& mesh, CycleRecord& rec) {
   const TetQuality q = tet_quality(mesh);
   rec.mesh_quality.quality_min = q.mean_ratio_min;
   rec.mesh_quality.quality_mean = q.mean_ratio_mean;
   rec.mesh_quality.max_angle_deg = q.dihedral_max;
   rec.mesh_quality.min_dihedral_deg = q.dihedral_min;
-  rec.diagnostics.positive_offdiagonal = fe.matrix().count_positive_offdiagonal();
 }
 
 void write_cycle_files3(const std::string& dir_name, int k, const VolumeMesh& mesh,

@@ -39,8 +39,8 @@ std::vector<double> record_errors(const Fe& fe, CycleRecord& rec) {
 std::vector<double> record_estimate3(const VolumeMesh& mesh, const std::vector<double>& u,
                                      CycleRecord& rec, Recovered3* recovered = nullptr);
 
-/// The mean ratio, dihedral angles and M-matrix violations of a 3D cycle.
-void record_quality3(const VolumeMesh& mesh, const FeProblem3& fe, CycleRecord& rec);
+/// The mean ratio and dihedral angles of a 3D cycle.
+void record_quality3(const VolumeMesh& mesh, CycleRecord& rec);
 
 /// cycle-K.mesh/.sol, cycle-K.vtu (with `fields` and the mean ratio) and
 /// mesh-K.svg (the middle cut) as `output` asks, into `dir`.

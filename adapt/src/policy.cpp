@@ -19,11 +19,10 @@ constexpr double kAnisotropic = 8;
 constexpr double kNotIsotropic = 1.5;
 // BoomerAMG's strength threshold for an anisotropic K (rule 3).
 constexpr double kAnisotropicThreshold = 0.5;
-// The same on tetrahedra, set from the first cycle: on aniso-3d (K of
-// anisotropy 100), solved to 1e-10 over 8 cycles, 0.9 took 0.256–0.259 s of
-// cumulative solve against 0.327–0.334 s at the 3D default 0.6 (a set-up 2.5×
-// cheaper for 29 iterations instead of 21 on the last cycle); 0.5 and 0.75
-// were no faster than 0.6.
+// The same on tetrahedra, set from the first cycle: with K anisotropic in
+// 3D a high threshold keeps only the strong-direction couplings, a much
+// cheaper hierarchy for a few more iterations (docs/policy.md has the
+// measurements).
 constexpr double kAnisotropicThreshold3 = 0.9;
 // An iteration with two smoother sweeps per level, in iterations with one.
 constexpr double kSecondSweepCost = 1.6;
@@ -47,9 +46,9 @@ constexpr int kMaxAcvtIterations = 40;
 // an ACVT iteration costs about two AMG iterations (docs/policy.md).
 constexpr double kSetupIterations = 5;
 constexpr double kOtherWorkIterations = 200;
-// The same on tetrahedra: the set-up is about 12 iterations and the rest of
-// a cycle (the remesher most of it) 1,700–2,000 on aniso-3d's cycles of
-// 4k–8k vertices; the lower end keeps the solve's share on the high side.
+// The same on tetrahedra, where the remesher makes most of a cycle; the
+// rest-of-cycle figure is taken at the low end of what was measured, so
+// that the solve's share (and what a shape step may save) is not understated.
 constexpr double kSetupIterations3 = 10;
 constexpr double kOtherWorkIterations3 = 1500;
 constexpr double kAcvtIterationWork = 2;
@@ -360,8 +359,7 @@ std::string CoadaptationPolicy::tighten(const SolverObservation& obs, const Judg
     mesh_step = tighten_alignment(obs, j, n, actions);
     // With aggressive coarsening on, a slow count is first its doing: it
     // goes off below (rule 3), and the cap waits for a slow cycle without
-    // it (interior-line's cycle 2: 19 iterations with it, 9 without, and
-    // the cap taken with it cost 9 % of the final H¹ error).
+    // it, so that the mesh does not pay for what the hierarchy caused.
     if (!mesh_step && j.over && amg_.aggressive_levels == 0)
       mesh_step = tighten_anisotropy_cap(obs, n, actions);
   }

@@ -90,7 +90,8 @@ StudyReport run_uniform_study_3d(const ProblemFile& file, const StudyOptions& op
       progress(k, "estimate");
       indicator = detail::record_estimate3(mesh, fe.vertex_values(), rec);
     }
-    detail::record_quality3(mesh, fe, rec);
+    detail::record_quality3(mesh, rec);
+    rec.diagnostics.positive_offdiagonal = fe.matrix().count_positive_offdiagonal();
 
     if (writer && options.write_cycle_files) {
       progress(k, "write");

@@ -558,3 +558,21 @@ TEST(Policy, OnTetrahedraAnAnisotropicOperatorGetsItsThresholdOnTheFirstCycle) {
   two.update(observe(4, 0.002));
   EXPECT_DOUBLE_EQ(two.amg().strong_threshold, 0.6);
 }
+
+// A slow cycle with aggressive coarsening on is first the coarsening's
+// doing: it goes off, and the anisotropy cap waits for a slow cycle without
+// it.
+TEST(Policy, AggressiveCoarseningIsBlamedBeforeTheMesh) {
+  CoadaptationPolicy p(file_with(), 1.0);
+  p.update(observe(4, 0.002));
+  ASSERT_EQ(p.amg().aggressive_levels, 1);
+  auto slow = observe(19, 0.3, 0, 28);
+  slow.cap_error_ratio = [](double) { return 1.0; };
+  const auto d = p.update(slow);
+  EXPECT_EQ(p.amg().aggressive_levels, 0);
+  EXPECT_DOUBLE_EQ(p.shape().max_anisotropy, 1e4);
+  EXPECT_EQ(d.text.find("a_max"), std::string::npos) << d.text;
+  const auto e = p.update(slow);
+  EXPECT_DOUBLE_EQ(p.shape().max_anisotropy, 14);
+  EXPECT_NE(e.text.find("a_max 1e+04 -> 14"), std::string::npos) << e.text;
+}
