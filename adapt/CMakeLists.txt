@@ -11,6 +11,7 @@ add_library(coadapt_adapt
   src/error_metric.cpp
   src/error_metric3.cpp
   src/estimators.cpp
+  src/estimators3.cpp
   src/policy.cpp
   src/recovery.cpp
   src/recovery3.cpp

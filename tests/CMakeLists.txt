@@ -43,7 +43,7 @@ target_compile_definitions(test_mesh PRIVATE COADAPT_TESTS_DIR="${CMAKE_CURRENT_
 # GMP (a CGAL dependency): exact rationals, the reference of the orientation filter test.
 target_link_libraries(test_mesh PRIVATE gmp)
 coadapt_test(test_solver solver/test_problem_file.cpp solver/test_fe.cpp solver/test_fe3.cpp solver/test_linear_solver.cpp)
-coadapt_test(test_adapt adapt/test_recovery.cpp adapt/test_recovery3.cpp adapt/test_error_metric3.cpp adapt/test_adaptive_loop3.cpp adapt/test_policy.cpp adapt/test_adaptive_loop.cpp
+coadapt_test(test_adapt adapt/test_recovery.cpp adapt/test_recovery3.cpp adapt/test_error_metric3.cpp adapt/test_estimators3.cpp adapt/test_adaptive_loop3.cpp adapt/test_policy.cpp adapt/test_adaptive_loop.cpp
   LIBS nlohmann_json::nlohmann_json)
 # Convergence-table regression (own main: --update-expected).
 add_executable(test_regression regression/test_regression.cpp)

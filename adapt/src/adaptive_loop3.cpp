@@ -76,7 +76,8 @@ struct CycleWork3 {
   std::vector<double> u;  // u_h at the vertices
   std::vector<double> indicator;
   std::vector<Tensor3> Q;  // the error model: the next metric's source
-  ErrorEstimate interpolation;
+  ErrorEstimate interpolation, residual, residual_l2;
+  double zz = 0;  // the ZZ estimate (H¹)
   double anisotropy_max = 1;
   // The 99th percentile: the policy's element anisotropy on tetrahedra,
   // where the remesher's worst few (slivers, needles, whatever the metric)
@@ -197,7 +198,10 @@ class Loop3 final : public LoopRun {
         previous_mesh_, [&](const Point3& p) { return field(p); }, {}, &rr);
     unit_edge_fraction_ = rr.quality.unit_edge_fraction;
     metric_quality_min_ = rr.quality.quality_min;
-    count_ratio_ *= mesh_.n_vertices() / target;
+    // Within a factor of 2: beyond, the miss is the metric's (one the
+    // remesher cannot follow), not a bias, and fed forward whole it would
+    // throw the next cycle's count as far the other way.
+    count_ratio_ = std::clamp(count_ratio_ * mesh_.n_vertices() / target, 0.5, 2.0);
     mesh_s_ = seconds_since(t);
   }
 
@@ -270,43 +274,49 @@ class Loop3 final : public LoopRun {
     rec.diagnostics.positive_offdiagonal_rows = positive.rows;
   }
 
-  // ZZ (H¹) and the Hessian's interpolation estimate (L²), and the balanced
-  // stop's check against them: a stop off by more than twice its share
-  // solves on to the share of the estimate now known.
+  // ZZ and the residual estimate (H¹), the residual's L² version and the
+  // Hessian's interpolation estimate (L²), and the balanced stop's check
+  // against them: a stop off by more than twice its share solves on to the
+  // share of the estimate now known.
   void estimate(int k, CycleRecord& rec, CycleWork3& w) {
     progress(k, "estimate");
     const auto run = [&] {
       w.u = w.fe->vertex_values();
       Recovered3 rd;
       w.indicator = record_estimate3(mesh_, w.u, rec, &rd);
+      w.zz = *rec.estimate;
+      w.residual =
+          record_residual3(mesh_, w.u, problem_, file_.adaptation.estimator, rec, &w.residual_l2);
       const auto t = Clock::now();
       w.Q = error_model3(rd.hessian);
       w.interpolation = interpolation_estimate3(mesh_, w.Q);
       return seconds_since(t) + rec.times.estimate_s;
     };
     double estimate_s = run();
-    const auto in_norm = [&] {
-      return norm_ == ErrorNorm::H1 ? *rec.estimate : w.interpolation.total;
+    // The smallest estimate in the adaptation norm, as in 2D (the balanced
+    // stop's reference: an underestimate only makes it stricter).
+    const auto smallest = [&] {
+      return norm_ == ErrorNorm::H1 ? std::min(w.zz, w.residual.total)
+                                    : std::min(w.residual_l2.total, w.interpolation.total);
     };
     const double share = file_.coadaptation.stopping_share;
-    if (w.c_stop > 0 && rec.solver.energy_error_estimate >= 0 && in_norm() > 0) {
-      double realised = rec.solver.energy_error_estimate / w.c_stop / in_norm();
+    if (w.c_stop > 0 && rec.solver.energy_error_estimate >= 0 && smallest() > 0) {
+      double realised = rec.solver.energy_error_estimate / w.c_stop / smallest();
       if (rec.solver.stopped_on_energy && realised > 2 * share) {
         rec.diagnostics.stopping_share_before_resolve = realised;
-        solve_on(k, rec, w, share * in_norm() * w.c_stop, "balanced stop",
+        solve_on(k, rec, w, share * smallest() * w.c_stop, "balanced stop",
                  &CycleDiagnostics::stopping_resolves);
         estimate_s += run();
-        const double e = rec.solver.energy_error_estimate, eta = in_norm();
+        const double e = rec.solver.energy_error_estimate, eta = smallest();
         realised = e >= 0 && eta > 0 ? e / w.c_stop / eta : 0.0;
       }
       rec.diagnostics.stopping_share = realised;
     }
     if (share > 0) {
-      last_estimate_ = in_norm();
+      last_estimate_ = smallest();
       last_n_dofs_ = rec.n_dofs;
     }
     rec.times.estimate_s = estimate_s;
-    rec.diagnostics.estimate_zz = *rec.estimate;
     rec.diagnostics.estimate_interpolation_L2 = w.interpolation.total;
   }
 
@@ -320,7 +330,8 @@ class Loop3 final : public LoopRun {
     record_errors(*w.fe, rec);
     if (rec.error_H1 && *rec.error_H1 > 0) {
       rec.effectivity = *rec.estimate / *rec.error_H1;
-      rec.diagnostics.effectivity_zz = rec.effectivity;
+      rec.diagnostics.effectivity_zz = w.zz / *rec.error_H1;
+      rec.diagnostics.effectivity_residual = w.residual.total / *rec.error_H1;
     }
   }
 
@@ -352,7 +363,12 @@ class Loop3 final : public LoopRun {
     obs.positive_offdiagonal_rows = w.positive_rows;
     obs.mesh_anisotropy_max = w.anisotropy_p99;
     obs.metric_quality_min = metric_quality_min_.value_or(1.0);
-    obs.estimate = norm_ == ErrorNorm::H1 ? *rec.estimate : w.interpolation.total;
+    // The guard's estimates, as in 2D: the residual (reliable where ZZ
+    // underestimates, at singularities) beside ZZ in H¹ (here the
+    // gradient's, not K-weighted), beside the interpolation estimate in L².
+    obs.estimate = norm_ == ErrorNorm::H1 ? w.residual.total : w.residual_l2.total;
+    if (norm_ == ErrorNorm::H1) obs.estimate_zz_energy = w.zz;
+    if (norm_ != ErrorNorm::H1) obs.estimate_interpolation_l2 = w.interpolation.total;
     // The prices of shape steps: the continuous model's error of the next
     // metric's shape with the step over without, at equal complexity.
     const ShapeTargets& now = policy_->shape();
@@ -370,8 +386,11 @@ class Loop3 final : public LoopRun {
   void write(int k, const CycleWork3& w) {
     if (!writer_ || !options_.write_cycle_files) return;
     progress(k, "write");
-    write_cycle_files3(options_.output_dir, k, mesh_, *w.fe, {{"indicator", w.indicator}},
-                       file_.output);
+    std::vector<double> residual(w.residual.cell_squared.size());
+    for (std::size_t t = 0; t < residual.size(); ++t)
+      residual[t] = std::sqrt(w.residual.cell_squared[t]);
+    write_cycle_files3(options_.output_dir, k, mesh_, *w.fe,
+                       {{"indicator", w.indicator}, {"residual", residual}}, file_.output);
   }
 
   // Estimator grading (Adaptation/estimator grading), the 2D rule on
@@ -381,18 +400,17 @@ class Loop3 final : public LoopRun {
   // by the factor that would equidistribute it, (η_K²/(kGradingExcess² η̄²))^{2/(2r+3)}
   // (η_K² ∝ h^{2r+3} at a fixed solution in 3D, the metric ∝ h⁻²),
   // accumulated over the cycles (carried by interpolation) and given back
-  // where every tetrahedron at a graded vertex is below the mean.
+  // where every tetrahedron at a graded vertex is below the mean. The H¹
+  // indicator is the residual's, as in 2D: ZZ underestimates next to a
+  // singularity, where its patch fit smooths the gradient, and graded by it
+  // the metric there outruns what the remesher can realise. The L² one is
+  // the interpolation estimate, which grades for a smaller L² error than
+  // the residual's L² version on tetrahedra.
   std::vector<double> log_grading(const CycleWork3& w) const {
     const int nt = mesh_.n_tetrahedra();
-    std::vector<double> eta2(nt);
-    if (norm_ == ErrorNorm::H1) {
-      if (static_cast<int>(w.indicator.size()) != nt) return {};
-      for (int t = 0; t < nt; ++t) eta2[t] = w.indicator[t] * w.indicator[t];
-    } else {
-      if (static_cast<int>(w.interpolation.cell_squared.size()) != nt) return {};
-      eta2 = w.interpolation.cell_squared;
-    }
-    if (nt == 0) return {};
+    const std::vector<double>& eta2 =
+        norm_ == ErrorNorm::H1 ? w.residual.cell_squared : w.interpolation.cell_squared;
+    if (static_cast<int>(eta2.size()) != nt || nt == 0) return {};
     double mean = 0;
     for (const double e : eta2) mean += e;
     mean /= nt;

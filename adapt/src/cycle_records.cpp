@@ -24,6 +24,28 @@ std::vector<double> record_estimate3(const VolumeMesh& mesh, const std::vector<d
   return indicator;
 }
 
+ErrorEstimate record_residual3(const VolumeMesh& mesh, const std::vector<double>& u,
+                               const Problem& problem, const std::string& estimator,
+                               CycleRecord& rec, ErrorEstimate* l2) {
+  const auto t = std::chrono::steady_clock::now();
+  ErrorEstimate r = residual_estimate3(mesh, u, problem);
+  ErrorEstimate r_l2 = residual_estimate_L2_3(mesh, r);
+  auto& d = rec.diagnostics;
+  d.estimate_residual = r.total;
+  d.estimate_residual_L2 = r_l2.total;
+  if (rec.estimate) d.estimate_zz = *rec.estimate;
+  if (estimator == "residual") rec.estimate = r.total;
+  if (rec.error_H1 && *rec.error_H1 > 0) {
+    d.effectivity_residual = r.total / *rec.error_H1;
+    if (d.estimate_zz) d.effectivity_zz = *d.estimate_zz / *rec.error_H1;
+    if (rec.estimate) rec.effectivity = *rec.estimate / *rec.error_H1;
+  }
+  if (l2) *l2 = std::move(r_l2);
+  rec.times.estimate_s +=
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+  return r;
+}
+
 void record_quality3(const VolumeMesh& mesh, CycleRecord& rec) {
   const TetQuality q = tet_quality(mesh);
   rec.mesh_quality.quality_min = q.mean_ratio_min;

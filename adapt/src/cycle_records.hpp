@@ -1,6 +1,6 @@
 #pragma once
 // What the uniform studies and the 3D loop each record of a cycle: the exact
-// errors, the 3D ZZ estimate and mesh figures, and the 3D cycle files.
+// errors, the 3D ZZ and residual estimates and mesh figures, and the 3D cycle files.
 // Private to coadapt::adapt.
 
 #include <chrono>
@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "coadapt/adapt/convergence_table.hpp"
+#include "coadapt/adapt/estimators3.hpp"
 #include "coadapt/adapt/recovery3.hpp"
 #include "coadapt/solver/fe_problem3.hpp"
 #include "coadapt/solver/parameters.hpp"
@@ -38,6 +39,14 @@ std::vector<double> record_errors(const Fe& fe, CycleRecord& rec) {
 /// indicator per tetrahedron and, in `recovered`, the recovery behind it.
 std::vector<double> record_estimate3(const VolumeMesh& mesh, const std::vector<double>& u,
                                      CycleRecord& rec, Recovered3* recovered = nullptr);
+
+/// The residual estimate of a P1 field on tetrahedra and its L² version
+/// into `rec`'s diagnostics (with the effectivity when the H¹ error is
+/// known), and into `rec.estimate` when `estimator` is "residual"; their
+/// time is added to estimate_s. Returns the H¹ one.
+ErrorEstimate record_residual3(const VolumeMesh& mesh, const std::vector<double>& u,
+                               const Problem& problem, const std::string& estimator,
+                               CycleRecord& rec, ErrorEstimate* l2 = nullptr);
 
 /// The mean ratio and dihedral angles of a 3D cycle.
 void record_quality3(const VolumeMesh& mesh, CycleRecord& rec);

@@ -7,6 +7,7 @@
 #include <map>
 
 #include "coadapt/common/error.hpp"
+#include "tet_geometry.hpp"
 
 namespace coadapt {
 
@@ -21,36 +22,8 @@ VolumeTopology::VolumeTopology(const VolumeMesh& mesh) : mesh_(mesh) {
     for (const int v : mesh.tetrahedra[t]) index_[fill[v]++] = t;
 }
 
-namespace {
-
-/// ∇λ_i of the barycentric coordinates and the volume of tetrahedron t.
-struct TetGeometry {
-  double volume;
-  std::array<Point3, 4> grad;
-};
-TetGeometry geometry(const VolumeMesh& m, int t) {
-  const auto& T = m.tetrahedra[t];
-  Eigen::Matrix3d A;
-  for (int i = 0; i < 3; ++i)
-    for (int k = 0; k < 3; ++k) A(i, k) = m.points[T[i + 1]][k] - m.points[T[0]][k];
-  // x = x₀ + Aᵀ λ, so ∇λ_{i+1} is column i of A⁻¹.
-  const Eigen::Matrix3d inv = A.inverse();
-  TetGeometry g;
-  g.volume = A.determinant() / 6;
-  for (int i = 0; i < 3; ++i) g.grad[i + 1] = {inv(0, i), inv(1, i), inv(2, i)};
-  for (int k = 0; k < 3; ++k) g.grad[0][k] = -(g.grad[1][k] + g.grad[2][k] + g.grad[3][k]);
-  return g;
-}
-
-Point3 element_gradient(const VolumeMesh& m, const std::vector<double>& u, int t,
-                        const TetGeometry& g) {
-  Point3 d{0, 0, 0};
-  for (int i = 0; i < 4; ++i)
-    for (int k = 0; k < 3; ++k) d[k] += u[m.tetrahedra[t][i]] * g.grad[i][k];
-  return d;
-}
-
-}  // namespace
+using detail::element_gradient;
+using detail::TetGeometry;
 
 Recovered3 recover_derivatives3(const VolumeTopology& topo, const std::vector<double>& u) {
   const VolumeMesh& m = topo.mesh();
@@ -139,7 +112,7 @@ Recovered3 recover_derivatives3(const VolumeTopology& topo, const std::vector<do
       Point3 s{0, 0, 0};
       double w = 0;
       for (const int* t = topo.tetrahedra_begin(v); t != topo.tetrahedra_end(v); ++t) {
-        const TetGeometry geo = geometry(m, *t);
+        const TetGeometry geo = detail::tet_geometry(m, *t);
         const Point3 d = element_gradient(m, u, *t, geo);
         for (int k = 0; k < 3; ++k) s[k] += geo.volume * d[k];
         w += geo.volume;
@@ -156,7 +129,7 @@ std::vector<double> zz_indicators3(const VolumeTopology& topo, const std::vector
   const VolumeMesh& m = topo.mesh();
   std::vector<double> eta(m.n_tetrahedra());
   for (int t = 0; t < m.n_tetrahedra(); ++t) {
-    const TetGeometry geo = geometry(m, t);
+    const TetGeometry geo = detail::tet_geometry(m, t);
     const Point3 d = element_gradient(m, u, t, geo);
     // ∫_K |L|² of a linear L with vertex values e_i is |K|/20 (Σ|e_i|² + |Σ e_i|²).
     double sum_sq = 0;

@@ -84,11 +84,13 @@ StudyReport run_uniform_study_3d(const ProblemFile& file, const StudyOptions& op
       progress(k, "errors");
       cell_error = detail::record_errors(fe, rec);
     }
-    // The ZZ estimate (P1): recovered gradient against the element gradients.
+    // The ZZ and residual estimates (P1).
     std::vector<double> indicator;
     if (file.discretization.degree == 1) {
       progress(k, "estimate");
-      indicator = detail::record_estimate3(mesh, fe.vertex_values(), rec);
+      const std::vector<double> u = fe.vertex_values();
+      indicator = detail::record_estimate3(mesh, u, rec);
+      detail::record_residual3(mesh, u, problem, file.adaptation.estimator, rec);
     }
     detail::record_quality3(mesh, rec);
     rec.diagnostics.positive_offdiagonal = fe.matrix().count_positive_offdiagonal();

@@ -106,8 +106,8 @@ TEST(Loop3, CoadaptedBesideTheFairErrorOnlyLoopOnRotatedDiffusion) {
   EXPECT_LT(*c.cycles[3].error_L2, *c.cycles[0].error_L2 / 4);
 }
 
-// Estimator grading on tetrahedra: at Fichera's re-entrant vertex the ZZ
-// indicators peak, the graded metric refines there, and the next mesh's H¹
+// Estimator grading on tetrahedra: at Fichera's re-entrant vertex the
+// interpolation indicators (L²) peak, the graded metric refines there, and the next mesh's H¹
 // error is lower at the same vertex count (measured 0.184 against 0.197).
 TEST(Loop3, EstimatorGradingRefinesWhereTheIndicatorsPeak) {
   std::vector<std::string> sets{"Adaptation/cycles=2", "Adaptation/initial complexity=2000",
@@ -125,4 +125,37 @@ TEST(Loop3, EstimatorGradingRefinesWhereTheIndicatorsPeak) {
   EXPECT_NEAR(graded.cycles[1].n_vertices, plain.cycles[1].n_vertices,
               0.05 * plain.cycles[1].n_vertices);
   EXPECT_LT(*graded.cycles[1].error_H1, 0.97 * *plain.cycles[1].error_H1);
+}
+
+// The H¹ loop on Fichera's corner, graded by the residual indicators: the
+// counts stay on target (graded by ZZ, which underestimates at the corner,
+// the metric there outran the remesher, which delivered 8× its target at
+// cycle 4 and a quarter of it at cycle 5), the H¹ error falls at the optimal
+// rate, and `Adaptation/estimator = residual` reports the residual estimate
+// beside ZZ, each with its effectivity.
+TEST(Loop3, ResidualGradedH1LoopKeepsItsCounts) {
+  const ProblemFile f = read_problem_file(
+      test::problems_dir() + "/fichera.prm",
+      {"Adaptation/cycles=5", "Adaptation/initial complexity=2000", "Adaptation/norm=H1",
+       "Adaptation/estimator=residual", "Output/vtu=false", "Co-adaptation/enabled=false"});
+  StudyOptions o;
+  o.write_cycle_files = false;
+  const StudyReport r = run_adaptive_study(f, o);
+  ASSERT_EQ(r.cycles.size(), 5u);
+  for (int k = 1; k < 5; ++k) {
+    SCOPED_TRACE(k);
+    const CycleRecord& c = r.cycles[k];
+    EXPECT_NEAR(c.n_vertices / (2000 * std::pow(2.0, k - 1)), 1.0, 0.2);
+    EXPECT_LT(*c.error_H1, *r.cycles[k - 1].error_H1);
+    const auto& d = c.diagnostics;
+    ASSERT_TRUE(d.estimate_residual && d.estimate_zz && d.effectivity_residual);
+    EXPECT_EQ(*c.estimate, *d.estimate_residual);
+    EXPECT_NEAR(*c.effectivity, *d.effectivity_residual, 1e-12);
+    EXPECT_GT(*d.estimate_residual, *d.estimate_zz);
+    EXPECT_GT(*d.effectivity_residual, 1.0);
+    EXPECT_LT(*d.effectivity_residual, 10.0);
+    EXPECT_GT(*d.effectivity_zz, 0.7);
+    EXPECT_LT(*d.effectivity_zz, 1.4);
+  }
+  EXPECT_LE(study_rate(r, "error_H1", 1), -0.30);
 }
