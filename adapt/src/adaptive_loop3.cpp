@@ -194,14 +194,25 @@ class Loop3 final : public LoopRun {
     rec.diagnostics.asked_vertices = request;
     const BackgroundMetric3 field(previous_mesh_, metric, "the cycle's metric");
     Remesh3Report rr;
+    Remesh3Options ro;
+    // Exactly the target when the count ends close to it (both loops: the
+    // comparison is then at equal vertex counts, as in 2D).
+    if (a.exact_count_tolerance > 0) {
+      ro.exact_vertices = static_cast<int>(std::lround(target));
+      ro.exact_tolerance = a.exact_count_tolerance;
+    }
     mesh_ = remesh3(
-        previous_mesh_, [&](const Point3& p) { return field(p); }, {}, &rr);
+        previous_mesh_, [&](const Point3& p) { return field(p); }, ro, &rr);
+    if (rr.count_adjustment != 0)
+      rec.diagnostics.count_adjustment = static_cast<double>(rr.count_adjustment);
     unit_edge_fraction_ = rr.quality.unit_edge_fraction;
     metric_quality_min_ = rr.quality.quality_min;
     // Within a factor of 2: beyond, the miss is the metric's (one the
     // remesher cannot follow), not a bias, and fed forward whole it would
     // throw the next cycle's count as far the other way.
-    count_ratio_ = std::clamp(count_ratio_ * mesh_.n_vertices() / target, 0.5, 2.0);
+    // The count the metric gave, before the exact-count adjustment.
+    const double natural = static_cast<double>(mesh_.n_vertices() - rr.count_adjustment);
+    count_ratio_ = std::clamp(count_ratio_ * natural / target, 0.5, 2.0);
     mesh_s_ = seconds_since(t);
   }
 

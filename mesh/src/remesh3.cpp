@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <iterator>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -19,6 +20,10 @@ namespace {
 constexpr double kLong = 1.4142135623730951;   // √2
 constexpr double kShort = 0.7071067811865476;  // 1/√2
 constexpr double kCollapseLongest = 1.5;       // the longest edge a collapse may make
+// … and when matching an exact count, in the rounds after the first
+// collapses run out: near unit edges every collapse makes one longer than
+// 1.5, and a few such edges are the price of the count.
+constexpr double kCountLongest[] = {kCollapseLongest, 1.8, 2.2};
 // Thresholds on the cubed quality the remesher works with internally.
 constexpr double kCollapseFloor = 0.25 * 0.25 * 0.25;  // a collapse may not go below q = 0.25 …
 constexpr double kSwapBelow = 0.6 * 0.6 * 0.6;         // swaps are tried on q < 0.6
@@ -109,6 +114,7 @@ class Remesher3 {
       for (const auto& l : VT_) alive += !l.empty();
       if (s + c <= 0.003 * alive) break;
     }
+    if (o_.exact_vertices > 0) r.count_adjustment = adjust_count(o_.exact_vertices);
     // Quality rounds once the sizes are right.
     for (int k = 0; k < 2; ++k) {
       r.swaps += swap_pass();
@@ -408,7 +414,7 @@ class Remesher3 {
     }
   }
 
-  bool collapse(int v, int w) {
+  bool collapse(int v, int w, double longest = kCollapseLongest) {
     if (!may_move_onto(v, w)) return false;
     const auto sh = shell(v, w);
     if (sh.empty()) return false;
@@ -432,7 +438,7 @@ class Remesher3 {
     // leaves the short edges, and too many vertices, in place.
     for (const auto& [t, nt] : changed)
       for (const int x : nt)
-        if (x != w && length(w, x) > kCollapseLongest) return false;
+        if (x != w && length(w, x) > longest) return false;
     // Boundary faces: those on the edge go, the others of v become w's, and
     // each must stay in its plane (the geometry is the input surface).
     if (kind_[v] != Interior) {
@@ -486,6 +492,61 @@ class Remesher3 {
       }
     }
     return n;
+  }
+
+  // --- exact count ---------------------------------------------------------
+  long alive() const {
+    long n = 0;
+    for (const auto& l : VT_) n += !l.empty();
+    return n;
+  }
+
+  /// Splits the longest edges or collapses the shortest, a batch per round
+  /// (at most the difference, each vertex touched once), until the count is
+  /// `target` or a round changes nothing. Returns the vertices added.
+  long adjust_count(int target) {
+    const long start = alive();
+    if (std::abs(start - target) > o_.exact_tolerance * target) return 0;
+    long n = start;
+    int relax = 0;  // the collapses' longest-edge bound, kCountLongest[relax]
+    while (n != target) {
+      std::vector<std::pair<double, std::array<int, 2>>> todo;
+      for (const auto& e : edges()) todo.push_back({length(e[0], e[1]), e});
+      std::vector<char> touched(P_.size(), 0);
+      long done = 0;
+      if (n < target) {
+        std::sort(todo.begin(), todo.end(), [](const auto& x, const auto& y) {
+          return x.first > y.first || (x.first == y.first && x.second < y.second);
+        });
+        for (const auto& [l, e] : todo) {
+          if (n + done >= target) break;
+          if (touched[e[0]] || touched[e[1]]) continue;
+          if (split(e[0], e[1])) {
+            touched[e[0]] = touched[e[1]] = 1;
+            ++done;
+          }
+        }
+        n += done;
+      } else {
+        std::sort(todo.begin(), todo.end());
+        const double longest = kCountLongest[relax];
+        for (const auto& [l, e] : todo) {
+          if (n - done <= target) break;
+          if (touched[e[0]] || touched[e[1]] || VT_[e[0]].empty() || VT_[e[1]].empty()) continue;
+          if (collapse(e[0], e[1], longest) || collapse(e[1], e[0], longest)) {
+            touched[e[0]] = touched[e[1]] = 1;
+            ++done;
+          }
+        }
+        n -= done;
+        if (done == 0 && relax + 1 < static_cast<int>(std::size(kCountLongest))) {
+          ++relax;
+          continue;
+        }
+      }
+      if (done == 0) break;
+    }
+    return n - start;
   }
 
   // --- swaps ---------------------------------------------------------------

@@ -159,3 +159,35 @@ TEST(Remesh3, EveryKindOfOperationLeavesAValidMesh) {
     EXPECT_GT(r.quality.quality_min, 0.1);
   }
 }
+
+// The exact count: a target 5 % above or below what the metric gives is met
+// exactly, by splits or collapses that leave a valid mesh with its boundary
+// (the volume) and near-unit edges; a target beyond the tolerance is left
+// alone.
+TEST(Remesh3, ExactCountWithinTheTolerance) {
+  const VolumeMesh in = structured_box(4, 4, 4, {0, 1, 0, 1, 0, 1});
+  const MetricFunction3 m = shock(0.04, 0.2);
+  Remesh3Report free_report;
+  const int natural = remesh3(in, m, {}, &free_report).n_vertices();
+  EXPECT_EQ(free_report.count_adjustment, 0);
+  for (const double f : {1.05, 0.95}) {
+    SCOPED_TRACE(f);
+    Remesh3Options o;
+    o.exact_vertices = static_cast<int>(std::lround(f * natural));
+    o.exact_tolerance = 0.08;
+    Remesh3Report r;
+    const VolumeMesh out = remesh3(in, m, o, &r);
+    ASSERT_TRUE(out.check().ok) << out.check().message;
+    EXPECT_EQ(out.n_vertices(), o.exact_vertices);
+    EXPECT_EQ(r.count_adjustment, o.exact_vertices - natural);
+    EXPECT_NEAR(out.volume(), 1.0, 1e-12);
+    EXPECT_GT(r.quality.unit_edge_fraction, 0.85);
+    EXPECT_GT(r.quality.quality_min, 0.05);
+  }
+  Remesh3Options far;
+  far.exact_vertices = 2 * natural;
+  far.exact_tolerance = 0.08;
+  Remesh3Report r;
+  EXPECT_EQ(remesh3(in, m, far, &r).n_vertices(), natural);
+  EXPECT_EQ(r.count_adjustment, 0);
+}

@@ -30,6 +30,12 @@ struct Remesh3Options {
   /// patch, within which boundary vertices may move and collapse.
   double flat_angle = 1e-3;
   long long max_vertices = 20'000'000;
+  /// When > 0 and the remeshed count ends within `exact_tolerance` of it,
+  /// the longest edges (in the metric) are split or the shortest collapsed
+  /// until the mesh has exactly this many vertices (or no operation is
+  /// valid), before the last quality rounds: equal-count comparisons.
+  int exact_vertices = 0;
+  double exact_tolerance = 0.05;
   std::function<void(const std::string&)> progress;
 };
 
@@ -49,6 +55,7 @@ MetricQuality3 measure_metric_quality3(const VolumeMesh& mesh, const MetricFunct
 struct Remesh3Report {
   MetricQuality3 quality;
   int splits = 0, collapses = 0, swaps = 0, moves = 0, passes = 0;
+  long count_adjustment = 0;  ///< vertices added (> 0) or removed by `exact_vertices`
   double seconds = 0;
 };
 
