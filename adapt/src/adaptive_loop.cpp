@@ -303,6 +303,7 @@ struct AdaptiveRun::State {
   // metric is multiplied by where the recovered Hessian under-resolved the
   // solution (log, accumulated over the cycles; empty: none).
   std::vector<double> previous_log_grading;
+  double grading_s = 0;  // its time
   // Vertex-count feedback: the remesher's excess over the count it was
   // asked for (the normalisation counts the boundary already; what remains
   // is the coarse mesh the complexity is integrated on, and corners). The
@@ -411,7 +412,7 @@ void AdaptiveRun::State::next_mesh(int k, CycleRecord& rec) {
   excess_estimate =
       last_asked > 0 ? 0.5 * (next.expected_excess + measured_excess) : measured_excess;
   last_asked = asked;
-  mesh_s = seconds_since(t);
+  mesh_s = seconds_since(t) + grading_s;
   remesh_note = rr.status == RemeshStatus::Degraded ? rr.message : "";
   rec.remesh_message = remesh_note;
   // The policy's minimum metric quality: the remesher's own (in mesh_s).
@@ -724,8 +725,11 @@ std::vector<double> AdaptiveRun::State::log_grading(const CycleWork& w) const {
 // This cycle becomes the previous one.
 void AdaptiveRun::State::advance(CycleRecord rec, CycleWork& w) {
   if (file.adaptation.estimator_grading) {
+    // The next metric's work: counted in the next cycle's mesh_s.
+    const auto t = Clock::now();
     std::vector<double> g = log_grading(w);
     previous_log_grading = std::move(g);
+    grading_s = seconds_since(t);
   }
   report.cycles.push_back(std::move(rec));
   previous_mesh = mesh;

@@ -213,7 +213,7 @@ class Loop3 final : public LoopRun {
     // The count the metric gave, before the exact-count adjustment.
     const double natural = static_cast<double>(mesh_.n_vertices() - rr.count_adjustment);
     count_ratio_ = std::clamp(count_ratio_ * natural / target, 0.5, 2.0);
-    mesh_s_ = seconds_since(t);
+    mesh_s_ = seconds_since(t) + grading_s_;
   }
 
   void assemble_and_solve(int k, CycleRecord& rec, CycleWork3& w) {
@@ -450,7 +450,12 @@ class Loop3 final : public LoopRun {
   }
 
   void advance(CycleRecord rec, CycleWork3& w) {
-    if (file_.adaptation.estimator_grading) previous_log_grading_ = log_grading(w);
+    if (file_.adaptation.estimator_grading) {
+      // The next metric's work: counted in the next cycle's mesh_s.
+      const auto t = Clock::now();
+      previous_log_grading_ = log_grading(w);
+      grading_s_ = seconds_since(t);
+    }
     report_.cycles.push_back(std::move(rec));
     previous_u_ = std::move(w.u);
     previous_Q_ = std::move(w.Q);
@@ -477,6 +482,7 @@ class Loop3 final : public LoopRun {
   // Estimator grading: per vertex of the previous mesh, the log of the
   // factor its metric is raised by (empty: none).
   std::vector<double> previous_log_grading_;
+  double grading_s_ = 0;    // its time
   double count_ratio_ = 1;  // delivered / requested vertices, fed forward
   std::optional<double> unit_edge_fraction_, metric_quality_min_;  // of the last remesh
   // Balanced stopping: the previous cycle's estimate in the adaptation norm
