@@ -36,6 +36,9 @@ using Clock = std::chrono::steady_clock;
 // a metric by at most e^kMaxLogGradingStep.
 constexpr double kGradingExcess = 4;
 constexpr double kMaxLogGradingStep = 4.6;  // 100×
+// A remesh whose count misses the target by more than this share is done
+// again with the metric rescaled.
+constexpr double kCountMiss = 0.25;
 double seconds_since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
@@ -201,18 +204,34 @@ class Loop3 final : public LoopRun {
       ro.exact_vertices = static_cast<int>(std::lround(target));
       ro.exact_tolerance = a.exact_count_tolerance;
     }
-    mesh_ = remesh3(
-        previous_mesh_, [&](const Point3& p) { return field(p); }, ro, &rr);
+    // A count far off the target is the metric's complexity under-sampled
+    // by the previous mesh (a sharp metric at a singularity, seen at its
+    // vertices only): once, the metric is rescaled by what the remesh
+    // delivered and the remesh done again, as `coadapt remesh --vertices`
+    // does.
+    double scale = 1;
+    double natural = 0;  // the count the metric gave, before the exact-count adjustment
+    for (int corrections = 0;; ++corrections) {
+      mesh_ = remesh3(
+          previous_mesh_, [&](const Point3& p) { return scale * field(p); }, ro, &rr);
+      natural = static_cast<double>(mesh_.n_vertices() - rr.count_adjustment);
+      if (corrections == 1 || std::abs(natural / target - 1) <= kCountMiss) {
+        if (corrections > 0) rec.diagnostics.count_corrections = corrections;
+        break;
+      }
+      progress(k, concat("remesh again (", static_cast<long>(natural), " vertices for ",
+                         static_cast<long>(target), ")"));
+      scale *= std::pow(target / natural, 2.0 / 3.0);
+    }
     if (rr.count_adjustment != 0)
       rec.diagnostics.count_adjustment = static_cast<double>(rr.count_adjustment);
     unit_edge_fraction_ = rr.quality.unit_edge_fraction;
     metric_quality_min_ = rr.quality.quality_min;
-    // Within a factor of 2: beyond, the miss is the metric's (one the
-    // remesher cannot follow), not a bias, and fed forward whole it would
-    // throw the next cycle's count as far the other way.
-    // The count the metric gave, before the exact-count adjustment.
-    const double natural = static_cast<double>(mesh_.n_vertices() - rr.count_adjustment);
-    count_ratio_ = std::clamp(count_ratio_ * natural / target, 0.5, 2.0);
+    // The remesher's bias fed forward, within a factor of 2: beyond, the
+    // miss is the metric's (one the remesher cannot follow), not a bias,
+    // and fed forward whole it would throw the next cycle's count as far
+    // the other way.
+    count_ratio_ = std::clamp(count_ratio_ * natural / target / std::pow(scale, 1.5), 0.5, 2.0);
     mesh_s_ = seconds_since(t) + grading_s_;
   }
 
@@ -405,23 +424,23 @@ class Loop3 final : public LoopRun {
   }
 
   // Estimator grading (Adaptation/estimator grading), the 2D rule on
-  // tetrahedra: where a tetrahedron's indicator in the adaptation norm
-  // exceeds kGradingExcess times the mean, the recovered Hessian
-  // under-resolves the solution there; the metric at its vertices is raised
-  // by the factor that would equidistribute it, (η_K²/(kGradingExcess² η̄²))^{2/(2r+3)}
-  // (η_K² ∝ h^{2r+3} at a fixed solution in 3D, the metric ∝ h⁻²),
-  // accumulated over the cycles (carried by interpolation) and given back
-  // where every tetrahedron at a graded vertex is below the mean. The H¹
-  // indicator is the residual's, as in 2D: ZZ underestimates next to a
-  // singularity, where its patch fit smooths the gradient, and graded by it
-  // the metric there outruns what the remesher can realise. The L² one is
-  // the interpolation estimate, which grades for a smaller L² error than
-  // the residual's L² version on tetrahedra.
+  // tetrahedra: where a tetrahedron's interpolation indicator exceeds
+  // kGradingExcess times the mean, the recovered Hessian under-resolves the
+  // solution there; the metric at its vertices is raised by the factor that
+  // would equidistribute it, (η_K²/(kGradingExcess² η̄²))^{2/7} (the L²
+  // indicator η_K² ∝ h^{2r+3} = h⁷ at a fixed solution in 3D, the metric
+  // ∝ h⁻²), accumulated over the cycles (carried by interpolation) and
+  // given back where every tetrahedron at a graded vertex is below the
+  // mean. L² and L∞ only. In H¹ the metric
+  // |H| already grades a point singularity like Fichera's at the optimal
+  // rate, and the rule would only pile vertices on it: its residual
+  // indicators at the corner stay above the mean whatever the mesh, so the
+  // factors accumulate, and ZZ's, which underestimate there, raise the
+  // metric faster than the remesher can follow.
   std::vector<double> log_grading(const CycleWork3& w) const {
     const int nt = mesh_.n_tetrahedra();
-    const std::vector<double>& eta2 =
-        norm_ == ErrorNorm::H1 ? w.residual.cell_squared : w.interpolation.cell_squared;
-    if (static_cast<int>(eta2.size()) != nt || nt == 0) return {};
+    const std::vector<double>& eta2 = w.interpolation.cell_squared;
+    if (norm_ == ErrorNorm::H1 || static_cast<int>(eta2.size()) != nt || nt == 0) return {};
     double mean = 0;
     for (const double e : eta2) mean += e;
     mean /= nt;
@@ -432,8 +451,7 @@ class Loop3 final : public LoopRun {
         log_g[v] = locator.interpolate(previous_log_grading_, mesh_.points[v]);
     }
     if (!(mean > 0)) return log_g;
-    const double r = norm_ == ErrorNorm::H1 ? 1 : 2;
-    const double power = 2 / (2 * r + 3);
+    const double power = 2.0 / 7;
     std::vector<double> share(mesh_.n_vertices(), 0.0);
     for (int t = 0; t < nt; ++t)
       for (const int v : mesh_.tetrahedra[t]) share[v] = std::max(share[v], eta2[t] / mean);

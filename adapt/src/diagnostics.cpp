@@ -12,6 +12,7 @@ diagnostics_fields() {
       COADAPT_FIELD(D, target_vertices),
       COADAPT_FIELD(D, asked_vertices),
       COADAPT_FIELD(D, count_adjustment),
+      COADAPT_FIELD(D, count_corrections),
       COADAPT_FIELD(D, k_delaunay_flips),
       COADAPT_FIELD(D, k_delaunay_flips_after_acvt),
       COADAPT_FIELD(D, metric_quality_min),

@@ -531,15 +531,22 @@ class Remesher3 {
         std::sort(todo.begin(), todo.end());
         const double longest = kCountLongest[relax];
         for (const auto& [l, e] : todo) {
-          if (n - done <= target) break;
+          // Collapsing an edge of length l makes edges up to l plus the
+          // neighbours' (about 1): longer ones cannot meet the bound, and
+          // trying each of them every round cost seconds on large meshes.
+          if (n - done <= target || l > longest - 0.5) break;
           if (touched[e[0]] || touched[e[1]] || VT_[e[0]].empty() || VT_[e[1]].empty()) continue;
           if (collapse(e[0], e[1], longest) || collapse(e[1], e[0], longest)) {
             touched[e[0]] = touched[e[1]] = 1;
             ++done;
           }
         }
+        // A round that removed under a quarter of what was left has found
+        // most of what the bound allows: the next one relaxes it (each round
+        // tries every short edge again).
+        const bool thin = done * 4 < n - target;
         n -= done;
-        if (done == 0 && relax + 1 < static_cast<int>(std::size(kCountLongest))) {
+        if (thin && relax + 1 < static_cast<int>(std::size(kCountLongest))) {
           ++relax;
           continue;
         }

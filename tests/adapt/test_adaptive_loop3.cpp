@@ -127,13 +127,13 @@ TEST(Loop3, EstimatorGradingRefinesWhereTheIndicatorsPeak) {
   EXPECT_LT(*graded.cycles[1].error_H1, 0.97 * *plain.cycles[1].error_H1);
 }
 
-// The H¹ loop on Fichera's corner, graded by the residual indicators: the
-// counts stay on target (graded by ZZ, which underestimates at the corner,
-// the metric there outran the remesher, which delivered 8× its target at
-// cycle 4 and a quarter of it at cycle 5), the H¹ error falls at the optimal
-// rate, and `Adaptation/estimator = residual` reports the residual estimate
-// beside ZZ, each with its effectivity.
-TEST(Loop3, ResidualGradedH1LoopKeepsItsCounts) {
+// The H¹ loop on Fichera's corner: the counts stay on target (graded by
+// ZZ, which underestimates at the corner, the metric there outran the
+// remesher, which delivered 8× its target at cycle 4 and a quarter of it at
+// cycle 5; in H¹ the loop no longer grades), the H¹ error falls at the
+// optimal rate, and `Adaptation/estimator = residual` reports the residual
+// estimate beside ZZ, each with its effectivity.
+TEST(Loop3, H1LoopKeepsItsCountsAndReportsBothEstimates) {
   const ProblemFile f = read_problem_file(
       test::problems_dir() + "/fichera.prm",
       {"Adaptation/cycles=5", "Adaptation/initial complexity=2000", "Adaptation/norm=H1",

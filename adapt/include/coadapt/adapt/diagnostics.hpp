@@ -18,8 +18,9 @@ struct CycleDiagnostics {
   using Value = std::optional<double>;
   // next mesh
   Value target_vertices,
-      asked_vertices;      ///< the cycle's vertex target, and the count asked of the remesher
-  Value count_adjustment;  ///< vertices split in (> 0) or collapsed out to reach the target
+      asked_vertices;       ///< the cycle's vertex target, and the count asked of the remesher
+  Value count_adjustment;   ///< vertices split in (> 0) or collapsed out to reach the target
+  Value count_corrections;  ///< 3D: remeshes done again, the metric rescaled, for a count far off
   Value k_delaunay_flips, k_delaunay_flips_after_acvt;  ///< flips to K⁻¹-Delaunay (K-Delaunay mode)
   Value metric_quality_min, metric_quality_mean;  ///< the mesh against its metric, sampled again
   // solve
