@@ -159,3 +159,23 @@ TEST(Loop3, H1LoopKeepsItsCountsAndReportsBothEstimates) {
   }
   EXPECT_LE(study_rate(r, "error_H1", 1), -0.30);
 }
+
+// A layer 25 times thinner than the initial mesh's tetrahedra: the first
+// metric's complexity, integrated on that mesh, misses what the remesher
+// makes of it by more than 25 %, so the cycle remeshes once more with the
+// metric rescaled and then meets its target exactly.
+TEST(Loop3, ACountFarOffIsRemeshedOnceMore) {
+  const ProblemFile f = read_problem_file(test::problems_dir() + "/boundary-layer-3d.prm",
+                                          {"Adaptation/cycles=2", "Problem/constants=delta=1e-2",
+                                           "Output/vtu=false", "Co-adaptation/enabled=false"});
+  StudyOptions o;
+  o.write_cycle_files = false;
+  const StudyReport r = run_adaptive_study(f, o);
+  ASSERT_EQ(r.cycles.size(), 2u);
+  const CycleDiagnostics& d = r.cycles[1].diagnostics;
+  ASSERT_TRUE(d.count_corrections.has_value());
+  EXPECT_EQ(*d.count_corrections, 1);
+  ASSERT_TRUE(d.target_vertices.has_value());
+  EXPECT_EQ(r.cycles[1].n_vertices, *d.target_vertices);
+  EXPECT_FALSE(r.cycles[0].diagnostics.count_corrections.has_value());
+}
