@@ -251,6 +251,8 @@ int run_remesh_3d(const Remesh3Args& a) {
     o.progress = [](const std::string& s) {
       std::fprintf(stderr, "\r\033[K%s", s.c_str()), std::fflush(stderr);
     };
+  // Exactly N once a remesh ends within the remesher's tolerance of it.
+  if (a.vertices > 0) o.exact_vertices = static_cast<int>(std::lround(a.vertices));
   Remesh3Report r;
   VolumeMesh out;
   double scale = 1;
@@ -286,6 +288,7 @@ int run_remesh_3d(const Remesh3Args& a) {
   if (a.vertices > 0) {
     j["metric_scale"] = scale;
     j["count_corrections"] = corrections;
+    j["count_adjustment"] = r.count_adjustment;
   }
   j["input"] = {{"n_vertices", in.n_vertices()}, {"n_tetrahedra", in.n_tetrahedra()}};
   j["time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -535,13 +535,16 @@ TEST(Driver, Solve3dWritesTetrahedralOutputs) {
   const VolumeMesh gm = read_volume_mesh((dir / "g.mesh").string());
   EXPECT_NEAR(gm.volume(), 7.0, 1e-9);
   EXPECT_EQ(gm.n_tetrahedra(), g["n_tetrahedra"].get<int>());
-  // --vertices: the metric scaled to a count, corrected by what a remesh delivered.
+  // --vertices: the metric scaled to a count, corrected by what a remesh
+  // delivered, then made exact by splits or collapses.
   const Outcome nv = run_coadapt(
       dir,
       "remesh --mesh f.mesh --out n.mesh --json n.json --quiet --vertices 3000 --size-expr 0.2");
   ASSERT_EQ(nv.status, 0) << nv.err;
-  EXPECT_NEAR(nlohmann::json::parse(slurp(dir / "n.json"))["n_vertices"].get<double>() / 3000, 1.0,
-              0.1);
+  const auto n = nlohmann::json::parse(slurp(dir / "n.json"));
+  EXPECT_EQ(n["n_vertices"].get<int>(), 3000);
+  EXPECT_EQ(read_volume_mesh((dir / "n.mesh").string()).n_vertices(), 3000);
+  EXPECT_TRUE(n.contains("count_adjustment"));
   const Outcome q = run_coadapt(dir, "quality --mesh g.mesh --size-expr 0.3 --json q.json");
   ASSERT_EQ(q.status, 0) << q.err;
   EXPECT_TRUE(nlohmann::json::parse(slurp(dir / "q.json")).contains("metric"));
