@@ -315,8 +315,8 @@ class Loop3 final : public LoopRun {
       Recovered3 rd;
       w.indicator = record_estimate3(mesh_, w.u, rec, &rd);
       w.zz = *rec.estimate;
-      w.residual =
-          record_residual3(mesh_, w.u, problem_, file_.adaptation.estimator, rec, &w.residual_l2);
+      w.residual = record_residual3(mesh_, w.u, problem_, file_.adaptation.estimator, w.zz, rec,
+                                    &w.residual_l2);
       const auto t = Clock::now();
       w.Q = error_model3(rd.hessian);
       w.interpolation = interpolation_estimate3(mesh_, w.Q);

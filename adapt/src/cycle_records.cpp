@@ -25,7 +25,7 @@ std::vector<double> record_estimate3(const VolumeMesh& mesh, const std::vector<d
 }
 
 ErrorEstimate record_residual3(const VolumeMesh& mesh, const std::vector<double>& u,
-                               const Problem& problem, const std::string& estimator,
+                               const Problem& problem, const std::string& estimator, double zz,
                                CycleRecord& rec, ErrorEstimate* l2) {
   const auto t = std::chrono::steady_clock::now();
   ErrorEstimate r = residual_estimate3(mesh, u, problem);
@@ -33,12 +33,12 @@ ErrorEstimate record_residual3(const VolumeMesh& mesh, const std::vector<double>
   auto& d = rec.diagnostics;
   d.estimate_residual = r.total;
   d.estimate_residual_L2 = r_l2.total;
-  if (rec.estimate) d.estimate_zz = *rec.estimate;
-  if (estimator == "residual") rec.estimate = r.total;
+  d.estimate_zz = zz;
+  rec.estimate = estimator == "residual" ? r.total : zz;
   if (rec.error_H1 && *rec.error_H1 > 0) {
     d.effectivity_residual = r.total / *rec.error_H1;
-    if (d.estimate_zz) d.effectivity_zz = *d.estimate_zz / *rec.error_H1;
-    if (rec.estimate) rec.effectivity = *rec.estimate / *rec.error_H1;
+    d.effectivity_zz = zz / *rec.error_H1;
+    rec.effectivity = *rec.estimate / *rec.error_H1;
   }
   if (l2) *l2 = std::move(r_l2);
   rec.times.estimate_s +=

@@ -41,11 +41,12 @@ std::vector<double> record_estimate3(const VolumeMesh& mesh, const std::vector<d
                                      CycleRecord& rec, Recovered3* recovered = nullptr);
 
 /// The residual estimate of a P1 field on tetrahedra and its L² version
-/// into `rec`'s diagnostics (with the effectivity when the H¹ error is
-/// known), and into `rec.estimate` when `estimator` is "residual"; their
-/// time is added to estimate_s. Returns the H¹ one.
+/// into `rec`'s diagnostics beside the ZZ estimate `zz` (with the
+/// effectivities when the H¹ error is known), and into `rec.estimate` when
+/// `estimator` is "residual"; their time is added to estimate_s. Returns
+/// the H¹ one.
 ErrorEstimate record_residual3(const VolumeMesh& mesh, const std::vector<double>& u,
-                               const Problem& problem, const std::string& estimator,
+                               const Problem& problem, const std::string& estimator, double zz,
                                CycleRecord& rec, ErrorEstimate* l2 = nullptr);
 
 /// The mean ratio and dihedral angles of a 3D cycle.

@@ -90,7 +90,7 @@ StudyReport run_uniform_study_3d(const ProblemFile& file, const StudyOptions& op
       progress(k, "estimate");
       const std::vector<double> u = fe.vertex_values();
       indicator = detail::record_estimate3(mesh, u, rec);
-      detail::record_residual3(mesh, u, problem, file.adaptation.estimator, rec);
+      detail::record_residual3(mesh, u, problem, file.adaptation.estimator, *rec.estimate, rec);
     }
     detail::record_quality3(mesh, rec);
     rec.diagnostics.positive_offdiagonal = fe.matrix().count_positive_offdiagonal();
